@@ -14,6 +14,8 @@
 
 namespace quadbench {
 
+class SampleSink;
+
 struct RunSettings {
   double t0 = 0.0;
   double t_final = 0.0;
@@ -25,6 +27,9 @@ struct RunSettings {
   bool project = false;
   long max_steps = 10'000'000;
   double max_wall_seconds = 600.0;
+  // Where output rows go.  Null: they are kept in RunResult::samples.  Not
+  // owned; must outlive the run.
+  SampleSink* sink = nullptr;
 
   static RunSettings from(const SimulationSettings& s);
 };
@@ -71,6 +76,19 @@ struct Sample {
   Vec3 xd = Vec3::Zero();                                   // desired position
   Eigen::Quaterniond qd = Eigen::Quaterniond::Identity();  // desired attitude used
   Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q
+};
+
+// Receives the output rows of a run as the driver produces them, in time
+// order (one row per output time, plus one per event).  A sink that keeps
+// only what it needs (a streaming CSV writer, running metrics) bounds the
+// memory of a run whatever its length.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void write(const Sample& row) = 0;
+  // False: rows carry t, the state and the mode only; the derived columns
+  // (f, M, xd, qd, qe) are left at their defaults and cost no evaluation.
+  virtual bool wants_derived_columns() const { return true; }
 };
 
 enum class RunStatus { completed, failed };
