@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache, when the machine has it, shortens rebuilds across build trees (a
+# developer convenience; CI does not install it and builds without it).
+find_program(QUADBENCH_CCACHE ccache)
+if(QUADBENCH_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${QUADBENCH_CCACHE})
+endif()
+
 option(QUADBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADBENCH_BUILD_BENCH "Build the Google Benchmark executable" ON)
 option(QUADBENCH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
