@@ -149,4 +149,108 @@ inline EulerZYX euler_zyx_from_matrix(const Mat3& R) {
   return {std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0))};
 }
 
+
+// ------------------------------------------------- exact dexp / dexpinv --
+//
+// Exact differentials of exp for the body-frame right action (the convention
+// at the top of this file).  For R(t) = R0·exp(hat(u(t))) with Ṙ = R·hat(Ω):
+//
+//   Ω = dexp_matrix(u)·u̇,   dexp_matrix(u)   = I − b(θ)·U + c(θ)·U²
+//   u̇ = dexpinv_matrix(u)·Ω, dexpinv_matrix(u) = I + ½·U + d(θ)·U²
+//
+// with U = hat(u), θ = |u| and
+//   b = (1 − cos θ)/θ²,  c = (θ − sin θ)/θ³,  d = 1/θ² − cot(θ/2)/(2θ).
+// (dexp_matrix(u) is the "right Jacobian" J_r(u) = dexp_{−u}; its inverse is
+// dexpinv_{−u}.)  d = 1/12 + θ²/720 + …, so dexpinv_exact agrees with the
+// truncated dexpinv() above to O(|u|⁴|v|) (the first dropped term is
+// θ²/720 · u×(u×v)).  dexp_matrix is singular at θ = 2π, so these are for
+// θ < 2π; near θ = π they are well conditioned (d(π) = 1/π²).
+//
+// Each coefficient is a difference of nearly equal terms at small θ (c loses
+// ~log10(6/θ²) digits, d ~log10(12/θ²)), so below θ = 1 they are evaluated
+// from their Taylor series, truncated where the next term is below 1e-17
+// relative; above θ = 1 the closed forms lose at most ~12 ulp.
+
+namespace detail {
+
+// b(θ) = (1 − cos θ)/θ² = ½ (sin(θ/2)/(θ/2))²: the half-angle form has no
+// cancellation; the series only avoids 0/0.
+inline double dexp_b(double theta) {
+  const double h = 0.5 * theta;
+  if (h < 1e-4) {
+    const double h2 = h * h;
+    const double s = 1.0 - h2 / 6.0 + h2 * h2 / 120.0;
+    return 0.5 * s * s;
+  }
+  const double s = std::sin(h) / h;
+  return 0.5 * s * s;
+}
+
+// c(θ) = (θ − sin θ)/θ³ = Σ_k (−1)^k θ^{2k}/(2k+3)!, k = 0..8 below θ = 1
+// (1/19! ≈ 8e-18).
+inline double dexp_c(double theta) {
+  const double x = theta * theta;
+  if (theta < 1.0) {
+    // Horner in x = θ², from the highest term down.
+    constexpr double k[9] = {1.0 / 6.0,        -1.0 / 120.0,          1.0 / 5040.0,
+                             -1.0 / 362880.0,  1.0 / 39916800.0,      -1.0 / 6227020800.0,
+                             1.0 / 1307674368000.0, -1.0 / 355687428096000.0,
+                             1.0 / 121645100408832000.0};
+    double r = k[8];
+    for (int i = 7; i >= 0; --i) r = r * x + k[i];
+    return r;
+  }
+  return (theta - std::sin(theta)) / (x * theta);
+}
+
+// d(θ) = 1/θ² − cot(θ/2)/(2θ) = Σ_{n≥1} |B_2n|/(2n)! θ^{2n−2} (B = Bernoulli
+// numbers), n = 1..11 below θ = 1 (the series converges for θ < 2π; its
+// terms shrink by ~(θ/2π)² each).  Above θ = 1, cot(θ/2) is written as
+// cos/sin of the half angle, which stays accurate up to and through θ = π
+// (where 1 + cos θ and sin θ both vanish).
+inline double dexpinv_d(double theta) {
+  const double x = theta * theta;
+  if (theta < 1.0) {
+    constexpr double k[11] = {1.0 / 12.0,
+                              1.0 / 720.0,
+                              1.0 / 30240.0,
+                              1.0 / 1209600.0,
+                              1.0 / 47900160.0,
+                              691.0 / 1307674368000.0,
+                              1.0 / 74724249600.0,
+                              3617.0 / 10670622842880000.0,
+                              43867.0 / 5109094217170944000.0,
+                              174611.0 / 802857662698291200000.0,
+                              77683.0 / 14101100039391805440000.0};
+    double r = k[10];
+    for (int i = 9; i >= 0; --i) r = r * x + k[i];
+    return r;
+  }
+  const double h = 0.5 * theta;
+  return 1.0 / x - std::cos(h) / (2.0 * theta * std::sin(h));
+}
+
+}  // namespace detail
+
+// Ω = dexp_matrix(u)·u̇ for R = R0·exp(hat(u)) (right Jacobian J_r(u)).
+inline Mat3 dexp_matrix(const Vec3& u) {
+  const double theta = u.norm();
+  const Mat3 U = hat(u);
+  return Mat3::Identity() - detail::dexp_b(theta) * U + detail::dexp_c(theta) * (U * U);
+}
+
+// u̇ = dexpinv_matrix(u)·Ω: the exact inverse of dexp_matrix(u), θ < 2π.
+inline Mat3 dexpinv_matrix(const Vec3& u) {
+  const double theta = u.norm();
+  const Mat3 U = hat(u);
+  return Mat3::Identity() + 0.5 * U + detail::dexpinv_d(theta) * (U * U);
+}
+
+// dexpinv_matrix(u)·v without forming the matrix; the exact counterpart of
+// the truncated dexpinv(u, v) above (same sign convention, same ½ and 1/12).
+inline Vec3 dexpinv_exact(const Vec3& u, const Vec3& v) {
+  const Vec3 uxv = u.cross(v);
+  return v + 0.5 * uxv + detail::dexpinv_d(u.norm()) * u.cross(uxv);
+}
+
 }  // namespace quadbench::lie
