@@ -18,6 +18,8 @@
 //                    physical constraints, cross-checks between tables.
 #include "scenario/loader.hpp"
 
+#include "io/format.hpp"
+
 #include <toml++/toml.h>
 
 #include <Eigen/Eigenvalues>
@@ -84,11 +86,9 @@ constexpr double kPi = 3.141592653589793;
 
 // ------------------------------------------------------------ formatting --
 
-std::string fmt_num(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+// Every number in a message goes through io/format.hpp's shortest
+// round-trip form ("1e-300", not std::to_string's "0.000000").
+std::string fmt_num(double v) { return format_number(v); }
 
 // A short, printable rendering of user text for messages.
 std::string show_text(std::string_view s, std::size_t max_len = 60) {
