@@ -14,6 +14,10 @@ add_library(quadbench_core
   scenario/loader.cpp
   app/output.cpp
   analysis/lyapunov.cpp
+  sweep/sweep_file.cpp
+  sweep/samples.cpp
+  sweep/metrics.cpp
+  sweep/runner.cpp
 )
 target_include_directories(quadbench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_core
@@ -33,6 +37,7 @@ add_executable(quadbench
   app/cmd_compare.cpp
   app/cmd_reproduce.cpp
   app/cmd_lyapunov.cpp
+  app/cmd_sweep.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
 target_compile_definitions(quadbench PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -60,5 +60,6 @@ void add_lyapunov_command(CLI::App& app, int& status);
 void add_list_command(CLI::App& app, int& status);
 void add_compare_command(CLI::App& app, int& status);
 void add_reproduce_command(CLI::App& app, int& status);
+void add_sweep_command(CLI::App& app, int& status);
 
 }  // namespace quadbench::cli

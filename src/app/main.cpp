@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   add_compare_command(app, status);
   add_reproduce_command(app, status);
   add_lyapunov_command(app, status);
+  add_sweep_command(app, status);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

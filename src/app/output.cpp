@@ -2,6 +2,7 @@
 
 #include "cvode/cvode_integrator.hpp"
 #include "lie/so3.hpp"
+#include "sweep/metrics.hpp"
 
 #include <Eigen/Core>
 
@@ -11,6 +12,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -176,6 +178,13 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
   if (!result.samples.empty()) {
     j["final_time"] = number(result.samples.back().t);
     j["final_state"] = state_json(result.samples.back().x);
+    // The final errors exactly as a sweep computes them (SPEC §14), so a
+    // sweep.csv row re-run alone can be compared to the last digit.
+    const Sample& last = result.samples.back();
+    j["final_errors"] = {
+        {"position", number(scenario.model == Model::full ? sweep::position_error(last)
+                                                          : std::numeric_limits<double>::quiet_NaN())},
+        {"attitude", number(sweep::attitude_error(last))}};
   }
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
   for (const EventRecord& e : result.events) {

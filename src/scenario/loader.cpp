@@ -1301,7 +1301,15 @@ Scenario parse_scenario(std::string_view text, const std::string& source_name,
   return sc;
 }
 
+std::size_t prescan_toml(std::string_view text, const std::string& source_name) {
+  return Prescanner(text, source_name).run();
+}
+
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  return parse_scenario(read_config_file(path), path, overrides);
+}
+
+std::string read_config_file(const std::string& path) {
   if (path.empty()) throw ConfigError("", 0, 0, "", "no scenario file given (empty path)");
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
@@ -1328,7 +1336,7 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
       break;
     }
   }
-  return parse_scenario(text, path, overrides);
+  return text;
 }
 
 }  // namespace quadbench

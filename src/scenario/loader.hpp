@@ -45,4 +45,15 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 Scenario parse_scenario(std::string_view text, const std::string& source_name,
                         const std::vector<std::string>& overrides = {});
 
+// The bytes of a configuration file, with the limits load_scenario applies
+// (regular file, at most 1 MiB).  load_scenario(p, o) is exactly
+// parse_scenario(read_config_file(p), p, o): a sweep reads its base scenario
+// once and re-parses the text per sample (SPEC §14).  Throws ConfigError.
+std::string read_config_file(const std::string& path);
+
+// The byte-level guards run before toml++ sees a file (scenarios/SCHEMA.md,
+// "Input limits and refused bytes"), for other TOML inputs such as sweep
+// files.  Returns the offset after a byte-order mark.  Throws ConfigError.
+std::size_t prescan_toml(std::string_view text, const std::string& source_name);
+
 }  // namespace quadbench

@@ -1,0 +1,96 @@
+// Sweep files (SPEC §14; format in scenarios/SCHEMA.md, "Sweep files"):
+// a base scenario, fixed --set overrides, [[vary]] entries and [success]
+// thresholds.  The loader is strict like the scenario loader: every unknown
+// key, bad distribution, varied key the scenario schema does not have and
+// empty grid is a ConfigError naming file:line:column and the key.
+#pragma once
+
+#include "model/scenario.hpp"
+#include "scenario/loader.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace quadbench::sweep {
+
+enum class Distribution { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid };
+
+// The distribution names as written in sweep files, indexed by Distribution.
+inline constexpr const char* kDistributionNames[] = {"uniform",     "normal",     "relative_normal",
+                                                     "uniform_so3", "uniform_s2", "grid"};
+
+// A numeric value of the base scenario (a number, an array of numbers or an
+// array of arrays), for the relative distributions: scaled element-wise.
+struct BaseValue {
+  int rank = 0;                 // 0 number, 1 array, 2 array of arrays
+  std::size_t cols = 0;         // rank 2: row length
+  std::vector<double> numbers;  // row-major
+};
+
+struct VaryEntry {
+  std::string key;  // dotted scenario key (the --set key)
+  Distribution distribution = Distribution::uniform;
+  int line = 0, column = 0;   // of `key` in the sweep file, for messages
+  double low = 0.0, high = 0.0;  // uniform
+  double mean = 0.0, sd = 0.0;   // normal; relative_normal uses sd only
+  bool relative = false;         // uniform/grid: the value multiplies the base value
+  // grid: each value as TOML text (for --set) and as shown in sweep.csv.
+  std::vector<std::string> grid_toml;
+  std::vector<std::string> grid_shown;
+  std::vector<double> grid_numbers;  // relative grids: the factors
+  BaseValue base;                    // relative entries
+  std::uint64_t first_draw = 0;      // this entry's block of draw numbers
+
+  bool is_grid() const { return distribution == Distribution::grid; }
+  bool is_relative() const { return relative || distribution == Distribution::relative_normal; }
+};
+
+// [success]: a sample succeeds when its run completed and every threshold
+// given holds (SPEC §14).  Absent thresholds are not checked.
+struct SuccessCriteria {
+  std::optional<double> position_error;      // m, |p − xd| at the final time
+  std::optional<double> attitude_error_deg;  // deg, geodesic angle to Rd at the final time
+  std::optional<double> settle_by;           // s, settle_time <= settle_by
+  std::optional<double> min_altitude;        // m, min pz >= min_altitude
+};
+
+// Optional [bins]: success rates of sweep.json binned over one column.
+struct Bins {
+  std::string column;
+  std::vector<double> edges;  // increasing, >= 2
+};
+
+struct SweepSpec {
+  std::string file;            // the sweep file as given
+  std::string name, description;
+  std::string scenario_path;   // base scenario, resolved against the sweep file's folder
+  std::string scenario_text;   // its bytes, read once (parse_scenario per sample)
+  std::vector<std::string> fixed_set;
+  std::vector<VaryEntry> vary;
+  std::uint64_t samples = 0;   // total samples
+  std::uint64_t seed = 0;
+  SuccessCriteria success;
+  std::optional<Bins> bins;
+  Scenario base;               // base + fixed_set, validated
+
+  // Product of the grid sizes (1 without grid entries).
+  std::uint64_t grid_cells() const;
+  bool has_random() const;
+};
+
+// Loads and validates a sweep file, including one trial load of the base
+// scenario per grid value and per random entry (so a varied key the schema
+// does not have is refused here, naming the sweep file's line).  `samples`
+// and `seed` replace the file's values when given.  Throws ConfigError.
+SweepSpec load_sweep(const std::string& path, std::optional<std::uint64_t> samples = std::nullopt,
+                     std::optional<std::uint64_t> seed = std::nullopt);
+
+// Same, from text in memory (tests); the base scenario path is resolved
+// against the folder of `source_name`.
+SweepSpec parse_sweep(const std::string& text, const std::string& source_name,
+                      std::optional<std::uint64_t> samples = std::nullopt,
+                      std::optional<std::uint64_t> seed = std::nullopt);
+
+}  // namespace quadbench::sweep
