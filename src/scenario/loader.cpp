@@ -1199,7 +1199,15 @@ class Validator {
       const double nrm = axis.stableNorm();
       if (!(nrm > 0.0) || !std::isfinite(nrm)) fail(axn, key + ".axis", "must be a nonzero vector");
       const double deg = number(*agn, key + ".angle_deg");
-      return Eigen::AngleAxisd(deg * kPi / 180.0, axis / nrm).toRotationMatrix();
+      // For |deg| > ~5.7e307, deg * π overflows to inf and the rotation
+      // would be all NaN, accepted as "validated" (caught by the contract
+      // check of tests/fuzz/fuzz_entry.hpp; tests/fuzz/README.md).  Refused rather than
+      // rewritten as deg * (π/180): that changes 178° by an ulp, and
+      // results must stay byte-identical.
+      const double rad = deg * kPi / 180.0;
+      if (!std::isfinite(rad))
+        fail(agn, key + ".angle_deg", "is too large to convert to radians, got " + fmt_num(deg));
+      return Eigen::AngleAxisd(rad, axis / nrm).toRotationMatrix();
     }
     if (form == "quaternion") {
       const toml::node* qn = opt(t, "quaternion");
