@@ -38,7 +38,7 @@ std::vector<fs::path> files_in(const fs::path& dir) {
   return out;
 }
 
-using Entry = std::function<void(const std::uint8_t*, std::size_t)>;
+using Entry = std::function<quadbench::Scenario(const std::uint8_t*, std::size_t)>;
 
 // Returns how many inputs were refused cleanly (the rest parsed).
 int replay(const std::vector<fs::path>& files, const Entry& entry) {
@@ -46,7 +46,9 @@ int replay(const std::vector<fs::path>& files, const Entry& entry) {
   for (const fs::path& f : files) {
     const std::string bytes = read_bytes(f);
     try {
-      entry(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+      const quadbench::Scenario sc = entry(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+      // Accepted: then it must be a sound scenario (the fuzzers' second oracle).
+      EXPECT_EQ(quadbench::fuzz::scenario_contract_violation(sc), "") << f;
     } catch (const quadbench::ConfigError& e) {
       ++refused;
       // A refusal is one line that names the source.
@@ -76,7 +78,7 @@ TEST(FuzzRegressions, SetOverrideInputsAreRefusedCleanly) {
   ASSERT_FALSE(files.empty()) << "no regression inputs under " << kFuzzDir;
   const std::string base = base_scenario();
   const int refused = replay(files, [&](const std::uint8_t* d, std::size_t n) {
-    quadbench::fuzz::set_overrides(base, d, n);
+    return quadbench::fuzz::set_overrides(base, d, n);
   });
   std::cout << "[ replayed ] " << files.size() << " --set inputs, " << refused << " refused\n";
 }
@@ -89,16 +91,25 @@ TEST(FuzzRegressions, SeedsTakeTheRealPath) {
   for (const fs::path& f : files_in(fs::path(QUADBENCH_SOURCE_DIR) / "scenarios")) {
     if (f.extension() != ".toml") continue;
     const std::string bytes = read_bytes(f);
-    EXPECT_NO_THROW(quadbench::fuzz::scenario_bytes(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()))
-        << f;
+    try {
+      const quadbench::Scenario sc =
+          quadbench::fuzz::scenario_bytes(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+      EXPECT_EQ(quadbench::fuzz::scenario_contract_violation(sc), "") << f;
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << f << ": " << e.what();
+    }
     ++n;
   }
   EXPECT_GE(n, 1);
   const std::string base = base_scenario();
-  const std::string ok = "vehicle.mass=0.6\nsimulation.integrator=\"rk4\"\ncontroller.kx=[4,4,4]";
-  EXPECT_NO_THROW(
-      quadbench::fuzz::set_overrides(base, reinterpret_cast<const std::uint8_t*>(ok.data()), ok.size()));
+  // Three --set arguments, NUL-separated as the fuzz target splits them.
+  using namespace std::string_literals;
+  const std::string ok = "vehicle.mass=0.6\0simulation.integrator=\"rk4\"\0controller.kx=[4,4,4]"s;
+  const quadbench::Scenario sc =
+      quadbench::fuzz::set_overrides(base, reinterpret_cast<const std::uint8_t*>(ok.data()), ok.size());
+  EXPECT_EQ(sc.vehicle.mass, 0.6);
+  EXPECT_EQ(sc.simulation.integrator, "rk4");
   const auto seeds = files_in(kFuzzDir / "corpus_set");
   EXPECT_FALSE(seeds.empty());
-  replay(seeds, [&](const std::uint8_t* d, std::size_t size) { quadbench::fuzz::set_overrides(base, d, size); });
+  replay(seeds, [&](const std::uint8_t* d, std::size_t size) { return quadbench::fuzz::set_overrides(base, d, size); });
 }

@@ -12,7 +12,12 @@
 
 #include "scenario/loader.hpp"
 
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -20,21 +25,105 @@
 
 namespace quadbench::fuzz {
 
-// A scenario file's bytes, parsed as the file "<fuzz>".
-inline void scenario_bytes(const std::uint8_t* data, std::size_t size) {
-  const std::string_view text(reinterpret_cast<const char*>(data), size);
-  (void)parse_scenario(text, "<fuzz>");
+// The fuzzers' second oracle: a scenario the loader ACCEPTS must satisfy the
+// contract model/scenario.hpp and SCHEMA.md promise (every number finite,
+// mass and inertia physical, R a rotation, times ordered, tolerances in
+// range).  An accepted input that breaks it is a validation gap — e.g. an
+// angle that overflows to a NaN rotation — which the fuzz targets turn into
+// a crash and the regression test into a failure.  Returns "" when the
+// scenario is sound, else what is wrong.
+inline std::string scenario_contract_violation(const Scenario& sc) {
+  auto fin = [](double v) { return std::isfinite(v); };
+  auto fin3 = [](const Vec3& v) { return v.allFinite(); };
+  const Vehicle& v = sc.vehicle;
+  if (!(fin(v.mass) && v.mass > 0)) return "vehicle.mass not finite and > 0";
+  if (!(fin(v.gravity) && v.gravity >= 0)) return "vehicle.gravity not finite and >= 0";
+  if (!v.inertia.allFinite()) return "vehicle.inertia not finite";
+  if (!((v.inertia - v.inertia.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * v.inertia.cwiseAbs().maxCoeff()))
+    return "vehicle.inertia not symmetric";
+  {
+    Eigen::SelfAdjointEigenSolver<Mat3> es(v.inertia, Eigen::EigenvaluesOnly);
+    if (!(es.eigenvalues().minCoeff() > 0)) return "vehicle.inertia not positive definite";
+  }
+  const Saturation& sat = v.saturation;
+  if (sat.thrust_min && !fin(*sat.thrust_min)) return "thrust_min not finite";
+  if (sat.thrust_max && !fin(*sat.thrust_max)) return "thrust_max not finite";
+  if (sat.thrust_min && sat.thrust_max && !(*sat.thrust_max > *sat.thrust_min)) return "thrust_max <= thrust_min";
+  if (sat.torque_max && !(fin3(*sat.torque_max) && sat.torque_max->minCoeff() > 0)) return "torque_max not > 0";
+
+  const ControllerParams& c = sc.controller;
+  if (!(fin3(c.kx) && fin3(c.kv) && c.kx.minCoeff() >= 0 && c.kv.minCoeff() >= 0)) return "kx/kv not finite, >= 0";
+  for (double g : {c.kR, c.kOmega, c.kq})
+    if (!(fin(g) && g >= 0)) return "a controller gain is not finite and >= 0";
+  if (!(c.kOmega > 0)) return "kOmega not > 0";
+  for (const auto& o : {c.c1, c.c2})
+    if (o && !(fin(*o) && *o > 0)) return "c1/c2 not finite and > 0";
+  auto window_bad = [&](const std::optional<TimeWindow>& w) {
+    return w && !(fin(w->start) && fin(w->end) && w->start >= 0 && w->end > w->start);
+  };
+  if (window_bad(c.attitude_override)) return "controller.attitude_override window not 0 <= start < end";
+  if (window_bad(sc.thrust_cutoff)) return "cutoff window not 0 <= start < end";
+
+  auto profile_bad = [&](const ScalarProfile& p) {
+    if (!fin(p.offset)) return true;
+    for (const ProfileTerm& t : p.terms) {
+      for (double x : {t.start, t.end, t.amount, t.rate, t.amplitude, t.omega, t.phase})
+        if (!fin(x)) return true;
+      if (t.start < 0) return true;
+      if ((t.kind == ProfileTerm::Kind::ramp || t.kind == ProfileTerm::Kind::smoothstep) && !(t.end > t.start))
+        return true;
+    }
+    return false;
+  };
+  for (const auto& p : sc.position_reference.axis)
+    if (profile_bad(p)) return "a reference.position profile is not finite/ordered";
+  if (profile_bad(sc.position_reference.yaw)) return "reference.position.heading not finite/ordered";
+  for (const auto* p : {&sc.attitude_reference.roll, &sc.attitude_reference.pitch, &sc.attitude_reference.yaw})
+    if (profile_bad(*p)) return "a reference.attitude profile is not finite/ordered";
+
+  const InitialState& in = sc.initial;
+  if (!(fin3(in.position) && fin3(in.velocity) && fin3(in.angular_velocity))) return "initial state not finite";
+  if (!in.attitude.allFinite()) return "initial.attitude not finite";
+  if (!((in.attitude.transpose() * in.attitude - Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9))
+    return "initial.attitude not orthonormal";
+  if (!(in.attitude.determinant() > 0)) return "initial.attitude not a rotation (det <= 0)";
+
+  const SimulationSettings& s = sc.simulation;
+  if (!(fin(s.t_final) && s.t_final > 0)) return "t_final not finite and > 0";
+  if (!(fin(s.output_step) && s.output_step > 0 && s.output_step <= s.t_final)) return "output_step not in (0, t_final]";
+  if (!(s.rtol >= 1e-15 && s.rtol <= 1)) return "rtol not in [1e-15, 1]";
+  if (!(s.atol > 0 && s.atol <= 1)) return "atol not in (0, 1]";
+  if (!(fin(s.dt) && s.dt > 0 && s.dt <= s.t_final)) return "dt not in (0, t_final]";
+  if (!(s.max_steps > 0)) return "max_steps not > 0";
+  if (!(fin(s.max_wall_seconds) && s.max_wall_seconds > 0)) return "max_wall_seconds not finite and > 0";
+  if (s.integrator.empty()) return "integrator empty";
+  return "";
 }
 
-// --set overrides: one override per line of the input (as if each line were
-// one `--set LINE` argument), applied to a valid base scenario.  A line may
-// contain any byte but '\n'; an input without a newline is one override.
+// Aborts (a crash for libFuzzer) when an accepted scenario breaks the contract.
+inline void require_contract(const Scenario& sc) {
+  const std::string why = scenario_contract_violation(sc);
+  if (!why.empty()) {
+    std::fprintf(stderr, "accepted scenario breaks the contract: %s\n", why.c_str());
+    std::abort();
+  }
+}
+
+// A scenario file's bytes, parsed as the file "<fuzz>".
+inline Scenario scenario_bytes(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  return parse_scenario(text, "<fuzz>");
+}
+
+// --set overrides: the input split at NUL bytes, each piece one `--set`
+// argument (a command-line argument can hold any byte but NUL, so this
+// covers every argv, newlines included), applied to a valid base scenario.
 inline std::vector<std::string> split_overrides(const std::uint8_t* data, std::size_t size) {
   std::vector<std::string> out;
   std::string cur;
   for (std::size_t i = 0; i < size; ++i) {
     const char c = static_cast<char>(data[i]);
-    if (c == '\n') {
+    if (c == '\0') {
       out.push_back(cur);
       cur.clear();
     } else {
@@ -45,8 +134,8 @@ inline std::vector<std::string> split_overrides(const std::uint8_t* data, std::s
   return out;
 }
 
-inline void set_overrides(std::string_view base_scenario, const std::uint8_t* data, std::size_t size) {
-  (void)parse_scenario(base_scenario, "<base>", split_overrides(data, size));
+inline Scenario set_overrides(std::string_view base_scenario, const std::uint8_t* data, std::size_t size) {
+  return parse_scenario(base_scenario, "<base>", split_overrides(data, size));
 }
 
 }  // namespace quadbench::fuzz

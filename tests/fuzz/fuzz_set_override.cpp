@@ -1,7 +1,8 @@
-// libFuzzer target: the --set dotted.key=value override parser, one override
-// per input line, applied to scenarios/hybrid_flip.toml (a valid base, so
-// that overrides reach the validator too).  ConfigError is a clean refusal;
-// anything else is a crash.
+// libFuzzer target: the --set dotted.key=value override parser.  The input
+// is split at NUL bytes into --set arguments, applied to
+// scenarios/hybrid_flip.toml (a valid base, so that overrides reach the
+// validator too).  ConfigError is a clean refusal; an accepted scenario must
+// satisfy the contract (fuzz_entry.hpp); anything else is a crash.
 #include "fuzz_entry.hpp"
 
 #include <cstdio>
@@ -28,7 +29,7 @@ std::string read_base() {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string base = read_base();
   try {
-    quadbench::fuzz::set_overrides(base, data, size);
+    quadbench::fuzz::require_contract(quadbench::fuzz::set_overrides(base, data, size));
   } catch (const quadbench::ConfigError&) {
     // clean refusal
   }
