@@ -8,6 +8,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-matplotlib python3-numpy python3-scipy
   libboost-dev libgsl-dev
+  libopenmpi-dev openmpi-bin
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
 )
 SUDO=""

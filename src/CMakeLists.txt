@@ -41,3 +41,11 @@ add_executable(quadbench
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
 target_compile_definitions(quadbench PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# quadbench_mpi: the sweep over MPI ranks (SPEC §14), built only when an MPI
+# (Debian: libopenmpi-dev) is found.
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  add_executable(quadbench_mpi sweep/mpi_main.cpp)
+  target_link_libraries(quadbench_mpi PRIVATE quadbench_core MPI::MPI_CXX CLI11::CLI11 quadbench_warnings)
+endif()

@@ -10,3 +10,15 @@ target_compile_definitions(quadbench_tests PRIVATE
   QUADBENCH_BINARY="$<TARGET_FILE:quadbench>")
 add_dependencies(quadbench_tests quadbench)
 gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+# A 2-rank MPI sweep writes the same sweep.csv as the thread pool (SPEC §14).
+# Open MPI refuses to run as root without the two variables (CI runs as root).
+if(TARGET quadbench_mpi)
+  add_test(NAME SweepMpi.TwoRanksMatchThreads
+           COMMAND ${CMAKE_COMMAND} -DQUADBENCH=$<TARGET_FILE:quadbench> -DQUADBENCH_MPI=$<TARGET_FILE:quadbench_mpi>
+                   -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+                   -DSWEEP=${PROJECT_SOURCE_DIR}/scenarios/sweeps/region_of_attraction_gtc.toml
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep_mpi -P ${CMAKE_CURRENT_SOURCE_DIR}/sweep_mpi_test.cmake)
+  set_tests_properties(SweepMpi.TwoRanksMatchThreads PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endif()

@@ -114,6 +114,10 @@ struct ControllerParams {
   // by the Lyapunov module when absent.
   std::optional<double> c1;
   std::optional<double> c2;
+  // [controller.nominal]: the mass and inertia the controller uses; absent
+  // → the vehicle's (SPEC §14 (c): plant versus model).
+  std::optional<double> nominal_mass;
+  std::optional<Mat3> nominal_inertia;
 };
 
 // --------------------------------------------------------------- initial --

@@ -930,11 +930,12 @@ class Validator {
   // ---------------------------------------------------------- controller --
   static const std::vector<std::string>& keys_for(const std::string& type) {
     static const std::vector<std::string> gtc{"type", "kx", "kv", "kR", "kOmega", "feedforward",
-                                              "c1", "c2", "attitude_override"};
-    static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_fix", "gyro_compensation", "c1", "c2"};
-    static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "c1", "c2"};
+                                              "c1", "c2", "attitude_override", "nominal"};
+    static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_fix", "gyro_compensation", "c1", "c2",
+                                                "nominal"};
+    static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "c1", "c2", "nominal"};
     static const std::vector<std::string> hg{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "gyro_compensation",
-                                             "omega_feedforward", "c1", "c2", "attitude_override"};
+                                             "omega_feedforward", "c1", "c2", "attitude_override", "nominal"};
     if (type == "gtc") return gtc;
     if (type == "qoatc") return qoatc;
     if (type == "hybrid_paper") return hp;
@@ -979,6 +980,13 @@ class Validator {
     if (auto n = opt(ct, "c1")) c.c1 = positive(*n, key("c1"));
     if (auto n = opt(ct, "c2")) c.c2 = positive(*n, key("c2"));
     if (auto w = table(ct, "attitude_override", false)) c.attitude_override = window(*w);
+    // [controller.nominal]: the model the controller uses, so a sweep can
+    // vary the plant while the controller keeps its values (SPEC §14 (c)).
+    if (auto nt = table(ct, "nominal", false)) {
+      check_keys(*nt, {"mass", "inertia"});
+      if (auto n = opt(*nt, "mass")) c.nominal_mass = positive(*n, "controller.nominal.mass");
+      if (auto n = opt(*nt, "inertia")) c.nominal_inertia = inertia(*n, "controller.nominal.inertia");
+    }
   }
 
   // ---------------------------------------------------------- vehicle --

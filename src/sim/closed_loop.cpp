@@ -133,7 +133,12 @@ AttitudeTarget ClosedLoop::attitude_target(double t, int segment) const {
 ControlOutput ClosedLoop::control(double t, const State& x, int segment, bool attitude_override,
                                   const ThrustMode& applied) const {
   const ControllerParams& c = scenario_.controller;
-  const Vehicle& vehicle = scenario_.vehicle;
+  // The controller's model of the vehicle: [controller.nominal] where given,
+  // else the plant's own values (SPEC §14 (c)).  A copy of a few numbers.
+  Vehicle model = scenario_.vehicle;
+  if (c.nominal_mass) model.mass = *c.nominal_mass;
+  if (c.nominal_inertia) model.inertia = *c.nominal_inertia;
+  const Vehicle& vehicle = model;
   switch (c.type) {
     case ControllerType::gtc: {
       if (attitude_override) {
