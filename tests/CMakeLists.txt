@@ -14,6 +14,7 @@ gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
 # A 2-rank MPI sweep writes the same sweep.csv as the thread pool (SPEC §14).
 # Open MPI refuses to run as root without the two variables (CI runs as root).
 if(TARGET quadbench_mpi)
+  add_dependencies(quadbench_tests quadbench_mpi)  # the test must not run a stale binary
   add_test(NAME SweepMpi.TwoRanksMatchThreads
            COMMAND ${CMAKE_COMMAND} -DQUADBENCH=$<TARGET_FILE:quadbench> -DQUADBENCH_MPI=$<TARGET_FILE:quadbench_mpi>
                    -DMPIEXEC=${MPIEXEC_EXECUTABLE}

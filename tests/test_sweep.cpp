@@ -369,6 +369,29 @@ TEST(SweepMetrics, StreamingMetricsOfARun) {
   EXPECT_GT(o.metrics.field_evals, 0);
 }
 
+TEST(SweepNominal, ControllerKeepsNominalMassWhilePlantVaries) {
+  // hybrid_flip_geometric_tuned has no integral action: with the plant 20 %
+  // heavier than the controller's model (controller.nominal.mass = 0.5 kg)
+  // hover settles Δm·g/kx,z = 0.1·9.81/4 = 0.24525 m low (SPEC §14 (c)).
+  // Without [controller.nominal] the controller follows the plant: no offset.
+  const fs::path d = temp_dir("nominal");
+  const std::string base = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/hybrid_flip_geometric_tuned.toml";
+  auto text = [&](const std::string& set) {
+    return "[sweep]\nname = \"n\"\ndescription = \"x\"\nscenario = \"" + base + "\"\nset = [" + set +
+           "]\n[[vary]]\nkey = \"vehicle.mass\"\ndistribution = \"grid\"\nvalues = [1.2]\nrelative = true\n"
+           "[success]\nposition_error = 0.01\n";
+  };
+  const SweepSpec with = parse_sweep(text("\"controller.nominal.mass=0.5\""), (d / "a.toml").string());
+  const SampleOutcome a = run_sample(with, 0);
+  ASSERT_EQ(a.metrics.status, "completed") << a.metrics.reason;
+  EXPECT_NEAR(a.metrics.final_pos_err, 0.1 * 9.81 / 4.0, 1e-6);
+  EXPECT_FALSE(a.metrics.success);
+  const SweepSpec without = parse_sweep(text(""), (d / "b.toml").string());
+  const SampleOutcome b = run_sample(without, 0);
+  EXPECT_LT(b.metrics.final_pos_err, 1e-3);
+  EXPECT_TRUE(b.metrics.success) << b.metrics.reason;
+}
+
 TEST(SweepSerialisation, RoundTrip) {
   SampleOutcome o;
   o.draw.index = 17;
