@@ -60,11 +60,17 @@ void step_benchmark(benchmark::State& state, const std::string& integrator, cons
   double t = p.t_mid;
   const double h = p.scenario.simulation.dt;
   State x = p.x_mid;
+  // A whole step as the driver takes it (SPEC §12): stages 2..s from the
+  // kernel, then the end-of-step evaluation that is the next first stage.
+  const Tangent f0 = field(t, x);
+  counters.rhs_evals = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(t);
     benchmark::DoNotOptimize(x);
-    State next = kernel->step(field, t, h, x);
+    State next = kernel->step(field, t, h, x, f0);
+    Evaluation end = field.evaluate(t + h, next);
     benchmark::DoNotOptimize(next);
+    benchmark::DoNotOptimize(end);
   }
   state.counters["stages"] = kernel->stages();
   state.counters["field_evals_per_step"] =
@@ -81,7 +87,7 @@ void run_benchmark(benchmark::State& state, const Method& method, const std::str
     benchmark::DoNotOptimize(last.samples.data());
   }
   if (!last.completed()) state.SkipWithError(("run failed: " + last.reason).c_str());
-  state.counters["rhs_evals"] = static_cast<double>(last.counters.rhs_evals);
+  state.counters["field_evals"] = static_cast<double>(last.counters.field_evals_total);
   state.counters["steps"] = static_cast<double>(last.counters.steps);
   state.counters["err_pos_max"] = err_pos_max(last, ref.solution);
 }

@@ -260,6 +260,7 @@ json micro_timings(const Options& o) {
       double t = p.t_mid;
       const double h = p.scenario.simulation.dt;
       State x = p.x_mid;
+      const Tangent f0 = ctx(t, x);
       const auto [f_tm, s_tm] = time_interleaved(
           [&] {
             benchmark::DoNotOptimize(t);
@@ -270,8 +271,12 @@ json micro_timings(const Options& o) {
           [&] {
             benchmark::DoNotOptimize(t);
             benchmark::DoNotOptimize(x);
-            State next = kernel->step(ctx, t, h, x);
+            // A whole step as the driver takes it: stages 2..s, then the
+            // end-of-step evaluation (the next step's first stage).
+            State next = kernel->step(ctx, t, h, x, f0);
+            Evaluation end = ctx.evaluate(t + h, next);
             benchmark::DoNotOptimize(next);
+            benchmark::DoNotOptimize(end);
           },
           batches);
       const double fe = kernel->stages() * f_tm.ns;
@@ -439,9 +444,10 @@ std::vector<Row> sweep(const Method& m, const Problem& p, const Reference& ref, 
     r.cpu_s = median(r.cpus);
     r.completed = run.completed();
     r.reason = run.reason;
-    // Every field evaluation, dense-output partial steps included (quadbench
-    // keeps those apart; the peers count them in rhs_evals).
-    r.rhs_evals = run.counters.rhs_evals + run.counters.dense_output_evals;
+    // Every field evaluation the integration made (stages, events,
+    // interpolation, Jacobians), quadbench's and the peers' alike: they go
+    // through the same driver and the same counters.
+    r.rhs_evals = run.counters.field_evals_total;
     r.steps = run.counters.steps;
     r.dense_output_evals = run.counters.dense_output_evals;
     r.event_evals = run.counters.event_evals;

@@ -102,6 +102,10 @@ RunSettings settings_for(const Scenario& scenario, bool fixed_step, double value
   s.project = false;
   s.max_steps = 100'000'000;
   s.max_wall_seconds = 120.0;
+  // Timed runs record the state on the grid, as a peer's user would; the
+  // derived columns (one output evaluation per row) are the same for every
+  // method and would only blur the ratios.
+  s.derived_columns = false;
   if (fixed_step) {
     s.dt = value;
   } else {

@@ -414,7 +414,7 @@ def fig_work_precision(F, C):
     for name in C.integrators(rows):
         mine = [r for r in rows if r["integrator"] == name]
         st = qb.integrator_style(name)
-        for ax, x in zip(axes, ("wall_s", "rhs_evals")):
+        for ax, x in zip(axes, ("wall_s", "field_evals_total")):
             xs, ys = series(C, mine, x)
             allys += ys
             ax.loglog(xs, ys, marker=st["marker"], color=st["color"], markersize=4, label=name)

@@ -266,8 +266,8 @@ class Compare:
     """compare.csv + compare.json (+ timeseries.csv) of one scenario."""
 
     NUMERIC = ["dt", "rtol", "atol", "err_pos_max", "err_pos_final", "err_att_max", "err_vel_max",
-               "err_rate_max", "orth_max", "qnorm_max", "wall_s", "rhs_evals", "steps",
-               "exponentials", "event_iterations", "event_evals", "dense_output_evals",
+               "err_rate_max", "orth_max", "qnorm_max", "wall_s", "field_evals_total", "rhs_evals", "steps",
+               "exponentials", "event_iterations", "event_evals", "dense_output_evals", "output_evals",
                "newton_iterations", "rhs_evals_jacobian", "error_test_failures", "resolved"]
 
     def __init__(self, directory):

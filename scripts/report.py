@@ -403,7 +403,7 @@ def run_line(traj):
     c = s.get("counters", {})
     return ("Run: %s, %s, events %s; status %s; %s steps, %s right-hand-side evaluations, %d events, "
             "%s s wall." % (integ, setting, st.get("events", "?"), s.get("status", "?"), c.get("steps", "?"),
-                            c.get("rhs_evals", "?"), len(s.get("events", [])), fmt(s.get("wall_seconds"))))
+                            c.get("field_evals_total", "?"), len(s.get("events", [])), fmt(s.get("wall_seconds"))))
 
 
 def integration_error_note(R, scenario, traj, compares, failed_ex=False):
@@ -497,7 +497,7 @@ def reached(C, target):
 
 
 def describe(r, C, what):
-    cost = ("%s evaluations" % int(r["rhs_evals"])) if what == "rhs_evals" else ("%s s" % fmt(r["wall_s"]))
+    cost = ("%s evaluations" % int(r["field_evals_total"])) if what == "field_evals_total" else ("%s s" % fmt(r["wall_s"]))
     return "%s %s (%s, error %s %s)" % (r["integrator"], qb.setting_label(r), cost,
                                         err_text(C, r, C.metric), C.metric_unit)
 
@@ -525,10 +525,10 @@ def findings(R, C, runs):
         if not rows:
             lines.append("Accuracy %s: no run reached it." % label)
             continue
-        by_evals = min(rows, key=lambda r: (r["rhs_evals"], r["wall_s"], qb.row_key(r)))
-        by_wall = min(rows, key=lambda r: (r["wall_s"], r["rhs_evals"], qb.row_key(r)))
+        by_evals = min(rows, key=lambda r: (r["field_evals_total"], r["wall_s"], qb.row_key(r)))
+        by_wall = min(rows, key=lambda r: (r["wall_s"], r["field_evals_total"], qb.row_key(r)))
         lines.append("Accuracy %s: fewest right-hand-side evaluations: %s; least wall time: %s."
-                     % (label, describe(by_evals, C, "rhs_evals"), describe(by_wall, C, "wall_s")))
+                     % (label, describe(by_evals, C, "field_evals_total"), describe(by_wall, C, "wall_s")))
     # 2. Lie-group 4th order vs flat rk4 at equal dt
     fixed = [r for r in C.located() if qb.is_fixed(r)]
     rk4 = {r["dt"]: r for r in fixed if r["integrator"] == "rk4" and C.resolved(r)}
@@ -644,7 +644,7 @@ def naive_findings(R, C):
 def compare_table(R, C):
     att_only = C.metric == "err_att_max"
     headers = ["integrator", "setting", "events"] + ([] if att_only else ["err_pos_max (m)"]) + \
-        ["err_att_max (rad)", "orth_max", "qnorm_max", "wall_s", "rhs_evals", "steps", "observed order", "status"]
+        ["err_att_max (rad)", "orth_max", "qnorm_max", "wall_s", "field_evals_total", "steps", "observed order", "status"]
     rows = []
     shown = set()
     for r in C.rows:
@@ -664,7 +664,7 @@ def compare_table(R, C):
         if not att_only:
             cells.append(err_text(C, r, "err_pos_max"))
         cells += [err_text(C, r, "err_att_max"), fmt(r.get("orth_max")), fmt(r.get("qnorm_max")),
-                  fmt(r.get("wall_s")), "%d" % r["rhs_evals"] if qb.finite(r.get("rhs_evals")) else "—",
+                  fmt(r.get("wall_s")), "%d" % r["field_evals_total"] if qb.finite(r.get("field_evals_total")) else "—",
                   "%d" % r["steps"] if qb.finite(r.get("steps")) else "—", order, status]
         rows.append(cells)
     R.add(table(headers, rows))

@@ -4,11 +4,13 @@ add_library(quadbench_core
   control/controllers.cpp
   sim/closed_loop.cpp
   sim/trajectory.cpp
+  sim/driver.cpp
   cvode/cvode_integrator.cpp
   cvode/sundials_driver.cpp
   cvode/arkode_integrator.cpp
   integrators/registry.cpp
   integrators/fixed_step.cpp
+  integrators/dormand_prince.cpp
   analysis/metrics.cpp
   analysis/compare.cpp
   scenario/loader.cpp
@@ -26,8 +28,11 @@ target_link_libraries(quadbench_core
           SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint)
 target_compile_definitions(quadbench_core PRIVATE
-  QUADBENCH_GIT_DESCRIBE="${QUADBENCH_GIT_DESCRIBE}"
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The version string changes with every commit: only the file that writes
+# it is recompiled for it (not the whole library).
+set_source_files_properties(app/output.cpp PROPERTIES
+  COMPILE_DEFINITIONS "QUADBENCH_GIT_DESCRIBE=\"${QUADBENCH_GIT_DESCRIBE}\"")
 
 add_executable(quadbench
   app/main.cpp

@@ -30,6 +30,8 @@
 // ------------------------------------------------------------- counting --
 
 namespace {
+// Keeps a value the optimiser must not drop.
+volatile double benchmark_sink = 0.0;
 std::atomic<bool> g_armed{false};
 std::atomic<long> g_new_calls{0};
 std::atomic<long> g_malloc_calls{0};
@@ -267,8 +269,14 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
       Counters counters;
       const Mode mode = s.mode;
       const FieldContext field(*c.loop, mode, false, counters);
+      const Tangent f0 = field(s.t, s.x);
+      counters.rhs_evals = 0;
       State next;
-      const Allocations a = count_allocations([&] { next = kernel->step(field, s.t, h, s.x); });
+      // A whole step as the driver takes it: stages 2..s, then the end one.
+      const Allocations a = count_allocations([&] {
+        next = kernel->step(field, s.t, h, s.x, f0);
+        benchmark_sink = field.evaluate(s.t + h, next).thrust;
+      });
       EXPECT_EQ(a.total(), 0) << info.name << " on " << stem(GetParam()) << " at t = " << s.t << ": "
                               << a.new_calls << " operator new, " << a.malloc_calls << " malloc";
       EXPECT_EQ(counters.rhs_evals, kernel->stages()) << info.name;

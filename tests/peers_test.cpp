@@ -110,7 +110,12 @@ TEST_P(SameFixedStep, OdeintRk4IsQuadbenchRk4ToRoundOff) {
   ASSERT_TRUE(ours.completed()) << ours.reason;
   ASSERT_TRUE(peer.completed()) << peer.reason;
   EXPECT_EQ(peer.counters.steps, ours.counters.steps);
-  EXPECT_EQ(peer.counters.rhs_evals, ours.counters.rhs_evals + ours.counters.dense_output_evals);
+  // odeint's do_step evaluates the start of every step; quadbench reuses the
+  // end-of-step evaluation as the next first stage (SPEC §12) and pays one
+  // extra evaluation per smooth segment (the last step's end): s·N + 1.
+  EXPECT_EQ(ours.counters.rhs_evals,
+            peer.counters.rhs_evals + static_cast<long>(ours.events.size()) + 1);
+  EXPECT_EQ(ours.counters.dense_output_evals, 0);
   const double scale = max_position_norm(ours);
   const double diff = position_difference(peer, ours);
   EXPECT_LT(diff, 1e-12 * scale) << name << ": |p| up to " << scale << " m";

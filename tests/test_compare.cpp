@@ -136,7 +136,7 @@ TEST(Compare, HelixWithTwoFixedStepMethodsAndCvode) {
     for (std::size_t i = 0; i < 3; ++i) {
       const CompareRow& row = *by[m][i];
       EXPECT_TRUE(row.completed);
-      EXPECT_EQ(row.counters.rhs_evals, 4 * row.counters.steps) << m;
+      EXPECT_EQ(row.counters.rhs_evals, 4 * row.counters.steps + 1) << m;  // SPEC §12: s·N + 1
       EXPECT_EQ(row.counters.steps, std::lround(10.0 / row.dt)) << m;
       if (i > 0) {
         EXPECT_LT(row.errors.pos_max, by[m][i - 1]->errors.pos_max / 10) << m;
@@ -147,7 +147,7 @@ TEST(Compare, HelixWithTwoFixedStepMethodsAndCvode) {
   // The CSV has the documented columns and one line per run.
   const std::string csv = compare_csv(r);
   EXPECT_EQ(csv.rfind("scenario,integrator,dt,rtol,atol,events,err_pos_max,err_pos_final,err_att_max,"
-                      "err_vel_max,err_rate_max,orth_max,qnorm_max,wall_s,rhs_evals,steps,status",
+                      "err_vel_max,err_rate_max,orth_max,qnorm_max,wall_s,field_evals_total,rhs_evals,steps,status",
                       0),
             0u);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9);

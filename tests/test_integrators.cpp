@@ -159,7 +159,9 @@ TEST_P(FixedStepMethod, WorkIsCountedPerStage) {
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_EQ(r.counters.steps, 1000);
-  EXPECT_EQ(r.counters.rhs_evals, static_cast<long>(m.stages) * r.counters.steps);
+  // SPEC §12: s·N + 1 (the end-of-step evaluation is the next first stage).
+  EXPECT_EQ(r.counters.rhs_evals, static_cast<long>(m.stages) * r.counters.steps + 1);
+  EXPECT_EQ(r.counters.field_evals_total, r.counters.rhs_evals);
   EXPECT_EQ(r.counters.exponentials, static_cast<long>(m.exponentials) * r.counters.steps);
   EXPECT_EQ(r.counters.event_iterations, 0);
   // The kernel reports the same cost it is counted for.
@@ -294,7 +296,7 @@ TEST(Integrators, UnknownNameListsValidOnes) {
     EXPECT_NE(msg.find("cvode-adams"), std::string::npos);
     EXPECT_NE(msg.find("arkode-erk"), std::string::npos);
   }
-  EXPECT_EQ(integrator_registry().size(), 11u);
+  EXPECT_EQ(integrator_registry().size(), 13u);
 }
 
 TEST(Integrators, NaiveModeAppliesToCvodeToo) {
@@ -321,7 +323,10 @@ TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
       ASSERT_EQ(r.events.size(), ref.events.size());
       for (std::size_t i = 0; i < r.events.size(); ++i) {
         EXPECT_EQ(r.events[i].name, ref.events[i].name);
-        EXPECT_NEAR(r.events[i].t, ref.events[i].t, 1e-10) << r.events[i].name;
+        // Located by the driver on ARKODE's cubic interpolant (SPEC §12):
+        // 1.9e-10 s from CVODE at 1e-12, measured; the state itself is only
+        // 1e-10-accurate here.
+        EXPECT_NEAR(r.events[i].t, ref.events[i].t, 1e-9) << r.events[i].name;
       }
     }
   }
@@ -334,3 +339,43 @@ TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
   EXPECT_THROW(find_integrator("arkode-erk").make()->run(loop, RunSettings::from(s.simulation)),
                std::invalid_argument);
 }
+
+namespace {
+
+// SPEC §12's cost rule with outputs inside the steps: helix at dt 0.04 with
+// rows every 0.01 s (three interpolated rows per step).
+TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
+  const MethodSpec m = GetParam();
+  Scenario s = scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
+  const RunResult r = run(s, m.name);
+  ASSERT_TRUE(r.completed()) << r.reason;
+  EXPECT_EQ(r.counters.steps, 250);
+  EXPECT_EQ(r.counters.field_evals_total, static_cast<long>(m.stages) * r.counters.steps + 1) << m.name;
+  EXPECT_EQ(r.counters.dense_output_evals, 0);
+  EXPECT_EQ(r.samples.size(), 1001u);
+  // Rows at step ends reuse the end-of-step evaluation; the three rows
+  // inside each step pay one output evaluation each, counted apart.
+  EXPECT_EQ(r.counters.output_evals, 750);
+}
+
+// The interpolant on helix at dt 0.04: the error on the output grid is
+// within 2× of the error at the step points (SPEC §12), for the order-3+
+// methods whose step error is not far below the interpolant's.
+TEST_P(FixedStepMethod, InterpolatedRowsAreAsAccurateAsStepPoints) {
+  const MethodSpec m = GetParam();
+  if (m.order < 3) GTEST_SKIP() << "first-order methods: the interpolant is far more accurate than the steps";
+  Scenario s = scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
+  const RunResult r = run(s, m.name);
+  ASSERT_TRUE(r.completed()) << r.reason;
+  const RunResult& ref = helix_reference();
+  ASSERT_EQ(r.samples.size(), ref.samples.size());
+  double at_steps = 0.0, everywhere = 0.0;
+  for (std::size_t i = 0; i < r.samples.size(); ++i) {
+    const double err = (r.samples[i].x.p - ref.samples[i].x.p).norm();
+    everywhere = std::max(everywhere, err);
+    if (i % 4 == 0) at_steps = std::max(at_steps, err);
+  }
+  EXPECT_LE(everywhere, 2.0 * at_steps) << m.name;
+}
+
+}  // namespace

@@ -1,6 +1,8 @@
-// GSL odeiv2 peers: gsl_odeiv2_driver (y_new control: |err_i| ≤ atol + rtol|y_i|)
-// applied to each output time of a segment; the driver is reset at every
-// breakpoint (the stepper restarts, with the first trial step settings.dt).
+// GSL odeiv2 peers behind quadbench's driver (peer.hpp): rk4 at a fixed step;
+// rk8pd and msbdf through a gsl_odeiv2_driver's evolve/control/step objects
+// (y_new control: |err_i| ≤ atol + rtol|y_i|), gsl_odeiv2_evolve_apply one
+// step at a time, never past the limit; reset at every restart (first trial
+// step settings.dt, or the distance to the limit if shorter).
 #include "peers/adapters.hpp"
 
 #include <gsl/gsl_errno.h>
@@ -76,71 +78,116 @@ int gsl_jacobian(double t, const double y[], double* dfdy, double dfdt[], void* 
 struct DriverDeleter {
   void operator()(gsl_odeiv2_driver* d) const { gsl_odeiv2_driver_free(d); }
 };
-
-RunResult run_gsl(const std::string& name, const gsl_odeiv2_step_type* type, bool with_jacobian,
-                  const ClosedLoop& loop, const RunSettings& settings) {
-  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0))
-    throw std::invalid_argument(name + ": rtol and atol must be > 0");
-  Params params;
-  gsl_odeiv2_system system{gsl_field, with_jacobian ? gsl_jacobian : nullptr, kStateSize, &params};
-  std::unique_ptr<gsl_odeiv2_driver, DriverDeleter> driver(
-      gsl_odeiv2_driver_alloc_y_new(&system, type, settings.dt, settings.atol, settings.rtol));
-  if (!driver) throw std::runtime_error(name + ": gsl_odeiv2_driver_alloc_y_new failed");
-  gsl_odeiv2_driver_set_nmax(driver.get(), static_cast<unsigned long>(std::max(settings.max_steps, 1L)));
-  return run_by_segments(
-      name, loop, settings, [&](const FlatField& f, const std::vector<double>& times, Flat& y, const Observer& obs) {
-        params.field = &f;
-        gsl_odeiv2_driver* d = driver.get();
-        gsl_odeiv2_driver_reset(d);  // restart: no history carried over the breakpoint
-        gsl_odeiv2_driver_reset_hstart(d, std::min(settings.dt, times.back() - times.front()));
-        double t = times.front();
-        for (std::size_t k = 1; k < times.size(); ++k) {
-          const int status = gsl_odeiv2_driver_apply(d, &t, times[k], y.data());
-          if (status != GSL_SUCCESS) {
-            f.counters().steps += static_cast<long>(d->e->count);
-            throw std::runtime_error(name + ": gsl_odeiv2_driver_apply: " + gsl_strerror(status) +
-                                     (params.reason.empty() ? "" : " (" + params.reason + ")"));
-          }
-          obs(k, y);
-        }
-        f.counters().steps += static_cast<long>(d->e->count);
-        f.counters().error_test_failures += static_cast<long>(d->e->failed_steps);
-      });
-}
-
 struct StepDeleter {
   void operator()(gsl_odeiv2_step* s) const { gsl_odeiv2_step_free(s); }
+};
+
+std::string gsl_failure(const std::string& name, const char* call, int status, const Params& params) {
+  return name + ": " + call + ": " + gsl_strerror(status) + (params.reason.empty() ? "" : " (" + params.reason + ")");
+}
+
+class GslAdaptive final : public PeerStepper {
+ public:
+  GslAdaptive(std::string name, const gsl_odeiv2_step_type* type, bool with_jacobian, const RunSettings& settings)
+      : name_(std::move(name)), system_{gsl_field, with_jacobian ? gsl_jacobian : nullptr, kStateSize, &params_} {
+    driver_.reset(gsl_odeiv2_driver_alloc_y_new(&system_, type, settings.dt, settings.atol, settings.rtol));
+    if (!driver_) throw std::runtime_error(name_ + ": gsl_odeiv2_driver_alloc_y_new failed");
+  }
+  bool has_dense_output() const override { return false; }
+  void finish(Counters& counters) override { counters.error_test_failures += failed_; }
+
+ protected:
+  void start(double) override {
+    params_.field = &field();
+    gsl_odeiv2_driver* d = driver_.get();
+    failed_ += static_cast<long>(d->e->failed_steps);
+    gsl_odeiv2_driver_reset(d);  // restart: no history carried over the event
+    fresh_ = true;
+  }
+  bool advance(double t_limit) override {
+    gsl_odeiv2_driver* d = driver_.get();
+    if (fresh_) {
+      gsl_odeiv2_driver_reset_hstart(d, std::min(settings_->dt, t_limit - t0_));
+      fresh_ = false;
+    }
+    double t = t0_;
+    const int status = gsl_odeiv2_evolve_apply(d->e, d->c, d->s, &system_, &t, t_limit, &d->h, y1_.data());
+    if (status != GSL_SUCCESS) {
+      failure_ = gsl_failure(name_, "gsl_odeiv2_evolve_apply", status, params_);
+      return false;
+    }
+    t1_ = close_in_time(t, t_limit) ? t_limit : t;
+    return true;
+  }
+  void dense(double, Flat&) override {}
+
+ private:
+  std::string name_;
+  Params params_;
+  gsl_odeiv2_system system_;
+  std::unique_ptr<gsl_odeiv2_driver, DriverDeleter> driver_;
+  bool fresh_ = true;
+  long failed_ = 0;
+};
+
+class GslRk4 final : public PeerStepper {
+ public:
+  GslRk4() : system_{gsl_field, nullptr, kStateSize, &params_} {
+    stepper_.reset(gsl_odeiv2_step_alloc(gsl_odeiv2_step_rk4, kStateSize));
+    if (!stepper_) throw std::runtime_error("gsl-rk4: gsl_odeiv2_step_alloc failed");
+  }
+
+ protected:
+  void start(double t) override {
+    params_.field = &field();
+    gsl_odeiv2_step_reset(stepper_.get());
+    grid_ = {t, settings_->dt, 0};
+  }
+  bool advance(double t_limit) override {
+    const double t_next = grid_.next(t0_, t_limit);
+    if (!apply(y1_, t_next - t0_)) return false;
+    t1_ = t_next;
+    return true;
+  }
+  // Outputs inside a step: a partial step from its start (counted).
+  void dense(double t, Flat& y) override {
+    if (!apply(y, t - t0_)) throw std::runtime_error(failure_);
+  }
+
+ private:
+  bool apply(Flat& y, double h) {
+    double yerr[kStateSize];
+    const int status = gsl_odeiv2_step_apply(stepper_.get(), t0_, h, y.data(), yerr, nullptr, nullptr, &system_);
+    if (status != GSL_SUCCESS) {
+      failure_ = gsl_failure("gsl-rk4", "gsl_odeiv2_step_apply", status, params_);
+      return false;
+    }
+    return true;
+  }
+  Params params_;
+  gsl_odeiv2_system system_;
+  std::unique_ptr<gsl_odeiv2_step, StepDeleter> stepper_;
+  FixedGrid grid_;
 };
 
 }  // namespace
 
 RunResult run_gsl_rk4(const ClosedLoop& loop, const RunSettings& settings) {
   if (!(settings.dt > 0.0) || !std::isfinite(settings.dt)) throw std::invalid_argument("gsl-rk4: dt must be > 0");
-  const double h = settings.dt;
-  Params params;
-  gsl_odeiv2_system system{gsl_field, nullptr, kStateSize, &params};
-  std::unique_ptr<gsl_odeiv2_step, StepDeleter> stepper(gsl_odeiv2_step_alloc(gsl_odeiv2_step_rk4, kStateSize));
-  if (!stepper) throw std::runtime_error("gsl-rk4: gsl_odeiv2_step_alloc failed");
-  return run_by_segments(
-      "gsl-rk4", loop, settings, [&](const FlatField& f, const std::vector<double>& times, Flat& y, const Observer& obs) {
-        params.field = &f;
-        gsl_odeiv2_step_reset(stepper.get());
-        double yerr[kStateSize];
-        f.counters().steps += fixed_step_segment(times, h, y, obs, [&](Flat& yy, double t, double dt) {
-          const int status = gsl_odeiv2_step_apply(stepper.get(), t, dt, yy.data(), yerr, nullptr, nullptr, &system);
-          if (status != GSL_SUCCESS)
-            throw std::runtime_error(std::string("gsl-rk4: gsl_odeiv2_step_apply: ") + gsl_strerror(status) +
-                                     (params.reason.empty() ? "" : " (" + params.reason + ")"));
-        });
-      });
+  GslRk4 stepper;
+  return run_peer("gsl-rk4", loop, settings, stepper);
 }
 
 RunResult run_gsl_rk8pd(const ClosedLoop& loop, const RunSettings& settings) {
-  return run_gsl("gsl-rk8pd", gsl_odeiv2_step_rk8pd, false, loop, settings);
+  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0)) throw std::invalid_argument("gsl-rk8pd: rtol and atol must be > 0");
+  GslAdaptive stepper("gsl-rk8pd", gsl_odeiv2_step_rk8pd, false, settings);
+  return run_peer("gsl-rk8pd", loop, settings, stepper);
 }
 
 RunResult run_gsl_msbdf(const ClosedLoop& loop, const RunSettings& settings) {
-  return run_gsl("gsl-msbdf", gsl_odeiv2_step_msbdf, true, loop, settings);
+  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0)) throw std::invalid_argument("gsl-msbdf: rtol and atol must be > 0");
+  GslAdaptive stepper("gsl-msbdf", gsl_odeiv2_step_msbdf, true, settings);
+  return run_peer("gsl-msbdf", loop, settings, stepper);
 }
 
 }  // namespace quadbench::peers

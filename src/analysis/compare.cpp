@@ -181,8 +181,8 @@ std::string num(double v) { return std::isfinite(v) ? format_double(v) : std::st
 std::string compare_csv(const CompareResult& result) {
   std::ostringstream s;
   s << "scenario,integrator,dt,rtol,atol,events,err_pos_max,err_pos_final,err_att_max,err_vel_max,"
-       "err_rate_max,orth_max,qnorm_max,wall_s,rhs_evals,steps,status,exponentials,"
-       "event_iterations,event_evals,dense_output_evals,newton_iterations,rhs_evals_jacobian,"
+       "err_rate_max,orth_max,qnorm_max,wall_s,field_evals_total,rhs_evals,steps,status,exponentials,"
+       "event_iterations,event_evals,dense_output_evals,output_evals,newton_iterations,rhs_evals_jacobian,"
        "error_test_failures,resolved,reason\n";
   for (const CompareRow& r : result.rows) {
     const bool have_errors = result.reference.available && r.errors.common_rows > 0;
@@ -196,9 +196,9 @@ std::string compare_csv(const CompareResult& result) {
       << events_name(r.events) << ',' << err(r.errors.pos_max) << ',' << err(r.errors.pos_final)
       << ',' << err(r.errors.att_max) << ',' << err(r.errors.vel_max) << ','
       << err(r.errors.rate_max) << ',' << num(r.errors.orth_max) << ',' << num(r.errors.qnorm_max)
-      << ',' << num(r.wall_seconds) << ',' << r.counters.rhs_evals << ',' << r.counters.steps << ','
+      << ',' << num(r.wall_seconds) << ',' << r.counters.field_evals_total << ',' << r.counters.rhs_evals << ',' << r.counters.steps << ','
       << status << ',' << r.counters.exponentials << ',' << r.counters.event_iterations << ','
-      << r.counters.event_evals << ',' << r.counters.dense_output_evals << ','
+      << r.counters.event_evals << ',' << r.counters.dense_output_evals << ',' << r.counters.output_evals << ','
       << r.counters.newton_iterations << ',' << r.counters.rhs_evals_jacobian << ','
       << r.counters.error_test_failures << ',' << (r.resolved ? 1 : 0) << ',' << reason << '\n';
   }
@@ -224,7 +224,7 @@ nlohmann::ordered_json compare_json(const CompareResult& result, const CompareSp
                     {"tol", spec.reference_tol},
                     {"events", "located"},
                     {"status", ref.solution.completed() ? "completed" : "failed"},
-                    {"rhs_evals", ref.solution.counters.rhs_evals},
+                    {"field_evals_total", ref.solution.counters.field_evals_total},
                     {"steps", ref.solution.counters.steps}};
   j["cross_check"] = {{"integrator", spec.cross_check_integrator},
                       {"dt", spec.cross_check_dt},

@@ -38,7 +38,8 @@ int execute_run(const RunOptions& o) {
   std::cout << scenario.name << " / " << result.integrator << ": "
             << (result.completed() ? "completed" : "FAILED") << " at t = "
             << (result.samples.empty() ? settings.t0 : result.samples.back().t) << " s, "
-            << c.steps << " steps, " << c.rhs_evals << " field evaluations, "
+            << c.steps << " steps, " << c.field_evals_total << " field evaluations (+"
+            << c.output_evals << " for output columns), "
             << result.events.size() << " events, " << result.wall_seconds << " s wall\n";
   if (!result.completed()) std::cout << "  reason: " << result.reason << "\n";
   std::cout << "  outputs: " << (out_dir / "trajectory.csv").string() << ", "

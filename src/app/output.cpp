@@ -198,11 +198,15 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
   j["events"] = events;
   const Counters& c = result.counters;
   j["counters"] = {{"steps", c.steps},
+                   {"field_evals_total", c.field_evals_total},
                    {"rhs_evals", c.rhs_evals},
+                   {"event_field_evals", c.event_field_evals},
+                   {"dense_output_evals", c.dense_output_evals},
+                   {"output_evals", c.output_evals},
+                   {"rejected_steps", c.rejected_steps},
                    {"exponentials", c.exponentials},
                    {"event_iterations", c.event_iterations},
                    {"event_evals", c.event_evals},
-                   {"dense_output_evals", c.dense_output_evals},
                    {"newton_iterations", c.newton_iterations},
                    {"error_test_failures", c.error_test_failures},
                    {"nonlinear_conv_failures", c.nonlinear_conv_failures},

@@ -1,5 +1,6 @@
 #include "cvode/cvode_integrator.hpp"
 #include "cvode/sundials_driver.hpp"
+#include "sim/driver.hpp"
 
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
@@ -11,13 +12,6 @@
 namespace quadbench {
 namespace {
 
-struct ErkMemoryGuard {
-  void* mem = nullptr;
-  ~ErkMemoryGuard() {
-    if (mem) ERKStepFree(&mem);
-  }
-};
-
 // ERKStepGetReturnFlagName returns a malloc'ed string the caller must free.
 std::string flag_name(int flag) {
   char* name = ERKStepGetReturnFlagName(flag);
@@ -26,77 +20,64 @@ std::string flag_name(int flag) {
   return out;
 }
 
-void check(int flag, const char* what) { sundials::check(flag, what, flag_name); }
+class ArkodeErkStepper final : public sundials::SundialsStepper {
+ public:
+  ArkodeErkStepper() : SundialsStepper(false) {}
+  ~ArkodeErkStepper() override {
+    if (mem_) ERKStepFree(&mem_);
+  }
 
-void harvest(void* mem, Counters& into) {
-  long v = 0;
-  if (ERKStepGetNumSteps(mem, &v) == ARK_SUCCESS) into.steps += v;
-  if (ERKStepGetNumErrTestFails(mem, &v) == ARK_SUCCESS) into.error_test_failures += v;
-}
+ protected:
+  void create(double t, N_Vector y) override {
+    const RunSettings& settings = *settings_;
+    mem_ = ERKStepCreate(sundials::field_callback, t, y, context_.ctx);
+    if (!mem_) throw std::runtime_error("ERKStepCreate failed");
+    check(ERKStepSetErrHandlerFn(mem_, sundials::error_callback, &data_), "ERKStepSetErrHandlerFn");
+    check(ERKStepSetUserData(mem_, &data_), "ERKStepSetUserData");
+    check(ERKStepSStolerances(mem_, settings.rtol, settings.atol), "ERKStepSStolerances");
+    check(ERKStepSetMaxNumSteps(mem_, -1), "ERKStepSetMaxNumSteps");
+    check(ERKStepSetTableNum(mem_, ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
+    // A cubic Hermite interpolant for outputs and event location: the
+    // default higher degree costs extra field evaluations per query
+    // (measured on helix at 1e-5: 3430 → 1431 evaluations for the same error).
+    check(ERKStepSetInterpolantDegree(mem_, 3), "ERKStepSetInterpolantDegree");
+  }
+  // ERKStepReInit resets the counters and the step-size history, like CVodeReInit.
+  int reinit(double t, N_Vector y) override { return ERKStepReInit(mem_, sundials::field_callback, t, y); }
+  int set_stop_time(double t) override { return ERKStepSetStopTime(mem_, t); }
+  int one_step(double t_out, N_Vector y, double* t_ret) override {
+    realtype tr = 0.0;
+    const int flag = ERKStepEvolve(mem_, t_out, y, &tr, ARK_ONE_STEP);
+    *t_ret = tr;
+    return flag;
+  }
+  int dky(double t, N_Vector out) override { return ERKStepGetDky(mem_, t, 0, out); }
+  double current_time() override {
+    realtype t = 0.0;
+    if (mem_) ERKStepGetCurrentTime(mem_, &t);
+    return t;
+  }
+  void harvest(Counters& into) override {
+    long v = 0;
+    if (ERKStepGetNumErrTestFails(mem_, &v) == ARK_SUCCESS) into.error_test_failures += v;
+  }
+  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+
+ private:
+  void* mem_ = nullptr;
+};
 
 }  // namespace
 
 RunResult ArkodeErkIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  const auto wall_start = std::chrono::steady_clock::now();
-  const bool located = settings.events == EventHandling::located;
-  RunResult result;
-  result.integrator = "arkode-erk";
-  result.settings = settings;
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0) || !(settings.t_final > settings.t0)) {
     throw std::invalid_argument("ARKODE: rtol, atol must be > 0 and t_final > t0");
   }
   if (settings.project) {
     throw std::invalid_argument("arkode-erk has no projection option; use cvode-bdf for --project");
   }
-
-  sundials::Problem problem(loop, settings);
-  sundials::CallbackData& data = problem.data;
-  const sundials::ContextGuard& context = problem.context;
-  const sundials::VectorGuard& y = problem.y;
-
-  ErkMemoryGuard ark;
-  ark.mem = ERKStepCreate(sundials::field_callback, settings.t0, y.v, context.ctx);
-  if (!ark.mem) throw std::runtime_error("ERKStepCreate failed");
-  check(ERKStepSetErrHandlerFn(ark.mem, sundials::error_callback, &data), "ERKStepSetErrHandlerFn");
-  check(ERKStepSetUserData(ark.mem, &data), "ERKStepSetUserData");
-  check(ERKStepSStolerances(ark.mem, settings.rtol, settings.atol), "ERKStepSStolerances");
-  check(ERKStepSetMaxNumSteps(ark.mem, settings.max_steps), "ERKStepSetMaxNumSteps");
-  check(ERKStepSetTableNum(ark.mem, ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
-  // A cubic Hermite interpolant for the output grid: the default higher
-  // degree costs ~2 extra field evaluations per output row (measured on helix
-  // at 1e-5: 3430 → 1431 evaluations for the same error).
-  check(ERKStepSetInterpolantDegree(ark.mem, 3), "ERKStepSetInterpolantDegree");
-  if (located && loop.num_state_events() > 0) {
-    check(ERKStepRootInit(ark.mem, loop.num_state_events(), sundials::root_callback), "ERKStepRootInit");
-    check(ERKStepSetNoInactiveRootWarn(ark.mem), "ERKStepSetNoInactiveRootWarn");
-  }
-
-  void* mem = ark.mem;
-  N_Vector yv = y.v;
-  sundials::SolverOps ops;
-  ops.set_stop_time = [mem](double t) { return ERKStepSetStopTime(mem, t); };
-  ops.evolve = [mem, yv](double t_out, double* t_ret) {
-    return ERKStepEvolve(mem, t_out, yv, t_ret, ARK_NORMAL);
-  };
-  ops.root_info = [mem](int* roots) { return ERKStepGetRootInfo(mem, roots); };
-  // ERKStepReInit resets the counters and the step-size history, like CVodeReInit.
-  ops.reinit = [mem, yv](double t) { return ERKStepReInit(mem, sundials::field_callback, t, yv); };
-  ops.harvest = [mem](Counters& c) { harvest(mem, c); };
-  ops.current_time = [mem] {
-    realtype t = 0.0;
-    ERKStepGetCurrentTime(mem, &t);
-    return static_cast<double>(t);
-  };
-  ops.steps_since_reinit = [mem] {
-    long n = 0;
-    ERKStepGetNumSteps(mem, &n);
-    return n;
-  };
-  ops.flag_name = flag_name;
-  sundials::drive(loop, settings, data, y.v, ops, false, result);
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return result;
+  ArkodeErkStepper stepper;
+  return integrate(loop, settings, stepper, "arkode-erk");
 }
 
 }  // namespace quadbench

@@ -2,6 +2,7 @@
 
 #include "cvode/sundials_driver.hpp"
 #include "lie/so3.hpp"
+#include "sim/driver.hpp"
 
 #include <cvode/cvode.h>
 #include <cvode/cvode_proj.h>
@@ -42,12 +43,6 @@ struct NonlinearSolverGuard {
     if (s) SUNNonlinSolFree(s);
   }
 };
-struct MemoryGuard {
-  void* mem = nullptr;
-  ~MemoryGuard() {
-    if (mem) CVodeFree(&mem);
-  }
-};
 
 // Projection onto SO(3) (SPEC §5 "cvode-bdf + project"): the polar factor
 // of R, the nearest rotation in the Frobenius norm.
@@ -76,12 +71,9 @@ std::string flag_name(int flag) {
   return out;
 }
 
-void check(int flag, const char* what) { sundials::check(flag, what, flag_name); }
-
-// CVodeReInit resets CVODE's counters; the driver folds them into ours first.
+// CVodeReInit resets CVODE's counters; the stepper folds them into ours first.
 void harvest(void* mem, bool newton, Counters& into) {
   long v = 0;
-  if (CVodeGetNumSteps(mem, &v) == CV_SUCCESS) into.steps += v;
   if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS) into.error_test_failures += v;
   if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS) into.newton_iterations += v;
   if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS) into.nonlinear_conv_failures += v;
@@ -92,15 +84,72 @@ void harvest(void* mem, bool newton, Counters& into) {
   if (CVodeGetNumProjEvals(mem, &v) == CV_SUCCESS) into.projections += v;
 }
 
+class CvodeStepper final : public sundials::SundialsStepper {
+ public:
+  CvodeStepper(bool bdf, const RunSettings& settings)
+      : SundialsStepper(settings.project), bdf_(bdf) {}
+  ~CvodeStepper() override {
+    if (mem_) CVodeFree(&mem_);
+  }
+
+ protected:
+  void create(double t, N_Vector y) override {
+    const RunSettings& settings = *settings_;
+    mem_ = CVodeCreate(bdf_ ? CV_BDF : CV_ADAMS, context_.ctx);
+    if (!mem_) throw std::runtime_error("CVodeCreate failed");
+    check(CVodeSetErrHandlerFn(mem_, sundials::error_callback, &data_), "CVodeSetErrHandlerFn");
+    check(CVodeInit(mem_, sundials::field_callback, t, y), "CVodeInit");
+    check(CVodeSetUserData(mem_, &data_), "CVodeSetUserData");
+    check(CVodeSStolerances(mem_, settings.rtol, settings.atol), "CVodeSStolerances");
+    // One step per call: the driver's own budget bounds the steps.
+    check(CVodeSetMaxNumSteps(mem_, -1), "CVodeSetMaxNumSteps");
+    // BDF: Newton with a dense direct solver (difference-quotient Jacobian).
+    // Adams: fixed-point iteration, the usual choice for non-stiff problems.
+    if (bdf_) {
+      A_.m = SUNDenseMatrix(kStateSize, kStateSize, context_.ctx);
+      LS_.s = SUNLinSol_Dense(y, A_.m, context_.ctx);
+      if (!A_.m || !LS_.s) throw std::runtime_error("dense linear solver allocation failed");
+      check(CVodeSetLinearSolver(mem_, LS_.s, A_.m), "CVodeSetLinearSolver");
+    } else {
+      NLS_.s = SUNNonlinSol_FixedPoint(y, 0, context_.ctx);
+      if (!NLS_.s) throw std::runtime_error("fixed-point solver allocation failed");
+      check(CVodeSetNonlinearSolver(mem_, NLS_.s), "CVodeSetNonlinearSolver");
+    }
+    if (settings.project) {
+      check(CVodeSetProjFn(mem_, projection_callback), "CVodeSetProjFn");
+      // Only the solution is projected, not the local error estimate.
+      check(CVodeSetProjErrEst(mem_, SUNFALSE), "CVodeSetProjErrEst");
+    }
+  }
+  int reinit(double t, N_Vector y) override { return CVodeReInit(mem_, t, y); }
+  int set_stop_time(double t) override { return CVodeSetStopTime(mem_, t); }
+  int one_step(double t_out, N_Vector y, double* t_ret) override {
+    realtype tr = 0.0;
+    const int flag = CVode(mem_, t_out, y, &tr, CV_ONE_STEP);
+    *t_ret = tr;
+    return flag;
+  }
+  int dky(double t, N_Vector out) override { return CVodeGetDky(mem_, t, 0, out); }
+  double current_time() override {
+    realtype t = 0.0;
+    if (mem_) CVodeGetCurrentTime(mem_, &t);
+    return t;
+  }
+  void harvest(Counters& into) override { quadbench::harvest(mem_, bdf_, into); }
+  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+
+ private:
+  bool bdf_;
+  void* mem_ = nullptr;
+  MatrixGuard A_;
+  LinearSolverGuard LS_;
+  NonlinearSolverGuard NLS_;
+};
+
 }  // namespace
 
 RunResult CvodeIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  const auto wall_start = std::chrono::steady_clock::now();
   const bool bdf = method_ == Method::bdf;
-  const bool located = settings.events == EventHandling::located;
-  RunResult result;
-  result.integrator = bdf ? "cvode-bdf" : "cvode-adams";
-  result.settings = settings;
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0) || !(settings.t_final > settings.t0)) {
     throw std::invalid_argument("CVODE: rtol, atol must be > 0 and t_final > t0");
   }
@@ -108,69 +157,8 @@ RunResult CvodeIntegrator::run(const ClosedLoop& loop, const RunSettings& settin
     throw std::invalid_argument(
         "CVODE supports projection (CVodeSetProjFn) with BDF only; use cvode-bdf for --project");
   }
-
-  sundials::Problem problem(loop, settings);
-  CallbackData& data = problem.data;
-  const sundials::ContextGuard& context = problem.context;
-  const sundials::VectorGuard& y = problem.y;
-
-  MemoryGuard cv;
-  cv.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, context.ctx);
-  if (!cv.mem) throw std::runtime_error("CVodeCreate failed");
-  check(CVodeSetErrHandlerFn(cv.mem, sundials::error_callback, &data), "CVodeSetErrHandlerFn");
-  check(CVodeInit(cv.mem, sundials::field_callback, settings.t0, y.v), "CVodeInit");
-  check(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData");
-  check(CVodeSStolerances(cv.mem, settings.rtol, settings.atol), "CVodeSStolerances");
-  check(CVodeSetMaxNumSteps(cv.mem, settings.max_steps), "CVodeSetMaxNumSteps");
-
-  // BDF: Newton with a dense direct solver (difference-quotient Jacobian).
-  // Adams: fixed-point iteration, the usual choice for non-stiff problems.
-  MatrixGuard A;
-  LinearSolverGuard LS;
-  NonlinearSolverGuard NLS;
-  if (bdf) {
-    A.m = SUNDenseMatrix(kStateSize, kStateSize, context.ctx);
-    LS.s = SUNLinSol_Dense(y.v, A.m, context.ctx);
-    if (!A.m || !LS.s) throw std::runtime_error("dense linear solver allocation failed");
-    check(CVodeSetLinearSolver(cv.mem, LS.s, A.m), "CVodeSetLinearSolver");
-  } else {
-    NLS.s = SUNNonlinSol_FixedPoint(y.v, 0, context.ctx);
-    if (!NLS.s) throw std::runtime_error("fixed-point solver allocation failed");
-    check(CVodeSetNonlinearSolver(cv.mem, NLS.s), "CVodeSetNonlinearSolver");
-  }
-  if (settings.project) {
-    check(CVodeSetProjFn(cv.mem, projection_callback), "CVodeSetProjFn");
-    // Only the solution is projected, not the local error estimate.
-    check(CVodeSetProjErrEst(cv.mem, SUNFALSE), "CVodeSetProjErrEst");
-  }
-  if (located && loop.num_state_events() > 0) {
-    check(CVodeRootInit(cv.mem, loop.num_state_events(), sundials::root_callback), "CVodeRootInit");
-    check(CVodeSetNoInactiveRootWarn(cv.mem), "CVodeSetNoInactiveRootWarn");
-  }
-
-  void* mem = cv.mem;
-  N_Vector yv = y.v;
-  sundials::SolverOps ops;
-  ops.set_stop_time = [mem](double t) { return CVodeSetStopTime(mem, t); };
-  ops.evolve = [mem, yv](double t_out, double* t_ret) { return CVode(mem, t_out, yv, t_ret, CV_NORMAL); };
-  ops.root_info = [mem](int* roots) { return CVodeGetRootInfo(mem, roots); };
-  ops.reinit = [mem, yv](double t) { return CVodeReInit(mem, t, yv); };
-  ops.harvest = [mem, bdf](Counters& c) { harvest(mem, bdf, c); };
-  ops.current_time = [mem] {
-    realtype t = 0.0;
-    CVodeGetCurrentTime(mem, &t);
-    return static_cast<double>(t);
-  };
-  ops.steps_since_reinit = [mem] {
-    long n = 0;
-    CVodeGetNumSteps(mem, &n);
-    return n;
-  };
-  ops.flag_name = flag_name;
-  sundials::drive(loop, settings, data, y.v, ops, settings.project, result);
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return result;
+  CvodeStepper stepper(bdf, settings);
+  return integrate(loop, settings, stepper, bdf ? "cvode-bdf" : "cvode-adams");
 }
 
 }  // namespace quadbench

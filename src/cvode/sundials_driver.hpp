@@ -1,18 +1,22 @@
 // What CVODE and ARKODE share (internal to src/cvode/): the C callbacks, the
-// RAII guards and the event/output driver loop.  Both solvers have the same
-// callback signatures, return codes (SUCCESS 0, TSTOP_RETURN 1, ROOT_RETURN 2)
-// and root-finding semantics, so one loop drives them through SolverOps.
+// RAII guards, and SundialsStepper, which puts a SUNDIALS solver behind the
+// one driver's Stepper interface (sim/stepper.hpp).  The solver runs in
+// one-step mode with a stop time at every event, the driver reads outputs
+// and locates state events on the solver's own interpolant (CVodeGetDky /
+// ERKStepGetDky), and a restart is a ReInit, never a re-creation: no
+// per-output returns, no root functions that re-evaluate the whole field.
 #pragma once
 
 #include "sim/closed_loop.hpp"
+#include "sim/field.hpp"
 #include "sim/run.hpp"
+#include "sim/stepper.hpp"
 
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_types.h>
 
 #include <exception>
-#include <functional>
 #include <string>
 
 namespace quadbench::sundials {
@@ -35,10 +39,7 @@ struct VectorGuard {
 // What the C callbacks see.  Exceptions never cross into SUNDIALS: they are
 // caught, stored here, and rethrown after the solver call returns.
 struct CallbackData {
-  const ClosedLoop* loop = nullptr;
-  Mode mode;
-  bool naive = false;
-  Counters counters;  // rhs_evals, event_evals, conditions: counted here
+  const FieldContext* field = nullptr;
   std::exception_ptr error;
   bool nonfinite = false;
   double nonfinite_time = 0.0;
@@ -47,44 +48,53 @@ struct CallbackData {
 
 State state_of(N_Vector y);
 
-// What every SUNDIALS run starts from: the callback data in the initial mode,
-// a context, and the initial state packed into an N_Vector.  Not movable:
-// the solvers keep &data.
-struct Problem {
-  CallbackData data;
-  ContextGuard context;
-  VectorGuard y;
-  Problem(const ClosedLoop& loop, const RunSettings& settings);
-  Problem(const Problem&) = delete;
-  Problem& operator=(const Problem&) = delete;
-};
-
-// The callbacks (CVRhsFn/ARKRhsFn, CVRootFn/ARKRootFn, the error handlers).
+// The callbacks (CVRhsFn/ARKRhsFn, the error handlers).
 int field_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data);
-int root_callback(realtype t, N_Vector y, realtype* gout, void* user_data);
 void error_callback(int error_code, const char* module, const char* function, char* msg,
                     void* user_data);
 
-// The solver-specific calls the driver needs.  std::function is fine here:
-// these run once per solver call, never inside the field.
-struct SolverOps {
-  std::function<int(double t_stop)> set_stop_time;
-  std::function<int(double t_out, double* t_ret)> evolve;  // one ARK_NORMAL / CV_NORMAL call
-  std::function<int(int* roots)> root_info;
-  std::function<int(double t)> reinit;        // restart at t from the current y
-  std::function<void(Counters&)> harvest;     // add the solver's counters (reset by reinit)
-  std::function<double()> current_time;
-  std::function<long()> steps_since_reinit;
-  std::function<std::string(int flag)> flag_name;
+// A SUNDIALS solver as a Stepper.  Subclasses supply the solver calls.
+class SundialsStepper : public Stepper {
+ public:
+  SundialsStepper(bool project_outputs);
+  ~SundialsStepper() override = default;
+
+  void bind(const FieldContext& field, const RunSettings& settings) override;
+  void restart(double t, const State& x, const Evaluation& at_x) override;
+  bool step(double t_limit, std::string& reason) override;
+  double t_begin() const override { return t0_; }
+  double t_end() const override { return t1_; }
+  const State& x_end() const override { return x1_; }
+  void interpolate(double t, State& x) override;
+  void finish(Counters& counters) override;
+  bool uses_restart_evaluation() const override { return false; }
+
+ protected:
+  // Called once, at the first restart, with y holding the initial state.
+  virtual void create(double t, N_Vector y) = 0;
+  virtual int reinit(double t, N_Vector y) = 0;
+  virtual int set_stop_time(double t) = 0;
+  virtual int one_step(double t_out, N_Vector y, double* t_ret) = 0;
+  virtual int dky(double t, N_Vector out) = 0;
+  virtual double current_time() = 0;
+  // Adds the solver's counters since the last (re)initialisation (they are
+  // reset by ReInit) — everything but steps and field evaluations, which
+  // the driver and the field count themselves.
+  virtual void harvest(Counters& into) = 0;
+  virtual std::string flag_name(int flag) = 0;
+  void check(int flag, const char* what);
+
+  ContextGuard context_;
+  VectorGuard y_, scratch_;
+  CallbackData data_;
+  const RunSettings* settings_ = nullptr;
+
+ private:
+  bool created_ = false;
+  bool project_;
+  double t0_ = 0.0, t1_ = 0.0;
+  State x1_;
+  Counters solver_;
 };
-
-// Integrates from the state in `y` (at settings.t0, mode in data.mode) to
-// t_final: time events as stop times, state events as roots, the output grid
-// by the solver's interpolation; every event switches the mode and restarts
-// the solver.  Fills result.samples, events, status; counters are harvested.
-void drive(const ClosedLoop& loop, const RunSettings& settings, CallbackData& data, N_Vector y,
-           const SolverOps& ops, bool project_outputs, RunResult& result);
-
-void check(int flag, const char* what, const std::function<std::string(int)>& flag_name);
 
 }  // namespace quadbench::sundials

@@ -53,10 +53,11 @@ template <int S>
 class ExplicitRungeKutta final : public StepKernel {
  public:
   explicit constexpr ExplicitRungeKutta(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
     const FlatState y = pack(x);
     std::array<FlatState, S> k;
-    for (int i = 0; i < S; ++i) {
+    k[0] = flat_derivative(x, f0);
+    for (int i = 1; i < S; ++i) {
       FlatState yi = y;
       for (int j = 0; j < i; ++j)
         if (tab_.a[i][j] != 0.0) yi += (h * tab_.a[i][j]) * k[j];
@@ -69,6 +70,7 @@ class ExplicitRungeKutta final : public StepKernel {
   }
   int stages() const override { return S; }
   int exponentials() const override { return 0; }
+  bool keeps_rotation() const override { return false; }
 
  private:
   Tableau<S> tab_;
@@ -80,13 +82,14 @@ class ExplicitRungeKutta final : public StepKernel {
 class ProjectedKernel final : public StepKernel {
  public:
   explicit ProjectedKernel(std::unique_ptr<StepKernel> inner) : inner_(std::move(inner)) {}
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
-    State next = inner_->step(f, t, h, x);
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+    State next = inner_->step(f, t, h, x, f0);
     next.R = lie::project_to_so3(next.R);
     return next;
   }
   int stages() const override { return inner_->stages(); }
   int exponentials() const override { return 0; }
+  bool keeps_rotation() const override { return true; }
 
  private:
   std::unique_ptr<StepKernel> inner_;
@@ -126,14 +129,13 @@ template <int S>
 class RungeKuttaMuntheKaas final : public StepKernel {
  public:
   explicit constexpr RungeKuttaMuntheKaas(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
     std::array<GroupIncrement, S> K;
     for (int i = 0; i < S; ++i) {
       GroupIncrement U;
       for (int j = 0; j < i; ++j)
         if (tab_.a[i][j] != 0.0) U.add(h * tab_.a[i][j], K[j]);
-      const State Yi = i == 0 ? x : apply(x, U);
-      const Tangent F = f(t + tab_.c[i] * h, Yi);
+      const Tangent F = i == 0 ? f0 : f(t + tab_.c[i] * h, apply(x, U));
       K[i].p = F.p_dot;
       K[i].v = F.v_dot;
       K[i].u = i == 0 ? F.omega : lie::dexpinv(U.u, F.omega);
@@ -146,6 +148,7 @@ class RungeKuttaMuntheKaas final : public StepKernel {
   }
   int stages() const override { return S; }
   int exponentials() const override { return S; }
+  bool keeps_rotation() const override { return true; }
 
  private:
   Tableau<S> tab_;
@@ -159,9 +162,10 @@ template <int S>
 class CrouchGrossman final : public StepKernel {
  public:
   explicit constexpr CrouchGrossman(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
     std::array<Tangent, S> F;
-    for (int i = 0; i < S; ++i) {
+    F[0] = f0;
+    for (int i = 1; i < S; ++i) {
       State Yi = x;
       for (int j = 0; j < i; ++j) Yi = advance(Yi, h * tab_.a[i][j], F[j]);
       F[i] = f(t + tab_.c[i] * h, Yi);
@@ -173,6 +177,7 @@ class CrouchGrossman final : public StepKernel {
   }
   int stages() const override { return S; }
   int exponentials() const override { return S * (S - 1) / 2 + S; }
+  bool keeps_rotation() const override { return true; }
 
  private:
   static State advance(const State& x, double s, const Tangent& F) {
@@ -194,8 +199,8 @@ class CrouchGrossman final : public StepKernel {
 //   cf4: order 4; 4 evaluations, 5 exponentials per step.
 class CommutatorFree4 final : public StepKernel {
  public:
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
-    const Tangent F1 = f(t, x);
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+    const Tangent& F1 = f0;
     const State Y2 = advance(x, {{0.5, F1}}, h);
     const Tangent F2 = f(t + 0.5 * h, Y2);
     const State Y3 = advance(x, {{0.5, F2}}, h);
@@ -208,6 +213,7 @@ class CommutatorFree4 final : public StepKernel {
   }
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
+  bool keeps_rotation() const override { return true; }
 
  private:
   struct Weighted {
@@ -234,8 +240,8 @@ class CommutatorFree4 final : public StepKernel {
 // by the quaternion normalisation.
 class EulerPaper final : public StepKernel {
  public:
-  State step(const FieldContext& f, double t, double h, const State& x) const override {
-    const Tangent F = f(t, x);
+  State step(const FieldContext&, double, double h, const State& x, const Tangent& f0) const override {
+    const Tangent& F = f0;
     State next;
     next.w = x.w + h * F.w_dot;
     const Eigen::Quaterniond q = lie::quat_from_matrix(x.R);
@@ -249,6 +255,7 @@ class EulerPaper final : public StepKernel {
   }
   int stages() const override { return 1; }
   int exponentials() const override { return 0; }
+  bool keeps_rotation() const override { return true; }
 };
 
 }  // namespace quadbench

@@ -1,6 +1,7 @@
 #include "integrators/integrator.hpp"
 
 #include "cvode/cvode_integrator.hpp"
+#include "integrators/dormand_prince.hpp"
 #include "integrators/fixed_step.hpp"
 
 #include <sstream>
@@ -25,6 +26,12 @@ const std::vector<IntegratorInfo>& integrator_registry() {
     fixed("rkmk4", "group", "4", "Runge-Kutta-Munthe-Kaas with the RK4 tableau and dexpinv");
     fixed("cg3", "group", "3", "Crouch-Grossman, 3 stages, exponentials composed on the right");
     fixed("cf4", "group", "4", "commutator-free order 4 (Celledoni, Marthinsen & Owren 2003)");
+    r.push_back({"rkmk45", "group", "5(4) (adaptive)", false,
+                 "RKMK over Dormand-Prince 5(4): exact dexpinv, PI step control, dense output on SO(3)",
+                 [] { return std::make_unique<DormandPrinceIntegrator>(DormandPrinceIntegrator::Geometry::group); }});
+    r.push_back({"dp45", "flat", "5(4) (adaptive)", false,
+                 "Dormand-Prince 5(4) on the 18 flat numbers: rkmk45's code in the embedding",
+                 [] { return std::make_unique<DormandPrinceIntegrator>(DormandPrinceIntegrator::Geometry::flat); }});
     r.push_back({"cvode-bdf", "cvode", "1-5 (variable)", false,
                  "SUNDIALS CVODE, BDF, Newton + dense LU; --project projects R onto SO(3)",
                  [] { return std::make_unique<CvodeIntegrator>(CvodeIntegrator::Method::bdf); }});

@@ -83,6 +83,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
       state_events_.push_back({K::torque_upper, i, std::string("torque_") + axis_names[i] + "_max"});
       state_events_.push_back({K::torque_lower, i, std::string("torque_") + axis_names[i] + "_min"});
     }
+    events_need_field_ = true;
   }
 }
 
@@ -241,56 +242,94 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   return assemble(x, thrust, torque, cut, ctl);
 }
 
-void ClosedLoop::state_event_functions(double t, const State& x, const Mode& mode,
-                                       double* g) const {
-  if (state_events_.empty()) return;
+ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, int segment) const {
+  // The thrust law of each controller without its attitude law (which the
+  // thrust does not depend on): GTC and the geometric hybrid f = A·Re3 with
+  // A = −Kx ex − Kv ev + m g e3 + m ẍd (SPEC §3.1); the paper's hybrid the z
+  // row of Eq. 42 (SPEC §3.3).  Must equal ControlOutput::thrust/force_norm
+  // (test: ClosedLoop.ThrustCommandMatchesTheField).
+  ThrustCommand c;
+  const ControllerParams& k = scenario_.controller;
+  const Vehicle& vehicle = scenario_.vehicle;
+  if (scenario_.model != Model::full || k.type == ControllerType::qoatc) return c;
+  const PositionTarget ref = position_target(t, segment);
+  const Vec3 ex = x.p - ref.x[0];
+  const Vec3 ev = x.v - ref.x[1];
+  if (k.type == ControllerType::hybrid_paper) {
+    c.thrust = vehicle.mass * (ref.x[2].z() + vehicle.gravity * x.R(2, 2)) - k.kx.z() * ex.z() -
+               k.kv.z() * ev.z();
+    return c;
+  }
+  const Vec3 A = -k.kx.cwiseProduct(ex) - k.kv.cwiseProduct(ev) + vehicle.mass * vehicle.gravity * e3 +
+                 vehicle.mass * ref.x[2];
+  c.thrust = A.dot(x.R.col(2));
+  c.force_norm = A.norm();
+  return c;
+}
+
+void ClosedLoop::thrust_event_values(const ThrustCommand& c, double* g) const {
   const Saturation& sat = scenario_.vehicle.saturation;
-  const double force_scale = 1.0 / singular_force();
-  const Evaluation e = evaluate(t, x, mode);
-  // Scaled to O(1): thrust by the hover thrust m·g (or m), torque by its limit.
+  // Scaled to O(1): thrust by the hover thrust m·g (or m).
   const double thrust_scale =
       1.0 / (scenario_.vehicle.mass * std::max(scenario_.vehicle.gravity, 1.0));
   for (std::size_t i = 0; i < state_events_.size(); ++i) {
-    const StateEventInfo& ev = state_events_[i];
-    switch (ev.kind) {
+    switch (state_events_[i].kind) {
       case StateEventInfo::Kind::thrust_min:
-        g[i] = (e.control.thrust - *sat.thrust_min) * thrust_scale;
+        g[i] = (c.thrust - *sat.thrust_min) * thrust_scale;
         break;
       case StateEventInfo::Kind::thrust_max:
-        g[i] = (e.control.thrust - *sat.thrust_max) * thrust_scale;
-        break;
-      case StateEventInfo::Kind::torque_upper:
-        g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] - 1.0;
-        break;
-      case StateEventInfo::Kind::torque_lower:
-        g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] + 1.0;
+        g[i] = (c.thrust - *sat.thrust_max) * thrust_scale;
         break;
       case StateEventInfo::Kind::thrust_singular:
         // |A|/A_min − 1: O(1) near the root, positive in normal flight.
-        g[i] = e.control.force_norm * force_scale - 1.0;
+        g[i] = c.force_norm / singular_force() - 1.0;
+        break;
+      default:
         break;
     }
   }
 }
 
-Mode ClosedLoop::classify(double t, const State& x, Mode mode) const {
+void ClosedLoop::state_event_functions(const Evaluation& e, double* g) const {
+  if (state_events_.empty()) return;
   const Saturation& sat = scenario_.vehicle.saturation;
-  if (uses_geometric_thrust_axis()) {
-    mode.thrust_fallback = evaluate(t, x, mode).control.force_norm < singular_force();
+  thrust_event_values({e.control.thrust, e.control.force_norm}, g);
+  for (std::size_t i = 0; i < state_events_.size(); ++i) {
+    const StateEventInfo& ev = state_events_[i];
+    if (ev.kind == StateEventInfo::Kind::torque_upper)
+      g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] - 1.0;
+    if (ev.kind == StateEventInfo::Kind::torque_lower)
+      g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] + 1.0;
   }
+}
+
+void ClosedLoop::state_event_functions(double t, const State& x, const Mode& mode, double* g,
+                                       long* field_evals) const {
+  if (state_events_.empty()) return;
+  if (events_need_field_) {
+    if (field_evals) ++*field_evals;
+    state_event_functions(evaluate(t, x, mode), g);
+    return;
+  }
+  thrust_event_values(thrust_command(t, x, mode.segment), g);
+}
+
+Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals) const {
+  const Saturation& sat = scenario_.vehicle.saturation;
+  // The raw thrust and |A| do not depend on the mode (thrust_command); the
+  // torque depends on the applied thrust through GTC's feed-forward, so it
+  // is read last, in the mode with the thrust flags already decided.
+  const ThrustCommand command = thrust_command(t, x, mode.segment);
+  if (uses_geometric_thrust_axis()) mode.thrust_fallback = command.force_norm < singular_force();
   if (!sat.any()) return mode;
-  // Raw commands do not depend on the saturation mode except through GTC's
-  // feed-forward, which only changes the torque; thrust is read first.
-  Mode free = mode;
-  free.thrust_saturation = 0;
-  free.torque_saturation = {0, 0, 0};
-  const double f = evaluate(t, x, free).control.thrust;
+  const double f = command.thrust;
   mode.thrust_saturation = 0;
   if (sat.thrust_min && f < *sat.thrust_min) mode.thrust_saturation = -1;
   if (sat.thrust_max && f > *sat.thrust_max) mode.thrust_saturation = +1;
   if (sat.torque_max) {
-    Mode thrust_only = free;
-    thrust_only.thrust_saturation = mode.thrust_saturation;
+    Mode thrust_only = mode;
+    thrust_only.torque_saturation = {0, 0, 0};
+    if (field_evals) ++*field_evals;
     const Vec3 M = evaluate(t, x, thrust_only).control.torque;
     for (int i = 0; i < 3; ++i) {
       const double limit = (*sat.torque_max)[i];
@@ -300,27 +339,28 @@ Mode ClosedLoop::classify(double t, const State& x, Mode mode) const {
   return mode;
 }
 
-Mode ClosedLoop::initial_mode(double t0, const State& x) const {
+Mode ClosedLoop::initial_mode(double t0, const State& x, long* field_evals) const {
   Mode mode;
   // Breakpoints at t0 count as passed: the run lives in t > t0.
   mode.segment = static_cast<int>(
       std::upper_bound(schedule_.times().begin(), schedule_.times().end(), t0) -
       schedule_.times().begin());
-  return classify(t0, x, mode);
+  return classify(t0, x, mode, field_evals);
 }
 
-Mode ClosedLoop::after_time_event(double t, const State& x, const Mode& mode) const {
+Mode ClosedLoop::after_time_event(double t, const State& x, const Mode& mode,
+                                  long* field_evals) const {
   Mode next = mode;
   next.segment = mode.segment + 1;
-  return classify(t, x, next);
+  return classify(t, x, next, field_evals);
 }
 
-Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode,
-                                    const int* fired) const {
+Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, const int* fired,
+                                    long* field_evals) const {
   // Re-read every limit from the state, then let the events that fired
   // decide their own variable by crossing direction: at the root the raw
   // command equals the limit, where a comparison cannot decide.
-  Mode next = classify(t, x, mode);
+  Mode next = classify(t, x, mode, field_evals);
   for (std::size_t i = 0; i < state_events_.size(); ++i) {
     if (fired[i] == 0) continue;
     const StateEventInfo& ev = state_events_[i];

@@ -64,17 +64,27 @@ class ClosedLoop {
   const std::vector<StateEventInfo>& state_events() const { return state_events_; }
   int num_state_events() const { return static_cast<int>(state_events_.size()); }
   // g[i] for every state event; g changes sign where the event fires.
-  void state_event_functions(double t, const State& x, const Mode& mode, double* g) const;
+  // Thrust events (|A|, f against its limits) need only the position loop's
+  // desired force, computed without the attitude law; torque events need the
+  // whole field.  `field_evals`, when given, counts the field evaluations
+  // this made (0 or 1), so that drivers report every evaluation.
+  void state_event_functions(double t, const State& x, const Mode& mode, double* g,
+                             long* field_evals = nullptr) const;
+  // The same from an evaluation the caller already has at (t, x, mode).
+  void state_event_functions(const Evaluation& e, double* g) const;
+  // True when some event function needs the whole field (torque limits).
+  bool events_need_field() const { return events_need_field_; }
 
   // Mode at the start: breakpoints at or before t0 passed, saturation read
-  // from the raw commands.
-  Mode initial_mode(double t0, const State& x) const;
+  // from the raw commands.  `field_evals` as above (torque limits only).
+  Mode initial_mode(double t0, const State& x, long* field_evals = nullptr) const;
   // After the breakpoint at t: next segment, then saturation re-read (a
   // step in the reference can jump a command straight past its limit).
-  Mode after_time_event(double t, const State& x, const Mode& mode) const;
+  Mode after_time_event(double t, const State& x, const Mode& mode, long* field_evals = nullptr) const;
   // After state events: `fired[i]` is the crossing direction of event i
   // (+1 rising, −1 falling, 0 not fired), as CVodeGetRootInfo reports it.
-  Mode after_state_events(double t, const State& x, const Mode& mode, const int* fired) const;
+  Mode after_state_events(double t, const State& x, const Mode& mode, const int* fired,
+                          long* field_evals = nullptr) const;
 
   // The references and windows at (t, segment), for analyses that need the
   // same targets the controller saw (the Lyapunov functions).
@@ -89,7 +99,15 @@ class ClosedLoop {
   bool window_active(int segment, int start_index, int end_index) const;
   Evaluation assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                       const ControlOutput& control) const;
-  Mode classify(double t, const State& x, Mode mode) const;
+  Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
+  // The raw thrust command and |A| (GTC's desired force; 0 where a law has
+  // none), without the attitude law: what the thrust events read.
+  struct ThrustCommand {
+    double thrust = 0.0;
+    double force_norm = 0.0;
+  };
+  ThrustCommand thrust_command(double t, const State& x, int segment) const;
+  void thrust_event_values(const ThrustCommand& c, double* g) const;
   bool uses_geometric_thrust_axis() const;
   double singular_force() const;  // |A| threshold (N)
 
@@ -102,6 +120,7 @@ class ClosedLoop {
   int override_start_ = -1, override_end_ = -1;
   Mat3 inertia_inverse_ = Mat3::Identity();
   std::vector<StateEventInfo> state_events_;
+  bool events_need_field_ = false;
   std::vector<std::string> breakpoint_names_;
 };
 

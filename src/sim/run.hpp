@@ -30,6 +30,11 @@ struct RunSettings {
   // Where output rows go.  Null: they are kept in RunResult::samples.  Not
   // owned; must outlive the run.
   SampleSink* sink = nullptr;
+  // Rows kept in RunResult::samples carry the derived columns (f, M, xd,
+  // qd, qe; each costs one counted output evaluation where the driver has
+  // none at hand).  False: t, state and mode only — what the timing
+  // comparison records for every method and peer alike.
+  bool derived_columns = true;
 
   static RunSettings from(const SimulationSettings& s);
 };
@@ -38,11 +43,19 @@ struct RunSettings {
 // place").  CVODE fills the same fields from its own counters.
 struct Counters {
   long steps = 0;             // accepted steps
-  long rhs_evals = 0;         // closed-loop field evaluations (all of them)
+  // Field evaluations, by purpose (SPEC §12).  Every evaluation any part of
+  // a run makes is counted in exactly one of these:
+  long rhs_evals = 0;          // the method's own: stages, the end-of-step (FSAL) one, Jacobians
+  long event_field_evals = 0;  // event detection/location and mode classification
+  long dense_output_evals = 0; // evaluations made only to interpolate (0 for every method: SPEC §12)
+  long output_evals = 0;       // derived output columns (f, M, desired and error attitude), apart
+  // rhs_evals + event_field_evals + dense_output_evals: what integrating cost
+  // (set by the driver at the end of a run; output_evals are not in it).
+  long field_evals_total = 0;
   long exponentials = 0;      // SO(3) exponentials (group methods)
-  long event_iterations = 0;  // root-localisation iterations / root-function calls
-  long event_evals = 0;       // state-event function evaluations
-  long dense_output_evals = 0;  // fixed-step: evaluations spent on partial steps to output times
+  long event_iterations = 0;  // root-localisation iterations (probes on the interpolant)
+  long event_evals = 0;       // state-event function evaluations (cheap ones included)
+  long rejected_steps = 0;    // adaptive methods: steps refused by the error test
   // CVODE only (zero elsewhere).
   long newton_iterations = 0;
   long error_test_failures = 0;
@@ -106,18 +119,38 @@ struct RunResult {
   bool completed() const { return status == RunStatus::completed; }
 };
 
-// The output grid of SPEC §7: t0 + k·h for k = 0..N, plus t_final.
+// The output grid of SPEC §7: t0 + k·h for k = 0..m−1, then t_final,
+// computed on demand (a run never stores it: its size is unbounded).
+class OutputGrid {
+ public:
+  OutputGrid(double t0, double t_final, double output_step);
+  long size() const { return interior_ + 1; }
+  double operator[](long k) const {
+    return k < interior_ ? t0_ + static_cast<double>(k) * step_ : t_final_;
+  }
+
+ private:
+  double t0_, t_final_, step_;
+  long interior_ = 0;  // grid points t0 + k·h strictly before t_final
+};
+
+// The grid as a vector (for analyses that need it whole).
 std::vector<double> output_grid(double t0, double t_final, double output_step);
+
+// Two instants equal within round-off (1e-12 relative).
+bool close_in_time(double a, double b);
 
 // Builds a Sample at (t, x) in `mode`, evaluating the field for the inputs.
 // With naive event handling the inputs come from evaluate_naive.
 Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode& mode,
                    EventHandling events);
+// The same from an evaluation at (t, x, mode) the caller already has.
+Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation& e);
 
 // Takes the time event at breakpoint `index`, reached at (t, x): records it
 // in `events` and returns the mode after it.  Every driver calls this.
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
-                     std::vector<EventRecord>& events);
+                     std::vector<EventRecord>& events, long* field_evals = nullptr);
 
 // True when every entry of a flat state is finite.
 bool all_finite(const FlatState& y);

@@ -1,6 +1,8 @@
 #include "sim/run.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace quadbench {
 
@@ -22,10 +24,14 @@ RunSettings RunSettings::from(const SimulationSettings& s) {
 Counters& Counters::operator+=(const Counters& o) {
   steps += o.steps;
   rhs_evals += o.rhs_evals;
+  event_field_evals += o.event_field_evals;
+  dense_output_evals += o.dense_output_evals;
+  output_evals += o.output_evals;
+  field_evals_total += o.field_evals_total;
   exponentials += o.exponentials;
   event_iterations += o.event_iterations;
   event_evals += o.event_evals;
-  dense_output_evals += o.dense_output_evals;
+  rejected_steps += o.rejected_steps;
   newton_iterations += o.newton_iterations;
   error_test_failures += o.error_test_failures;
   nonlinear_conv_failures += o.nonlinear_conv_failures;
@@ -37,18 +43,32 @@ Counters& Counters::operator+=(const Counters& o) {
   return *this;
 }
 
-std::vector<double> output_grid(double t0, double t_final, double output_step) {
+bool close_in_time(double a, double b) {
+  return std::abs(a - b) <= 1e-12 * std::max(1.0, std::max(std::abs(a), std::abs(b)));
+}
+
+OutputGrid::OutputGrid(double t0, double t_final, double output_step)
+    : t0_(t0), t_final_(t_final), step_(output_step) {
   // t0 + k·h computed directly (no accumulated sums), so every method and
-  // every rerun sees bit-identical output times.
-  std::vector<double> grid;
+  // every rerun sees bit-identical output times; points within 1e-12 of
+  // t_final are t_final itself.
   const double span = t_final - t0;
-  const long n = static_cast<long>(std::floor(span / output_step + 1e-9));
-  grid.reserve(static_cast<std::size_t>(n) + 2);
-  for (long k = 0; k <= n; ++k) {
-    const double t = t0 + static_cast<double>(k) * output_step;
-    if (t < t_final - 1e-12 * std::max(1.0, std::abs(t_final))) grid.push_back(t);
-  }
-  grid.push_back(t_final);
+  const double limit = t_final - 1e-12 * std::max(1.0, std::abs(t_final));
+  const double count = std::floor(span / output_step + 1e-9);
+  // A count past 2^53 has no exact integer (and past 2^63 no long): refuse
+  // it rather than overflow (the loader caps rows long before this).
+  if (!(count >= 0.0 && count < 9.0e15))
+    throw std::invalid_argument("output grid: (t_final − t0)/output_step is not a usable row count");
+  long n = static_cast<long>(count) + 1;
+  while (n > 0 && t0 + static_cast<double>(n - 1) * output_step >= limit) --n;
+  interior_ = n;
+}
+
+std::vector<double> output_grid(double t0, double t_final, double output_step) {
+  const OutputGrid g(t0, t_final, output_step);
+  std::vector<double> grid;
+  grid.reserve(static_cast<std::size_t>(g.size()));
+  for (long k = 0; k < g.size(); ++k) grid.push_back(g[k]);
   return grid;
 }
 
@@ -74,20 +94,29 @@ Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode&
     s.torque = e.torque;
     s.thrust_cut = e.thrust_cut;
   } else {
-    const Evaluation e = loop.evaluate(t, x, mode);
-    desired(e);
-    s.mode = mode;
-    s.thrust = e.thrust;
-    s.torque = e.torque;
-    s.thrust_cut = e.thrust_cut;
+    return make_sample(t, x, mode, loop.evaluate(t, x, mode));
   }
   return s;
 }
 
+Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation& e) {
+  Sample s;
+  s.t = t;
+  s.x = x;
+  s.xd = x.p - e.control.ex;
+  s.qd = e.control.desired.q;
+  s.qe = e.control.qe;
+  s.mode = mode;
+  s.thrust = e.thrust;
+  s.torque = e.torque;
+  s.thrust_cut = e.thrust_cut;
+  return s;
+}
+
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
-                     std::vector<EventRecord>& events) {
+                     std::vector<EventRecord>& events, long* field_evals) {
   events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
-  return loop.after_time_event(t, x, mode);
+  return loop.after_time_event(t, x, mode, field_evals);
 }
 
 bool all_finite(const FlatState& y) { return y.allFinite(); }

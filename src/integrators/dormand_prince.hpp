@@ -1,0 +1,24 @@
+// rkmk45 and dp45 (SPEC §13): one adaptive Dormand–Prince 5(4) code, on the
+// group (Runge–Kutta–Munthe-Kaas: stages in so(3) with the exact dexpinv,
+// R = R_n exp(u^)) or on the flat embedding (R as 9 numbers).
+#pragma once
+
+#include "integrators/integrator.hpp"
+
+namespace quadbench {
+
+class DormandPrinceIntegrator final : public Integrator {
+ public:
+  enum class Geometry { group, flat };
+  explicit DormandPrinceIntegrator(Geometry g) : geometry_(g) {}
+  RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
+
+ private:
+  Geometry geometry_;
+};
+
+// The same code at a fixed step settings.dt (no error control): for the
+// order check of SPEC §13 ("at fixed step it shows order 5").
+RunResult run_dormand_prince_fixed_step(const ClosedLoop& loop, const RunSettings& settings, bool group);
+
+}  // namespace quadbench

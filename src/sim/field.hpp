@@ -1,0 +1,60 @@
+// What an integrator sees of the closed loop: the field at (t, x) in the
+// driver's current mode, with every evaluation counted by purpose (SPEC §12:
+// "every field evaluation is counted, whoever asked for it").  No
+// allocation, no virtual call: kernels call it directly in their stage loops.
+#pragma once
+
+#include "sim/closed_loop.hpp"
+#include "sim/run.hpp"
+
+namespace quadbench {
+
+class FieldContext {
+ public:
+  // Why an evaluation was made; each purpose has its own counter and
+  // Counters::field_evals_total is their sum.
+  enum class Purpose { integration, events };
+
+  FieldContext(const ClosedLoop& loop, const Mode& mode, bool naive, Counters& counters)
+      : loop_(loop), mode_(mode), naive_(naive), counters_(counters) {}
+
+  // The whole evaluation (inputs and controller outputs as well as the
+  // tangent), counted under the current purpose.
+  Evaluation evaluate(double t, const State& x) const {
+    ++(purpose_ == Purpose::integration ? counters_.rhs_evals : counters_.event_field_evals);
+    const Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);
+    if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
+    if (e.control.conditions & condition_heading_singular) ++counters_.heading_singular;
+    return e;
+  }
+  Tangent operator()(double t, const State& x) const { return evaluate(t, x).tangent; }
+
+  void count_exponentials(long n) const { counters_.exponentials += n; }
+  // Evaluations made while `scope` lives are counted as event work
+  // (location probes, the exact re-step to a root).
+  class EventScope {
+   public:
+    explicit EventScope(const FieldContext& f) : f_(f), saved_(f.purpose_) { f_.purpose_ = Purpose::events; }
+    ~EventScope() { f_.purpose_ = saved_; }
+    EventScope(const EventScope&) = delete;
+    EventScope& operator=(const EventScope&) = delete;
+
+   private:
+    const FieldContext& f_;
+    Purpose saved_;
+  };
+
+  const ClosedLoop& loop() const { return loop_; }
+  const Mode& mode() const { return mode_; }
+  bool naive() const { return naive_; }
+  Counters& counters() const { return counters_; }
+
+ private:
+  const ClosedLoop& loop_;
+  const Mode& mode_;  // the driver's: a switch is seen by the next evaluation
+  bool naive_;
+  Counters& counters_;
+  mutable Purpose purpose_ = Purpose::integration;
+};
+
+}  // namespace quadbench

@@ -1,0 +1,59 @@
+// The one interface between the integration driver (sim/driver.hpp) and a
+// method: fixed-step kernels, rkmk45/dp45, CVODE, ARKODE and the peers'
+// adapters all implement it, so the output grid, time events, state-event
+// detection and location, budgets and the sample sink are written once
+// (STYLE: Drake's IntegratorBase / Simulator split).
+//
+// Protocol: bind() once; restart() at the start and after every event (the
+// driver evaluates the field there, in the new mode, and hands it over: it
+// is the first stage of the next step); then step() repeatedly.  After a
+// successful step the stepper describes it by [t_begin(), t_end()],
+// x_end(), and answers interpolate(t) for t in that interval.
+#pragma once
+
+#include "sim/closed_loop.hpp"
+#include "sim/field.hpp"
+#include "sim/run.hpp"
+
+#include <string>
+
+namespace quadbench {
+
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+
+  virtual void bind(const FieldContext& field, const RunSettings& settings) = 0;
+  virtual void restart(double t, const State& x, const Evaluation& at_x) = 0;
+
+  // One step from the current point toward t_limit.  A stepper that
+  // lands_on_limit() never passes t_limit and hits it exactly when it gets
+  // there; others (odeint's dense-output steppers) may step past it, and the
+  // driver then takes the interpolated state at t_limit and restarts.
+  // Returns false with the solver's reason on failure.
+  virtual bool step(double t_limit, std::string& reason) = 0;
+  virtual bool lands_on_limit() const { return true; }
+
+  virtual double t_begin() const = 0;
+  virtual double t_end() const = 0;
+  virtual const State& x_end() const = 0;
+  // The field at the end of the last step in the current mode, when the
+  // method computed it anyway (FSAL: the next step's first stage).  The
+  // driver reads the event functions and output columns off it.
+  virtual const Evaluation* end_evaluation() const { return nullptr; }
+
+  // False: no interpolant; the driver makes every output time a step end
+  // and cannot locate a state event inside a step (it fails the run).
+  virtual bool has_dense_output() const { return true; }
+  virtual void interpolate(double t, State& x) = 0;
+  // True when restart() uses the evaluation it is handed (as its first
+  // stage).  False (SUNDIALS, the peers: they evaluate the field themselves
+  // at a restart): the driver makes none for it, so none is counted twice.
+  virtual bool uses_restart_evaluation() const { return true; }
+
+  // Folds the solver's own counters (SUNDIALS' steps, Newton iterations…)
+  // into `counters` at the end of the run.
+  virtual void finish(Counters& /*counters*/) {}
+};
+
+}  // namespace quadbench
