@@ -228,10 +228,8 @@ def md_findings(doc):
             if qr["dense_output_evals"]:
                 parts.append(f"{qr['dense_output_evals']} of its {qr['rhs_evals']} evaluations are partial steps to "
                              f"output times (no interpolant)")
-            if qr["event_evals"]:
-                parts.append(f"{qr['event_evals']} state-event function calls (a field evaluation each)")
-            us_q = 1e6 * qr["wall_s"] / max(1, qr["rhs_evals"] + qr["event_evals"])
-            us_p = 1e6 * pr["wall_s"] / max(1, pr["rhs_evals"] + pr["event_evals"])
+            us_q = 1e6 * qr["wall_s"] / max(1, qr["rhs_evals"])
+            us_p = 1e6 * pr["wall_s"] / max(1, pr["rhs_evals"])
             parts.append(f"{us_q:.2f} µs of run time per evaluation against the peer's {us_p:.2f} µs")
             out.append(f"  - {sc['name']} ≤ {t['target_m']:g} m, {q['name']} {q['setting']}: " + "; ".join(parts) + ".")
     # The same ranking on thread CPU time (less sensitive to other jobs).
@@ -259,15 +257,89 @@ def md_findings(doc):
         for setting in ("dt=0.01", "dt=0.005", "dt=0.0025"):
             a, b = rows.get(("rk4", setting)), rows.get(("odeint-rk4", setting))
             if a and b and a["completed"] and b["completed"]:
-                out.append(f"- {sc['name']}, rk4 vs odeint-rk4 at {setting} (identical steps): {fmt_ms(a['wall_s'])} vs "
-                           f"{fmt_ms(b['wall_s'])} ({a['wall_s'] / b['wall_s']:.2f}×); quadbench's driver also made "
-                           f"{a['event_evals']} state-event evaluations (one field evaluation each), the peer "
-                           f"{b['event_evals']} (one per output row).")
+                out.append(f"- {sc['name']}, rk4 vs odeint-rk4 at {setting} (identical steps, same driver): {fmt_ms(a['wall_s'])} vs "
+                           f"{fmt_ms(b['wall_s'])} ({a['wall_s'] / b['wall_s']:.2f}×), {a['rhs_evals']} vs "
+                           f"{b['rhs_evals']} field evaluations.")
                 break
     return out
 
 
-def markdown(doc, figures):
+SAME_TABLEAU = ("rkmk45", "dp45", "arkode-erk", "odeint-dopri5-dense", "odeint-dopri5")
+SUNDIALS = ("cvode-adams", "cvode-bdf", "arkode-erk")
+
+
+def field_ns(doc, scenario):
+    for f in doc["micro"]["field"]:
+        if f["scenario"] == scenario:
+            return f["ns"]
+    return None
+
+
+def md_same_tableau(doc):
+    """Dormand–Prince 5(4) in four implementations, at each target: what the
+    geometry (rkmk45 vs dp45) and what each implementation's overhead cost."""
+    out = ["### One tableau, four implementations (Dormand–Prince 5(4))", "",
+           "rkmk45 (quadbench, on SO(3)), dp45 (the same code on the 18 flat numbers), ARKODE's ERKStep and "
+           "odeint's dopri5 (dense output, and controlled with every output a step end), each at its cheapest "
+           "tolerance meeting the target: setting, field evaluations, median wall time, and wall time per "
+           "evaluation in units of one field evaluation measured in the same run (1.0 = no overhead).", ""]
+    for sc in doc["scenarios"]:
+        fns = field_ns(doc, sc["name"])
+        rows = {(r["name"], r["setting"]): r for r in sc["runs"]}
+        out += [f"**{sc['name']}**", "", "| target | " + " | ".join(SAME_TABLEAU) + " |",
+                "|---|" + "---|" * len(SAME_TABLEAU)]
+        for t in sc["equal_accuracy"]:
+            cells = []
+            for name in SAME_TABLEAU:
+                m = next((x for x in t["methods"] if x["name"] == name), None)
+                if m is None or not m["reached"]:
+                    cells.append("not reached")
+                    continue
+                r = rows.get((name, m["setting"]), {})
+                evals = r.get("rhs_evals", 0)
+                per = (1e9 * m["wall_s"] / max(1, evals) / fns) if fns else float("nan")
+                cells.append(f"{m['setting']}, {evals} ev, {fmt_ms(m['wall_s'])}, {per:.2f}× field")
+            out.append(f"| ≤ {t['target_m']:g} m | " + " | ".join(cells) + " |")
+        out.append("")
+    return out
+
+
+def md_before_after(doc, before):
+    """The field and SUNDIALS' per-evaluation overhead against an earlier
+    perf.json (each normalised by the field time of its own run, so the
+    machine's load on either day cancels)."""
+    out = ["### Before and after (this run against `results/before/perf_issue6.json`)", ""]
+    out += ["| scenario | field ns before | field ns now | ratio |", "|---|---|---|---|"]
+    for f in doc["micro"]["field"]:
+        b = field_ns(before, f["scenario"])
+        if b:
+            out.append(f"| {f['scenario']} | {b:.0f} | {f['ns']:.0f} | {f['ns'] / b:.2f} |")
+    out += ["", "SUNDIALS run time per field evaluation (all of a run's wall time divided by its evaluations, "
+            "state-event calls included before, when each cost a field evaluation), in µs and in units of the "
+            "field time of the same run, median over the settings both runs share:", "",
+            "| scenario | method | before µs (× field) | now µs (× field) |", "|---|---|---|---|"]
+    for sc in doc["scenarios"]:
+        bsc = next((x for x in before["scenarios"] if x["name"] == sc["name"]), None)
+        if not bsc:
+            continue
+        fb, fn = field_ns(before, sc["name"]), field_ns(doc, sc["name"])
+        for name in SUNDIALS:
+            now = {r["setting"]: r for r in sc["runs"] if r["name"] == name and r["completed"]}
+            old = {r["setting"]: r for r in bsc["runs"] if r["name"] == name and r["completed"]}
+            common = sorted(set(now) & set(old))
+            if not common:
+                continue
+            def per(r, with_events):
+                ev = r["rhs_evals"] + (r.get("event_evals", 0) if with_events else 0)
+                return 1e6 * r["wall_s"] / max(1, ev)
+            b = sorted(per(old[k], True) for k in common)[len(common) // 2]
+            n = sorted(per(now[k], False) for k in common)[len(common) // 2]
+            out.append(f"| {sc['name']} | {name} | {b:.2f} ({1e3 * b / fb:.1f}×) | {n:.2f} ({1e3 * n / fn:.1f}×) |")
+    out.append("")
+    return out
+
+
+def markdown(doc, figures, before=None):
     out = ["## Performance: quadbench against its peers", ""]
     out += md_machine(doc)
     out += [""] + md_micro(doc)
@@ -276,9 +348,14 @@ def markdown(doc, figures):
         if sc["name"] in figures:
             out += ["", f"![work–precision {sc['name']}](figures/{os.path.basename(figures[sc['name']])})"]
     out += [""] + md_findings(doc)
-    out += ["", "Peers integrate quadbench's own C++ field (the flat 18-state), segment by segment between the "
-            "scenario's breakpoints (mode switched with `after_time_event`, solver restarted); none locates "
-            "state events, so each checks their signs on its output rows (none fires on helix or hybrid_flip). "
+    out += [""] + md_same_tableau(doc)
+    if before:
+        out += md_before_after(doc, before)
+    out += ["", "Peers integrate quadbench's own C++ field (the flat 18-state) behind quadbench's one driver "
+            "(`src/sim/driver.hpp`): the same output grid, time events (solver restarted in the new mode), "
+            "state-event location on the method's interpolant (peers without dense output fail a run in "
+            "which one fires; none does on helix or hybrid_flip), budgets and counters. Every method records "
+            "the state only on the grid (no derived output columns) while timed. "
             "The SciPy peer is an independent NumPy re-implementation of the helix loop "
             "(`bench/peers/helix_scipy.py`), timed inside Python around `solve_ivp` only. Regenerate with "
             "`build/bench/bench/quadbench_perf --perf-out results/perf.json --md-out results/PERF.md "
@@ -291,6 +368,7 @@ def main(argv=None):
     ap.add_argument("--perf", required=True, help="perf.json written by quadbench_perf")
     ap.add_argument("--figures-dir", help="write perf_work_precision_<scenario>.png here")
     ap.add_argument("--md-out", help="write the PERF.md fragment here")
+    ap.add_argument("--before", help="an earlier perf.json for the before/after section")
     args = ap.parse_args(argv)
     with open(args.perf) as fh:
         doc = json.load(fh)
@@ -303,7 +381,11 @@ def main(argv=None):
         if not figures:
             for sc in doc["scenarios"]:
                 figures[sc["name"]] = f"perf_work_precision_{sc['name']}.png"
-        atomic_write_text(args.md_out, markdown(doc, figures))
+        before = None
+        if args.before and os.path.exists(args.before):
+            with open(args.before) as fh:
+                before = json.load(fh)
+        atomic_write_text(args.md_out, markdown(doc, figures, before))
         print("wrote", args.md_out)
     return 0
 

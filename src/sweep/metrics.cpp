@@ -41,7 +41,7 @@ void MetricsSink::write(const Sample& row) {
 SampleMetrics MetricsSink::finish(const RunResult& result) const {
   SampleMetrics m;
   m.status = result.completed() ? "completed" : "failed";
-  m.field_evals = result.counters.rhs_evals;
+  m.field_evals = result.counters.field_evals_total;  // every evaluation of the integration (SPEC §12)
   m.rotation_traversed = rotation_;
   if (rows_ > 0) {
     m.final_pos_err = final_pos_;
