@@ -21,11 +21,15 @@ constexpr double kHeadingSingular = 1e-9;
 // A unit vector u = a/|a| with its first two time derivatives (SPEC §3.1):
 //   u̇ = ȧ/|a| − a (a·ȧ)/|a|³
 //   ü = ä/|a| − 2ȧ(a·ȧ)/|a|³ − a(|ȧ|² + a·ä)/|a|³ + 3a(a·ȧ)²/|a|⁵
+// `n` = |a|, which every caller already has (the singularity tests need it),
+// so it is passed in rather than recomputed.
 struct UnitJet {
   Vec3 u, du, ddu;
 };
-UnitJet unit_jet(const Vec3& a, const Vec3& da, const Vec3& dda) {
-  const double n = a.norm();
+UnitJet unit_jet(const Vec3& a, double n, const Vec3& da, const Vec3& dda) {
+  // Kept term by term as written: factoring out 1/|a| (one division instead
+  // of twelve) moves results by round-off, and the adaptive runs amplify
+  // that to ~1e-10 (bench/FIELD_SPEEDUP.md).
   const double n3 = n * n * n;
   const double n5 = n3 * n * n;
   const double a_da = a.dot(da);
@@ -37,10 +41,26 @@ UnitJet unit_jet(const Vec3& a, const Vec3& da, const Vec3& dda) {
   return j;
 }
 
-// The body-frame error quantities of SPEC §3.1 (Eqs. 16–17).
-void geometric_errors(const State& x, const AttitudeTarget& d, ControlOutput& out) {
-  out.eR = 0.5 * vee(d.R.transpose() * x.R - x.R.transpose() * d.R);
-  out.eOmega = x.w - x.R.transpose() * d.R * d.omega;
+// vee(M) (SPEC §1) of M = Aᵀ B for A = [a0 a1 a2], B = [b0 b1 b2], from the
+// six off-diagonal coefficients M(i,j) = ai·bj instead of the whole product.
+// Eigen forms each coefficient of a transposed product as the same
+// left-to-right dot product, so this is bit-identical to vee(Aᵀ * B).
+// `sym` (i,j) = (2,1), (0,2), (1,0) is subtracted from both coefficients of
+// a pair first: the symmetric Ωd^Ωd^ of Ω̇d below.
+Vec3 vee_of_transposed_product(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
+                               const Vec3& b1, const Vec3& b2, const Vec3& sym = Vec3::Zero()) {
+  return Vec3((a2.dot(b1) - sym.x()) - (a1.dot(b2) - sym.x()),
+              (a0.dot(b2) - sym.y()) - (a2.dot(b0) - sym.y()),
+              (a1.dot(b0) - sym.z()) - (a0.dot(b1) - sym.z())) *
+         0.5;
+}
+
+// eR = ½ vee(Rdᵀ R − Rᵀ Rd) (SPEC §3.1, Eq. 16) from Q = Rᵀ Rd alone: the
+// bracket is Qᵀ − Q, whose coefficients are exact negatives of each other,
+// so ½ vee(Qᵀ − Q) = ½ (Q12 − Q21, Q20 − Q02, Q01 − Q10) with the same
+// roundings as the two full products it replaces.
+Vec3 attitude_error(const Mat3& Q) {
+  return 0.5 * Vec3(Q(1, 2) - Q(2, 1), Q(2, 0) - Q(0, 2), Q(0, 1) - Q(1, 0));
 }
 
 // Quaternion of the current attitude in the hemisphere w ≥ 0.  The state
@@ -52,20 +72,51 @@ Eigen::Quaterniond state_quaternion(const Mat3& R) {
   return q;
 }
 
-}  // namespace
+// b1c = (cos ψd, sin ψd, 0) (SPEC §3.1).  ψd = 0, the heading of every
+// shipped full-vehicle scenario, skips the libm call: sin(±0) = ±0 and
+// cos(±0) = 1 exactly, so the result is the same.
+Vec3 heading_axis(double psi) {
+  if (psi == 0.0) return Vec3(1.0, psi, 0.0);
+  return Vec3(std::cos(psi), std::sin(psi), 0.0);
+}
 
-GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& vehicle,
-                                     const PositionTarget& ref, const State& x,
-                                     const ThrustMode& applied, bool exact) {
+// What the position loop hands to the attitude laws besides the target.
+struct PositionLoop {
+  Vec3 A = Vec3::Zero();   // desired force (world)
+  double force_norm = 0.0; // |A|
+  double thrust = 0.0;     // A·Re3
+  unsigned conditions = condition_none;
+};
+
+// GTC's position loop and desired attitude (SPEC §3.1), writing the target
+// straight into `desired` (a ControlOutput's, so the big struct is not
+// copied on the way).  With `need_target` false only A, |A|, f and the
+// conditions are computed: GTC inside an attitude-override window discards
+// Rd, so building it (and its quaternion) would be wasted.
+PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, const PositionTarget& ref,
+                           const State& x, const ThrustMode& applied, bool exact, bool need_target,
+                           AttitudeTarget& desired) {
   const double m = vehicle.mass;
   const double g = vehicle.gravity;
   const Vec3 ex = x.p - ref.x[0];
   const Vec3 ev = x.v - ref.x[1];
-  GeometricAttitude out;
+  PositionLoop out;
+  // The same expressions as ClosedLoop::thrust_command, which must agree
+  // bit for bit (its thrust events read that one).
   const Vec3 A = -c.kx.cwiseProduct(ex) - c.kv.cwiseProduct(ev) + m * g * e3 + m * ref.x[2];
   out.A = A;
+  out.force_norm = A.norm();
   const Vec3 Re3 = x.R.col(2);
   out.thrust = A.dot(Re3);
+  const bool thrust_fallback = applied.direction_fallback || out.force_norm < kThrustSingular;
+  if (thrust_fallback) out.conditions |= condition_thrust_singular;
+  if (!need_target) {
+    // Only the heading test's condition is left; it needs b3d and b1c.
+    const Vec3 b3 = thrust_fallback ? Re3 : Vec3(A / out.force_norm);
+    const Vec3 b1c = heading_axis(ref.heading.d[0]);
+    if (b3.cross(b1c).norm() < kHeadingSingular) out.conditions |= condition_heading_singular;
+    return out;
+  }
 
   // Derivatives of A along the closed-loop flow (no dependence on M, so no
   // algebraic loop): v̇ from the *applied* thrust.
@@ -83,48 +134,86 @@ GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& v
   }
 
   UnitJet b3;
-  if (applied.direction_fallback || A.norm() < kThrustSingular) {
+  if (thrust_fallback) {
     // Fallback: keep the current thrust axis; no feed-forward.
     b3 = {Re3, Vec3::Zero(), Vec3::Zero()};
-    out.conditions |= condition_thrust_singular;
   } else {
-    b3 = unit_jet(A, dA, ddA);
+    b3 = unit_jet(A, out.force_norm, dA, ddA);
   }
 
-  const double psi = ref.heading.d[0], dpsi = ref.heading.d[1], ddpsi = ref.heading.d[2];
-  const Vec3 h(std::cos(psi), std::sin(psi), 0.0);
-  const Vec3 h_perp(-std::sin(psi), std::cos(psi), 0.0);
+  const double dpsi = ref.heading.d[1], ddpsi = ref.heading.d[2];
+  const Vec3 h = heading_axis(ref.heading.d[0]);
+  const Vec3 h_perp(-h.y(), h.x(), 0.0);
   Vec3 b1c = h;
   Vec3 db1c = dpsi * h_perp;
   Vec3 ddb1c = ddpsi * h_perp - dpsi * dpsi * h;
-  if (b3.u.cross(b1c).norm() < kHeadingSingular) {
+  Vec3 C = b3.u.cross(b1c);
+  double C_norm = C.norm();
+  if (C_norm < kHeadingSingular) {
     // b3d along the heading: take the vertical axis that continues the
     // pitch-through-90° limit (b1d → −e3 when b3d → +b1c).
     b1c = b3.u.dot(b1c) > 0.0 ? Vec3(-e3) : Vec3(e3);
     db1c.setZero();
     ddb1c.setZero();
     out.conditions |= condition_heading_singular;
+    C = b3.u.cross(b1c);
+    C_norm = C.norm();
   }
-  const Vec3 C = b3.u.cross(b1c);
   const Vec3 dC = b3.du.cross(b1c) + b3.u.cross(db1c);
   const Vec3 ddC = b3.ddu.cross(b1c) + 2.0 * b3.du.cross(db1c) + b3.u.cross(ddb1c);
-  const UnitJet b2 = unit_jet(C, dC, ddC);
+  const UnitJet b2 = unit_jet(C, C_norm, dC, ddC);
   const Vec3 b1 = b2.u.cross(b3.u);
-  const Vec3 db1 = b2.du.cross(b3.u) + b2.u.cross(b3.du);
-  const Vec3 ddb1 = b2.ddu.cross(b3.u) + 2.0 * b2.du.cross(b3.du) + b2.u.cross(b3.ddu);
 
-  Mat3 Rd, dRd, ddRd;
-  Rd << b1, b2.u, b3.u;
-  dRd << db1, b2.du, b3.du;
-  ddRd << ddb1, b2.ddu, b3.ddu;
-  out.desired.R = Rd;
-  out.desired.q = state_quaternion(Rd);
+  desired.R.col(0) = b1;
+  desired.R.col(1) = b2.u;
+  desired.R.col(2) = b3.u;
+  desired.q = state_quaternion(desired.R);
   if (exact) {
-    // Ωd = vee(Rdᵀ Ṙd),  Ω̇d = vee(Rdᵀ R̈d − Ωd^ Ωd^)  (SPEC §3.1).
-    out.desired.omega = vee(Rd.transpose() * dRd);
-    const Mat3 W = hat(out.desired.omega);
-    out.desired.omega_dot = vee(Rd.transpose() * ddRd - W * W);
+    const Vec3 db1 = b2.du.cross(b3.u) + b2.u.cross(b3.du);
+    const Vec3 ddb1 = b2.ddu.cross(b3.u) + 2.0 * b2.du.cross(b3.du) + b2.u.cross(b3.ddu);
+    // Ωd = vee(Rdᵀ Ṙd),  Ω̇d = vee(Rdᵀ R̈d − Ωd^ Ωd^)  (SPEC §3.1), with
+    // Ṙd = [ḃ1d ḃ2d ḃ3d], R̈d = [b̈1d b̈2d b̈3d] never formed as matrices.
+    // Ωd^Ωd^ = ΩdΩdᵀ − |Ωd|²I is symmetric: both of its coefficients (i,j),
+    // (j,i) are the product ω_i ω_j (plus exact zeros), which is what the
+    // full form subtracts from Rdᵀ R̈d before vee's difference.
+    const Vec3 w = vee_of_transposed_product(b1, b2.u, b3.u, db1, b2.du, b3.du);
+    desired.omega = w;
+    const Vec3 ww(w.y() * w.z(), w.x() * w.z(), w.x() * w.y());
+    desired.omega_dot = vee_of_transposed_product(b1, b2.u, b3.u, ddb1, b2.ddu, b3.ddu, ww);
+  } else {
+    desired.omega.setZero();
+    desired.omega_dot.setZero();
   }
+  return out;
+}
+
+// QOATC (SPEC §3.2) toward `target`, which may be out.desired itself.
+void attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensation, const Mat3& inertia,
+                  const AttitudeTarget& target, const State& x, bool use_omega_feedforward,
+                  ControlOutput& out) {
+  // qe = qd* ⊗ q, s = sign(qe.w) (1 at qe.w = 0, always 1 without the fix).
+  out.qe = target.q.conjugate() * state_quaternion(x.R);
+  out.qe_sign = (sign_fix && out.qe.w() < 0.0) ? -1.0 : 1.0;
+  // Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd.  Q = Rᵀ Rd once serves
+  // this and eR (attitude_error).
+  const Mat3 Q = x.R.transpose() * target.R;
+  out.eOmega = x.w - Q * target.omega;
+  out.eR = attitude_error(Q);
+  const Vec3 damping = use_omega_feedforward ? out.eOmega : x.w;
+  out.torque = -kq * out.qe_sign * out.qe.vec() - kOmega * damping;
+  if (gyro_compensation) out.torque += x.w.cross(inertia * x.w);
+}
+
+}  // namespace
+
+GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& vehicle,
+                                     const PositionTarget& ref, const State& x,
+                                     const ThrustMode& applied, bool exact) {
+  GeometricAttitude out;
+  const PositionLoop p = position_loop(c, vehicle, ref, x, applied, exact, /*need_target=*/true, out.desired);
+  out.A = p.A;
+  out.thrust = p.thrust;
+  out.conditions = p.conditions;
   return out;
 }
 
@@ -132,39 +221,37 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
                           const PositionTarget& ref, const State& x,
                           const ThrustMode& applied, const AttitudeTarget* attitude_override) {
   const bool exact = c.feedforward == Feedforward::exact && attitude_override == nullptr;
-  const GeometricAttitude geo = geometric_attitude(c, vehicle, ref, x, applied, exact);
   ControlOutput out;
+  // Without feed-forward the target carries Ωd = Ω̇d = 0 (Eq. 19 as printed).
+  const PositionLoop p = position_loop(c, vehicle, ref, x, applied, exact,
+                                       /*need_target=*/attitude_override == nullptr, out.desired);
+  if (attitude_override) out.desired = *attitude_override;
   out.ex = x.p - ref.x[0];
   out.ev = x.v - ref.x[1];
-  out.thrust = geo.thrust;
-  out.force_norm = geo.A.norm();
-  out.conditions = geo.conditions;
-  // Without feed-forward geo.desired carries Ωd = Ω̇d = 0 (Eq. 19 as printed).
-  out.desired = attitude_override ? *attitude_override : geo.desired;
-  geometric_errors(x, out.desired, out);
+  out.thrust = p.thrust;
+  out.force_norm = p.force_norm;
+  out.conditions = p.conditions;
+  const AttitudeTarget& d = out.desired;
   const Mat3& J = vehicle.inertia;
-  const Mat3 RtRd = x.R.transpose() * out.desired.R;
+  // Q = Rᵀ Rd serves eR (attitude_error), eΩ and the feed-forward.
+  const Mat3 Q = x.R.transpose() * d.R;
+  out.eR = attitude_error(Q);
+  const Vec3 omega_d_body = Q * d.omega;  // Rᵀ Rd Ωd
+  out.eOmega = x.w - omega_d_body;         // Eq. 17
   // M = −kR eR − kΩ eΩ + Ω×JΩ − J(Ω^ RᵀRd Ωd − RᵀRd Ω̇d)   (SPEC §3.1).
+  // (Ω^ Q) Ωd stays a matrix product: Ω × (Q Ωd) is cheaper but rounds
+  // differently, which the adaptive runs amplify (FIELD_SPEEDUP.md).
   out.torque = -c.kR * out.eR - c.kOmega * out.eOmega + x.w.cross(J * x.w) -
-               J * (hat(x.w) * RtRd * out.desired.omega - RtRd * out.desired.omega_dot);
-  out.qe = out.desired.q.conjugate() * state_quaternion(x.R);
+               J * (hat(x.w) * Q * d.omega - Q * d.omega_dot);
+  out.qe = d.q.conjugate() * state_quaternion(x.R);
   return out;
 }
 
 void quaternion_attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensation,
                              const Mat3& inertia, const AttitudeTarget& target, const State& x,
                              bool use_omega_feedforward, ControlOutput& out) {
-  // qe = qd* ⊗ q, s = sign(qe.w) (1 at qe.w = 0, always 1 without the fix).
   out.desired = target;
-  out.qe = target.q.conjugate() * state_quaternion(x.R);
-  out.qe_sign = (sign_fix && out.qe.w() < 0.0) ? -1.0 : 1.0;
-  // Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd.
-  const Vec3 omega_d_body = x.R.transpose() * target.R * target.omega;
-  out.eOmega = x.w - omega_d_body;
-  const Vec3 damping = use_omega_feedforward ? out.eOmega : x.w;
-  out.torque = -kq * out.qe_sign * out.qe.vec() - kOmega * damping;
-  if (gyro_compensation) out.torque += x.w.cross(inertia * x.w);
-  out.eR = 0.5 * vee(target.R.transpose() * x.R - x.R.transpose() * target.R);
+  attitude_law(kq, kOmega, sign_fix, gyro_compensation, inertia, out.desired, x, use_omega_feedforward, out);
 }
 
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
@@ -196,18 +283,18 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
                                        const AttitudeTarget* attitude_override) {
-  const GeometricAttitude geo =
-      geometric_attitude(c, vehicle, ref, x, applied, /*exact=*/attitude_override == nullptr);
   ControlOutput out;
+  const PositionLoop p = position_loop(c, vehicle, ref, x, applied, /*exact=*/attitude_override == nullptr,
+                                       /*need_target=*/attitude_override == nullptr, out.desired);
+  if (attitude_override) out.desired = *attitude_override;
   out.ex = x.p - ref.x[0];
   out.ev = x.v - ref.x[1];
-  out.thrust = geo.thrust;
-  out.force_norm = geo.A.norm();
-  out.conditions = geo.conditions;
+  out.thrust = p.thrust;
+  out.force_norm = p.force_norm;
+  out.conditions = p.conditions;
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
-  quaternion_attitude_law(c.kq, c.kOmega, c.sign_fix, c.gyro_compensation, vehicle.inertia,
-                          attitude_override ? *attitude_override : geo.desired, x,
-                          c.omega_feedforward, out);
+  attitude_law(c.kq, c.kOmega, c.sign_fix, c.gyro_compensation, vehicle.inertia, out.desired, x,
+               c.omega_feedforward, out);
   return out;
 }
 
