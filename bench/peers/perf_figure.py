@@ -306,9 +306,13 @@ def md_same_tableau(doc):
 
 def md_before_after(doc, before):
     """The field and SUNDIALS' per-evaluation overhead against an earlier
-    perf.json (each normalised by the field time of its own run, so the
-    machine's load on either day cancels)."""
-    out = ["### Before and after (this run against `results/before/perf_issue6.json`)", ""]
+    perf.json.  Different days: the machine's speed differed (the field ran
+    2–4× slower on the day of this run), so only the ratios in units of each
+    run's own field time are comparable, and only roughly."""
+    out = ["### Before and after (this run against `results/before/perf_issue6.json`)", "",
+           "The two runs are from different days on a shared machine whose speed differed; "
+           "`bench/FIELD_SPEEDUP.md` has the same-machine before/after of the field "
+           "(callgrind instructions, deterministic).", ""]
     out += ["| scenario | field ns before | field ns now | ratio |", "|---|---|---|---|"]
     for f in doc["micro"]["field"]:
         b = field_ns(before, f["scenario"])

@@ -72,6 +72,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
   }
 
   inertia_inverse_ = scenario_.vehicle.inertia.inverse();
+  controller_vehicle_ = scenario_.vehicle;
+  if (scenario_.controller.nominal_mass) controller_vehicle_.mass = *scenario_.controller.nominal_mass;
+  if (scenario_.controller.nominal_inertia) controller_vehicle_.inertia = *scenario_.controller.nominal_inertia;
 
   const Saturation& sat = scenario_.vehicle.saturation;
   using K = StateEventInfo::Kind;
@@ -134,12 +137,9 @@ AttitudeTarget ClosedLoop::attitude_target(double t, int segment) const {
 ControlOutput ClosedLoop::control(double t, const State& x, int segment, bool attitude_override,
                                   const ThrustMode& applied) const {
   const ControllerParams& c = scenario_.controller;
-  // The controller's model of the vehicle: [controller.nominal] where given,
-  // else the plant's own values (SPEC §14 (c)).  A copy of a few numbers.
-  Vehicle model = scenario_.vehicle;
-  if (c.nominal_mass) model.mass = *c.nominal_mass;
-  if (c.nominal_inertia) model.inertia = *c.nominal_inertia;
-  const Vehicle& vehicle = model;
+  // The controller's model of the vehicle ([controller.nominal] or the
+  // plant's own values, SPEC §14 (c)), built once in the constructor.
+  const Vehicle& vehicle = controller_vehicle_;
   switch (c.type) {
     case ControllerType::gtc: {
       if (attitude_override) {
@@ -166,11 +166,15 @@ ControlOutput ClosedLoop::control(double t, const State& x, int segment, bool at
 
 Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                                 const ControlOutput& ctl) const {
-  Evaluation e;
+  Evaluation e{.control = ctl};
+  complete(x, thrust, torque, cut, e);
+  return e;
+}
+
+void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const {
   e.thrust = thrust;
   e.torque = torque;
   e.thrust_cut = cut;
-  e.control = ctl;
   const Vehicle& vehicle = scenario_.vehicle;
   if (scenario_.model == Model::full) {
     // SPEC §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
@@ -182,7 +186,6 @@ Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torqu
   // Ṙ = R Ω^,  J Ω̇ = M − Ω × JΩ.
   e.tangent.omega = x.w;
   e.tangent.w_dot = inertia_inverse_ * (torque - x.w.cross(vehicle.inertia * x.w));
-  return e;
 }
 
 Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) const {
@@ -197,16 +200,19 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) cons
     applied = {false, *sat.thrust_max};
   }
   applied.direction_fallback = mode.thrust_fallback;
-  const ControlOutput ctl = control(t, x, mode.segment, override_active(mode.segment), applied);
-  const double thrust = applied.follows_command ? ctl.thrust : applied.value;
-  Vec3 torque = ctl.torque;
+  // The controller's output is built in place in the result (no copy of
+  // the ~340-byte ControlOutput: guaranteed elision of the member's init).
+  Evaluation e{.control = control(t, x, mode.segment, override_active(mode.segment), applied)};
+  const double thrust = applied.follows_command ? e.control.thrust : applied.value;
+  Vec3 torque = e.control.torque;
   if (sat.torque_max) {
     for (int i = 0; i < 3; ++i) {
       if (mode.torque_saturation[i] > 0) torque[i] = (*sat.torque_max)[i];
       if (mode.torque_saturation[i] < 0) torque[i] = -(*sat.torque_max)[i];
     }
   }
-  return assemble(x, thrust, torque, cut, ctl);
+  complete(x, thrust, torque, cut, e);
+  return e;
 }
 
 Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {

@@ -99,6 +99,8 @@ class ClosedLoop {
   bool window_active(int segment, int start_index, int end_index) const;
   Evaluation assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                       const ControlOutput& control) const;
+  // Fills the inputs and the tangent of `e`, whose control part is set.
+  void complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const;
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
   // The raw thrust command and |A| (GTC's desired force; 0 where a law has
   // none), without the attitude law: what the thrust events read.
@@ -119,6 +121,7 @@ class ClosedLoop {
   int cutoff_start_ = -1, cutoff_end_ = -1;
   int override_start_ = -1, override_end_ = -1;
   Mat3 inertia_inverse_ = Mat3::Identity();
+  Vehicle controller_vehicle_;  // what the controller believes (SPEC §14 (c))
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
   std::vector<std::string> breakpoint_names_;
