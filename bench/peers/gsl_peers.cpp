@@ -144,7 +144,7 @@ class GslRk4 final : public PeerStepper {
     grid_ = {t, settings_->dt, 0};
   }
   bool advance(double t_limit) override {
-    const double t_next = grid_.next(t0_, t_limit);
+    const double t_next = grid_.next(t_limit);
     if (!apply(y1_, t_next - t0_)) return false;
     t1_ = t_next;
     return true;

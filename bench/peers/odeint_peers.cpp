@@ -36,7 +36,7 @@ class OdeintRk4 final : public PeerStepper {
  protected:
   void start(double t) override { grid_ = {t, settings_->dt, 0}; }
   bool advance(double t_limit) override {
-    const double t_next = grid_.next(t0_, t_limit);
+    const double t_next = grid_.next(t_limit);
     stepper_.do_step(system(), y1_, t0_, t_next - t0_);
     t1_ = t_next;
     return true;

@@ -158,10 +158,9 @@ class PeerStepper : public Stepper {
 struct FixedGrid {
   double origin = 0.0, h = 0.0;
   long k = 0;
-  double next(double t_now, double t_limit) {
+  double next(double t_limit) {
     double t_next = origin + static_cast<double>(k + 1) * h;
     if (t_next >= t_limit || close_in_time(t_next, t_limit)) t_next = t_limit;
-    (void)t_now;
     ++k;
     return t_next;
   }

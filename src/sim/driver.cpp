@@ -109,12 +109,12 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
       loop.state_event_functions(t, s, mode, g.data(), &counters.event_field_evals);
     }
   };
-  // After a restart the functions are re-read in the new mode; components
-  // that just fired keep the side they crossed to (their value is ~0 there).
-  auto refresh_sides = [&](const Evaluation& e) {
+  // After a restart the functions are re-read in the new mode (from `e`
+  // when the driver has the field there); components that just fired keep
+  // the side they crossed to (their value is ~0 there).
+  auto refresh_sides = [&](double t, const State& s, const Evaluation* e) {
     if (n_events == 0) return;
-    ++counters.event_evals;
-    loop.state_event_functions(e, g_start.data());
+    event_values(t, s, e, g_start);
     for (int i = 0; i < n_events; ++i) {
       if (fired[i] != 0) {
         side[i] = fired[i];
@@ -126,35 +126,21 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   };
   // The field at each restart: the next step's first stage, the event
   // functions' new sides and the row's derived columns.  Steppers that
-  // evaluate the field themselves get none (`have_restart` false): the
-  // event functions and the row then pay their own, counted apart.
+  // evaluate the field themselves get none (`have_restart` false) unless
+  // the event functions need the whole field (then counted as event work).
   Evaluation at_restart;
   bool have_restart = false;
   auto restart = [&](double t, const State& s) {
-    have_restart = stepper.uses_restart_evaluation() || (n_events > 0 && loop.events_need_field());
-    if (have_restart) {
-      at_restart = stepper.uses_restart_evaluation() ? field.evaluate(t, s) : [&] {
-        const FieldContext::EventScope scope(field);
-        return field.evaluate(t, s);
-      }();
+    const bool first_stage = stepper.uses_restart_evaluation();
+    have_restart = first_stage || (n_events > 0 && loop.events_need_field());
+    if (first_stage) {
+      at_restart = field.evaluate(t, s);
+    } else if (have_restart) {
+      const FieldContext::EventScope scope(field);
+      at_restart = field.evaluate(t, s);
     }
     stepper.restart(t, s, at_restart);
-    if (n_events == 0) return;
-    if (have_restart) {
-      refresh_sides(at_restart);
-    } else {
-      EventValues g{};
-      event_values(t, s, nullptr, g);
-      for (int i = 0; i < n_events; ++i) g_start[i] = g[i];
-      for (int i = 0; i < n_events; ++i) {
-        if (fired[i] != 0) {
-          side[i] = fired[i];
-        } else if (sign_of(g_start[i]) != 0) {
-          side[i] = sign_of(g_start[i]);
-        }
-        fired[i] = 0;
-      }
-    }
+    refresh_sides(t, s, have_restart ? &at_restart : nullptr);
   };
   auto restart_row = [&]() { return have_restart ? &at_restart : nullptr; };
   auto fail = [&](const std::string& reason, double when) {
