@@ -3,7 +3,7 @@
 
     /usr/bin/python3 scripts/figures.py --results DIR [--quick]
 
-Reads DIR/runs/*/, DIR/compare/*/ and DIR/lyapunov/*/ (whatever exists; a
+Reads DIR/runs/*/, DIR/compare/*/, DIR/lyapunov/*/ and DIR/sweeps/*/ (whatever exists; a
 missing input is reported as skipped) and writes DIR/figures/*.png plus
 DIR/figures/figures.json, the manifest (name, group, scenario, caption) that
 scripts/report.py embeds from.  Needs numpy and matplotlib (Debian:
@@ -23,6 +23,7 @@ qbdeps.require_matplotlib_and_numpy(__file__)
 import numpy as np  # noqa: E402
 
 import qbplot as qb  # noqa: E402
+import qbsweeps  # noqa: E402
 
 REPO = os.path.dirname(HERE)
 plt = None  # set in main()
@@ -657,6 +658,7 @@ def main(argv):
     paper_figures(F, args.results)
     integrator_figures(F, args.results)
     lyapunov_figures(F, args.results)
+    qbsweeps.figures(F, plt, args.results)
     F.write_manifest()
     total = sum(os.path.getsize(qb.fig_path(args.results, e["name"])) for e in F.entries)
     qb.log("figures.py: %d figures, %.2f MB%s" % (len(F.entries), total / 1e6, " (quick)" if args.quick else ""))

@@ -28,6 +28,7 @@ qbdeps.require_matplotlib_and_numpy(__file__)
 import numpy as np  # noqa: E402
 
 import qbplot as qb  # noqa: E402
+import qbsweeps  # noqa: E402
 
 REPO = os.path.dirname(HERE)
 fmt = qb.fmt
@@ -988,6 +989,7 @@ def main(argv):
     scenarios_section(R, runs, compares)
     integrators_section(R, compares, runs)
     lyapunov_section(R, args.results)
+    qbsweeps.section(R, table, args.results)
     perf_section(R, args.results)
     inconsistencies_section(R, runs)
     if R.skipped:

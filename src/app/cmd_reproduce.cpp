@@ -1,8 +1,10 @@
 // quadbench reproduce [--out results] [--quick]
 //
 // The main job: every scenario's default run, the integrator comparisons,
-// the Lyapunov analysis, then the figures and results/REPORT.md (made by
-// scripts/figures.py and scripts/report.py from the CSV/JSON files only).
+// the Lyapunov analysis, the shipped sweeps (scenarios/sweeps/*.toml, SPEC
+// §14) with a thread-scaling measurement, then the figures and
+// results/REPORT.md (made by scripts/figures.py and scripts/report.py from
+// the CSV/JSON files only).
 #include "analysis/compare.hpp"
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
@@ -10,12 +12,14 @@
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "sweep/runner.hpp"
 
 #include <chrono>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <numeric>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -127,6 +131,49 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+// The study whose throughput issue 12 targets (SPEC §14 (a)): its first
+// kScalingSamples samples are run once on one thread and once on all, and
+// the two wall times go to <out>/sweeps/scaling.json.
+constexpr const char* kScalingStudy = "region_of_attraction_gtc";
+constexpr std::uint64_t kScalingSamples = 4000;
+
+std::vector<fs::path> sweep_files() {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(scenarios_dir() / "sweeps", ec))
+    if (entry.path().extension() == ".toml") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// --quick runs every study on few samples: one per grid cell, or 100 for a
+// purely random study.
+std::optional<std::uint64_t> sweep_samples(const fs::path& file, bool quick) {
+  if (!quick) return std::nullopt;
+  const sweep::SweepSpec spec = sweep::load_sweep(file.string(), std::nullopt, std::nullopt);
+  return spec.grid_cells() > 1 ? spec.grid_cells() : std::uint64_t{100};
+}
+
+struct TimedSweep {
+  std::vector<sweep::SampleOutcome> outcomes;
+  sweep::Throughput throughput;
+};
+
+TimedSweep run_sweep_timed(const sweep::SweepSpec& spec, std::uint64_t count, unsigned threads, bool progress) {
+  std::vector<std::uint64_t> indices(count);
+  std::iota(indices.begin(), indices.end(), std::uint64_t{0});
+  sweep::PoolOptions pool;
+  pool.threads = threads;
+  pool.progress = progress;  // done/total, rate, estimate on stderr
+  pool.progress_label = "  sweep " + spec.name + ": ";
+  TimedSweep r;
+  const auto start = std::chrono::steady_clock::now();
+  r.outcomes = sweep::run_samples(spec, indices, pool);
+  r.throughput.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.throughput.threads = threads;
+  return r;
+}
+
 class ProgressMeter {
  public:
   explicit ProgressMeter(int total) : total_(total), start_(std::chrono::steady_clock::now()) {}
@@ -158,7 +205,8 @@ int execute_reproduce(const ReproduceOptions& o) {
         f.stem() == "attitude_regulation")
       scenario_paths.push_back(f);
   }
-  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size());
+  const std::vector<fs::path> sweeps = sweep_files();
+  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + 1);
   for (const auto& p : compares) total += comparison_run_count(p.spec);
   ProgressMeter meter(total);
   int failures = 0;
@@ -206,7 +254,60 @@ int execute_reproduce(const ReproduceOptions& o) {
     meter.step("lyapunov " + plan.directory + ": " + (r.completed() ? "completed" : "FAILED: " + r.reason));
   }
 
-  // 4. Figures and the report, from the files just written.
+  // 4. The shipped sweeps, on every core, then the thread scaling of study (a).
+  const unsigned threads = sweep::default_threads();
+  for (const auto& file : sweeps) {
+    sweep::SweepSpec spec;
+    try {
+      spec = sweep::load_sweep(file.string(), sweep_samples(file, o.quick), std::nullopt);
+    } catch (const ConfigError& e) {
+      throw Exit{kExitBadInput, e.what()};
+    }
+    const TimedSweep r = run_sweep_timed(spec, spec.samples, threads, true);
+    sweep::write_sweep(spec, r.outcomes, r.throughput, (out / "sweeps" / spec.name).string());
+    std::uint64_t ok = 0;
+    for (const auto& s : r.outcomes) ok += s.metrics.success ? 1 : 0;
+    std::ostringstream line;
+    line << "sweep " << spec.name << ": " << r.outcomes.size() << " samples, " << ok << " successful, "
+         << std::setprecision(3) << r.throughput.wall_seconds << " s on " << threads << " threads";
+    meter.step(line.str());
+  }
+  {
+    // Same samples, same bytes, one thread versus all: the ratio is measured
+    // in one process, minutes apart at most, so machine noise mostly cancels.
+    const fs::path file = scenarios_dir() / "sweeps" / (std::string(kScalingStudy) + ".toml");
+    const sweep::SweepSpec spec = sweep::load_sweep(file.string(), std::nullopt, std::nullopt);
+    const std::uint64_t count = std::min<std::uint64_t>(spec.samples, o.quick ? 200 : kScalingSamples);
+    const TimedSweep one = run_sweep_timed(spec, count, 1, false);
+    const TimedSweep all = run_sweep_timed(spec, count, threads, false);
+    nlohmann::ordered_json j;
+    j["sweep"] = spec.name;
+    j["samples"] = count;
+    j["simulated_seconds_per_sample"] = spec.base.simulation.t_final;
+    j["integrator"] = spec.base.simulation.integrator;
+    auto entry = [&](const TimedSweep& t) {
+      nlohmann::ordered_json e;
+      e["threads"] = t.throughput.threads;
+      e["wall_seconds"] = t.throughput.wall_seconds;
+      e["samples_per_minute"] = 60.0 * static_cast<double>(count) / std::max(t.throughput.wall_seconds, 1e-12);
+      return e;
+    };
+    j["runs"] = {entry(one), entry(all)};
+    j["speedup"] = one.throughput.wall_seconds / std::max(all.throughput.wall_seconds, 1e-12);
+    bool same = one.outcomes.size() == all.outcomes.size();
+    for (std::size_t i = 0; same && i < one.outcomes.size(); ++i)
+      same = sweep::sweep_csv(spec, {one.outcomes[i]}) == sweep::sweep_csv(spec, {all.outcomes[i]});
+    j["identical_outcomes"] = same;
+    atomic_write((out / "sweeps" / "scaling.json").string(), j.dump(2) + "\n");
+    std::ostringstream line;
+    line << "sweep scaling " << spec.name << " (" << count << " samples): 1 thread " << std::setprecision(3)
+         << one.throughput.wall_seconds << " s, " << threads << " threads " << all.throughput.wall_seconds
+         << " s, speedup " << j["speedup"].get<double>() << (same ? "" : " (OUTCOMES DIFFER)");
+    if (!same) ++failures;
+    meter.step(line.str());
+  }
+
+  // 5. Figures and the report, from the files just written.
   const auto python = find_python();
   if (!python) {
     throw Exit{kExitBadInput,

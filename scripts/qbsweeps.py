@@ -1,0 +1,412 @@
+"""Figures and the REPORT.md section of the sweeps (SPEC §14), from the files
+`quadbench sweep` / `quadbench reproduce` write: DIR/sweeps/<name>/sweep.csv,
+sweep.json, and DIR/sweeps/scaling.json (the thread-scaling measurement).
+
+What is drawn follows the sweep's structure, not its name, so a new sweep
+file gets the figures its design calls for without an edit here:
+  - a `[bins]` table          -> success rate per bin with Wilson 95 % intervals;
+  - a `uniform_so3` entry     -> the rotation axes of the failed samples;
+  - an initial-angle grid     -> rotation traversed vs initial angle, one series
+                                 per value of the other grid entries;
+  - two numeric grid entries  -> a success map over the grid.
+figures.py calls figures(F, results, plt); report.py calls section(R, results).
+"""
+
+import math
+import os
+
+import numpy as np
+
+import qbplot as qb
+
+ANGLE_COLUMN = "initial.attitude.angle_deg"  # written by the sweep runner for attitudes
+
+
+class Sweep:
+    def __init__(self, directory):
+        self.dir = directory
+        self.json = qb.read_json(os.path.join(directory, "sweep.json"))
+        self.cols = qb.read_columns(os.path.join(directory, "sweep.csv"))
+        self.name = self.json["sweep"]
+        self.n = len(self.cols["index"])
+
+    def vary(self, distribution):
+        return [v for v in self.json["vary"] if v["distribution"] == distribution]
+
+    def grids(self):
+        return self.vary("grid")
+
+    def success(self):
+        return self.cols["success"] == 1.0
+
+    def completed(self):
+        return self.cols["status"] == "completed"
+
+
+def load_sweeps(results):
+    root = os.path.join(results, "sweeps")
+    if not os.path.isdir(root):
+        return []
+    out = []
+    for name in sorted(os.listdir(root)):
+        d = os.path.join(root, name)
+        if os.path.isfile(os.path.join(d, "sweep.json")) and os.path.isfile(os.path.join(d, "sweep.csv")):
+            out.append(Sweep(d))
+    return out
+
+
+def label_of(values):
+    return ", ".join("%s = %s" % (k.split(".")[-1], v) for k, v in values.items())
+
+
+def is_numeric(values):
+    try:
+        [float(v) for v in values]
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+# ---------------------------------------------------------------------------
+# Figures
+
+def fig_bins(F, plt, S):
+    bins = S.json["overall"].get("bins")
+    if not bins:
+        return
+    groups = [("all samples", bins)]
+    for c in S.json.get("cells", []):
+        if c.get("bins"):
+            groups.append((label_of(c["values"]), c["bins"]))
+    fig, ax = plt.subplots(figsize=(6.5, 3.0))
+    width = 0.8 / len(groups)
+    for g, (label, bs) in enumerate(groups):
+        x = np.arange(len(bs)) + (g - (len(groups) - 1) / 2) * width
+        rate = np.array([b["rate"] if b["rate"] is not None else np.nan for b in bs], dtype=float)
+        lo = np.array([b["wilson95"][0] for b in bs])
+        hi = np.array([b["wilson95"][1] for b in bs])
+        ax.errorbar(x, rate, yerr=[np.maximum(rate - lo, 0), np.maximum(hi - rate, 0)], fmt="o", ms=3,
+                    capsize=2, label=label)
+        if g == 0:
+            for xi, b in zip(x, bs):
+                ax.annotate("n=%d" % b["samples"], (xi, 0.0), textcoords="offset points", xytext=(0, 3),
+                            ha="center", fontsize=6)
+    ax.set_xticks(np.arange(len(bins)))
+    ax.set_xticklabels(["%g–%g" % (b["from"], b["to"]) for b in bins], rotation=30)
+    column = S.json.get("bins_column", ANGLE_COLUMN)
+    ax.set_xlabel(column + " bin")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.02, 1.05)
+    if len(groups) > 1:
+        ax.legend(loc="lower left")
+    ax.set_title("%s: success rate per bin (Wilson 95 %% intervals)" % S.name)
+    fig.tight_layout()
+    F.save(fig, "sweep_%s_success" % S.name, "sweeps", S.name,
+           "%s: success rate per bin of the initial error angle, with Wilson 95 %% intervals and the number "
+           "of samples per bin; %d samples (%s)." % (S.name, S.n, S.json["description"]))
+
+
+def fig_failure_axes(F, plt, S):
+    if not S.vary("uniform_so3"):
+        return
+    key = S.vary("uniform_so3")[0]["key"]
+    ax_cols = [key + ".axis." + c for c in "xyz"]
+    if not all(c in S.cols for c in ax_cols) or ANGLE_COLUMN not in S.cols:
+        return
+    x, y, z = (S.cols[c] for c in ax_cols)
+    angle = S.cols[ANGLE_COLUMN]
+    failed = ~S.success()
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.0))
+    # The axis on the unit sphere as (azimuth, z): an equal-area projection
+    # (Lambert cylindrical), so uniform axes fill the panel uniformly.
+    az = np.degrees(np.arctan2(y, x))
+    axes[0].scatter(az[~failed], z[~failed], s=1, c="0.8", label="success", rasterized=True)
+    sc = axes[0].scatter(az[failed], z[failed], s=6, c=angle[failed], cmap="viridis", vmin=0, vmax=180,
+                         label="failure")
+    axes[0].set_xlabel("axis azimuth atan2(y, x) (deg)")
+    axes[0].set_ylabel("axis z")
+    axes[0].set_xlim(-180, 180)
+    axes[0].set_ylim(-1, 1)
+    axes[0].legend(loc="lower left", markerscale=2)
+    fig.colorbar(sc, ax=axes[0], label="initial angle (deg)")
+    axes[0].set_title("failed samples' rotation axes (%d of %d)" % (int(failed.sum()), S.n))
+    edges = np.linspace(0, 180, 37)
+    axes[1].hist(angle, bins=edges, color="0.7", label="all")
+    axes[1].hist(angle[failed], bins=edges, color="C3", label="failed")
+    theta = np.radians(edges)
+    expected = np.diff(theta - np.sin(theta)) / math.pi * S.n  # density (1 − cos θ)/π on [0, π]
+    axes[1].step(edges[1:], expected, where="pre", color="k", linewidth=0.8, label="uniform SO(3)")
+    axes[1].set_yscale("log")
+    axes[1].set_xlabel("initial error angle (deg)")
+    axes[1].set_ylabel("samples per 5° bin")
+    axes[1].legend(loc="upper left")
+    fig.tight_layout()
+    F.save(fig, "sweep_%s_failures" % S.name, "sweeps", S.name,
+           "%s: left, the rotation axes of the initial attitudes (equal-area projection: azimuth vs axis "
+           "z), failures coloured by their initial angle; right, the initial angles of all and of the "
+           "failed samples against the uniform-SO(3) density (1 − cos θ)/π." % S.name)
+
+
+def fig_rotation_vs_angle(F, plt, S):
+    grids = S.grids()
+    angle_grid = [g for g in grids if g["columns"][0] == ANGLE_COLUMN]
+    if not angle_grid or "rotation_traversed" not in S.cols:
+        return
+    others = [g for g in grids if g["columns"][0] != ANGLE_COLUMN]
+    angle = S.cols[ANGLE_COLUMN]
+    rot = np.degrees(S.cols["rotation_traversed"])
+    fig, ax = plt.subplots(figsize=(6.0, 3.4))
+    keys = [g["columns"][0] for g in others]
+    combos = sorted({tuple(str(S.cols[k][i]) for k in keys) for i in range(S.n)}) if keys else [()]
+    for j, combo in enumerate(combos):
+        mask = np.ones(S.n, dtype=bool)
+        for k, v in zip(keys, combo):
+            mask &= np.array([str(s) == v for s in S.cols[k]])
+        label = ", ".join("%s = %s" % (k.split(".")[-1], v) for k, v in zip(keys, combo)) or "all"
+        jitter = (j - (len(combos) - 1) / 2) * 1.2
+        ax.scatter(angle[mask] + jitter, rot[mask], s=5, color="C%d" % j, label=label, alpha=0.6)
+        med = [np.median(rot[mask & (angle == a)]) for a in np.unique(angle[mask])]
+        ax.plot(np.unique(angle[mask]), med, color="C%d" % j, linewidth=0.8)
+    a = np.linspace(0, 180, 50)
+    ax.plot(a, a, "k--", linewidth=0.7, label="shortest way (θ)")
+    ax.plot(a, 360 - a, "k:", linewidth=0.7, label="unwinding (360° − θ)")
+    ax.set_xlabel("initial error angle θ (deg)")
+    ax.set_ylabel("rotation traversed ∫|Ω|dt (deg)")
+    ax.legend(loc="upper left")
+    ax.set_title("%s: rotation traversed vs initial angle" % S.name)
+    fig.tight_layout()
+    F.save(fig, "sweep_%s_rotation" % S.name, "sweeps", S.name,
+           "%s: rotation traversed ∫|Ω|dt against the initial error angle, per %s (dots: samples with random "
+           "axes, slightly offset per series; lines: medians). The dashed line is the shortest rotation home, "
+           "the dotted one the unwinding rotation 360° − θ." % (S.name, ", ".join(keys) or "sample"))
+
+
+def grid_map(S):
+    """(x values, y values, rate matrix, cells) of a sweep with exactly two numeric grid entries."""
+    grids = S.grids()
+    if len(grids) != 2 or not all(is_numeric(g["values"]) for g in grids) or "cells" not in S.json:
+        return None
+    xs = [float(v) for v in grids[0]["values"]]
+    ys = [float(v) for v in grids[1]["values"]]
+    kx, ky = grids[0]["columns"][0], grids[1]["columns"][0]
+    rate = np.full((len(ys), len(xs)), np.nan)
+    for c in S.json["cells"]:
+        i = xs.index(float(c["values"][kx]))
+        j = ys.index(float(c["values"][ky]))
+        rate[j, i] = c["rate"] if c["rate"] is not None else np.nan
+    return kx, ky, xs, ys, rate
+
+
+def fig_grid_map(F, plt, S):
+    g = grid_map(S)
+    if g is None:
+        return
+    kx, ky, xs, ys, rate = g
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.0))
+    im = axes[0].imshow(rate, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto",
+                        extent=[xs[0] - (xs[1] - xs[0]) / 2, xs[-1] + (xs[1] - xs[0]) / 2,
+                                ys[0] - (ys[1] - ys[0]) / 2, ys[-1] + (ys[1] - ys[0]) / 2])
+    fig.colorbar(im, ax=axes[0], label="success rate")
+    axes[0].set_xlabel(kx)
+    axes[0].set_ylabel(ky)
+    axes[0].set_title("success map")
+    # The continuous measure behind the threshold: final position error per cell.
+    X = S.cols[kx]
+    Y = S.cols[ky]
+    err = np.full((len(ys), len(xs)), np.nan)
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            m = (np.isclose(X, x)) & (np.isclose(Y, y)) & S.completed()
+            if m.any():
+                err[j, i] = np.median(S.cols["final_pos_err"][m])
+    im2 = axes[1].imshow(np.log10(np.maximum(err, qb.CLIP_FLOOR)), origin="lower", cmap="magma_r",
+                         aspect="auto", extent=axes[0].images[0].get_extent())
+    fig.colorbar(im2, ax=axes[1], label="log10 final position error (m)")
+    axes[1].set_xlabel(kx)
+    axes[1].set_title("final position error")
+    fig.tight_layout()
+    F.save(fig, "sweep_%s_map" % S.name, "sweeps", S.name,
+           "%s: left, success rate per grid cell (%s × %s); right, the median final position error per cell "
+           "(log scale), the continuous quantity behind the success threshold." % (S.name, kx, ky))
+
+
+def figures(F, plt, results):
+    sweeps = load_sweeps(results)
+    if not sweeps:
+        qb.skip("sweep figures", "no sweeps/*/sweep.json")
+        return
+    for S in sweeps:
+        fig_bins(F, plt, S)
+        fig_failure_axes(F, plt, S)
+        fig_rotation_vs_angle(F, plt, S)
+        fig_grid_map(F, plt, S)
+
+
+# ---------------------------------------------------------------------------
+# REPORT.md section
+
+def pct(rate):
+    return "—" if rate is None else "%.1f %%" % (100.0 * rate)
+
+
+def wilson(g):
+    lo, hi = g["wilson95"]
+    return "%s [%s, %s]" % (pct(g["rate"]), pct(lo), pct(hi))
+
+
+def status_text(g):
+    return ", ".join("%s %d" % (k, v) for k, v in sorted(g["status"].items()))
+
+
+def bins_table(R, table, S):
+    bins = S.json["overall"]["bins"]
+    rows = [["%g–%g" % (b["from"], b["to"]), str(b["samples"]), str(b["successes"]), wilson(b)] for b in bins]
+    R.add(table(["initial angle (deg)", "samples", "successes", "success rate [Wilson 95 %]"], rows))
+    R.add()
+
+
+def rotation_table(R, table, S):
+    grids = S.grids()
+    others = [g["columns"][0] for g in grids if g["columns"][0] != ANGLE_COLUMN]
+    if len(grids) == len(others) or "rotation_traversed" not in S.cols:
+        return
+    angle = S.cols[ANGLE_COLUMN]
+    rot = np.degrees(S.cols["rotation_traversed"])
+    combos = sorted({tuple(str(S.cols[k][i]) for k in others) for i in range(S.n)})
+    headers = ["θ (deg)"] + ["median ∫|Ω|dt, %s (deg)" % ", ".join("%s = %s" % (k.split(".")[-1], v)
+                                                                 for k, v in zip(others, c)) for c in combos]
+    masks = []
+    for combo in combos:
+        m = np.ones(S.n, dtype=bool)
+        for k, v in zip(others, combo):
+            m &= np.array([str(s) == v for s in S.cols[k]])
+        masks.append(m)
+    rows = []
+    medians = []
+    for a in np.unique(angle):
+        med = [float(np.median(rot[m & (angle == a)])) if (m & (angle == a)).any() else math.nan for m in masks]
+        medians.append(med)
+        rows.append([qb.fmt(a)] + [qb.fmt(v) for v in med])
+    R.add(table(headers, rows))
+    R.add()
+    # Findings computed from the table: how far each rule is from the
+    # shortest rotation, and how far the rules are from each other.
+    medians = np.array(medians)
+    angles = np.unique(angle)
+    unwound = [int(np.sum(rot[m] > 360.0 - angle[m] - 1e-9)) for m in masks]
+    text = ["Samples whose rotation reached the unwinding length 360° − θ: %s." % ", ".join(
+        "%s %d of %d" % (", ".join("%s = %s" % (k.split(".")[-1], v) for k, v in zip(others, c)), u, int(m.sum()))
+        for c, u, m in zip(combos, unwound, masks))]
+    if len(masks) >= 2:
+        d = np.abs(medians[:, 0] - medians[:, 1])
+        k = int(np.nanargmax(d))
+        text.append("The largest difference between the first two series' medians is %s° (at θ = %s°)." %
+                    (qb.fmt(float(d[k])), qb.fmt(float(angles[k]))))
+    R.add(" ".join(text))
+    R.add()
+
+
+def map_table(R, table, S):
+    g = grid_map(S)
+    if g is None:
+        return
+    kx, ky, xs, ys, rate = g
+    headers = ["%s \\ %s" % (ky, kx)] + [qb.fmt(x) for x in xs]
+    rows = [[qb.fmt(y)] + [("%d %%" % round(100 * rate[j, i])) if not math.isnan(rate[j, i]) else "—"
+                           for i in range(len(xs))] for j, y in enumerate(ys)]
+    R.add("Success rate per cell:")
+    R.add()
+    R.add(table(headers, rows))
+    R.add()
+    # Which grid axis the final position error follows: the spread of the
+    # per-cell medians along each axis, the other held fixed.
+    X, Y = S.cols[kx], S.cols[ky]
+    err = np.full((len(ys), len(xs)), np.nan)
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            m = np.isclose(X, x) & np.isclose(Y, y) & S.completed()
+            if m.any():
+                err[j, i] = np.median(S.cols["final_pos_err"][m])
+    if np.isfinite(err).any():
+        along_x = np.nanmax(np.nanmax(err, axis=1) - np.nanmin(err, axis=1))
+        along_y = np.nanmax(np.nanmax(err, axis=0) - np.nanmin(err, axis=0))
+        att = S.json["overall"]["quantiles"]["final_att_err"]
+        R.add("Median final position error per cell ranges %s–%s m; along %s (the other key fixed) it varies by up "
+              "to %s m, along %s by up to %s m. Final attitude error: max %s rad over the completed samples." %
+              (qb.fmt(float(np.nanmin(err))), qb.fmt(float(np.nanmax(err))), kx, qb.fmt(float(along_x)), ky,
+               qb.fmt(float(along_y)), qb.fmt(att.get("max", math.nan))))
+        R.add()
+
+
+def scaling_text(R, table, results):
+    path = os.path.join(results, "sweeps", "scaling.json")
+    if not os.path.isfile(path):
+        R.skip("sweep scaling", "no sweeps/scaling.json")
+        return
+    s = qb.read_json(path)
+    one, many = s["runs"][0], s["runs"][1]
+    R.add("### Throughput and thread scaling")
+    R.add()
+    R.add("The first %d samples of `%s` (%s, %g simulated seconds each, summary only — no trajectory "
+          "stored) run once on 1 thread and once on %d, in the same process:" %
+          (s["samples"], s["sweep"], s["integrator"], s["simulated_seconds_per_sample"], many["threads"]))
+    R.add()
+    R.add(table(["threads", "wall (s)", "trajectories per minute"],
+                [[str(r["threads"]), qb.fmt(r["wall_seconds"]), qb.fmt(r["samples_per_minute"])]
+                 for r in s["runs"]]))
+    R.add()
+    target = 1e5
+    R.add("Speedup %s× on %d threads (issue 12's target: ≥ 1.7× on 2 threads — %s); outcomes of the two runs "
+          "byte-identical: %s. Throughput %s trajectories/min on %d threads against issue 12's target of "
+          "%s/min (%s): at RK4 dt = 0.01 s a 10 s trajectory is 4,001 field evaluations of GTC with its "
+          "feed-forward jets, and the target asks for under 0.3 µs per evaluation per core; the README's "
+          "*Sweeps* section gives the measured instruction count behind the gap." %
+          (qb.fmt(s["speedup"]), many["threads"], "met" if many["threads"] >= 2 and s["speedup"] >= 1.7 else
+           "not met" if many["threads"] >= 2 else "not measurable on 1 core", "yes" if s["identical_outcomes"]
+           else "NO", qb.fmt(many["samples_per_minute"]), many["threads"], qb.fmt(target),
+           "met" if many["samples_per_minute"] >= target else "not met, %s× short" %
+           qb.fmt(target / many["samples_per_minute"], 2)))
+    R.add()
+
+
+def section(R, table, results):
+    sweeps = load_sweeps(results)
+    if not sweeps:
+        R.skip("Sweeps", "no sweeps/*/sweep.json")
+        return
+    R.add("## Sweeps")
+    R.add()
+    R.add("Sets of flights (SPEC §14): each study is a file under `scenarios/sweeps/`, run by `quadbench sweep "
+          "FILE` (the main job runs all of them on every core). A sample is the base scenario with the "
+          "sample's `--set` strings — the `set` column of sweep.csv; `quadbench run BASE --set <fixed_set…> "
+          "--set <set…>` reproduces its metrics exactly. Samples are drawn from a counter-based generator of "
+          "(seed, index), so the files are the same bytes at any thread or rank count.")
+    R.add()
+    for S in sweeps:
+        o = S.json["overall"]
+        R.add("### %s" % S.name)
+        R.add()
+        R.add("%s" % S.json["description"])
+        R.add()
+        t = S.json["throughput"]
+        R.add("Base `%s`, seed %s, %d samples; fixed overrides `%s`. Success: %s. Overall success %s; status: "
+              "%s. Wall %s s on %d threads (%s samples/min). Files: [sweep.csv](sweeps/%s/sweep.csv), "
+              "[sweep.json](sweeps/%s/sweep.json)." %
+              (os.path.relpath(S.json["scenario_file"]) if os.path.isabs(S.json["scenario_file"]) else
+               S.json["scenario_file"], S.json["seed"], S.n, "; ".join(S.json["fixed_set"]) or "none",
+               ", ".join("%s ≤ %s" % (k, v) for k, v in S.json["success_criteria"].items()), wilson(o),
+               status_text(o), qb.fmt(t["wall_seconds"]), t["threads_per_rank"] * t["ranks"],
+               qb.fmt(t["samples_per_minute"]), S.name, S.name))
+        R.add()
+        if o.get("bins"):
+            bins_table(R, table, S)
+        rotation_table(R, table, S)
+        map_table(R, table, S)
+        q = o["quantiles"]
+        if q["final_pos_err"]["count"]:
+            R.add("Final position error of the completed samples: median %s m, p95 %s m, max %s m." %
+                  (qb.fmt(q["final_pos_err"]["p50"]), qb.fmt(q["final_pos_err"]["p95"]),
+                   qb.fmt(q["final_pos_err"]["max"])))
+            R.add()
+        R.embed("sweeps", S.name)
+    scaling_text(R, table, results)
