@@ -245,4 +245,11 @@ TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
   EXPECT_GT(links, 5);
   EXPECT_TRUE(fs::exists(out / "compare" / "helix" / "compare.csv"));
   EXPECT_TRUE(fs::exists(out / "compare" / "hybrid_flip" / "compare.json"));
+  // The shipped sweeps (SPEC §14) and the thread-scaling measurement.
+  EXPECT_NE(report.find("## Sweeps"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "sweeps" / "region_of_attraction_gtc" / "sweep.csv"));
+  EXPECT_TRUE(fs::exists(out / "sweeps" / "unwinding_qoatc" / "sweep.json"));
+  EXPECT_TRUE(fs::exists(out / "sweeps" / "hybrid_flip_robustness" / "sweep.csv"));
+  const std::string scaling = slurp(out / "sweeps" / "scaling.json");
+  EXPECT_NE(scaling.find("\"identical_outcomes\": true"), std::string::npos) << scaling;
 }
