@@ -644,6 +644,49 @@ def lyapunov_figures(F, results):
             qb.skip("Lyapunov figures of %s" % scenario, str(e))
 
 
+# ---------------------------------------------------------------------------
+# GTC's heading singularity (issue 14): heading/<policy>/cvode-bdf/
+
+def rd_first_column(traj):
+    """b1d = Rd e1 from the desired quaternion columns (Hamilton, scalar first)."""
+    w, x, y, z = (traj[k] for k in ("qdw", "qdx", "qdy", "qdz"))
+    return np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
+
+
+def heading_figures(F, results):
+    base = os.path.join(results, "heading")
+    runs = {}
+    for policy in ("fail", "hold"):
+        d = os.path.join(base, policy, "cvode-bdf")
+        if os.path.isfile(os.path.join(d, "trajectory.csv")):
+            runs[policy] = qb.Trajectory(d)
+    if "hold" not in runs:
+        qb.skip("heading figure", "no heading/hold/cvode-bdf/trajectory.csv")
+        return
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.4), sharex=True)
+    for i, (ax, label) in enumerate(zip(axes, ("b1d,x", "b1d,y", "b1d,z"))):
+        for policy, style in (("hold", "-"), ("fail", "--")):
+            if policy not in runs:
+                continue
+            T = runs[policy]
+            keep = T.t <= 1.5
+            ax.plot(T.t[keep], rd_first_column(T)[i][keep], style, lw=1.2,
+                    label="%s (%s)" % (policy, T.summary.get("status", "?")))
+        for e in runs["hold"].summary.get("events", []):
+            if e.get("time", 9) <= 1.5:
+                ax.axvline(e["time"], color="0.6", lw=0.8, ls=":")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="best")
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle("helix_fast_start (cvode-bdf): desired heading axis b1d = Rd e1", fontsize=10)
+    fig.tight_layout()
+    F.save(fig, "heading_fast_start", "heading", "helix_fast_start",
+           "helix_fast_start, CVODE BDF at 1e-12: the first column of the desired attitude Rd under "
+           "`fail` (dashed, ends at heading_singular) and `hold` (solid), heading events dotted "
+           "(hold, release, end of the return turn). Rows every 0.01 s plus one per event.")
+
+
 def main(argv):
     global plt
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -659,6 +702,7 @@ def main(argv):
     integrator_figures(F, args.results)
     lyapunov_figures(F, args.results)
     qbsweeps.figures(F, plt, args.results)
+    heading_figures(F, args.results)
     F.write_manifest()
     total = sum(os.path.getsize(qb.fig_path(args.results, e["name"])) for e in F.entries)
     qb.log("figures.py: %d figures, %.2f MB%s" % (len(F.entries), total / 1e6, " (quick)" if args.quick else ""))

@@ -43,6 +43,7 @@ add_executable(quadbench
   app/cmd_reproduce.cpp
   app/cmd_lyapunov.cpp
   app/cmd_sweep.cpp
+  app/heading_study.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
 target_compile_definitions(quadbench PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

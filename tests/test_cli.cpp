@@ -113,7 +113,7 @@ TEST(Cli, ListShowsScenariosAndIntegrators) {
   ASSERT_EQ(o.status, 0) << o.text;
   for (const char* name : {"helix", "helix_recovery", "gtc_flip", "attitude_step", "attitude_flip",
                            "attitude_circular", "attitude_regulation", "hybrid_flip",
-                           "hybrid_flip_geometric", "hybrid_flip_geometric_tuned", "cvode-bdf",
+                           "hybrid_flip_geometric", "hybrid_flip_geometric_tuned", "helix_fast_start", "cvode-bdf",
                            "cvode-adams"})
     EXPECT_NE(o.text.find(name), std::string::npos) << name;
   EXPECT_EQ(o.text.find("invalid"), std::string::npos) << o.text;

@@ -159,18 +159,30 @@ TEST(Control, ThrustSingularGivesFiniteCommandsAndACondition) {
   EXPECT_LT(lie::orthonormality_error(out.desired.R), 1e-14);
 }
 
-TEST(Control, HeadingParallelToThrustUsesFallbackAxis) {
-  // RELIABILITY 20: b3d = e1 = b1c.  Request a horizontal force along x.
+TEST(Control, HeadingParallelToThrustIsFiniteOnlyWithTheHeldAxis) {
+  // RELIABILITY 20, SPEC §3.1: b3d = e1 = b1c.  Request a horizontal force
+  // along x.  Lee's construction is undefined there (the heading_singular
+  // event stops or holds before it); the margin says so, and with the
+  // heading held (`hold`) Rd is a rotation with b3d = e1 and b1d = h.
   const Scenario s = quadbench::testing::helix_scenario();
   PositionTarget ref;
   ref.x[2] = Vec3(50.0, 0.0, -s.vehicle.gravity);  // A = m(50, 0, 0)
   State x;
-  const ControlOutput out = control_gtc(s.controller, s.vehicle, ref, x, ThrustMode{}, nullptr);
-  EXPECT_TRUE(out.conditions & condition_heading_singular);
+  const ControlOutput lee = control_gtc(s.controller, s.vehicle, ref, x, ThrustMode{}, nullptr);
+  EXPECT_EQ(lee.heading_margin, 0.0);
+  EXPECT_FALSE(lee.desired.R.allFinite());
+  ThrustMode held;
+  held.heading_hold = true;
+  held.held_heading = Vec3::UnitZ();
+  const ControlOutput out = control_gtc(s.controller, s.vehicle, ref, x, held, nullptr);
+  EXPECT_EQ(out.heading_margin, 0.0);  // still the commanded heading's margin
+  EXPECT_TRUE(out.conditions & condition_heading_hold);
   EXPECT_TRUE(out.torque.allFinite());
+  EXPECT_TRUE(out.desired.omega.allFinite());
   EXPECT_LT(lie::orthonormality_error(out.desired.R), 1e-14);
   EXPECT_NEAR(out.desired.R.determinant(), 1.0, 1e-14);
   EXPECT_LT((out.desired.R.col(2) - Vec3::UnitX()).norm(), 1e-14);
+  EXPECT_LT((out.desired.R.col(0) - Vec3::UnitZ()).norm(), 1e-14);
 }
 
 TEST(Reference, ProfileDerivativesMatchFiniteDifferences) {

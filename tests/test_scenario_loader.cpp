@@ -181,7 +181,7 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
   const std::set<std::string> expected{"helix",          "helix_recovery",      "gtc_flip",
                                        "attitude_step",  "attitude_flip",       "attitude_circular",
                                        "attitude_regulation", "hybrid_flip",    "hybrid_flip_geometric",
-                                       "hybrid_flip_geometric_tuned"};
+                                       "hybrid_flip_geometric_tuned", "helix_fast_start"};
   std::set<std::string> found;
   for (const auto& entry : fs::directory_iterator(fs::path(QUADBENCH_SOURCE_DIR) / "scenarios")) {
     if (entry.path().extension() != ".toml") continue;

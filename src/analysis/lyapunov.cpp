@@ -266,6 +266,7 @@ LyapunovValues LyapunovModel::evaluate(double t, const State& x, const Mode& mod
       } else {
         applied.follows_command = !e.thrust_cut && mode.thrust_saturation == 0;
         applied.direction_fallback = mode.thrust_fallback;
+        loop_.heading_mode(t, mode, applied);
       }
       applied.value = applied.follows_command ? 0.0 : e.thrust;
       target = geometric_attitude(c, vehicle, ref, x, applied, /*exact=*/true).desired;

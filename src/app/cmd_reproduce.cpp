@@ -8,6 +8,7 @@
 #include "analysis/compare.hpp"
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
+#include "app/heading_study.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
@@ -32,6 +33,9 @@ struct ReproduceOptions {
   std::string out = "results";
   bool quick = false;
   int repeat = 3;
+  // "heading": only the heading-singularity study (step 4b), its figure and
+  // the report — to regenerate that section without the whole job.
+  std::string only;
 };
 
 struct ComparePlan {
@@ -197,17 +201,22 @@ class ProgressMeter {
 
 int execute_reproduce(const ReproduceOptions& o) {
   const fs::path out(o.out);
-  const std::vector<ComparePlan> compares = compare_plans(o.quick, o.repeat);
-  const std::vector<LyapunovPlan> lyapunovs = lyapunov_plans(o.quick);
+  const bool heading_only = o.only == "heading";
+  const std::vector<ComparePlan> compares =
+      heading_only ? std::vector<ComparePlan>{} : compare_plans(o.quick, o.repeat);
+  const std::vector<LyapunovPlan> lyapunovs =
+      heading_only ? std::vector<LyapunovPlan>{} : lyapunov_plans(o.quick);
   std::vector<fs::path> scenario_paths;
-  for (const auto& f : scenario_files()) {
+  for (const auto& f : heading_only ? std::vector<fs::path>{} : scenario_files()) {
+    if (f.stem() == kHeadingStudyScenario) continue;  // step 4b runs it, both policies
     if (!o.quick || f.stem() == "helix" || f.stem() == "hybrid_flip" ||
         f.stem() == "attitude_regulation")
       scenario_paths.push_back(f);
   }
-  const std::vector<fs::path> sweeps = sweep_files();
-  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + 1);
+  const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
+  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1));
   for (const auto& p : compares) total += comparison_run_count(p.spec);
+  total += heading_study_run_count(o.quick);
   ProgressMeter meter(total);
   int failures = 0;
 
@@ -272,7 +281,7 @@ int execute_reproduce(const ReproduceOptions& o) {
          << std::setprecision(3) << r.throughput.wall_seconds << " s on " << threads << " threads";
     meter.step(line.str());
   }
-  {
+  if (!heading_only) {
     // Same samples, same bytes, one thread versus all: the ratio is measured
     // in one process, minutes apart at most, so machine noise mostly cancels.
     const fs::path file = scenarios_dir() / "sweeps" / (std::string(kScalingStudy) + ".toml");
@@ -306,6 +315,10 @@ int execute_reproduce(const ReproduceOptions& o) {
     if (!same) ++failures;
     meter.step(line.str());
   }
+
+  // 4b. GTC's heading singularity on helix_fast_start, both policies, every
+  // integrator (issue 14; app/heading_study.cpp).
+  failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 5. Figures and the report, from the files just written.
   const auto python = find_python();
@@ -344,6 +357,8 @@ void add_reproduce_command(CLI::App& app, int& status) {
   cmd->add_flag("--quick", o->quick, "A smoke run (a subset, one repeat): under a minute");
   cmd->add_option("--repeat", o->repeat, "Timed repeats per setting in the full run (median)")
       ->check(CLI::Range(1, 100));
+  cmd->add_option("--only", o->only, "Run one part only: \"heading\" (the heading-singularity study), then the report")
+      ->check(CLI::IsMember({"heading"}));
   cmd->callback([o, &status] { status = execute_reproduce(*o); });
 }
 

@@ -214,7 +214,7 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
                    {"rhs_evals_jacobian", c.rhs_evals_jacobian},
                    {"projections", c.projections},
                    {"thrust_singular", c.thrust_singular},
-                   {"heading_singular", c.heading_singular}};
+                   {"heading_hold", c.heading_hold}};
   j["wall_seconds"] = number(result.wall_seconds);
   j["rows"] = result.samples.size();
   j["versions"] = versions_json();

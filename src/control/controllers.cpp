@@ -12,11 +12,6 @@ using lie::vee;
 
 const Vec3 e3 = Vec3::UnitZ();
 
-// |A| below this (in newtons) leaves b3d = A/|A| undefined (SPEC §3.1 notes
-// the assumption |A| > 0; RELIABILITY 19).
-constexpr double kThrustSingular = 1e-9;
-// |b3d × b1c| below this leaves b2d undefined (RELIABILITY 20).
-constexpr double kHeadingSingular = 1e-9;
 
 // A unit vector u = a/|a| with its first two time derivatives (SPEC §3.1):
 //   u̇ = ȧ/|a| − a (a·ȧ)/|a|³
@@ -72,19 +67,12 @@ Eigen::Quaterniond state_quaternion(const Mat3& R) {
   return q;
 }
 
-// b1c = (cos ψd, sin ψd, 0) (SPEC §3.1).  ψd = 0, the heading of every
-// shipped full-vehicle scenario, skips the libm call: sin(±0) = ±0 and
-// cos(±0) = 1 exactly, so the result is the same.
-Vec3 heading_axis(double psi) {
-  if (psi == 0.0) return Vec3(1.0, psi, 0.0);
-  return Vec3(std::cos(psi), std::sin(psi), 0.0);
-}
-
 // What the position loop hands to the attitude laws besides the target.
 struct PositionLoop {
   Vec3 A = Vec3::Zero();   // desired force (world)
   double force_norm = 0.0; // |A|
   double thrust = 0.0;     // A·Re3
+  double heading_margin = 1.0;  // |b3d × b1c|, commanded b1c
   unsigned conditions = condition_none;
 };
 
@@ -108,13 +96,12 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   out.force_norm = A.norm();
   const Vec3 Re3 = x.R.col(2);
   out.thrust = A.dot(Re3);
-  const bool thrust_fallback = applied.direction_fallback || out.force_norm < kThrustSingular;
+  const bool thrust_fallback = applied.direction_fallback || out.force_norm < kThrustSingularNewtons;
   if (thrust_fallback) out.conditions |= condition_thrust_singular;
   if (!need_target) {
-    // Only the heading test's condition is left; it needs b3d and b1c.
-    const Vec3 b3 = thrust_fallback ? Re3 : Vec3(A / out.force_norm);
-    const Vec3 b1c = heading_axis(ref.heading.d[0]);
-    if (b3.cross(b1c).norm() < kHeadingSingular) out.conditions |= condition_heading_singular;
+    // Only the heading margin is left (the events read it); it needs b3d and b1c.
+    out.heading_margin = heading_margin(desired_thrust_axis(A, out.force_norm, Re3, thrust_fallback),
+                                        heading_axis(ref.heading.d[0]));
     return out;
   }
 
@@ -149,13 +136,22 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   Vec3 ddb1c = ddpsi * h_perp - dpsi * dpsi * h;
   Vec3 C = b3.u.cross(b1c);
   double C_norm = C.norm();
-  if (C_norm < kHeadingSingular) {
-    // b3d along the heading: take the vertical axis that continues the
-    // pitch-through-90° limit (b1d → −e3 when b3d → +b1c).
-    b1c = b3.u.dot(b1c) > 0.0 ? Vec3(-e3) : Vec3(e3);
+  // The same bits as heading_margin(desired_thrust_axis(...), b1c), which
+  // the cheap event functions compute (b3.u = A/|A| or R e3 above).
+  out.heading_margin = C_norm;
+  if (applied.heading_hold) {
+    // controller.heading_singularity = "hold" (issue 14): b1c is replaced by
+    // the constant h = b1d(t_s) held at the heading_singular event, so
+    //   C = b3d × h,  Ċ = ḃ3d × h,  C̈ = b̈3d × h          (ḣ = ḧ = 0)
+    // and b2d = C/|C|, b1d = b2d × b3d with their derivatives, Ωd and Ω̇d
+    // follow from the same formulas below: the feed-forward is the exact
+    // derivative of the held Rd (SPEC §3.1 with b1c := h).  At t_s, h ⊥
+    // b3d, so |C| = 1, b2d = b3d × b1d(t_s) and b1d = b1d(t_s): Rd is
+    // continuous through the switch; |C| stays O(1) until b3d turns ~90°.
+    b1c = applied.held_heading;
     db1c.setZero();
     ddb1c.setZero();
-    out.conditions |= condition_heading_singular;
+    out.conditions |= condition_heading_hold;
     C = b3.u.cross(b1c);
     C_norm = C.norm();
   }
@@ -184,6 +180,25 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
     desired.omega.setZero();
     desired.omega_dot.setZero();
   }
+  if (applied.heading_return) {
+    // Rd = R_L Z(φ) (hold's return, issue 14).  Rdᵀ Ṙd = Zᵀ Ω_L^ Z + Zᵀ Ż
+    // with Ż = Z φ̇ e3^, so
+    //   Ωd = Zᵀ Ω_L + φ̇ e3,
+    //   Ω̇d = Zᵀ Ω̇_L − φ̇ e3 × (Zᵀ Ω_L) + φ̈ e3       (Żᵀ = −φ̇ e3^ Zᵀ),
+    // Ω_L, Ω̇_L Lee's feed-forward above (SPEC §3.1).  Z(φ) = [c −s 0; s c 0;
+    // 0 0 1]: Rd's columns are c b1 + s b2, −s b1 + c b2, b3.
+    const double c = std::cos(applied.twist), s = std::sin(applied.twist);
+    const Vec3 b1L = desired.R.col(0), b2L = desired.R.col(1);
+    desired.R.col(0) = c * b1L + s * b2L;
+    desired.R.col(1) = -s * b1L + c * b2L;
+    desired.q = state_quaternion(desired.R);
+    if (exact) {
+      auto Zt = [c, s](const Vec3& v) { return Vec3(c * v.x() + s * v.y(), -s * v.x() + c * v.y(), v.z()); };
+      const Vec3 w = Zt(desired.omega);
+      desired.omega = w + applied.twist_rate * e3;
+      desired.omega_dot = Zt(desired.omega_dot) - applied.twist_rate * e3.cross(w) + applied.twist_accel * e3;
+    }
+  }
   return out;
 }
 
@@ -205,6 +220,14 @@ void attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensatio
 }
 
 }  // namespace
+
+// b1c = (cos ψd, sin ψd, 0) (SPEC §3.1).  ψd = 0, the heading of every
+// shipped full-vehicle scenario, skips the libm call: sin(±0) = ±0 and
+// cos(±0) = 1 exactly, so the result is the same.
+Vec3 heading_axis(double psi) {
+  if (psi == 0.0) return Vec3(1.0, psi, 0.0);
+  return Vec3(std::cos(psi), std::sin(psi), 0.0);
+}
 
 GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& vehicle,
                                      const PositionTarget& ref, const State& x,
@@ -230,6 +253,7 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   out.ev = x.v - ref.x[1];
   out.thrust = p.thrust;
   out.force_norm = p.force_norm;
+  out.heading_margin = p.heading_margin;
   out.conditions = p.conditions;
   const AttitudeTarget& d = out.desired;
   const Mat3& J = vehicle.inertia;
@@ -291,6 +315,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   out.ev = x.v - ref.x[1];
   out.thrust = p.thrust;
   out.force_norm = p.force_norm;
+  out.heading_margin = p.heading_margin;
   out.conditions = p.conditions;
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_fix, c.gyro_compensation, vehicle.inertia, out.desired, x,

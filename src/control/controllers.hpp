@@ -17,7 +17,9 @@ namespace quadbench {
 enum ControlCondition : unsigned {
   condition_none = 0,
   condition_thrust_singular = 1u << 0,   // |A| ≈ 0: b3d undefined, fallback R e3
-  condition_heading_singular = 1u << 1,  // b1c ∥ b3d: fallback heading axis
+  // GTC's heading held at its singularity (controller.heading_singularity
+  // = "hold", SPEC §3.1, issue 14): Rd built from the held b1d, not from b1c.
+  condition_heading_hold = 1u << 1,
 };
 
 // The desired translational motion at one instant (xd and derivatives).
@@ -33,6 +35,9 @@ struct PositionTarget {
 struct ControlOutput {
   double thrust = 0.0;        // raw f (N)
   double force_norm = 0.0;    // |A| of GTC's desired force (GTC, hybrid_geometric)
+  // |b3d × b1c| with the commanded heading b1c (GTC, hybrid_geometric; 1
+  // elsewhere): what the heading_singular event reads (heading_margin()).
+  double heading_margin = 1.0;
   Vec3 torque = Vec3::Zero(); // raw M (N·m), body frame
   // Tracking errors (SPEC §3.1 / §3.2); zero where a law does not define one.
   Vec3 ex = Vec3::Zero(), ev = Vec3::Zero();
@@ -52,10 +57,39 @@ struct ThrustMode {
   // is ill-conditioned there, so the thrust axis is held at R e3 with no
   // feed-forward (RELIABILITY 19's "defined fallback direction").
   bool direction_fallback = false;
+  // controller.heading_singularity = "hold" after the heading_singular
+  // event: Rd is built with `held_heading` (b1d at the event, constant) in
+  // place of b1c, until the heading_release event.
+  bool heading_hold = false;
+  Vec3 held_heading = Vec3::Zero();
+  // After heading_release: Rd = R_L Z(φ), R_L Lee's Rd and Z(φ) the rotation
+  // by φ about e3 (so b3d is Lee's), φ turning from the held heading's
+  // angle to 0 (ClosedLoop supplies φ, φ̇, φ̈ at t).
+  bool heading_return = false;
+  double twist = 0.0, twist_rate = 0.0, twist_accel = 0.0;
 };
+
+// The heading geometry of Lee's construction (SPEC §3.1), shared by the
+// controller and the cheap event functions so that both read the same bits.
+// b3d: A/|A|, or R e3 in the thrust-axis fallback.
+inline Vec3 desired_thrust_axis(const Vec3& A, double force_norm, const Vec3& Re3, bool direction_fallback) {
+  return direction_fallback ? Re3 : Vec3(A / force_norm);
+}
+// b1c = (cos ψd, sin ψd, 0).
+Vec3 heading_axis(double psi);
+// |b3d × b1c|: the heading_singular event's margin (0 at the singularity).
+inline double heading_margin(const Vec3& b3, const Vec3& b1c) { return b3.cross(b1c).norm(); }
+// Lee's b1d = b2d × b3d, b2d = (b3d × b1c)/|b3d × b1c|: what `hold` keeps.
+inline Vec3 lee_first_axis(const Vec3& b3, const Vec3& b1c) {
+  const Vec3 C = b3.cross(b1c);
+  return Vec3(C / C.norm()).cross(b3);
+}
 
 // The |A| threshold of the fallback, as a fraction of the hover thrust m·g.
 inline constexpr double kThrustSingularFraction = 1e-3;
+// |A| below this (in newtons) leaves b3d = A/|A| undefined even outside the
+// fallback mode (SPEC §3.1 notes the assumption |A| > 0; RELIABILITY 19).
+inline constexpr double kThrustSingularNewtons = 1e-9;
 
 // Geometric desired attitude with exact first and second derivatives.
 struct GeometricAttitude {

@@ -87,6 +87,29 @@ enum class ControllerType {
 
 enum class Feedforward { exact, none };
 
+// What GTC's desired attitude does at its heading singularity (SPEC §3.1:
+// Lee's b2d = b3d × b1c / |b3d × b1c| is undefined where b3d ∥ b1c), met
+// as the located state event `heading_singular` (issue 14).
+enum class HeadingSingularity {
+  fail,  // end the run there, status failed: the specified law has no solution past it
+  hold,  // hold b1d (Rd's first column) from the event until the margin recovers,
+         // then turn back to Lee's heading about b3d (Rd continuous throughout)
+};
+// |b3d × b1c| at which the event fires (controller.heading_margin) and, for
+// `hold`, the larger margin at which Lee's heading returns
+// (controller.heading_release_margin).  0.01 = b3d within 0.57° of the
+// heading axis, where the feed-forward Ωd ~ |ḃ3d|/|b3d × b1c| is already
+// 100× the thrust axis's own rate; the release at 5× keeps the two events
+// apart (hysteresis) without holding the heading longer than needed.
+inline constexpr double kDefaultHeadingMargin = 1e-2;
+inline constexpr double kDefaultHeadingReleaseFactor = 5.0;
+// After the release, Rd turns from the held heading back to Lee's about b3d
+// over this time (controller.heading_return_seconds): a quintic smoothstep,
+// so the turn starts and ends at zero rate; 1 s keeps a 180° turn's peak
+// rate (1.875·π rad/s) below the helix gains' attitude bandwidth
+// (√(kR/Jz) ≈ 7.6 rad/s).
+inline constexpr double kDefaultHeadingReturnSeconds = 1.0;
+
 struct TimeWindow {
   double start = 0.0;
   double end = 0.0;
@@ -110,6 +133,11 @@ struct ControllerParams {
   // While inside this window the attitude reference (Euler angles) replaces
   // the attitude GTC would compute (Algorithm 1's flip phase; S4/S5 flips).
   std::optional<TimeWindow> attitude_override;
+  // GTC / hybrid_geometric heading singularity (see HeadingSingularity).
+  HeadingSingularity heading_singularity = HeadingSingularity::fail;
+  double heading_margin = kDefaultHeadingMargin;
+  double heading_release_margin = kDefaultHeadingReleaseFactor * kDefaultHeadingMargin;
+  double heading_return_seconds = kDefaultHeadingReturnSeconds;
   // Lyapunov cross terms of Lee et al. (SPEC §8); optional, defaults chosen
   // by the Lyapunov module when absent.
   std::optional<double> c1;

@@ -930,12 +930,16 @@ class Validator {
   // ---------------------------------------------------------- controller --
   static const std::vector<std::string>& keys_for(const std::string& type) {
     static const std::vector<std::string> gtc{"type", "kx", "kv", "kR", "kOmega", "feedforward",
-                                              "c1", "c2", "attitude_override", "nominal"};
+                                              "c1", "c2", "attitude_override", "nominal",
+                                              "heading_singularity", "heading_margin",
+                                              "heading_release_margin", "heading_return_seconds"};
     static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_fix", "gyro_compensation", "c1", "c2",
                                                 "nominal"};
     static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "c1", "c2", "nominal"};
     static const std::vector<std::string> hg{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "gyro_compensation",
-                                             "omega_feedforward", "c1", "c2", "attitude_override", "nominal"};
+                                             "omega_feedforward", "c1", "c2", "attitude_override", "nominal",
+                                             "heading_singularity", "heading_margin", "heading_release_margin",
+                                             "heading_return_seconds"};
     if (type == "gtc") return gtc;
     if (type == "qoatc") return qoatc;
     if (type == "hybrid_paper") return hp;
@@ -946,7 +950,8 @@ class Validator {
     const auto& allowed = keys_for(type);
     static const std::vector<std::string> all{"type", "kx", "kv", "kR", "kOmega", "feedforward", "kq", "sign_fix",
                                               "gyro_compensation", "omega_feedforward", "c1", "c2",
-                                              "attitude_override"};
+                                              "attitude_override", "heading_singularity", "heading_margin",
+                                              "heading_release_margin", "heading_return_seconds"};
     check_keys(ct, allowed, [&](std::string_view k) -> std::string {
       if (std::find(all.begin(), all.end(), k) == all.end()) return "";
       std::vector<std::string> own(allowed.begin() + 1, allowed.end());
@@ -980,6 +985,7 @@ class Validator {
     if (auto n = opt(ct, "c1")) c.c1 = positive(*n, key("c1"));
     if (auto n = opt(ct, "c2")) c.c2 = positive(*n, key("c2"));
     if (auto w = table(ct, "attitude_override", false)) c.attitude_override = window(*w);
+    read_heading_singularity(ct, c);
     // [controller.nominal]: the model the controller uses, so a sweep can
     // vary the plant while the controller keeps its values (SPEC §14 (c)).
     if (auto nt = table(ct, "nominal", false)) {
@@ -987,6 +993,38 @@ class Validator {
       if (auto n = opt(*nt, "mass")) c.nominal_mass = positive(*n, "controller.nominal.mass");
       if (auto n = opt(*nt, "inertia")) c.nominal_inertia = inertia(*n, "controller.nominal.inertia");
     }
+  }
+
+  // GTC's heading singularity (SPEC §3.1, issue 14): policy and margins.
+  // Optional keys of gtc and hybrid_geometric (check_keys refused them for
+  // the other types).
+  void read_heading_singularity(const Tbl& ct, ControllerParams& c) const {
+    const auto key = [&](std::string_view k) { return join(ct.path, k); };
+    if (auto n = opt(ct, "heading_singularity"))
+      c.heading_singularity = choice(*n, key("heading_singularity"), {"fail", "hold"}) == "fail"
+                                  ? HeadingSingularity::fail
+                                  : HeadingSingularity::hold;
+    const toml::node* margin = opt(ct, "heading_margin");
+    if (margin) {
+      c.heading_margin = raw_number_checked(*margin, key("heading_margin"));
+      if (!(c.heading_margin > 0.0 && c.heading_margin < 1.0))
+        fail(margin, key("heading_margin"), "must satisfy 0 < heading_margin < 1, got " + fmt_num(c.heading_margin));
+    }
+    c.heading_release_margin = kDefaultHeadingReleaseFactor * c.heading_margin;
+    if (auto n = opt(ct, "heading_release_margin")) {
+      c.heading_release_margin = raw_number_checked(*n, key("heading_release_margin"));
+      if (!(c.heading_release_margin > c.heading_margin && c.heading_release_margin < 1.0))
+        fail(n, key("heading_release_margin"),
+             "must satisfy heading_margin (" + fmt_num(c.heading_margin) + ") < heading_release_margin < 1, got " +
+                 fmt_num(c.heading_release_margin));
+    } else if (!(c.heading_release_margin < 1.0)) {
+      fail(margin, key("heading_margin"),
+           "must be < " + fmt_num(1.0 / kDefaultHeadingReleaseFactor) +
+               " when heading_release_margin is not given (its default is " +
+               fmt_num(kDefaultHeadingReleaseFactor) + " x heading_margin, which must stay < 1), got " +
+               fmt_num(c.heading_margin));
+    }
+    if (auto n = opt(ct, "heading_return_seconds")) c.heading_return_seconds = positive(*n, key("heading_return_seconds"));
   }
 
   // ---------------------------------------------------------- vehicle --

@@ -1,5 +1,7 @@
 #include "sim/closed_loop.hpp"
 
+#include "io/format.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -78,7 +80,28 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
 
   const Saturation& sat = scenario_.vehicle.saturation;
   using K = StateEventInfo::Kind;
-  if (uses_geometric_thrust_axis()) state_events_.push_back({K::thrust_singular, 0, "thrust_singular"});
+  if (uses_geometric_thrust_axis()) {
+    state_events_.push_back({K::thrust_singular, 0, "thrust_singular"});
+    // GTC's heading singularity (SPEC §3.1, issue 14): |b3d × b1c| falls
+    // to controller.heading_margin.  `fail` ends the run there; `hold`
+    // holds b1d until the margin exceeds heading_release_margin (a second
+    // located event: hysteresis, so the two cannot chatter).
+    const ControllerParams& c = scenario_.controller;
+    if (c.heading_singularity == HeadingSingularity::fail) {
+      state_events_.push_back(
+          {K::heading_singular, 0, "heading_singular", true,
+           "the desired thrust axis b3d became parallel to the heading axis b1c (|b3d x b1c| = "
+           "controller.heading_margin = " + format_number(c.heading_margin) +
+               "): Lee's desired attitude (SPEC 3.1) is undefined there and its feed-forward grows like "
+               "1/|b3d x b1c|; controller.heading_singularity = \"fail\""});
+    } else {
+      // hold: the held heading, the release, then the end of the turn back
+      // to Lee's heading (ClosedLoop::return_twist).
+      state_events_.push_back({K::heading_singular, 0, "heading_singular"});
+      state_events_.push_back({K::heading_release, 0, "heading_release"});
+      state_events_.push_back({K::heading_returned, 0, "heading_returned"});
+    }
+  }
   if (sat.thrust_min) state_events_.push_back({K::thrust_min, 0, "thrust_min"});
   if (sat.thrust_max) state_events_.push_back({K::thrust_max, 0, "thrust_max"});
   if (sat.torque_max) {
@@ -200,6 +223,7 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) cons
     applied = {false, *sat.thrust_max};
   }
   applied.direction_fallback = mode.thrust_fallback;
+  heading_mode(t, mode, applied);
   // The controller's output is built in place in the result (no copy of
   // the ~340-byte ControlOutput: guaranteed elision of the member's init).
   Evaluation e{.control = control(t, x, mode.segment, override_active(mode.segment), applied)};
@@ -248,7 +272,8 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   return assemble(x, thrust, torque, cut, ctl);
 }
 
-ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, int segment) const {
+ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, const Mode& mode) const {
+  const int segment = mode.segment;
   // The thrust law of each controller without its attitude law (which the
   // thrust does not depend on): GTC and the geometric hybrid f = A·Re3 with
   // A = −Kx ex − Kv ev + m g e3 + m ẍd (SPEC §3.1); the paper's hybrid the z
@@ -270,10 +295,78 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, i
                  vehicle.mass * ref.x[2];
   c.thrust = A.dot(x.R.col(2));
   c.force_norm = A.norm();
+  // b3d and b1c exactly as the controller forms them (controllers.hpp), so
+  // that the margin equals ControlOutput::heading_margin bit for bit.
+  c.b3 = desired_thrust_axis(A, c.force_norm, x.R.col(2),
+                             mode.thrust_fallback || c.force_norm < kThrustSingularNewtons);
+  c.b1c = heading_axis(ref.heading.d[0]);
+  c.heading_margin = heading_margin(c.b3, c.b1c);
   return c;
 }
 
-void ClosedLoop::thrust_event_values(const ThrustCommand& c, double* g) const {
+void ClosedLoop::heading_mode(double t, const Mode& mode, ThrustMode& applied) const {
+  applied.heading_hold = mode.heading_hold;
+  applied.held_heading = Vec3(mode.held_heading[0], mode.held_heading[1], mode.held_heading[2]);
+  applied.heading_return = mode.heading_return;
+  if (mode.heading_return) {
+    const std::array<double, 3> phi = return_twist(t, mode);
+    applied.twist = phi[0];
+    applied.twist_rate = phi[1];
+    applied.twist_accel = phi[2];
+  }
+}
+
+std::array<double, 3> ClosedLoop::return_twist(double t, const Mode& mode) const {
+  // φ = δ (1 − s(τ)), τ = (t − t_r)/T, s = 10τ³ − 15τ⁴ + 6τ⁵ (the smoothstep
+  // of the reference profiles): s(0) = 0 so Rd starts at the held one,
+  // s(1) = 1 so it ends at Lee's, ṡ = s̈ = 0 at both ends.  τ is clamped to
+  // [0, 1] for the ~1e-12 s the heading_returned event's location allows.
+  const double T = scenario_.controller.heading_return_seconds;
+  const double tau = std::clamp((t - mode.return_start) / T, 0.0, 1.0);
+  const double tau2 = tau * tau;
+  const double s = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2);
+  const double ds = 30.0 * tau2 * (1.0 - 2.0 * tau + tau2) / T;
+  const double dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * tau2) / (T * T);
+  const double delta = mode.return_angle;
+  return {delta * (1.0 - s), -delta * ds, -delta * dds};
+}
+
+void ClosedLoop::enter_heading_hold(double t, const ThrustCommand& c, const State& x, Mode& mode) const {
+  // h = the b1 column of the Rd in use just before: Lee's b1d, or during a
+  // return turn R_L Z(φ) e1 = cos φ b1_L + sin φ b2_L (controllers.cpp).
+  Vec3 b1 = lee_first_axis(c.b3, c.b1c);
+  if (mode.heading_return) {
+    const double phi = return_twist(t, mode)[0];
+    b1 = std::cos(phi) * b1 + std::sin(phi) * c.b3.cross(b1);
+  }
+  mode.heading_hold = true;
+  mode.heading_return = false;
+  if (!b1.allFinite()) {
+    // b3d exactly along b1c (only reachable at a start or a restart placed
+    // right on the singularity): any axis ⊥ b3d keeps Rd defined; take the
+    // body x axis projected, which is continuous with the vehicle.
+    const Vec3 r1 = x.R.col(0) - x.R.col(0).dot(c.b3) * c.b3;
+    b1 = r1.norm() > 0.0 ? Vec3(r1.normalized()) : Vec3(c.b3.unitOrthogonal());
+  }
+  mode.held_heading = {b1.x(), b1.y(), b1.z()};
+}
+
+void ClosedLoop::leave_heading_hold(double t, const ThrustCommand& c, Mode& mode) const {
+  // The held Rd's b1 (b2 = b3 × h/|b3 × h|, b1 = b2 × b3) as Lee's rotated
+  // by δ about b3: b1_h = cos δ b1_L + sin δ b2_L, b2_L = b3 × b1_L.  The
+  // return turn starts at φ = δ, so Rd is continuous at the release.
+  const Vec3 h(mode.held_heading[0], mode.held_heading[1], mode.held_heading[2]);
+  const Vec3 b1h = lee_first_axis(c.b3, h);
+  const Vec3 b1L = lee_first_axis(c.b3, c.b1c);
+  const Vec3 b2L = c.b3.cross(b1L);
+  mode.heading_hold = false;
+  mode.heading_return = true;
+  mode.return_start = t;
+  mode.return_angle = std::atan2(b1h.dot(b2L), b1h.dot(b1L));
+}
+
+void ClosedLoop::thrust_event_values(double t, const ThrustCommand& c, const Mode& mode, double* g) const {
+  const ControllerParams& k = scenario_.controller;
   const Saturation& sat = scenario_.vehicle.saturation;
   // Scaled to O(1): thrust by the hover thrust m·g (or m).
   const double thrust_scale =
@@ -290,16 +383,32 @@ void ClosedLoop::thrust_event_values(const ThrustCommand& c, double* g) const {
         // |A|/A_min − 1: O(1) near the root, positive in normal flight.
         g[i] = c.force_norm / singular_force() - 1.0;
         break;
+      // |b3d × b1c| − ε: already O(1) (a sine).  Each heading event is
+      // watched only in its own mode and reads a constant on the side it
+      // crossed to in the other, so a switch never flips its sign.
+      case StateEventInfo::Kind::heading_singular:
+        g[i] = mode.heading_hold ? -1.0 : c.heading_margin - k.heading_margin;
+        break;
+      case StateEventInfo::Kind::heading_release:
+        g[i] = mode.heading_hold ? c.heading_margin - k.heading_release_margin : 1.0;
+        break;
+      case StateEventInfo::Kind::heading_returned:  // τ − 1 of the return turn
+        g[i] = mode.heading_return ? (t - mode.return_start) / k.heading_return_seconds - 1.0 : 1.0;
+        break;
       default:
         break;
     }
   }
 }
 
-void ClosedLoop::state_event_functions(const Evaluation& e, double* g) const {
+void ClosedLoop::state_event_functions(double t, const Evaluation& e, const Mode& mode, double* g) const {
   if (state_events_.empty()) return;
   const Saturation& sat = scenario_.vehicle.saturation;
-  thrust_event_values({e.control.thrust, e.control.force_norm}, g);
+  ThrustCommand c;
+  c.thrust = e.control.thrust;
+  c.force_norm = e.control.force_norm;
+  c.heading_margin = e.control.heading_margin;
+  thrust_event_values(t, c, mode, g);
   for (std::size_t i = 0; i < state_events_.size(); ++i) {
     const StateEventInfo& ev = state_events_[i];
     if (ev.kind == StateEventInfo::Kind::torque_upper)
@@ -314,10 +423,10 @@ void ClosedLoop::state_event_functions(double t, const State& x, const Mode& mod
   if (state_events_.empty()) return;
   if (events_need_field_) {
     if (field_evals) ++*field_evals;
-    state_event_functions(evaluate(t, x, mode), g);
+    state_event_functions(t, evaluate(t, x, mode), mode, g);
     return;
   }
-  thrust_event_values(thrust_command(t, x, mode.segment), g);
+  thrust_event_values(t, thrust_command(t, x, mode), mode, g);
 }
 
 Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals) const {
@@ -325,8 +434,25 @@ Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals
   // The raw thrust and |A| do not depend on the mode (thrust_command); the
   // torque depends on the applied thrust through GTC's feed-forward, so it
   // is read last, in the mode with the thrust flags already decided.
-  const ThrustCommand command = thrust_command(t, x, mode.segment);
-  if (uses_geometric_thrust_axis()) mode.thrust_fallback = command.force_norm < singular_force();
+  ThrustCommand command = thrust_command(t, x, mode);
+  if (uses_geometric_thrust_axis()) {
+    const bool fallback = command.force_norm < singular_force();
+    if (fallback != mode.thrust_fallback) {
+      mode.thrust_fallback = fallback;
+      command = thrust_command(t, x, mode);  // b3d, hence the heading margin, follow it
+    }
+  }
+  if (uses_geometric_thrust_axis() && scenario_.controller.heading_singularity == HeadingSingularity::hold) {
+    // Hysteresis: enter below the margin, leave above the release margin;
+    // the return turn ends after heading_return_seconds.
+    const ControllerParams& k = scenario_.controller;
+    if (mode.heading_return && t - mode.return_start >= k.heading_return_seconds) mode.heading_return = false;
+    if (!mode.heading_hold && command.heading_margin < k.heading_margin) {
+      enter_heading_hold(t, command, x, mode);
+    } else if (mode.heading_hold && command.heading_margin > k.heading_release_margin) {
+      leave_heading_hold(t, command, mode);
+    }
+  }
   if (!sat.any()) return mode;
   const double f = command.thrust;
   mode.thrust_saturation = 0;
@@ -385,6 +511,18 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
         break;
       case StateEventInfo::Kind::thrust_singular:
         next.thrust_fallback = fired[i] < 0;
+        break;
+      case StateEventInfo::Kind::heading_singular:
+        // Falling into the singularity: hold Lee's b1d there (hold policy;
+        // under `fail` the driver ends the run before this mode is used).
+        // (classify above has entered it when the root is inside the margin).
+        if (fired[i] < 0 && !next.heading_hold) enter_heading_hold(t, thrust_command(t, x, next), x, next);
+        break;
+      case StateEventInfo::Kind::heading_release:
+        if (fired[i] > 0 && next.heading_hold) leave_heading_hold(t, thrust_command(t, x, next), next);
+        break;
+      case StateEventInfo::Kind::heading_returned:
+        if (fired[i] > 0) next.heading_return = false;
         break;
     }
   }

@@ -24,6 +24,18 @@ struct Mode {
   int thrust_saturation = 0;  // −1: f = f_min, +1: f = f_max, 0: f = raw command
   std::array<int, 3> torque_saturation{0, 0, 0};  // per axis, same coding
   bool thrust_fallback = false;  // |A| small: thrust axis held (ThrustMode)
+  // controller.heading_singularity = "hold": between the heading_singular
+  // and heading_release events Rd is built from `held_heading`, Lee's b1d
+  // at the first of them (ThrustMode::held_heading).
+  bool heading_hold = false;
+  std::array<double, 3> held_heading{0.0, 0.0, 0.0};
+  // After heading_release: Rd turns back to Lee's about b3d from
+  // return_start for controller.heading_return_seconds, starting at the
+  // angle return_angle (held b1d relative to Lee's, about b3d) — until the
+  // heading_returned event (ThrustMode::heading_return).
+  bool heading_return = false;
+  double return_start = 0.0;
+  double return_angle = 0.0;
   bool operator==(const Mode&) const = default;
 };
 
@@ -39,10 +51,17 @@ struct Evaluation {
 // A state event: a signed, O(1), smooth root function g(t, x) (RELIABILITY
 // root-finding traps), located by every integrator.
 struct StateEventInfo {
-  enum class Kind { thrust_min, thrust_max, torque_upper, torque_lower, thrust_singular };
+  enum class Kind { thrust_min, thrust_max, torque_upper, torque_lower, thrust_singular, heading_singular,
+                    heading_release, heading_returned };
+  StateEventInfo(Kind k, int a, std::string n, bool t = false, std::string w = {})
+      : kind(k), axis(a), name(std::move(n)), terminal(t), why(std::move(w)) {}
   Kind kind;
   int axis = 0;  // torque events
   std::string name;
+  // A terminal event ends the run where it fires (status failed, `why` in
+  // the reason): controller.heading_singularity = "fail".
+  bool terminal = false;
+  std::string why;
 };
 
 class ClosedLoop {
@@ -71,7 +90,10 @@ class ClosedLoop {
   void state_event_functions(double t, const State& x, const Mode& mode, double* g,
                              long* field_evals = nullptr) const;
   // The same from an evaluation the caller already has at (t, x, mode).
-  void state_event_functions(const Evaluation& e, double* g) const;
+  void state_event_functions(double t, const Evaluation& e, const Mode& mode, double* g) const;
+  // The heading part of ThrustMode in `mode` at t (hold's held axis and
+  // return turn): what evaluate() hands the controller.
+  void heading_mode(double t, const Mode& mode, ThrustMode& applied) const;
   // True when some event function needs the whole field (torque limits).
   bool events_need_field() const { return events_need_field_; }
 
@@ -107,9 +129,17 @@ class ClosedLoop {
   struct ThrustCommand {
     double thrust = 0.0;
     double force_norm = 0.0;
+    double heading_margin = 1.0;  // |b3d × b1c| (GTC's heading events)
+    Vec3 b3 = Vec3::UnitZ(), b1c = Vec3::UnitX();  // b3d and b1c behind it
   };
-  ThrustCommand thrust_command(double t, const State& x, int segment) const;
-  void thrust_event_values(const ThrustCommand& c, double* g) const;
+  ThrustCommand thrust_command(double t, const State& x, const Mode& mode) const;
+  void thrust_event_values(double t, const ThrustCommand& c, const Mode& mode, double* g) const;
+  // hold: enter at (t, x), holding the b1 column of the Rd in use; leave,
+  // starting the return turn.
+  void enter_heading_hold(double t, const ThrustCommand& c, const State& x, Mode& mode) const;
+  void leave_heading_hold(double t, const ThrustCommand& c, Mode& mode) const;
+  // The return turn's φ, φ̇, φ̈ at t (quintic smoothstep from return_angle to 0).
+  std::array<double, 3> return_twist(double t, const Mode& mode) const;
   bool uses_geometric_thrust_axis() const;
   double singular_force() const;  // |A| threshold (N)
 

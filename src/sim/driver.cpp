@@ -19,8 +19,9 @@ bool finite_state(const State& x) {
 // State events are located to this width in time.
 constexpr double kEventTimeTolerance = 1e-12;
 constexpr int kMaxLocalisationIterations = 200;
-// The most state events a scenario can declare (thrust_singular, two thrust
-// limits, six torque limits): fixed arrays, no allocation per step.
+// The most state events a scenario can declare (thrust_singular, two heading
+// events, two thrust limits, six torque limits): fixed arrays, no allocation
+// per step.
 constexpr int kMaxStateEvents = 16;
 using EventValues = std::array<double, kMaxStateEvents>;
 using EventSigns = std::array<int, kMaxStateEvents>;
@@ -104,7 +105,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   auto event_values = [&](double t, const State& s, const Evaluation* e, EventValues& g) {
     ++counters.event_evals;
     if (e != nullptr) {
-      loop.state_event_functions(*e, g.data());
+      loop.state_event_functions(t, *e, mode, g.data());
     } else {
       loop.state_event_functions(t, s, mode, g.data(), &counters.event_field_evals);
     }
@@ -112,6 +113,10 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   // After a restart the functions are re-read in the new mode (from `e`
   // when the driver has the field there); components that just fired keep
   // the side they crossed to (their value is ~0 there).
+  // A terminal event (StateEventInfo::terminal) found already past at a
+  // start or restart — e.g. a run that starts inside the heading margin —
+  // ends the run there, as a crossing would.
+  int terminal_past = -1;
   auto refresh_sides = [&](double t, const State& s, const Evaluation* e) {
     if (n_events == 0) return;
     event_values(t, s, e, g_start);
@@ -122,7 +127,13 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
         side[i] = sign_of(g_start[i]);
       }
       fired[i] = 0;
+      if (terminal_past < 0 && loop.state_events()[static_cast<std::size_t>(i)].terminal && g_start[i] < 0.0)
+        terminal_past = i;
     }
+  };
+  auto terminal_reason = [&](int i, double when, const char* how) {
+    const StateEventInfo& info = loop.state_events()[static_cast<std::size_t>(i)];
+    return info.name + " at t = " + seconds(when) + " s" + how + ": " + info.why;
   };
   // The field at each restart: the next step's first stage, the event
   // functions' new sides and the row's derived columns.  Steppers that
@@ -179,6 +190,10 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   int zeno_count = 0;
 
   while (next_output < grid.size()) {
+    if (terminal_past >= 0) {
+      fail(terminal_reason(terminal_past, t, " (already past where the run (re)started)"), t);
+      break;
+    }
     double limit = settings.t_final;
     bool limit_is_breakpoint = false;
     if (located && next_breakpoint < breakpoints.size() && breakpoints[next_breakpoint] < settings.t_final) {
@@ -304,6 +319,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
           stepper.interpolate(t_root, x_root);
         }
         rows_between(t_a, t_root);
+        int terminal = -1;
         for (int i = 0; i < n_events; ++i) {
           if (fired[i] == 0) continue;
           EventRecord ev;
@@ -312,6 +328,16 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
           ev.kind = EventRecord::Kind::state;
           ev.direction = fired[i];
           result.events.push_back(ev);
+          if (terminal < 0 && loop.state_events()[static_cast<std::size_t>(i)].terminal) terminal = i;
+        }
+        if (terminal >= 0) {
+          // The run ends at the root: its last row is the state there, in
+          // the mode before the event (the only one defined at it).
+          t = t_root;
+          x = x_root;
+          row_at(t, x, nullptr);
+          fail(terminal_reason(terminal, t_root, ""), t_root);
+          break;
         }
         if (t_root - zeno_since <= kZenoWindow * std::max(1.0, std::abs(t_root))) {
           if (++zeno_count > kZenoEvents) {
@@ -356,7 +382,9 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
       }
     }
 
-    if (counters.steps > settings.max_steps) {
+    // Exactly max_steps steps, then the named failure (unless that step
+    // finished the run).
+    if (counters.steps >= settings.max_steps && next_output < grid.size()) {
       fail("step budget exhausted (max_steps = " + std::to_string(settings.max_steps) + ")", t);
       break;
     }

@@ -24,7 +24,7 @@ class FieldContext {
     ++(purpose_ == Purpose::integration ? counters_.rhs_evals : counters_.event_field_evals);
     const Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);
     if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
-    if (e.control.conditions & condition_heading_singular) ++counters_.heading_singular;
+    if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
     return e;
   }
   Tangent operator()(double t, const State& x) const { return evaluate(t, x).tangent; }

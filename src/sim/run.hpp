@@ -65,7 +65,7 @@ struct Counters {
   long projections = 0;
   // Controller conditions met while evaluating the field (RELIABILITY 19–20).
   long thrust_singular = 0;
-  long heading_singular = 0;
+  long heading_hold = 0;  // evaluations with the heading held (controller.heading_singularity = "hold")
 
   Counters& operator+=(const Counters& o);
 };

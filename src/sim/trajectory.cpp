@@ -39,7 +39,7 @@ Counters& Counters::operator+=(const Counters& o) {
   rhs_evals_jacobian += o.rhs_evals_jacobian;
   projections += o.projections;
   thrust_singular += o.thrust_singular;
-  heading_singular += o.heading_singular;
+  heading_hold += o.heading_hold;
   return *this;
 }
 
