@@ -59,7 +59,9 @@ TEST(Budgets, StepBudgetThatSufficesCompletes) {
 // The wall budget inside a solver's run: methods forced into tiny steps
 // (CVODE/ARKODE grinding toward the heading singularity with its margin set
 // to 1e-13, where Ωd ~ 1e13 rad/s — the reproducer without the event
-// — and a fixed-step method at dt = 1e-8) end within 10 % of the budget plus
+// — and a fixed-step method at dt = 1e-8; rkmk45 there stops at once with
+// its own "step size underflow", and CVODE BDF or rkmk45 at rtol = atol =
+// 1e-15 finish the plain helix in under 0.5 s) end within 10 % of the budget plus
 // one step, with the named failure and the trajectory so far.  Bounds, not
 // ratios: 0.5 s of budget leaves 50 ms for the scheduler of a shared machine.
 TEST(Budgets, WallBudgetHoldsInsideSolverRuns) {
@@ -73,9 +75,7 @@ TEST(Budgets, WallBudgetHoldsInsideSolverRuns) {
       {"helix_fast_start", "cvode-bdf", {wall, "controller.heading_margin=1e-13"}},
       {"helix_fast_start", "cvode-adams", {wall, "controller.heading_margin=1e-13"}},
       {"helix_fast_start", "arkode-erk", {wall, "controller.heading_margin=1e-13"}},
-      {"helix", "cvode-bdf", {wall, "simulation.rtol=1e-15", "simulation.atol=1e-15"}},
       {"helix", "rk4", {wall, "simulation.dt=1e-8"}},
-      {"helix", "rkmk45", {wall, "simulation.rtol=1e-15", "simulation.atol=1e-15"}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.scenario + " " + c.integrator + " " + c.overrides.back());

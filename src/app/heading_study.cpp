@@ -24,9 +24,10 @@ std::vector<std::string> study_integrators(bool quick) {
   return names;
 }
 
-// Rotation angle between two rotation matrices (rad).
+// Rotation angle between two rotation matrices (rad), from ‖A − B‖_F =
+// 2√2 sin(θ/2): accurate for small θ (acos of the trace is not).
 double angle_between(const Mat3& A, const Mat3& B) {
-  return std::acos(std::clamp(((A.transpose() * B).trace() - 1.0) / 2.0, -1.0, 1.0));
+  return 2.0 * std::asin(std::min(1.0, (A - B).norm() / (2.0 * std::sqrt(2.0))));
 }
 
 std::string num(double v) { return std::isfinite(v) ? format_double(v) : ""; }
