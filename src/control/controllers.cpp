@@ -3,6 +3,7 @@
 #include "lie/so3.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace quadbench {
 namespace {
@@ -102,6 +103,10 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
     // Only the heading margin is left (the events read it); it needs b3d and b1c.
     out.heading_margin = heading_margin(desired_thrust_axis(A, out.force_norm, Re3, thrust_fallback),
                                         heading_axis(ref.heading.d[0]));
+    // |A| overflowed: b3d is undefined, so is the margin (NaN, not the 0 of
+    // A/inf, which would fire the heading event; the non-finite field is
+    // reported as such).  The same in ClosedLoop::thrust_command.
+    if (!std::isfinite(out.force_norm)) out.heading_margin = std::numeric_limits<double>::quiet_NaN();
     return out;
   }
 
@@ -138,7 +143,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   double C_norm = C.norm();
   // The same bits as heading_margin(desired_thrust_axis(...), b1c), which
   // the cheap event functions compute (b3.u = A/|A| or R e3 above).
-  out.heading_margin = C_norm;
+  out.heading_margin = std::isfinite(out.force_norm) ? C_norm : std::numeric_limits<double>::quiet_NaN();
   if (applied.heading_hold) {
     // controller.heading_singularity = "hold" (issue 14): b1c is replaced by
     // the constant h = b1d(t_s) held at the heading_singular event, so

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace quadbench {
@@ -301,6 +302,8 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, c
                              mode.thrust_fallback || c.force_norm < kThrustSingularNewtons);
   c.b1c = heading_axis(ref.heading.d[0]);
   c.heading_margin = heading_margin(c.b3, c.b1c);
+  // |A| overflowed: no b3d, no margin (as in the controller's position loop).
+  if (!std::isfinite(c.force_norm)) c.heading_margin = std::numeric_limits<double>::quiet_NaN();
   return c;
 }
 
