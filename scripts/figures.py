@@ -687,6 +687,130 @@ def heading_figures(F, results):
            "(hold, release, end of the return turn). Rows every 0.01 s plus one per event.")
 
 
+# Hysteretic sign rule (SPEC §10, issue 13): hysteresis/ from the main job
+
+HYST_RULES = [("none", "none (s = 1)", "C2"), ("memoryless", "memoryless s = sign(qe.w)", "C1"),
+              ("hysteresis", "hysteresis, memory h", "C0")]
+
+
+def cumulative_rotation(traj):
+    w = np.linalg.norm(traj.vec("wx", "wy", "wz"), axis=1)
+    return np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(traj.t))])
+
+
+def hysteresis_figures(F, results):
+    base = os.path.join(results, "hysteresis")
+    spath = os.path.join(base, "study.json")
+    if not os.path.isfile(spath):
+        qb.skip("hysteresis figures", "no hysteresis/study.json")
+        return
+    study = qb.read_json(spath)
+    runs = {}
+    for rule, _, _ in HYST_RULES:
+        for key in (rule, "noise_" + rule):
+            d = os.path.join(base, key)
+            if os.path.isfile(os.path.join(d, "trajectory.csv")):
+                runs[key] = qb.Trajectory(d)
+    delta = study.get("delta")
+    jump = None
+    h = runs.get("hysteresis")
+    if h is not None:
+        ev = [t for t, n in h.events() if n == "hysteresis_jump"]
+        jump = ev[0] if ev else None
+
+    # (1) The three rules without noise: qe.w, the applied sign, the rotation traversed.
+    if all(r in runs for r, _, _ in HYST_RULES):
+        fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.2), sharex=True)
+        for rule, label, colour in HYST_RULES:
+            T = runs[rule]
+            axes[0].plot(T.t, T["qew"], color=colour, label=label, linewidth=1.1)
+            axes[1].step(T.t, T["h"], where="post", color=colour, label=label, linewidth=1.1)
+            axes[2].plot(T.t, cumulative_rotation(T), color=colour, label=label, linewidth=1.1)
+        if delta:
+            for y in (delta, -delta):
+                axes[0].axhline(y, **LIMIT_STYLE)
+        axes[0].axhline(0.0, color="0.5", linewidth=0.6)
+        if jump is not None:
+            for ax in axes:
+                ax.axvline(jump, color="C0", linestyle=":", linewidth=0.9)
+        axes[0].set_ylabel("qe.w (as written)")
+        axes[1].set_ylabel("applied sign h")
+        axes[1].set_ylim(-1.3, 1.3)
+        axes[2].set_ylabel("∫|Ω| dt (rad)")
+        axes[2].set_xlabel("t (s)")
+        axes[0].legend(fontsize=7, loc="lower right")
+        axes[0].set_xlim(0, min(6.0, float(runs["hysteresis"].t[-1])))
+        axes[0].set_title("attitude_hysteresis: the three sign rules (dotted: ±δ and the jump)", fontsize=9)
+        fig.tight_layout()
+        F.save(fig, "hysteresis_rules", "hysteresis", "attitude_hysteresis",
+               "attitude_hysteresis (SPEC §10 S6) under the three sign rules, first 6 s: qe.w as written "
+               "(sign-continuous), the sign the law applies to qe.xyz, and the rotation traversed ∫|Ω|dt. "
+               "The hysteretic rule keeps h = +1 through 180° until qe.w = −δ (one located jump, dotted), the "
+               "memoryless rule switches at qe.w = 0, `none` never switches and unwinds.")
+    else:
+        qb.skip("figure hysteresis_rules", "hysteresis/<rule>/trajectory.csv missing")
+
+    # (2) With noise: the memoryless rule chatters, the hysteretic one does not.
+    nm, nh = runs.get("noise_memoryless"), runs.get("noise_hysteresis")
+    if nm is not None and nh is not None:
+        noise = study.get("noise", {})
+        counts = {r: noise.get(r, {}).get("sign_switches_between_rows") for r in ("memoryless", "hysteresis")}
+        # Zoom on the memoryless switches (where qe.w crosses 0).
+        hm = nm["h"]
+        idx = np.nonzero(np.diff(hm) != 0)[0]
+        if len(idx):
+            t0, t1 = float(nm.t[idx[0]]), float(nm.t[idx[-1] + 1])
+            pad = max(0.05, 0.2 * (t1 - t0))
+            lo, hi = max(0.0, t0 - pad), t1 + pad
+        else:
+            lo, hi = 0.0, 1.0
+        fig, axes = plt.subplots(2, 1, figsize=(7.0, 4.6), sharex=True)
+        axes[0].plot(nm.t, nm["qew"], color="C1", label="memoryless (measured qe.w)", linewidth=1.0)
+        axes[0].plot(nh.t, nh["qew"], color="C0", label="hysteresis (measured qe.w)", linewidth=1.0)
+        axes[0].axhline(0.0, color="0.5", linewidth=0.6)
+        if delta:
+            for y in (delta, -delta):
+                axes[0].axhline(y, **LIMIT_STYLE)
+        axes[1].step(nm.t, hm, where="post", color="C1",
+                     label="memoryless: %s switches" % counts["memoryless"], linewidth=1.0)
+        axes[1].step(nh.t, nh["h"] * 0.9, where="post", color="C0",
+                     label="hysteresis: %s switches (drawn at ±0.9)" % counts["hysteresis"], linewidth=1.0)
+        axes[0].set_ylabel("qe.w (measured)")
+        axes[1].set_ylabel("applied sign")
+        axes[1].set_ylim(-1.3, 1.3)
+        axes[1].set_xlabel("t (s)")
+        axes[0].set_xlim(lo, hi)
+        axes[0].legend(fontsize=7, loc="best")
+        axes[1].legend(fontsize=7, loc="best")
+        axes[0].set_title("attitude_hysteresis with %s" % noise.get("sensor", "noise"), fontsize=8)
+        fig.tight_layout()
+        F.save(fig, "hysteresis_noise", "hysteresis", "attitude_hysteresis",
+               "attitude_hysteresis with attitude measurement noise (%s): the measured qe.w near the 180° "
+               "surface and the sign each rule applies; switch counts over the whole 20 s run, between 1 ms "
+               "rows (hysteresis/study.json)." % noise.get("sensor", ""))
+    else:
+        qb.skip("figure hysteresis_noise", "hysteresis/noise_*/trajectory.csv missing")
+
+    # (3) The jump time per integrator.
+    jumps = [j for j in study.get("jumps", []) if qb.finite(j.get("minus_cvode_bdf"))
+             and j.get("integrator") != "cvode-bdf"]
+    if jumps:
+        fig, ax = plt.subplots(figsize=(7.0, 2.8))
+        names = [j["integrator"] for j in jumps]
+        vals = [max(abs(j["minus_cvode_bdf"]), 1e-17) for j in jumps]
+        ax.bar(range(len(vals)), vals, color=[qb.integrator_style(n).get("color", "C0") for n in names])
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(vals)))
+        ax.set_xticklabels(names, rotation=40, ha="right", fontsize=7)
+        ax.set_ylabel("|t_jump − t_jump(cvode-bdf)| (s)")
+        ax.set_title("hysteresis_jump located by every integrator (adaptive at 1e-12, fixed-step at dt = 1e-3 "
+                     "s, first order 1e-4 s)", fontsize=8)
+        fig.tight_layout()
+        F.save(fig, "hysteresis_jump_times", "hysteresis", "attitude_hysteresis",
+               "The hysteresis jump of attitude_hysteresis as each integrator locates it, against CVODE BDF at "
+               "rtol = atol = 1e-12 (values below 1e-17 drawn at 1e-17).")
+
+
 def main(argv):
     global plt
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -703,6 +827,7 @@ def main(argv):
     lyapunov_figures(F, args.results)
     qbsweeps.figures(F, plt, args.results)
     heading_figures(F, args.results)
+    hysteresis_figures(F, args.results)
     F.write_manifest()
     total = sum(os.path.getsize(qb.fig_path(args.results, e["name"])) for e in F.entries)
     qb.log("figures.py: %d figures, %.2f MB%s" % (len(F.entries), total / 1e6, " (quick)" if args.quick else ""))

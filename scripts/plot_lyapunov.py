@@ -124,6 +124,13 @@ def plot_single(run, functions, out):
         ax_v.set_title(title, fontsize=9)
         ax_v.set_ylabel(name)
         mark_events(ax_v, run.events(), with_names=(row == 0))
+        hyst = run.report.get("hysteresis")
+        if name == "V_q" and hyst:
+            # SPEC §10: each hysteresis jump lowers V by exactly 4 kq δ.
+            for j in hyst.get("jumps", []):
+                ax_v.annotate("jump: ΔV = %.6g\n(4kqδ = %.6g)" % (-j["drop"], hyst["expected_drop"]),
+                              xy=(j["t"], j["V_after"]), xytext=(12, -4), textcoords="offset points",
+                              fontsize=7, color="C3", arrowprops={"arrowstyle": "->", "color": "C3"})
 
         d = run.columns[DERIVATIVE[name]]
         ax_d.plot(run.t, d, color="C2", linewidth=1.0)

@@ -871,6 +871,124 @@ def identity_check(R, base, d):
 
 
 # ---------------------------------------------------------------------------
+# Hysteretic hybrid attitude control (SPEC §10, issue 13)
+
+def hyst_jumps(traj):
+    return [t for t, n in traj.events("state") if n == "hysteresis_jump"]
+
+
+CHECKS["attitude_hysteresis"] = [
+    ("hysteresis_jump events", "exactly one", lambda T, c: float(len(hyst_jumps(T))), "", lambda v: v == 1),
+    ("jump time", "≈ 0.385 s", lambda T, c: hyst_jumps(T)[0], "s", lambda v: abs(v - 0.385) < 0.005),
+    ("attitude error 2·atan(|qe.xyz|/|qe.w|) at T", "near the identity", lambda T, c: qe_angle_deg(T), "deg",
+     lambda v: v < 1.0),
+]
+CHECKS["hybrid_flip_geometric_hysteresis"] = [
+    ("status at its rtol = 1e-10", "completed (well posed)",
+     lambda T, c: 1.0 if T.summary.get("status") == "completed" else 0.0, "(1 = completed)", lambda v: v == 1),
+    ("hysteresis_jump events", "— (SPEC states none)", lambda T, c: float(len(hyst_jumps(T))), "", None),
+] + CHECKS["hybrid_flip_geometric"]
+SPEC_TEXT["attitude_hysteresis"] = ("S6 (SPEC §10): QOATC with the hysteretic sign memory h, δ = 0.4, from 150° "
+                                    "about (1,2,3)/√14 spinning through 180° at 5 rad/s, T = 20 s.")
+SPEC_TEXT["hybrid_flip_geometric_hysteresis"] = ("S5 with sign_mode = \"hysteresis\" (δ = 0.4) instead of the "
+                                                 "memoryless sign fix — the only change (SPEC §10, issue 13).")
+
+
+def hysteresis_section(R, results):
+    R.add("## Hysteretic hybrid attitude control (SPEC §10)")
+    R.add()
+    spath = os.path.join(results, "hysteresis", "study.json")
+    if not os.path.isfile(spath):
+        R.skip("hysteresis study", "no hysteresis/study.json")
+        R.add("The hysteresis study was not run.")
+        R.add()
+        return
+    st = qb.read_json(spath)
+    R.add("Mayhew, Sanfelice & Teel (2011): QOATC with a memory h = ±1 in the mode, M = −kq·h·qe.xyz − kΩΩ, and "
+          "a located jump h⁺ = sgn(qe.w) when h·qe.w ≤ −δ (event `hysteresis_jump`, root h·qe.w + δ, falling), "
+          "on a continuous lift of qe (chart event `lift_chart`). Scenario attitude_hysteresis (S6), δ = %s, "
+          "CVODE BDF at rtol = atol = 1e-12, rows every 1 ms (hysteresis/study.json). Sign switches: %s." % (
+              fmt(st.get("delta")), st.get("sign_switches_definition", "")))
+    R.add()
+    rows = []
+    for rule in ("none", "memoryless", "hysteresis"):
+        r = st.get("rules", {}).get(rule)
+        if not r:
+            continue
+        rows.append((rule, r.get("status"), str(r.get("hysteresis_jumps")), str(r.get("sign_switches_between_rows")),
+                     fmt(r.get("rotation_traversed_rad")), fmt(r.get("final_attitude_error_deg"))))
+    if rows:
+        R.add("Without noise:")
+        R.add()
+        R.add(table(["sign_mode", "status", "hysteresis jumps", "sign switches", "rotation traversed ∫|Ω|dt (rad)",
+                     "attitude error at T (deg)"], rows))
+        R.add()
+    noise = st.get("noise", {})
+    rows = []
+    for rule in ("memoryless", "hysteresis"):
+        r = noise.get(rule)
+        if r:
+            rows.append((rule, r.get("status"), str(r.get("sign_switches_between_rows")), str(r.get("hysteresis_jumps")),
+                         fmt(r.get("rotation_traversed_rad")), fmt(r.get("final_attitude_error_deg"))))
+    if rows:
+        R.add("With attitude measurement noise, `%s` (the controller sees R·exp(n^), n ~ σ·N(0, I) held per "
+              "sample; every sample a time event):" % noise.get("sensor", "?"))
+        R.add()
+        R.add(table(["sign_mode", "status", "sign switches", "hysteresis jumps", "rotation traversed (rad)",
+                     "attitude error at T (deg)"], rows))
+        R.add()
+    jumps = st.get("jumps", [])
+    if jumps:
+        rows = []
+        for j in jumps:
+            t = j.get("jump_times", [])
+            setting = ", ".join(x.split("=", 1)[1] for x in j.get("set", []) if x.startswith(("simulation.dt", "simulation.rtol")))
+            rows.append((j.get("integrator"), setting, j.get("status"), str(len(t)),
+                         ", ".join("%.12f" % x for x in t if qb.finite(x)) or "—",
+                         fmt(j.get("minus_cvode_bdf")) if qb.finite(j.get("minus_cvode_bdf")) else "—"))
+        R.add("The jump as every integrator locates it (T = 2 s; %s):" % st.get("jump_reference", ""))
+        R.add()
+        R.add(table(["integrator", "dt or rtol", "status", "jumps", "t_jump (s)", "minus cvode-bdf (s)"], rows))
+        R.add()
+    lpath = os.path.join(results, "lyapunov", "attitude_hysteresis", "lyapunov.json")
+    if os.path.isfile(lpath):
+        h = qb.read_json(lpath).get("hysteresis")
+        if h:
+            drops = ", ".join("%s at t = %s s" % (fmt(j.get("drop"), 12), fmt(j.get("t"), 12)) for j in h.get("jumps", []))
+            bal = h.get("balance", {})
+            R.add("Lyapunov function V = 2kq(1 − h·qe.w) + ½ΩᵀJΩ (lyapunov/attitude_hysteresis): the jump lowers V "
+                  "by %s (expected 4kqδ = %s; drop − expected = %s); during flow max |V̇ + kΩ|Ω|²| = %s against "
+                  "max kΩ|Ω|² = %s; V(0) − V(T) − drops = %s vs ∫kΩ|Ω|²dt = %s (trapezoid, 1 ms rows)." % (
+                      drops or "— (no jump)", fmt(h.get("expected_drop")),
+                      ", ".join(fmt(j.get("drop_minus_expected")) for j in h.get("jumps", [])) or "—",
+                      fmt(h.get("flow_max_abs_residual")), fmt(h.get("flow_max_dissipation")),
+                      fmt(bal.get("V0_minus_VT_minus_drops"), 10), fmt(bal.get("integral_kOmega_eW2_trapezoid"), 10)))
+            R.add()
+    flips = st.get("geometric_flip_rtol_1e-12", [])
+    if flips:
+        R.add("**hybrid_flip_geometric made well posed.** What changed: only the sign rule — "
+              "hybrid_flip_geometric_hysteresis uses sign_mode = \"hysteresis\" (δ = 0.4) where "
+              "hybrid_flip_geometric uses the memoryless sign(qe.w). After the thrust reversal at t ≈ 1.09 s the "
+              "attitude error sits at 180°; the memoryless law is discontinuous there and the flow slides on "
+              "qe.w = 0, while the hysteretic law keeps h until h·qe.w = −δ, so the field is smooth between located "
+              "events. Both at CVODE BDF rtol = atol = 1e-12:")
+        R.add()
+        rows = [(f.get("scenario"), f.get("sign_mode"), f.get("status") + (" (%s)" % f.get("reason", "")[:90]
+                                                                           if f.get("status") != "completed" else ""),
+                 fmt(f.get("final_time")), str(f.get("steps")), str(f.get("field_evals_total")),
+                 str(f.get("hysteresis_jumps")), str(f.get("lift_charts")), fmt(f.get("wall_seconds")))
+                for f in flips]
+        R.add(table(["scenario", "sign rule", "status", "reached t (s)", "steps", "field evaluations",
+                     "hysteresis jumps", "lift charts", "wall (s)"], rows))
+        R.add()
+        R.add("The hysteretic variant joins the accuracy comparison (compare/hybrid_flip_geometric_hysteresis, in "
+              "the Integrators section) with the usual CVODE Adams 1e-12 reference and cf4 cross-check; the loop is "
+              "still unstable with the paper's gains, so its tumbling is chaotic and errors grow after the cut-off.")
+        R.add()
+    R.embed("hysteresis")
+
+
+# ---------------------------------------------------------------------------
 # Performance (optional)
 
 def perf_section(R, results):
@@ -1076,6 +1194,7 @@ def main(argv):
     integrators_section(R, compares, runs)
     lyapunov_section(R, args.results)
     qbsweeps.section(R, table, args.results)
+    hysteresis_section(R, args.results)
     perf_section(R, args.results)
     heading_section(R, args.results)
     inconsistencies_section(R, runs)

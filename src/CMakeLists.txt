@@ -41,6 +41,7 @@ add_executable(quadbench
   app/cmd_list.cpp
   app/cmd_compare.cpp
   app/cmd_reproduce.cpp
+  app/hysteresis_study.cpp
   app/cmd_lyapunov.cpp
   app/cmd_sweep.cpp
   app/heading_study.cpp

@@ -62,7 +62,7 @@ inline Scenario attitude_regulation_scenario() {
   s.controller.type = ControllerType::qoatc;
   s.controller.kq = 0.025;
   s.controller.kOmega = 0.007;
-  s.controller.sign_fix = true;
+  s.controller.sign_mode = SignMode::memoryless;
   s.controller.gyro_compensation = false;
   s.initial.attitude =
       Eigen::AngleAxisd(170.0 * kPi / 180.0, Vec3(1, 2, 3).normalized()).toRotationMatrix();

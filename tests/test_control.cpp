@@ -113,13 +113,18 @@ TEST(Control, QoatcSameCommandForQAndMinusQWithSignFix) {
     EXPECT_TRUE(a.torque.allFinite());
     EXPECT_LT((a.torque - b.torque).norm(), 1e-15) << angle;
   }
-  // Without the fix the two lifts give opposite proportional terms.
-  s.controller.sign_fix = false;
+  // Without the fix (sign_mode = none) the lift decides: ±qd give the same
+  // torque under one lift, opposite lifts opposite proportional terms.
+  s.controller.sign_mode = SignMode::none;
   State x;
   x.R = lie::exp(2.0 * Vec3::UnitX());
-  const ControlOutput a = control_qoatc(s.controller, s.vehicle, target, x);
-  const ControlOutput b = control_qoatc(s.controller, s.vehicle, target_neg, x);
-  EXPECT_GT((a.torque - b.torque).norm(), 1e-3);
+  QuaternionSign plus, minus;
+  minus.lift = {-1.0, 0.0, 0.0, 0.0};
+  const ControlOutput a = control_qoatc(s.controller, s.vehicle, target, x, plus);
+  const ControlOutput b = control_qoatc(s.controller, s.vehicle, target_neg, x, plus);
+  const ControlOutput c = control_qoatc(s.controller, s.vehicle, target, x, minus);
+  EXPECT_EQ(a.torque, b.torque);
+  EXPECT_GT((a.torque - c.torque).norm(), 1e-3);
 }
 
 TEST(Control, QoatcLyapunovIdentityHoldsPointwise) {

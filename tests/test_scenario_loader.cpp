@@ -76,7 +76,7 @@ inertia = [0.558e-2, 0.557e-2, 1.05e-2]
 type = "qoatc"
 kq = 0.025
 kOmega = 0.007
-sign_fix = true
+sign_mode = "memoryless"
 gyro_compensation = false
 
 [reference.attitude]
@@ -248,7 +248,7 @@ TEST(ScenarioLoader, AttitudeRegulationInitialAttitude) {
   EXPECT_EQ(s.controller.type, qb::ControllerType::qoatc);
   EXPECT_DOUBLE_EQ(s.controller.kq, 0.025);
   EXPECT_DOUBLE_EQ(s.controller.kOmega, 0.007);
-  EXPECT_TRUE(s.controller.sign_fix);
+  EXPECT_EQ(s.controller.sign_mode, qb::SignMode::memoryless);
   EXPECT_FALSE(s.controller.gyro_compensation);
   EXPECT_FALSE(s.vehicle.saturation.any());
   const qb::Mat3 r0 =
@@ -411,7 +411,7 @@ TEST(ScenarioLoader, Case02WrongTypeNoDefault) {
                "expected an array of 3 numbers, got an array of 2 elements");
   expect_error(error_of(with(kBase, "feedforward = \"exact\"", "feedforward = true")), "controller.feedforward",
                "must be one of");
-  expect_error(error_of(with(kAttitudeBase, "sign_fix = true", "sign_fix = 1")), "controller.sign_fix",
+  expect_error(error_of(with(kAttitudeBase, "sign_mode = \"memoryless\"", "sign_fix = 1")), "controller.sign_fix",
                "must be true or false, got an integer");
   expect_error(error_of(with(kBase, "model = \"full\"", "model = \"ful\"")), "scenario.model",
                "did you mean \"full\"");
@@ -513,7 +513,7 @@ TEST(ScenarioLoader, ModelAndControllerCrossChecks) {
   // hybrid_paper has no heading.
   const std::string hp =
       with(with(kBase, "type = \"gtc\"", "type = \"hybrid_paper\""), "kR = 0.6\nkOmega = 0.1\nfeedforward = \"exact\"",
-           "kq = 0.025\nkOmega = 0.007\nsign_fix = true");
+           "kq = 0.025\nkOmega = 0.007\nsign_mode = \"memoryless\"");
   const std::string hp_ok = with(hp, "heading = 0.0\n", "") + "[reference.attitude]\nroll = 0\npitch = 0\nyaw = 0\n";
   EXPECT_NO_THROW(qb::parse_scenario(hp_ok, "t"));
   expect_error(error_of(hp + "[reference.attitude]\nroll = 0\npitch = 0\nyaw = 0\n"), "reference.position.heading",
@@ -709,7 +709,7 @@ TEST(ScenarioLoader, Case10UnknownKeysRefused) {
   // Keys of another controller type are "not applicable", naming the type.
   e = error_of(with(kBase, "kR = 0.6", "kR = 0.6\nkq = 0.025"));
   expect_error(e, "controller.kq", "not applicable to controller type \"gtc\"", line_of(kBase, "kR = 0.6") + 1);
-  expect_error(error_of(with(kAttitudeBase, "sign_fix = true", "sign_fix = true\nomega_feedforward = true")),
+  expect_error(error_of(with(kAttitudeBase, "sign_mode = \"memoryless\"", "sign_mode = \"memoryless\"\nomega_feedforward = true")),
                "controller.omega_feedforward", "not applicable to controller type \"qoatc\"");
 }
 
@@ -819,4 +819,77 @@ TEST(ScenarioLoader, MessageFormat) {
   EXPECT_STREQ(qb::ConfigError("", 0, 0, "", "bad").what(), "bad");
   EXPECT_EQ(full.file(), "f.toml");
   EXPECT_EQ(full.column(), 7);
+}
+
+// ===================================================== SPEC §10 sign rule ==
+
+TEST(ScenarioLoader, SignModeAndItsOldSpelling) {
+  const std::string memo = "sign_mode = \"memoryless\"";
+  auto mode_of = [](const std::string& text, const std::vector<std::string>& set = {}) {
+    return qb::parse_scenario(text, "t", set).controller.sign_mode;
+  };
+  EXPECT_EQ(mode_of(kAttitudeBase), qb::SignMode::memoryless);
+  EXPECT_EQ(mode_of(with(kAttitudeBase, memo, "sign_mode = \"none\"")), qb::SignMode::none);
+  const qb::Scenario h = qb::parse_scenario(with(kAttitudeBase, memo, "sign_mode = \"hysteresis\"\nhysteresis = 0.4"), "t");
+  EXPECT_EQ(h.controller.sign_mode, qb::SignMode::hysteresis);
+  EXPECT_DOUBLE_EQ(h.controller.hysteresis, 0.4);
+  // The old key: true = memoryless, false = none.
+  EXPECT_EQ(mode_of(with(kAttitudeBase, memo, "sign_fix = true")), qb::SignMode::memoryless);
+  EXPECT_EQ(mode_of(with(kAttitudeBase, memo, "sign_fix = false")), qb::SignMode::none);
+  // A --set of either spelling replaces the other one in the file.
+  EXPECT_EQ(mode_of(kAttitudeBase, {"controller.sign_fix=false"}), qb::SignMode::none);
+  EXPECT_EQ(mode_of(with(kAttitudeBase, memo, "sign_fix = false"), {"controller.sign_mode=\"memoryless\""}),
+            qb::SignMode::memoryless);
+  // δ may stay in the file when --set picks another rule (one file, three rules).
+  EXPECT_EQ(mode_of(with(kAttitudeBase, memo, "sign_mode = \"hysteresis\"\nhysteresis = 0.4"),
+                    {"controller.sign_mode=\"memoryless\""}),
+            qb::SignMode::memoryless);
+  // Refusals, naming the key and line.
+  expect_error(error_of(with(kAttitudeBase, memo, memo + "\nsign_fix = true")), "controller.sign_fix",
+               "give sign_mode or its old spelling sign_fix, not both", line_of(kAttitudeBase, memo) + 1);
+  expect_error(error_of(kAttitudeBase, {"controller.sign_fix=true", "controller.sign_mode=\"none\""}),
+               "controller.sign_fix", "not both");
+  expect_error(error_of(with(kAttitudeBase, memo, "")), "controller.sign_mode", "missing required key");
+  expect_error(error_of(with(kAttitudeBase, memo, "sign_mode = \"hysterisis\"")), "controller.sign_mode",
+               "did you mean \"hysteresis\"");
+  expect_error(error_of(with(kAttitudeBase, memo, "sign_mode = \"hysteresis\"")), "controller.hysteresis",
+               "missing required key");
+  for (const char* bad : {"0.0", "1.0", "-0.2", "1.5"})
+    expect_error(error_of(with(kAttitudeBase, memo, std::string("sign_mode = \"hysteresis\"\nhysteresis = ") + bad)),
+                 "controller.hysteresis", "must satisfy 0 < delta < 1");
+  // GTC has no sign rule.
+  expect_error(error_of(with(kBase, "kR = 0.6", "kR = 0.6\nsign_mode = \"none\"")), "controller.sign_mode",
+               "not applicable to controller type \"gtc\"");
+}
+
+TEST(ScenarioLoader, SensorTable) {
+  const qb::Scenario s =
+      qb::parse_scenario(kAttitudeBase, "t", {"sensor={attitude_noise_deg=5.0,sample_rate=100.0,seed=3}"});
+  ASSERT_TRUE(s.sensor.has_value());
+  EXPECT_DOUBLE_EQ(s.sensor->attitude_noise_deg, 5.0);
+  EXPECT_DOUBLE_EQ(s.sensor->sample_rate, 100.0);
+  EXPECT_EQ(s.sensor->seed, 3u);
+  EXPECT_FALSE(qb::parse_scenario(kAttitudeBase, "t").sensor.has_value());
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=5.0,sample_rate=100.0}"}), "sensor.seed",
+               "missing required key");
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=-1.0,sample_rate=100.0,seed=1}"}),
+               "sensor.attitude_noise_deg", "must be >= 0");
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=1.0,sample_rate=0.0,seed=1}"}),
+               "sensor.sample_rate", "must be > 0");
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=1.0,sample_rate=1e9,seed=1}"}),
+               "sensor.sample_rate", "more than 1e5 samples");
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=1.0,sample_rate=10.0,seed=-1}"}), "sensor.seed",
+               "must be >= 0");
+  expect_error(error_of(kAttitudeBase, {"sensor={attitude_noise_deg=1.0,sample_rate=10.0,seed=1,bias=2}"}),
+               "sensor.bias", "unknown key");
+}
+
+TEST(ScenarioLoader, QuaternionFormKeepsItsSign) {
+  const qb::Scenario a = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={quaternion=[0,1,0,0]}"});
+  const qb::Scenario b = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={quaternion=[0,-1,0,0]}"});
+  ASSERT_TRUE(a.initial.attitude_quaternion && b.initial.attitude_quaternion);
+  EXPECT_EQ(a.initial.attitude, b.initial.attitude);
+  EXPECT_EQ((*a.initial.attitude_quaternion)[1], 1.0);
+  EXPECT_EQ((*b.initial.attitude_quaternion)[1], -1.0);
+  EXPECT_FALSE(qb::parse_scenario(kAttitudeBase, "t").initial.attitude_quaternion.has_value());
 }

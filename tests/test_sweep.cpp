@@ -3,7 +3,7 @@
 // count, a row reproduced alone by `quadbench run --set`, failing samples as
 // rows with their reason.
 #include "sweep/metrics.hpp"
-#include "sweep/random.hpp"
+#include "random/counter.hpp"
 #include "sweep/runner.hpp"
 #include "sweep/samples.hpp"
 #include "sweep/sweep_file.hpp"

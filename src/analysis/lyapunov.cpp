@@ -436,6 +436,51 @@ void analyse_function(FunctionAnalysis& f, const std::vector<double>& t,
 
 }  // namespace
 
+namespace {
+
+HysteresisCheck check_hysteresis(const ClosedLoop& loop, const LyapunovModel& model, const RunResult& result,
+                                 const LyapunovAnalysis& a) {
+  const Scenario& s = loop.scenario();
+  const std::vector<Sample>& samples = result.samples;
+  const FunctionAnalysis* vq = a.find(LyapunovFunction::V_q);
+  HysteresisCheck h;
+  h.delta = s.controller.hysteresis;
+  h.expected_drop = 4.0 * s.controller.kq * h.delta;
+  if (vq == nullptr || samples.empty()) return h;
+  std::vector<double> dissipation(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    // eΩ = Ω − RᵀRd Ωd, the law's own (Ωd = 0 for a constant qd).
+    const Evaluation e = loop.evaluate(samples[i].t, samples[i].x, samples[i].mode);
+    const double d = s.controller.kOmega * e.control.eOmega.squaredNorm();
+    dissipation[i] = d;
+    h.flow_scale = std::max(h.flow_scale, d);
+    h.flow_residual = std::max(h.flow_residual, std::abs(vq->Vdot[i] + d));
+  }
+  // A jump row is the first row in the new h (the row at an event shows the
+  // mode after it); V before it is V at the same point with h⁻ = −h⁺.
+  double drops = 0.0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    if (samples[i].mode.sign.h == samples[i - 1].mode.sign.h) continue;
+    Mode before = samples[i].mode;
+    before.sign.h = -before.sign.h;
+    HysteresisJump j;
+    j.t = samples[i].t;
+    j.V_before = model.evaluate(samples[i].t, samples[i].x, before)[LyapunovFunction::V_q];
+    j.V_after = vq->V[i];
+    j.drop = j.V_before - j.V_after;
+    drops += j.drop;
+    h.jumps.push_back(j);
+  }
+  // ∫ kΩ|eΩ|² dt by the trapezoid rule on the rows (two rows at one instant
+  // add nothing).
+  for (std::size_t i = 1; i < samples.size(); ++i)
+    h.balance_dissipated += 0.5 * (dissipation[i] + dissipation[i - 1]) * (samples[i].t - samples[i - 1].t);
+  h.balance_V = vq->V.front() - vq->V.back() - drops;
+  return h;
+}
+
+}  // namespace
+
 LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& result) {
   const Scenario& s = loop.scenario();
   const std::vector<Sample>& samples = result.samples;
@@ -459,9 +504,12 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
   }
   if (s.controller.type == ControllerType::hybrid_paper || s.controller.type == ControllerType::qoatc ||
       s.controller.type == ControllerType::hybrid_geometric) {
-    if (!s.controller.sign_fix)
-      a.notes.push_back("sign_fix = false: V_q = 2kq(1 - qe.w) depends on the hemisphere of the state "
-                        "quaternion (w >= 0) and jumps where that lift flips");
+    if (s.controller.sign_mode == SignMode::none)
+      a.notes.push_back("sign_mode = none: V_q = 2kq(1 - qe.w) on the continuous lift of qe (SPEC §10); past "
+                        "180 deg the law unwinds and V_q rises to its maximum 4kq before it falls");
+    if (s.controller.sign_mode == SignMode::hysteresis)
+      a.notes.push_back("sign_mode = hysteresis: V_q = 2kq(1 - h qe.w) + 1/2 eW'J eW with the mode's memory h "
+                        "(Mayhew, Sanfelice & Teel 2011); each hysteresis_jump lowers it by 4 kq delta");
   }
   if (s.vehicle.saturation.any())
     a.notes.push_back("input saturation: the derivatives use the saturated field (V-dot > 0 is expected there)");
@@ -531,6 +579,9 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
     segments.back().t_end = samples.back().t;
   }
   for (FunctionAnalysis& fa : a.functions) analyse_function(fa, a.t, segments);
+  if (s.controller.type == ControllerType::qoatc && s.controller.sign_mode == SignMode::hysteresis &&
+      !s.vehicle.saturation.any() && events == EventHandling::located)
+    a.hysteresis = check_hysteresis(loop, model, result, a);
   return a;
 }
 
@@ -632,6 +683,26 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
     c["reference"] = "T. Lee, M. Leok, N. H. McClamroch, Geometric tracking control of a quadrotor UAV "
                      "on SE(3), IEEE CDC 2010 (arXiv:1003.2005), Proposition 2";
     j["gtc_cross_terms"] = c;
+  }
+  if (a.hysteresis) {
+    const HysteresisCheck& h = *a.hysteresis;
+    json jumps = json::array();
+    for (const HysteresisJump& jp : h.jumps)
+      jumps.push_back({{"t", number(jp.t)},
+                       {"V_before", number(jp.V_before)},
+                       {"V_after", number(jp.V_after)},
+                       {"drop", number(jp.drop)},
+                       {"drop_minus_expected", number(jp.drop - h.expected_drop)}});
+    j["hysteresis"] = {
+        {"text", "SPEC §10: V = 2kq(1 - h eta) + 1/2 eW'J eW; flow: dV/dt = -kOmega |eW|^2; each jump lowers V "
+                 "by 4 kq delta"},
+        {"delta", number(h.delta)},
+        {"expected_drop", number(h.expected_drop)},
+        {"jumps", jumps},
+        {"flow_max_abs_residual", number(h.flow_residual)},
+        {"flow_max_dissipation", number(h.flow_scale)},
+        {"balance", {{"V0_minus_VT_minus_drops", number(h.balance_V)},
+                     {"integral_kOmega_eW2_trapezoid", number(h.balance_dissipated)}}}};
   }
   j["warnings"] = a.warnings;
   j["notes"] = a.notes;

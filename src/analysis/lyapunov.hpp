@@ -168,11 +168,30 @@ struct FunctionAnalysis {
   long fd_rows_compared = 0;
 };
 
+// SPEC §10 on a QOATC run with sign_mode = "hysteresis" (qd constant, no
+// saturation): V = 2kq(1 − hη) + ½ΩᵀJΩ flows with V̇ = −kΩ|Ω|² and drops by
+// exactly 4kqδ at each jump (h·η = −δ there, h⁺η = +δ).
+struct HysteresisJump {
+  double t = 0.0;
+  double V_before = 0.0, V_after = 0.0;  // V in the pre-jump mode (h⁻ = −h⁺) and the row's own
+  double drop = 0.0;                     // V_before − V_after
+};
+struct HysteresisCheck {
+  double delta = 0.0;
+  double expected_drop = 0.0;  // 4 kq δ
+  std::vector<HysteresisJump> jumps;
+  // max over the rows of |V̇ + kΩ|eΩ|²| and of kΩ|eΩ|² (the identity's scale).
+  double flow_residual = 0.0, flow_scale = 0.0;
+  // V(t0) − V(T) − Σ drops against ∫ kΩ|eΩ|² dt (trapezoid on the rows).
+  double balance_V = 0.0, balance_dissipated = 0.0;
+};
+
 struct LyapunovAnalysis {
   std::vector<double> t;                 // the rows (= trajectory.csv rows)
   std::vector<double> event_times;       // sorted, unique, inside (t0, t_final]
   std::vector<FunctionAnalysis> functions;
   std::optional<CrossTerms> cross_terms; // gtc only
+  std::optional<HysteresisCheck> hysteresis;  // qoatc with sign_mode = hysteresis
   std::vector<std::string> warnings;     // cross-term warnings and others
   std::vector<std::string> notes;
   const FunctionAnalysis* find(LyapunovFunction f) const;

@@ -9,6 +9,7 @@
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
 #include "app/heading_study.hpp"
+#include "app/hysteresis_study.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
@@ -67,7 +68,8 @@ std::vector<ComparePlan> compare_plans(bool quick, int repeat) {
   }
   // hybrid_flip_geometric is left out on purpose: after the thrust reversal
   // at t ≈ 1.09 s its solution is decided by round-off (see its scenario
-  // file), so no reference exists to measure errors against.
+  // file), so no reference exists to measure errors against; its hysteretic
+  // variant (last below) is the comparison's version of that flip.
   return {plan("helix", {0.02, 0.01, 0.005, 0.0025, 0.00125}),
           plan("helix_recovery", {0.02, 0.01, 0.005, 0.0025, 0.00125}),
           plan("gtc_flip", {0.004, 0.002, 0.001, 0.0005}),
@@ -80,7 +82,11 @@ std::vector<ComparePlan> compare_plans(bool quick, int repeat) {
           plan("hybrid_flip", {0.006, 0.003, 0.0015, 0.00075}, true),
           // kq = 2 makes the attitude loop fast (≈ 13 rad/s): the asymptotic
           // range starts below h = 0.002.
-          plan("hybrid_flip_geometric_tuned", {0.002, 0.001, 0.0005, 0.00025})};
+          plan("hybrid_flip_geometric_tuned", {0.002, 0.001, 0.0005, 0.00025}),
+          // SPEC §10 (issue 13): with the hysteretic sign rule the same flip
+          // is well posed, so it has a reference at 1e-12 and joins the
+          // comparison.  Steps as hybrid_flip's (the same Kx,z = 100 loop).
+          plan("hybrid_flip_geometric_hysteresis", {0.006, 0.003, 0.0015, 0.00075})};
 }
 
 std::vector<LyapunovPlan> lyapunov_plans(bool quick) {
@@ -92,6 +98,9 @@ std::vector<LyapunovPlan> lyapunov_plans(bool quick) {
                                        "attitude_regulation", "hybrid_flip",   "hybrid_flip_geometric",
                                        "hybrid_flip_geometric_tuned"};
   for (const auto& s : all) plans.push_back({s, {}, s});
+  // SPEC §10: V = 2kq(1 − hη) + ½ΩᵀJΩ with its jump, on 1 ms rows (the
+  // finite-difference check and the energy balance need them).
+  plans.push_back({"attitude_hysteresis", {"simulation.output_step=0.001"}, "attitude_hysteresis"});
   // The same V under several integrators and steps: numerical artefacts.
   auto overlay = [&](const std::string& s, const std::string& integrator, const std::string& dt) {
     plans.push_back({s,
@@ -214,7 +223,8 @@ int execute_reproduce(const ReproduceOptions& o) {
       scenario_paths.push_back(f);
   }
   const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
-  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1));
+  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1)) +
+              (heading_only ? 0 : hysteresis_study_runs(o.quick));
   for (const auto& p : compares) total += comparison_run_count(p.spec);
   total += heading_study_run_count(o.quick);
   ProgressMeter meter(total);
@@ -319,6 +329,11 @@ int execute_reproduce(const ReproduceOptions& o) {
   // 4b. GTC's heading singularity on helix_fast_start, both policies, every
   // integrator (issue 14; app/heading_study.cpp).
   failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
+
+  // 4c. The hysteresis study (SPEC §10): rules, noise, jump times, the
+  // geometric flip at 1e-12 (app/hysteresis_study.cpp).
+  if (!heading_only)
+    failures += run_hysteresis_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 5. Figures and the report, from the files just written.
   const auto python = find_python();

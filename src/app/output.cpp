@@ -61,24 +61,53 @@ std::string format_double(double value) {
   return std::string(buf, r.ptr);
 }
 
+ContinuousSigns::Row ContinuousSigns::next(const Sample& s) {
+  Row r{lie::quat_from_matrix(s.x.R), s.qd, s.qe, s.sign};
+  auto keep_side = [this](Eigen::Quaterniond& q, const Eigen::Quaterniond& previous) {
+    const bool flip = !first_ && q.coeffs().dot(previous.coeffs()) < 0.0;
+    if (flip) q.coeffs() = -q.coeffs();
+    return flip;
+  };
+  if (first_ && r.q.w() < 0.0) r.q.coeffs() = -r.q.coeffs();  // the first row: w >= 0
+  keep_side(r.q, q_);
+  keep_side(r.qd, qd_);
+  if (keep_side(r.qe, qe_)) r.h = -r.h;  // h·qe is the law's: flip both
+  q_ = r.q;
+  qd_ = r.qd;
+  qe_ = r.qe;
+  first_ = false;
+  return r;
+}
+
+long sign_switches(const std::vector<Sample>& samples) {
+  ContinuousSigns signs;
+  long switches = 0;
+  double previous = 0.0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double h = signs.next(samples[i]).h;
+    if (i > 0 && h != previous) ++switches;
+    previous = h;
+  }
+  return switches;
+}
+
 std::string trajectory_csv(const std::vector<Sample>& samples) {
   std::string out;
-  out.reserve(samples.size() * 640 + 256);
+  out.reserve(samples.size() * 660 + 256);
   out +=
       "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,"
       "mode,thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,qdw,qdx,qdy,qdz,qew,qex,"
-      "qey,qez\n";
-  Eigen::Quaterniond previous(1.0, 0.0, 0.0, 0.0);
+      "qey,qez,h\n";
+  ContinuousSigns signs;
   auto put = [&out](double v) {
     out += format_double(v);
     out += ',';
   };
   for (const Sample& s : samples) {
-    // q from R, in the hemisphere continuous with the previous row so the
-    // plotted components do not jump between q and −q.
-    Eigen::Quaterniond q = lie::quat_from_matrix(s.x.R);
-    if (q.coeffs().dot(previous.coeffs()) < 0.0) q.coeffs() = -q.coeffs();
-    previous = q;
+    // q from R, qd and qe in the hemisphere continuous with the previous
+    // row, so the plotted components do not jump between q and −q.
+    const ContinuousSigns::Row r = signs.next(s);
+    const Eigen::Quaterniond& q = r.q;
     put(s.t);
     for (int i = 0; i < 3; ++i) put(s.x.p[i]);
     for (int i = 0; i < 3; ++i) put(s.x.v[i]);
@@ -98,12 +127,13 @@ std::string trajectory_csv(const std::vector<Sample>& samples) {
            std::to_string(s.mode.torque_saturation[2]) + ',' + (s.mode.thrust_fallback ? "1" : "0") +
            ',';
     for (int i = 0; i < 3; ++i) put(s.xd[i]);
-    for (const Eigen::Quaterniond* qq : {&s.qd, &s.qe}) {
+    for (const Eigen::Quaterniond* qq : {&r.qd, &r.qe}) {
       put(qq->w());
       put(qq->x());
       put(qq->y());
       put(qq->z());
     }
+    put(r.h);
     out.back() = '\n';
   }
   return out;

@@ -207,13 +207,15 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   return out;
 }
 
-// QOATC (SPEC §3.2) toward `target`, which may be out.desired itself.
-void attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensation, const Mat3& inertia,
-                  const AttitudeTarget& target, const State& x, bool use_omega_feedforward,
-                  ControlOutput& out) {
-  // qe = qd* ⊗ q, s = sign(qe.w) (1 at qe.w = 0, always 1 without the fix).
-  out.qe = target.q.conjugate() * state_quaternion(x.R);
-  out.qe_sign = (sign_fix && out.qe.w() < 0.0) ? -1.0 : 1.0;
+// QOATC (SPEC §3.2, §10) toward `target`, which may be out.desired itself.
+void attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
+                  bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target, const State& x,
+                  bool use_omega_feedforward, ControlOutput& out) {
+  // qe = qd* ⊗ q and the sign s of the rule (signed_error).
+  const SignedError se = signed_error(sign_mode, sign, target.q, x.R);
+  out.qe = se.qe;
+  out.qe_sign = se.s;
+  out.lift_alignment = se.alignment;
   // Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd.  Q = Rᵀ Rd once serves
   // this and eR (attitude_error).
   const Mat3 Q = x.R.transpose() * target.R;
@@ -232,6 +234,37 @@ void attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensatio
 Vec3 heading_axis(double psi) {
   if (psi == 0.0) return Vec3(1.0, psi, 0.0);
   return Vec3(std::cos(psi), std::sin(psi), 0.0);
+}
+
+Eigen::Quaterniond raw_error_quaternion(const Eigen::Quaterniond& qd, const Mat3& R) {
+  return qd.conjugate() * state_quaternion(R);
+}
+
+SignedError signed_error(SignMode mode, const QuaternionSign& sign, const Eigen::Quaterniond& qd,
+                         const Mat3& R) {
+  SignedError out;
+  out.qe = raw_error_quaternion(qd, R);
+  switch (mode) {
+    case SignMode::memoryless:
+      // s = sign(qe.w), 1 at qe.w = 0: s·qe does not depend on the lift.
+      out.s = out.qe.w() < 0.0 ? -1.0 : 1.0;
+      return out;
+    case SignMode::none:
+    case SignMode::hysteresis: {
+      // The continuous lift (SPEC §10): the sign of qe nearest the mode's
+      // reference.  Inside a chart |⟨qe, lift⟩| > ½, so the choice is never
+      // near a tie.
+      const Eigen::Vector4d ref(sign.lift[1], sign.lift[2], sign.lift[3], sign.lift[0]);  // Eigen's (x,y,z,w)
+      out.alignment = out.qe.coeffs().dot(ref);
+      if (out.alignment < 0.0) {
+        out.qe.coeffs() = -out.qe.coeffs();
+        out.alignment = -out.alignment;
+      }
+      out.s = mode == SignMode::hysteresis ? static_cast<double>(sign.h) : 1.0;
+      return out;
+    }
+  }
+  return out;
 }
 
 GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& vehicle,
@@ -276,25 +309,26 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   return out;
 }
 
-void quaternion_attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensation,
-                             const Mat3& inertia, const AttitudeTarget& target, const State& x,
-                             bool use_omega_feedforward, ControlOutput& out) {
+void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
+                             bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,
+                             const State& x, bool use_omega_feedforward, ControlOutput& out) {
   out.desired = target;
-  attitude_law(kq, kOmega, sign_fix, gyro_compensation, inertia, out.desired, x, use_omega_feedforward, out);
+  attitude_law(kq, kOmega, sign_mode, sign, gyro_compensation, inertia, out.desired, x, use_omega_feedforward,
+               out);
 }
 
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
-                            const AttitudeTarget& attitude_ref, const State& x) {
+                            const AttitudeTarget& attitude_ref, const State& x, const QuaternionSign& sign) {
   ControlOutput out;
   // SPEC §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
-  quaternion_attitude_law(c.kq, c.kOmega, c.sign_fix, c.gyro_compensation, vehicle.inertia,
+  quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia,
                           attitude_ref, x, /*use_omega_feedforward=*/true, out);
   return out;
 }
 
 ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& vehicle,
                                    const PositionTarget& ref, const AttitudeTarget& attitude_ref,
-                                   const State& x) {
+                                   const State& x, const QuaternionSign& sign) {
   ControlOutput out;
   out.ex = x.p - ref.x[0];
   out.ev = x.v - ref.x[1];
@@ -303,7 +337,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
   out.thrust = m * (ref.x[2].z() + vehicle.gravity * x.R(2, 2)) - c.kx.z() * out.ex.z() -
                c.kv.z() * out.ev.z();
   // Eq. 43 as printed: damping on Ω itself, no Ωd, no gyro compensation.
-  quaternion_attitude_law(c.kq, c.kOmega, c.sign_fix, /*gyro_compensation=*/false, vehicle.inertia,
+  quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, /*gyro_compensation=*/false, vehicle.inertia,
                           attitude_ref, x, /*use_omega_feedforward=*/false, out);
   return out;
 }
@@ -311,7 +345,8 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
 ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle& vehicle,
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
-                                       const AttitudeTarget* attitude_override) {
+                                       const AttitudeTarget* attitude_override,
+                                       const QuaternionSign& sign) {
   ControlOutput out;
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, /*exact=*/attitude_override == nullptr,
                                        /*need_target=*/attitude_override == nullptr, out.desired);
@@ -323,7 +358,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   out.heading_margin = p.heading_margin;
   out.conditions = p.conditions;
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
-  attitude_law(c.kq, c.kOmega, c.sign_fix, c.gyro_compensation, vehicle.inertia, out.desired, x,
+  attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
                c.omega_feedforward, out);
   return out;
 }

@@ -43,10 +43,40 @@ struct ControlOutput {
   Vec3 ex = Vec3::Zero(), ev = Vec3::Zero();
   Vec3 eR = Vec3::Zero(), eOmega = Vec3::Zero();
   Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // qd* ⊗ q
-  double qe_sign = 1.0;                                     // s of SPEC §3.2
+  double qe_sign = 1.0;                                     // s of SPEC §3.2 (h of §10)
+  double lift_alignment = 1.0;                              // ⟨qe, lift⟩ (SignedError)
   AttitudeTarget desired;  // Rd, Ωd, Ω̇d actually used by the attitude law
   unsigned conditions = condition_none;
 };
+
+// The sign rule's part of the event mode (SPEC §10).  `h` is Mayhew's memory
+// (hysteresis only); `lift` is the reference of the continuous lift of the
+// error quaternion (none, hysteresis): qe = ±(qd* ⊗ q) with the sign that
+// makes ⟨qe, lift⟩ > 0.  The lift is reset by a located chart event when
+// ⟨qe, lift⟩ falls to ½, so the lifted qe is a continuous function of the
+// state inside each chart.  Why qe and not q: both the state's q (from R)
+// and the geometric hybrid's qd = quat(Rd) come from hemisphere lifts that
+// jump where their angle passes 180°; only the product matters for h·qe.w.
+struct QuaternionSign {
+  int h = 1;
+  std::array<double, 4> lift{1.0, 0.0, 0.0, 0.0};  // (w, x, y, z)
+  bool operator==(const QuaternionSign&) const = default;
+};
+
+// The chart event fires when ⟨qe, lift⟩ falls to this value.
+inline constexpr double kLiftChartThreshold = 0.5;
+
+// The error quaternion qd* ⊗ q of the sign rule (lifted for none and
+// hysteresis), the sign s it applies, and the event values that rule needs.
+struct SignedError {
+  Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();
+  double s = 1.0;
+  double alignment = 1.0;  // ⟨qe, lift⟩ (lifting rules; 1 for memoryless)
+};
+SignedError signed_error(SignMode mode, const QuaternionSign& sign, const Eigen::Quaterniond& qd,
+                         const Mat3& R);
+// qd* ⊗ q with q = quat(R) in the hemisphere w ≥ 0 (no lift).
+Eigen::Quaterniond raw_error_quaternion(const Eigen::Quaterniond& qd, const Mat3& R);
 
 // What the event mode says about thrust.  GTC's exact feed-forward
 // differentiates the *applied* thrust (SPEC §3.1: v̇ uses f).
@@ -109,20 +139,24 @@ GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& v
 ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
                           const PositionTarget& ref, const State& x,
                           const ThrustMode& applied, const AttitudeTarget* attitude_override);
+// `sign` is the mode's memory and lift (SPEC §10; read only by the sign
+// rules that use them).
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
-                            const AttitudeTarget& attitude_ref, const State& x);
+                            const AttitudeTarget& attitude_ref, const State& x,
+                            const QuaternionSign& sign = QuaternionSign{});
 ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& vehicle,
                                    const PositionTarget& ref, const AttitudeTarget& attitude_ref,
-                                   const State& x);
+                                   const State& x, const QuaternionSign& sign = QuaternionSign{});
 ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle& vehicle,
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
-                                       const AttitudeTarget* attitude_override);
+                                       const AttitudeTarget* attitude_override,
+                                       const QuaternionSign& sign = QuaternionSign{});
 
 // QOATC torque toward a target (SPEC §3.2), shared by QOATC and the hybrids.
 // damping_reference: Ωd expressed in the body frame (R(qe)ᵀ Ωd), or zero.
-void quaternion_attitude_law(double kq, double kOmega, bool sign_fix, bool gyro_compensation,
-                             const Mat3& inertia, const AttitudeTarget& target, const State& x,
-                             bool use_omega_feedforward, ControlOutput& out);
+void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
+                             bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,
+                             const State& x, bool use_omega_feedforward, ControlOutput& out);
 
 }  // namespace quadbench

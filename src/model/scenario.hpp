@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -110,6 +111,14 @@ inline constexpr double kDefaultHeadingReleaseFactor = 5.0;
 // (√(kR/Jz) ≈ 7.6 rad/s).
 inline constexpr double kDefaultHeadingReturnSeconds = 1.0;
 
+// QOATC's sign rule s in M = −kq s qe.xyz − … (SPEC §3.2, §10).
+enum class SignMode {
+  none,        // s ≡ 1 on a continuous lift of qe: unwinds beyond 180°
+  memoryless,  // s = sign(qe.w) (the paper's sign fix; discontinuous at 180°)
+  hysteresis,  // s = h, a memory in the mode that jumps when h·qe.w ≤ −δ
+               // (Mayhew, Sanfelice & Teel 2011)
+};
+
 struct TimeWindow {
   double start = 0.0;
   double end = 0.0;
@@ -126,7 +135,8 @@ struct ControllerParams {
   Feedforward feedforward = Feedforward::exact;
   // Quaternion attitude loop (QOATC, hybrids).
   double kq = 0.0;
-  bool sign_fix = true;
+  SignMode sign_mode = SignMode::memoryless;
+  double hysteresis = 0.0;  // δ ∈ (0, 1), read only with SignMode::hysteresis
   bool gyro_compensation = false;
   // hybrid_geometric: use Ωd in the damping term (SPEC §3.4, S5b).
   bool omega_feedforward = false;
@@ -154,7 +164,23 @@ struct InitialState {
   Vec3 position = Vec3::Zero();
   Vec3 velocity = Vec3::Zero();
   Mat3 attitude = Mat3::Identity();  // validated: orthonormal, det +1
+  // The quaternion (w, x, y, z) when the file gave one: its sign starts the
+  // continuous lift of the sign rules that need one (SPEC §10); q and −q
+  // give the same R but opposite initial h.
+  std::optional<std::array<double, 4>> attitude_quaternion;
   Vec3 angular_velocity = Vec3::Zero();
+};
+
+// ---------------------------------------------------------------- sensor --
+
+// [sensor]: what the controller measures (issue 13).  The controller sees
+// R·exp(n^), n = noise·(N(0,1), N(0,1), N(0,1)) per axis, drawn from the
+// counter-based generator (random/counter.hpp) at (seed, sample k) and held
+// constant over [k/rate, (k+1)/rate); every sample instant is a time event.
+struct Sensor {
+  double attitude_noise_deg = 0.0;  // standard deviation per axis (deg)
+  double sample_rate = 0.0;         // Hz
+  std::uint64_t seed = 0;
 };
 
 // ------------------------------------------------------------ simulation --
@@ -190,6 +216,7 @@ struct Scenario {
   AttitudeReference attitude_reference;
   InitialState initial;
   std::optional<TimeWindow> thrust_cutoff;  // f = 0 for start < t < end
+  std::optional<Sensor> sensor;             // absent: the controller sees the state
   SimulationSettings simulation;
 };
 

@@ -725,7 +725,7 @@ class Validator {
   Scenario run(const toml::table& root) {
     Scenario sc;
     const Tbl doc{&root, ""};
-    check_keys(doc, {"scenario", "vehicle", "controller", "reference", "initial", "cutoff", "simulation"});
+    check_keys(doc, {"scenario", "vehicle", "controller", "reference", "initial", "cutoff", "simulation", "sensor"});
 
     // [scenario]
     const Tbl st = table(doc, "scenario", true).value();
@@ -755,6 +755,7 @@ class Validator {
     read_initial(table(doc, "initial", true).value(), sc.model, sc.initial);
     if (auto cut = table(doc, "cutoff", false)) sc.thrust_cutoff = window(*cut);
     read_simulation(table(doc, "simulation", true).value(), sc.simulation);
+    if (auto st = table(doc, "sensor", false)) sc.sensor = read_sensor(*st, sc.simulation.t_final);
     return sc;
   }
 
@@ -933,13 +934,16 @@ class Validator {
                                               "c1", "c2", "attitude_override", "nominal",
                                               "heading_singularity", "heading_margin",
                                               "heading_release_margin", "heading_return_seconds"};
-    static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_fix", "gyro_compensation", "c1", "c2",
-                                                "nominal"};
-    static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "c1", "c2", "nominal"};
-    static const std::vector<std::string> hg{"type", "kx", "kv", "kq", "kOmega", "sign_fix", "gyro_compensation",
-                                             "omega_feedforward", "c1", "c2", "attitude_override", "nominal",
-                                             "heading_singularity", "heading_margin", "heading_release_margin",
-                                             "heading_return_seconds"};
+    // sign_fix: the old spelling of sign_mode (true = "memoryless", false =
+    // "none"), still read so older files and sweeps keep working.
+    static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_mode", "hysteresis", "sign_fix",
+                                                "gyro_compensation", "c1", "c2", "nominal"};
+    static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_mode", "hysteresis",
+                                             "sign_fix", "c1", "c2", "nominal"};
+    static const std::vector<std::string> hg{"type", "kx", "kv", "kq", "kOmega", "sign_mode", "hysteresis",
+                                             "sign_fix", "gyro_compensation", "omega_feedforward", "c1", "c2",
+                                             "attitude_override", "nominal", "heading_singularity",
+                                             "heading_margin", "heading_release_margin", "heading_return_seconds"};
     if (type == "gtc") return gtc;
     if (type == "qoatc") return qoatc;
     if (type == "hybrid_paper") return hp;
@@ -949,8 +953,8 @@ class Validator {
   void read_controller(const Tbl& ct, const std::string& type, ControllerParams& c) const {
     const auto& allowed = keys_for(type);
     static const std::vector<std::string> all{"type", "kx", "kv", "kR", "kOmega", "feedforward", "kq", "sign_fix",
-                                              "gyro_compensation", "omega_feedforward", "c1", "c2",
-                                              "attitude_override", "heading_singularity", "heading_margin",
+                                              "sign_mode", "hysteresis", "gyro_compensation", "omega_feedforward",
+                                              "c1", "c2", "attitude_override", "heading_singularity", "heading_margin",
                                               "heading_release_margin", "heading_return_seconds"};
     check_keys(ct, allowed, [&](std::string_view k) -> std::string {
       if (std::find(all.begin(), all.end(), k) == all.end()) return "";
@@ -973,7 +977,7 @@ class Validator {
       c.feedforward = choice(*req(ct, "feedforward", why), key("feedforward"), {"exact", "none"}) == "exact"
                           ? Feedforward::exact
                           : Feedforward::none;
-    if (has("sign_fix")) c.sign_fix = boolean(*req(ct, "sign_fix", why), key("sign_fix"));
+    if (has("sign_mode")) read_sign_rule(ct, why, c);
     if (has("gyro_compensation"))
       c.gyro_compensation = boolean(*req(ct, "gyro_compensation", why), key("gyro_compensation"));
     else
@@ -1025,6 +1029,67 @@ class Validator {
                fmt_num(c.heading_margin));
     }
     if (auto n = opt(ct, "heading_return_seconds")) c.heading_return_seconds = positive(*n, key("heading_return_seconds"));
+  }
+
+  // QOATC's sign rule (SPEC §3.2, §10): sign_mode, or the old spelling
+  // sign_fix.  A --set of either spelling replaces the other one in the file
+  // (a sweep varying sign_fix keeps working on a file that says sign_mode);
+  // both in the file, or both from --set, is refused.
+  void read_sign_rule(const Tbl& ct, const std::string& why, ControllerParams& c) const {
+    const auto key = [&](std::string_view k) { return join(ct.path, k); };
+    const toml::node* mode_node = opt(ct, "sign_mode");
+    const toml::node* fix_node = opt(ct, "sign_fix");
+    if (mode_node && fix_node) {
+      const bool mode_set = from_set(key("sign_mode")), fix_set = from_set(key("sign_fix"));
+      if (mode_set == fix_set)
+        fail(fix_node, key("sign_fix"),
+             "give sign_mode or its old spelling sign_fix, not both (sign_fix = true is sign_mode = "
+             "\"memoryless\", false is \"none\")");
+      (mode_set ? fix_node : mode_node) = nullptr;
+    }
+    if (!mode_node && !fix_node)
+      fail_src(where(ct), key("sign_mode"),
+               "missing required key" + why + ": \"none\", \"memoryless\" or \"hysteresis\"");
+    if (mode_node) {
+      const std::string m = choice(*mode_node, key("sign_mode"), {"none", "memoryless", "hysteresis"});
+      c.sign_mode = m == "none" ? SignMode::none : m == "memoryless" ? SignMode::memoryless : SignMode::hysteresis;
+    } else {
+      c.sign_mode = boolean(*fix_node, key("sign_fix")) ? SignMode::memoryless : SignMode::none;
+    }
+    // δ is required with "hysteresis" and allowed (validated, unused) with
+    // the other rules, so that one file serves all three through --set
+    // (attitude_hysteresis with sign_mode = "memoryless"; a sweep over rules).
+    const toml::node* delta = opt(ct, "hysteresis");
+    if (c.sign_mode == SignMode::hysteresis && !delta)
+      fail_src(where(ct), key("hysteresis"),
+               "missing required key (sign_mode = \"hysteresis\" needs its width delta in (0, 1))");
+    if (delta) {
+      c.hysteresis = raw_number_checked(*delta, key("hysteresis"));
+      if (!(c.hysteresis > 0.0 && c.hysteresis < 1.0))
+        fail(delta, key("hysteresis"), "must satisfy 0 < delta < 1, got " + fmt_num(c.hysteresis));
+    }
+  }
+
+  // ---------------------------------------------------------- sensor --
+  Sensor read_sensor(const Tbl& st, double t_final) const {
+    check_keys(st, {"attitude_noise_deg", "sample_rate", "seed"});
+    Sensor s;
+    s.attitude_noise_deg = nonnegative(*req(st, "attitude_noise_deg"), "sensor.attitude_noise_deg");
+    if (s.attitude_noise_deg > 180.0)
+      fail(opt(st, "attitude_noise_deg"), "sensor.attitude_noise_deg",
+           "must be <= 180 (a standard deviation per axis, degrees), got " + fmt_num(s.attitude_noise_deg));
+    const toml::node* rate = req(st, "sample_rate");
+    s.sample_rate = positive(*rate, "sensor.sample_rate");
+    // Every sample is a time event: bound their number like the rows.
+    if (!(t_final * s.sample_rate <= 1e5))
+      fail(rate, "sensor.sample_rate",
+           "gives more than 1e5 samples over t_final = " + fmt_num(t_final) + " s (got " +
+               fmt_num(s.sample_rate) + " Hz)");
+    const toml::node* seed = req(st, "seed");
+    const long v = integer(*seed, "sensor.seed");
+    if (v < 0) fail(seed, "sensor.seed", "must be >= 0, got " + std::to_string(v));
+    s.seed = static_cast<std::uint64_t>(v);
+    return s;
   }
 
   // ---------------------------------------------------------- vehicle --
@@ -1214,10 +1279,10 @@ class Validator {
           fail(n, std::string("initial.") + k, "not used when scenario.model = \"attitude\" (remove it)");
     }
     s.angular_velocity = vec3(*req(it, "angular_velocity"), "initial.angular_velocity");
-    s.attitude = attitude(it);
+    s.attitude = attitude(it, s.attitude_quaternion);
   }
 
-  Mat3 attitude(const Tbl& it) const {
+  Mat3 attitude(const Tbl& it, std::optional<std::array<double, 4>>& quaternion) const {
     const toml::node* an = req(it, "attitude");
     const std::string key = "initial.attitude";
     if (!an->is_table())
@@ -1267,6 +1332,7 @@ class Validator {
              "must be a unit quaternion (|q| = 1 to 1e-9), got |q| = " + fmt_num(nrm) +
                  "; normalise it in the file (it is not renormalised silently)");
       quat.normalize();  // within 1e-9 of unit: round-off only
+      quaternion = std::array<double, 4>{quat.w(), quat.x(), quat.y(), quat.z()};
       return quat.toRotationMatrix();
     }
     if (form == "matrix") {

@@ -1,10 +1,13 @@
 #include "sim/closed_loop.hpp"
 
 #include "io/format.hpp"
+#include "lie/so3.hpp"
+#include "random/counter.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 namespace quadbench {
@@ -37,6 +40,17 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
   if (scenario_.controller.attitude_override) {
     times.push_back(scenario_.controller.attitude_override->start);
     times.push_back(scenario_.controller.attitude_override->end);
+  }
+  // [sensor]: every sample instant k/rate inside (0, t_final) is a time
+  // event (the measurement is constant in between).
+  std::vector<double> sample_times;
+  if (scenario_.sensor) {
+    for (long k = 1;; ++k) {
+      const double ts = static_cast<double>(k) / scenario_.sensor->sample_rate;
+      if (!(ts < scenario_.simulation.t_final)) break;
+      sample_times.push_back(ts);
+      times.push_back(ts);
+    }
   }
   schedule_ = Schedule(std::move(times));
 
@@ -72,6 +86,36 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
     override_end_ = schedule_.index_of(scenario_.controller.attitude_override->end);
     append_name(breakpoint_names_[override_start_], "attitude_override_start");
     append_name(breakpoint_names_[override_end_], "attitude_override_end");
+  }
+
+  if (scenario_.sensor) {
+    // The noise of sample k is a pure function of (seed, k) (SPEC §14's
+    // generator): n = σ·(N, N, N) from draws 0–5, rotation exp(n^).
+    const Sensor& sensor = *scenario_.sensor;
+    const double sigma = sensor.attitude_noise_deg * std::numbers::pi / 180.0;
+    auto noise = [&](long k) {
+      const SampleStream stream(sensor.seed, static_cast<std::uint64_t>(k));
+      const Vec3 n(stream.normal(0), stream.normal(2), stream.normal(4));
+      return lie::exp(sigma * n);
+    };
+    std::vector<long> sample_at(schedule_.size(), -1);
+    for (std::size_t k = 0; k < sample_times.size(); ++k) {
+      const int index = schedule_.index_of(sample_times[k]);
+      sample_at[static_cast<std::size_t>(index)] = static_cast<long>(k + 1);
+      append_name(breakpoint_names_[static_cast<std::size_t>(index)], "sensor_sample");
+    }
+    // Segment s lies after breakpoints 0 … s−1: the last sample among them.
+    sensor_noise_.reserve(schedule_.size() + 1);
+    long current = 0;
+    Mat3 held = noise(0);
+    sensor_noise_.push_back(held);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(schedule_.size()); ++i) {
+      if (sample_at[i] >= 0 && sample_at[i] != current) {
+        current = sample_at[i];
+        held = noise(current);
+      }
+      sensor_noise_.push_back(held);
+    }
   }
 
   inertia_inverse_ = scenario_.vehicle.inertia.inverse();
@@ -112,6 +156,59 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
     }
     events_need_field_ = true;
   }
+  // SPEC §10: the lift's chart event (none, hysteresis) and the jump.
+  if (sign_uses_lift()) state_events_.push_back({K::lift_chart, 0, "lift_chart"});
+  if (uses_sign_rule() && scenario_.controller.sign_mode == SignMode::hysteresis)
+    state_events_.push_back({K::hysteresis_jump, 0, kHysteresisJumpName});
+}
+
+bool ClosedLoop::hysteresis_jump_fired(const int* fired) const {
+  for (std::size_t i = 0; i < state_events_.size(); ++i)
+    if (fired[i] != 0 && state_events_[i].kind == StateEventInfo::Kind::hysteresis_jump) return true;
+  return false;
+}
+
+bool ClosedLoop::uses_sign_rule() const { return scenario_.controller.type != ControllerType::gtc; }
+
+bool ClosedLoop::sign_uses_lift() const {
+  return uses_sign_rule() && scenario_.controller.sign_mode != SignMode::memoryless;
+}
+
+const State& ClosedLoop::sensed(const State& x, int segment, State& buffer) const {
+  if (sensor_noise_.empty()) return x;
+  buffer = x;
+  buffer.R = x.R * sensor_noise_[static_cast<std::size_t>(segment)];
+  return buffer;
+}
+
+Eigen::Quaterniond ClosedLoop::law_target(double t, const State& sensed_x, const Mode& mode,
+                                          long* field_evals) const {
+  if (scenario_.controller.type != ControllerType::hybrid_geometric || override_active(mode.segment))
+    return attitude_target(t, mode.segment).q;
+  // qd = quat(Rd) from GTC's position loop (without the derivatives, which
+  // do not change Rd): most of a field evaluation, counted as one.
+  if (field_evals) ++*field_evals;
+  ThrustMode applied;
+  applied.direction_fallback = mode.thrust_fallback;
+  heading_mode(t, mode, applied);  // Rd as the field builds it (held heading included)
+  return geometric_attitude(scenario_.controller, controller_vehicle_, position_target(t, mode.segment),
+                            sensed_x, applied, /*exact=*/false)
+      .desired.q;
+}
+
+SignedError ClosedLoop::sign_error(double t, const State& x, const Mode& mode, long* field_evals) const {
+  State buffer;
+  const State& xs = sensed(x, mode.segment, buffer);
+  return signed_error(scenario_.controller.sign_mode, mode.sign, law_target(t, xs, mode, field_evals), xs.R);
+}
+
+void ClosedLoop::update_sign(double t, const State& x, Mode& mode, long* field_evals) const {
+  if (!sign_uses_lift()) return;
+  const SignedError se = sign_error(t, x, mode, field_evals);
+  if (se.alignment <= kLiftChartThreshold) mode.sign.lift = {se.qe.w(), se.qe.x(), se.qe.y(), se.qe.z()};
+  const ControllerParams& c = scenario_.controller;
+  if (c.sign_mode == SignMode::hysteresis && mode.sign.h * se.qe.w() <= -c.hysteresis)
+    mode.sign.h = se.qe.w() < 0.0 ? -1 : 1;
 }
 
 bool ClosedLoop::uses_geometric_thrust_axis() const {
@@ -158,9 +255,11 @@ AttitudeTarget ClosedLoop::attitude_target(double t, int segment) const {
                              attitude_[2].evaluate(t, segment));
 }
 
-ControlOutput ClosedLoop::control(double t, const State& x, int segment, bool attitude_override,
-                                  const ThrustMode& applied) const {
+ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bool attitude_override,
+                                  const ThrustMode& applied, const QuaternionSign& sign) const {
   const ControllerParams& c = scenario_.controller;
+  State buffer;
+  const State& x = sensed(x_true, segment, buffer);
   // The controller's model of the vehicle ([controller.nominal] or the
   // plant's own values, SPEC §14 (c)), built once in the constructor.
   const Vehicle& vehicle = controller_vehicle_;
@@ -173,16 +272,16 @@ ControlOutput ClosedLoop::control(double t, const State& x, int segment, bool at
       return control_gtc(c, vehicle, position_target(t, segment), x, applied, nullptr);
     }
     case ControllerType::qoatc:
-      return control_qoatc(c, vehicle, attitude_target(t, segment), x);
+      return control_qoatc(c, vehicle, attitude_target(t, segment), x, sign);
     case ControllerType::hybrid_paper:
       return control_hybrid_paper(c, vehicle, position_target(t, segment),
-                                  attitude_target(t, segment), x);
+                                  attitude_target(t, segment), x, sign);
     case ControllerType::hybrid_geometric: {
       if (attitude_override) {
         const AttitudeTarget att = attitude_target(t, segment);
-        return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, &att);
+        return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, &att, sign);
       }
-      return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, nullptr);
+      return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, nullptr, sign);
     }
   }
   throw std::logic_error("unknown controller type");
@@ -227,7 +326,7 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) cons
   heading_mode(t, mode, applied);
   // The controller's output is built in place in the result (no copy of
   // the ~340-byte ControlOutput: guaranteed elision of the member's init).
-  Evaluation e{.control = control(t, x, mode.segment, override_active(mode.segment), applied)};
+  Evaluation e{.control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign)};
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
   Vec3 torque = e.control.torque;
   if (sat.torque_max) {
@@ -251,10 +350,14 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   const bool attitude_override = inside(scenario_.controller.attitude_override);
   ThrustMode applied;
   if (cut) applied = {false, 0.0};
-  ControlOutput ctl = control(t, x, segment, attitude_override, applied);
+  // No mode: the sign rule's memory and lift keep their initial defaults
+  // (h = 1, lift = identity); hysteresis needs located events (the driver
+  // refuses it with naive events).
+  const QuaternionSign sign;
+  ControlOutput ctl = control(t, x, segment, attitude_override, applied, sign);
   if (uses_geometric_thrust_axis() && ctl.force_norm < singular_force()) {
     applied.direction_fallback = true;
-    ctl = control(t, x, segment, attitude_override, applied);
+    ctl = control(t, x, segment, attitude_override, applied, sign);
   }
   double thrust = applied.follows_command ? ctl.thrust : applied.value;
   if (!cut) {
@@ -264,7 +367,7 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
       // GTC's feed-forward differentiates the applied thrust: recompute.
       applied.follows_command = false;
       applied.value = clipped;
-      ctl = control(t, x, segment, attitude_override, applied);
+      ctl = control(t, x, segment, attitude_override, applied, sign);
       thrust = clipped;
     }
   }
@@ -273,7 +376,7 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   return assemble(x, thrust, torque, cut, ctl);
 }
 
-ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, const Mode& mode) const {
+ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x_true, const Mode& mode) const {
   const int segment = mode.segment;
   // The thrust law of each controller without its attitude law (which the
   // thrust does not depend on): GTC and the geometric hybrid f = A·Re3 with
@@ -284,6 +387,8 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x, c
   const ControllerParams& k = scenario_.controller;
   const Vehicle& vehicle = scenario_.vehicle;
   if (scenario_.model != Model::full || k.type == ControllerType::qoatc) return c;
+  State buffer;
+  const State& x = sensed(x_true, segment, buffer);  // what the controller sees
   const PositionTarget ref = position_target(t, segment);
   const Vec3 ex = x.p - ref.x[0];
   const Vec3 ev = x.v - ref.x[1];
@@ -419,6 +524,17 @@ void ClosedLoop::state_event_functions(double t, const Evaluation& e, const Mode
     if (ev.kind == StateEventInfo::Kind::torque_lower)
       g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] + 1.0;
   }
+  sign_event_values(e.control.qe, e.control.qe_sign, e.control.lift_alignment, g);
+}
+
+void ClosedLoop::sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const {
+  for (std::size_t i = 0; i < state_events_.size(); ++i) {
+    // SPEC §10: g = h·η + δ (O(1), falling into the jump set) and the
+    // chart's ⟨qe, lift⟩ − ½.
+    if (state_events_[i].kind == StateEventInfo::Kind::hysteresis_jump)
+      g[i] = s * qe.w() + scenario_.controller.hysteresis;
+    if (state_events_[i].kind == StateEventInfo::Kind::lift_chart) g[i] = alignment - kLiftChartThreshold;
+  }
 }
 
 void ClosedLoop::state_event_functions(double t, const State& x, const Mode& mode, double* g,
@@ -430,6 +546,10 @@ void ClosedLoop::state_event_functions(double t, const State& x, const Mode& mod
     return;
   }
   thrust_event_values(t, thrust_command(t, x, mode), mode, g);
+  if (sign_uses_lift()) {
+    const SignedError se = sign_error(t, x, mode, field_evals);
+    sign_event_values(se.qe, se.s, se.alignment, g);
+  }
 }
 
 Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals) const {
@@ -480,14 +600,33 @@ Mode ClosedLoop::initial_mode(double t0, const State& x, long* field_evals) cons
   mode.segment = static_cast<int>(
       std::upper_bound(schedule_.times().begin(), schedule_.times().end(), t0) -
       schedule_.times().begin());
-  return classify(t0, x, mode, field_evals);
+  mode = classify(t0, x, mode, field_evals);
+  if (sign_uses_lift()) {
+    // The lift starts at qe(0) itself, in the sign of the file's quaternion
+    // when it gave one (q and −q: the same R, opposite h0); h0 = sgn(η(0))
+    // (SPEC §10, sgn 0 := +1).
+    State buffer;
+    const State& xs = sensed(x, mode.segment, buffer);
+    Eigen::Quaterniond qe = raw_error_quaternion(law_target(t0, xs, mode, field_evals), xs.R);
+    if (const auto& given = scenario_.initial.attitude_quaternion) {
+      Eigen::Quaterniond q = lie::quat_from_matrix(xs.R);
+      if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // raw_error_quaternion's hemisphere
+      const double agree = q.w() * (*given)[0] + q.x() * (*given)[1] + q.y() * (*given)[2] + q.z() * (*given)[3];
+      if (agree < 0.0) qe.coeffs() = -qe.coeffs();
+    }
+    mode.sign.lift = {qe.w(), qe.x(), qe.y(), qe.z()};
+    mode.sign.h = qe.w() < 0.0 ? -1 : 1;
+  }
+  return mode;
 }
 
 Mode ClosedLoop::after_time_event(double t, const State& x, const Mode& mode,
                                   long* field_evals) const {
   Mode next = mode;
   next.segment = mode.segment + 1;
-  return classify(t, x, next, field_evals);
+  next = classify(t, x, next, field_evals);
+  update_sign(t, x, next, field_evals);
+  return next;
 }
 
 Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, const int* fired,
@@ -527,8 +666,26 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
       case StateEventInfo::Kind::heading_returned:
         if (fired[i] > 0) next.heading_return = false;
         break;
+      case StateEventInfo::Kind::hysteresis_jump:
+      case StateEventInfo::Kind::lift_chart: {
+        // At the root the comparison cannot decide: the event that fired
+        // does.  The chart takes the lifted qe as its new reference (the
+        // field does not change); the jump sets h⁺ = sgn(η) (SPEC §10).
+        const SignedError se = sign_error(t, x, next, field_evals);
+        if (ev.kind == StateEventInfo::Kind::lift_chart) {
+          next.sign.lift = {se.qe.w(), se.qe.x(), se.qe.y(), se.qe.z()};
+        } else {
+          next.sign.h = se.qe.w() < 0.0 ? -1 : 1;
+        }
+        break;
+      }
     }
   }
+  // Another event can move qe discontinuously (GTC's Rd when the thrust axis
+  // falls back or returns): re-anchor the lift and take a jump that is due,
+  // as after a time event.  After a sign event of its own this changes
+  // nothing (⟨qe, lift⟩ = 1, h·η = |η| > −δ).
+  update_sign(t, x, next, field_evals);
   return next;
 }
 

@@ -36,6 +36,7 @@ struct Mode {
   bool heading_return = false;
   double return_start = 0.0;
   double return_angle = 0.0;
+  QuaternionSign sign;           // QOATC's memory h and lift (SPEC §10)
   bool operator==(const Mode&) const = default;
 };
 
@@ -50,9 +51,16 @@ struct Evaluation {
 
 // A state event: a signed, O(1), smooth root function g(t, x) (RELIABILITY
 // root-finding traps), located by every integrator.
+// The name of the hysteresis jump in summaries (SPEC §10), wherever it is taken.
+inline constexpr const char* kHysteresisJumpName = "hysteresis_jump";
+
 struct StateEventInfo {
-  enum class Kind { thrust_min, thrust_max, torque_upper, torque_lower, thrust_singular, heading_singular,
-                    heading_release, heading_returned };
+  enum class Kind {
+    thrust_min, thrust_max, torque_upper, torque_lower, thrust_singular, heading_singular,
+    heading_release, heading_returned,
+    hysteresis_jump,  // h·qe.w + δ, falling: h jumps to sgn(qe.w) (SPEC §10)
+    lift_chart,       // ⟨qe, lift⟩ − ½, falling: the lift is re-anchored (no change in the field)
+  };
   StateEventInfo(Kind k, int a, std::string n, bool t = false, std::string w = {})
       : kind(k), axis(a), name(std::move(n)), terminal(t), why(std::move(w)) {}
   Kind kind;
@@ -62,6 +70,11 @@ struct StateEventInfo {
   // the reason): controller.heading_singularity = "fail".
   bool terminal = false;
   std::string why;
+  // True when the mode switch the event causes moves its own function away
+  // from zero (the jump: h·η + δ → 2δ; the chart: ⟨qe, lift⟩ − ½ → ½), so
+  // the driver re-reads its side after the restart instead of keeping the
+  // side it crossed to (right for functions continuous across the switch).
+  bool resets_own_function() const { return kind == Kind::hysteresis_jump || kind == Kind::lift_chart; }
 };
 
 class ClosedLoop {
@@ -108,6 +121,18 @@ class ClosedLoop {
   Mode after_state_events(double t, const State& x, const Mode& mode, const int* fired,
                           long* field_evals = nullptr) const;
 
+  // The sign rule's error quaternion (lifted in `mode`) and sign at (t, x),
+  // as the attitude law computes it.  The geometric hybrid's qd comes from
+  // its position loop: that costs one field evaluation (counted).
+  SignedError sign_error(double t, const State& x, const Mode& mode, long* field_evals) const;
+  // What the controller measures ([sensor]: R rotated by the noise of the
+  // segment's sample; otherwise x itself).
+  const State& sensed(const State& x, int segment, State& buffer) const;
+  bool has_sensor() const { return !sensor_noise_.empty(); }
+
+  // True when the hysteresis_jump event is among `fired`.
+  bool hysteresis_jump_fired(const int* fired) const;
+
   // The references and windows at (t, segment), for analyses that need the
   // same targets the controller saw (the Lyapunov functions).
   PositionTarget position_target(double t, int segment) const;
@@ -117,13 +142,22 @@ class ClosedLoop {
 
  private:
   ControlOutput control(double t, const State& x, int segment, bool attitude_override,
-                        const ThrustMode& applied) const;
+                        const ThrustMode& applied, const QuaternionSign& sign) const;
+  // The attitude law's qd at (t, sensed x) (SignedError needs it).
+  Eigen::Quaterniond law_target(double t, const State& sensed_x, const Mode& mode, long* field_evals) const;
+  void sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const;
+  bool uses_sign_rule() const;
   bool window_active(int segment, int start_index, int end_index) const;
   Evaluation assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                       const ControlOutput& control) const;
   // Fills the inputs and the tangent of `e`, whose control part is set.
   void complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const;
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
+  // After a time event (the target or the sensed attitude may jump): the
+  // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump
+  // taken there (SPEC §10's h⁺ = sgn(qe.w)).
+  void update_sign(double t, const State& x, Mode& mode, long* field_evals) const;
+  bool sign_uses_lift() const;
   // The raw thrust command and |A| (GTC's desired force; 0 where a law has
   // none), without the attitude law: what the thrust events read.
   struct ThrustCommand {
@@ -155,6 +189,9 @@ class ClosedLoop {
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
   std::vector<std::string> breakpoint_names_;
+  // [sensor]: the measurement rotation in effect in each segment (empty
+  // without a sensor), drawn once here so the field only reads it.
+  std::vector<Mat3> sensor_noise_;
 };
 
 }  // namespace quadbench

@@ -81,6 +81,10 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   if (!(settings.output_step > 0.0) || !std::isfinite(settings.output_step))
     throw std::invalid_argument(name + ": output_step must be finite and > 0");
   const bool located = settings.events == EventHandling::located;
+  if (!located && loop.scenario().controller.sign_mode == SignMode::hysteresis &&
+      loop.scenario().controller.type != ControllerType::gtc)
+    throw std::invalid_argument(name + ": sign_mode = \"hysteresis\" needs located events (its memory h "
+                                       "jumps at a located state event, SPEC §10); events = naive has no mode");
   const int n_events = located ? loop.num_state_events() : 0;
   if (n_events > kMaxStateEvents) throw std::logic_error("more state events than the driver holds");
 
@@ -121,7 +125,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
     if (n_events == 0) return;
     event_values(t, s, e, g_start);
     for (int i = 0; i < n_events; ++i) {
-      if (fired[i] != 0) {
+      if (fired[i] != 0 && !loop.state_events()[static_cast<std::size_t>(i)].resets_own_function()) {
         side[i] = fired[i];
       } else if (sign_of(g_start[i]) != 0) {
         side[i] = sign_of(g_start[i]);
@@ -351,7 +355,13 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
           zeno_since = t_root;
           zeno_count = 1;
         }
+        const int h_before = mode.sign.h;
         mode = loop.after_state_events(t_root, x_root, mode, fired.data(), &counters.event_field_evals);
+        if (mode.sign.h != h_before && !loop.hysteresis_jump_fired(fired.data())) {
+          // A jump made due by another event's discontinuity (SPEC §10):
+          // recorded like the located one.
+          result.events.push_back({kHysteresisJumpName, t_root, EventRecord::Kind::state, -1});
+        }
         x = x_root;
         t = t_root;
         restart(t, x);

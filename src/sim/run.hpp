@@ -88,7 +88,8 @@ struct Sample {
   // What the controller was asked to do at this instant (for the figures).
   Vec3 xd = Vec3::Zero();                                   // desired position
   Eigen::Quaterniond qd = Eigen::Quaterniond::Identity();  // desired attitude used
-  Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q
+  Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q (lifted: SPEC §10)
+  double sign = 1.0;  // the s the attitude law applied to qe.xyz (h with hysteresis)
 };
 
 // Receives the output rows of a run as the driver produces them, in time

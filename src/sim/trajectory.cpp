@@ -81,6 +81,7 @@ Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode&
     s.xd = x.p - e.control.ex;
     s.qd = e.control.desired.q;
     s.qe = e.control.qe;
+    s.sign = e.control.qe_sign;
   };
   if (events == EventHandling::naive) {
     const Evaluation e = loop.evaluate_naive(t, x);
@@ -106,6 +107,7 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   s.xd = x.p - e.control.ex;
   s.qd = e.control.desired.q;
   s.qe = e.control.qe;
+  s.sign = e.control.qe_sign;
   s.mode = mode;
   s.thrust = e.thrust;
   s.torque = e.torque;
@@ -116,7 +118,13 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
                      std::vector<EventRecord>& events, long* field_evals) {
   events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
-  return loop.after_time_event(t, x, mode, field_evals);
+  Mode next = loop.after_time_event(t, x, mode, field_evals);
+  // A time event can carry the state into the jump set (the target or, with
+  // [sensor], the measured attitude jumps there): the jump is taken at once
+  // and recorded as the state event it is (SPEC §10).
+  if (next.sign.h != mode.sign.h)
+    events.push_back({std::string(kHysteresisJumpName), t, EventRecord::Kind::state, -1});
+  return next;
 }
 
 bool all_finite(const FlatState& y) { return y.allFinite(); }

@@ -5,7 +5,7 @@
 // of sweep.csv is reproduced by one `quadbench run`.
 #pragma once
 
-#include "sweep/random.hpp"
+#include "random/counter.hpp"
 #include "sweep/sweep_file.hpp"
 
 #include <cstdint>

@@ -63,6 +63,14 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   };
   if (window_bad(c.attitude_override)) return "controller.attitude_override window not 0 <= start < end";
   if (window_bad(sc.thrust_cutoff)) return "cutoff window not 0 <= start < end";
+  if (c.sign_mode == SignMode::hysteresis && !(c.hysteresis > 0 && c.hysteresis < 1))
+    return "controller.hysteresis not in (0, 1)";
+  if (const auto& sn = sc.sensor) {
+    if (!(fin(sn->attitude_noise_deg) && sn->attitude_noise_deg >= 0 && sn->attitude_noise_deg <= 180))
+      return "sensor.attitude_noise_deg not in [0, 180]";
+    if (!(fin(sn->sample_rate) && sn->sample_rate > 0 && sn->sample_rate * sc.simulation.t_final <= 1e5))
+      return "sensor.sample_rate not > 0 with at most 1e5 samples";
+  }
 
   auto profile_bad = [&](const ScalarProfile& p) {
     if (!fin(p.offset)) return true;

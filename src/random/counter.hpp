@@ -1,4 +1,6 @@
-// Counter-based random numbers for sweeps (SPEC §14).
+// Counter-based random numbers (SPEC §14): sweeps draw their samples from
+// here and the sensor model (issue 13) its noise, so the one generator lives
+// below both (nothing below app/ includes sweep/).
 //
 // A sweep must give sample i the same values whatever the thread count, the
 // MPI rank count or the order in which samples run.  A stateful generator
@@ -17,7 +19,7 @@
 #include <cstdint>
 #include <numbers>
 
-namespace quadbench::sweep {
+namespace quadbench {
 
 // SplitMix64's output function applied to z + γ (γ = 2⁶⁴/φ).
 constexpr std::uint64_t splitmix64(std::uint64_t z) {
@@ -83,4 +85,4 @@ class SampleStream {
   std::uint64_t index_;
 };
 
-}  // namespace quadbench::sweep
+}  // namespace quadbench
