@@ -4,6 +4,7 @@
 // attitude_hysteresis (S6), the well-posed hybrid_flip_geometric, and the
 // [sensor] noise model.
 #include "analysis/lyapunov.hpp"
+#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
@@ -70,7 +71,8 @@ TEST(Hysteresis, ExactlyOneJumpForCvodeAt1em12) {
   ASSERT_EQ(j.size(), 1u);
   // SPEC §10: t ≈ 0.385 s.
   EXPECT_NEAR(j.front(), 0.385, 0.005);
-  EXPECT_EQ(j.front(), reference_jump_time());
+  // The 2 s reference run steps differently near its end: the same root to 1e-12 s.
+  EXPECT_NEAR(j.front(), reference_jump_time(), 1e-12);
   // The only other events are the lift's charts (no change in the field).
   for (const EventRecord& e : r.result.events) EXPECT_TRUE(e.name == "hysteresis_jump" || e.name == "lift_chart");
   // At the root h·η = −δ (the event function is located to 1e-12 s).
@@ -209,21 +211,24 @@ TEST(Hysteresis, MemorylessAndHysteresisDiffer) {
   EXPECT_TRUE(jump_times(memo.result).empty());  // no memory, no jump event
   // Memoryless switches where η crosses 0 (before the hysteretic jump at
   // η = −δ): the torque histories part there.
+  // Rows on the common output grid (event rows differ between the two).
   double first_difference = -1.0;
-  ASSERT_EQ(hyst.result.samples.size(), memo.result.samples.size());
-  for (std::size_t i = 0; i < hyst.result.samples.size(); ++i) {
-    if ((hyst.result.samples[i].torque - memo.result.samples[i].torque).norm() > 1e-6) {
-      first_difference = hyst.result.samples[i].t;
+  std::size_t k = 0;
+  for (const Sample& a : hyst.result.samples) {
+    while (k < memo.result.samples.size() && memo.result.samples[k].t < a.t) ++k;
+    if (k == memo.result.samples.size()) break;
+    if (memo.result.samples[k].t != a.t) continue;
+    if ((a.torque - memo.result.samples[k].torque).norm() > 1e-6) {
+      first_difference = a.t;
       break;
     }
   }
   EXPECT_GT(first_difference, 0.0);
   EXPECT_LT(first_difference, reference_jump_time());
-  // The memoryless sign changes sign in the rows; the hysteretic one once.
-  int memo_switches = 0;
-  for (std::size_t i = 1; i < memo.result.samples.size(); ++i)
-    memo_switches += memo.result.samples[i].sign != memo.result.samples[i - 1].sign;
-  EXPECT_GE(memo_switches, 1);
+  // On the sign-continuous qe of trajectory.csv each rule switches once
+  // here (memoryless at qe.w = 0, hysteresis at qe.w = −δ).
+  EXPECT_EQ(sign_switches(memo.result.samples), 1);
+  EXPECT_EQ(sign_switches(hyst.result.samples), 1);
 }
 
 TEST(Hysteresis, HybridFlipGeometricWithHysteresisCompletesAt1em12) {
@@ -246,9 +251,9 @@ TEST(Sensor, SameSeedSameBytesOtherSeedOtherBytes) {
     const std::string cmd = "run " + kScenarios + "attitude_hysteresis.toml --set simulation.t_final=2 " +
                             "--set 'sensor={attitude_noise_deg=5.0,sample_rate=100.0,seed=" + std::to_string(seed) +
                             "}' --out " + (dir / sub).string();
-    const testing::CommandOutput out = testing::run_quadbench(cmd);
+    const quadbench::testing::CommandOutput out = quadbench::testing::run_quadbench(cmd);
     EXPECT_EQ(out.status, 0) << out.text;
-    return testing::slurp(dir / sub / "attitude_hysteresis" / "cvode-bdf" / "trajectory.csv");
+    return quadbench::testing::slurp(dir / sub / "trajectory.csv");
   };
   const std::string a = run("a", 7), b = run("b", 7), c = run("c", 8);
   EXPECT_FALSE(a.empty());
