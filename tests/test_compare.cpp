@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -228,7 +230,8 @@ TEST(Compare, CsvIsByteIdenticalOnRerunExceptWallTime) {
 }
 
 TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
-  const fs::path out = fs::temp_directory_path() / "quadbench_reproduce_quick";
+  // Per process: the worktrees of a shared machine run this test at once.
+  const fs::path out = fs::temp_directory_path() / ("quadbench_reproduce_quick_" + std::to_string(::getpid()));
   fs::remove_all(out);
   std::string log;
   const int rc = shell(std::string(QUADBENCH_BINARY) + " reproduce --quick --out " + out.string(), &log);
