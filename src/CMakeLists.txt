@@ -5,6 +5,7 @@ add_library(quadbench_core
   sim/closed_loop.cpp
   sim/trajectory.cpp
   sim/driver.cpp
+  sim/interrupt.cpp
   cvode/cvode_integrator.cpp
   cvode/sundials_driver.cpp
   cvode/arkode_integrator.cpp

@@ -4,6 +4,7 @@
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/interrupt.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -57,6 +58,7 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
                              const Progress& progress) {
   CompareResult out;
   out.scenario = scenario.name;
+  out.runs_planned = comparison_run_count(spec);
   const bool attitude_only = scenario.model == Model::attitude;
   out.primary_metric = attitude_only ? "err_att_max" : "err_pos_max";
   const ClosedLoop loop(scenario);
@@ -72,11 +74,23 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
     s.rtol = s.atol = spec.reference_tol;
     say("reference " + spec.reference_integrator + " tol=" + format_double(spec.reference_tol));
     out.reference.solution = run_once(loop, spec.reference_integrator, s);
+    if (out.reference.solution.status != RunStatus::interrupted) ++out.runs_done;
+    if (interrupt_requested()) {
+      out.interrupted = true;
+      out.reference.reason = "interrupted during the reference run";
+      return out;
+    }
     RunSettings c = base;
     c.events = EventHandling::located;
     c.dt = spec.cross_check_dt;
     say("cross-check " + spec.cross_check_integrator + " dt=" + format_double(spec.cross_check_dt));
     out.reference.cross_check = run_once(loop, spec.cross_check_integrator, c);
+    if (out.reference.cross_check.status != RunStatus::interrupted) ++out.runs_done;
+    if (interrupt_requested()) {
+      out.interrupted = true;
+      out.reference.reason = "interrupted during the cross-check run";
+      return out;
+    }
     if (!out.reference.solution.completed()) {
       out.reference.reason = "reference " + spec.reference_integrator + " failed: " +
                              out.reference.solution.reason;
@@ -119,15 +133,21 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
         say(name + " " + setting_label(row) + " " + events_name(ev));
         std::vector<double> walls;
         RunResult result;
-        for (int k = 0; k < std::max(1, spec.repeat); ++k) {
+        for (int k = 0; k < std::max(1, spec.repeat) && !interrupt_requested(); ++k) {
           result = run_once(loop, name, s);
           walls.push_back(result.wall_seconds);
         }
+        if (walls.empty()) {  // interrupted before this setting ran
+          out.interrupted = true;
+          return out;
+        }
+        if (result.status != RunStatus::interrupted) ++out.runs_done;
         std::sort(walls.begin(), walls.end());
         row.wall_seconds = walls[walls.size() / 2];
         if (walls.size() % 2 == 0) row.wall_seconds = 0.5 * (walls[walls.size() / 2 - 1] + walls[walls.size() / 2]);
         row.counters = result.counters;
         row.completed = result.completed();
+        row.interrupted = result.status == RunStatus::interrupted;
         row.reason = result.reason;
         if (out.reference.available) {
           row.errors = compare_to_reference(result.samples, ref);
@@ -166,6 +186,10 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
             next_t = smp.t + every;
           }
         }
+        if (interrupt_requested()) {
+          out.interrupted = true;
+          return out;
+        }
       }
     }
   }
@@ -190,7 +214,7 @@ std::string compare_csv(const CompareResult& result) {
     std::string reason = r.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
     std::replace(reason.begin(), reason.end(), '\n', ' ');
-    const std::string status = r.completed ? "completed" : "failed";
+    const std::string status = r.completed ? "completed" : r.interrupted ? "interrupted" : "failed";
     s << r.scenario << ',' << r.integrator << ',' << (r.fixed_step ? num(r.dt) : "") << ','
       << (r.fixed_step ? "" : num(r.rtol)) << ',' << (r.fixed_step ? "" : num(r.atol)) << ','
       << events_name(r.events) << ',' << err(r.errors.pos_max) << ',' << err(r.errors.pos_final)
@@ -219,16 +243,21 @@ std::string timeseries_csv(const CompareResult& result) {
 nlohmann::ordered_json compare_json(const CompareResult& result, const CompareSpec& spec) {
   nlohmann::ordered_json j;
   j["scenario"] = result.scenario;
+  j["complete"] = !result.interrupted;
+  if (result.interrupted)
+    j["interrupted"] = {{"runs_done", result.runs_done},
+                        {"runs_planned", result.runs_planned},
+                        {"note", "stopped by SIGINT/SIGTERM: compare.csv holds the runs that finished"}};
   const ReferenceInfo& ref = result.reference;
   j["reference"] = {{"integrator", spec.reference_integrator},
                     {"tol", spec.reference_tol},
                     {"events", "located"},
-                    {"status", ref.solution.completed() ? "completed" : "failed"},
+                    {"status", status_name(ref.solution.status)},
                     {"field_evals_total", ref.solution.counters.field_evals_total},
                     {"steps", ref.solution.counters.steps}};
   j["cross_check"] = {{"integrator", spec.cross_check_integrator},
                       {"dt", spec.cross_check_dt},
-                      {"status", ref.cross_check.completed() ? "completed" : "failed"}};
+                      {"status", status_name(ref.cross_check.status)}};
   j["reference_available"] = ref.available;
   if (ref.available) {
     j["uncertainty"] = {{"err_pos_max", ref.uncertainty_pos},

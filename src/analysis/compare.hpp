@@ -42,6 +42,7 @@ struct CompareRow {
   double wall_seconds = 0.0;  // median of repeats
   Counters counters;
   bool completed = true;
+  bool interrupted = false;  // SIGINT/SIGTERM stopped this run (sim/interrupt.hpp)
   std::string reason;
   bool resolved = true;  // the primary error is above the reference's uncertainty
   double primary_error() const;  // set by run_comparison via primary_is_attitude
@@ -73,6 +74,11 @@ struct CompareResult {
   ReferenceInfo reference;
   std::vector<CompareRow> rows;
   std::vector<TimeseriesRow> timeseries;
+  // SIGINT/SIGTERM stopped the comparison: `rows` holds the runs finished
+  // (the last one marked interrupted), `runs_done` of `runs_planned`.
+  bool interrupted = false;
+  int runs_done = 0;
+  int runs_planned = 0;
 };
 
 using Progress = std::function<void(const std::string& what)>;
@@ -80,6 +86,8 @@ using Progress = std::function<void(const std::string& what)>;
 // Number of runs run_comparison will make (for progress estimates).
 int comparison_run_count(const CompareSpec& spec);
 
+// Stops after the run in progress when SIGINT/SIGTERM arrives (that run
+// stops at its next step), with CompareResult::interrupted set.
 CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
                              const Progress& progress = {});
 

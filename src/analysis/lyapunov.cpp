@@ -627,12 +627,13 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
                    {"dt", st.dt},
                    {"events", st.events == EventHandling::located ? "located" : "naive"},
                    {"project", st.project}};
-  j["status"] = result.completed() ? "completed" : "failed";
+  j["status"] = status_name(result.status);
   j["complete"] = result.completed();
   if (!result.completed()) {
     j["reason"] = result.reason;
     j["failure_time"] = number(result.failure_time);
-    j["note"] = "incomplete: rows up to the failure only";
+    j["note"] = result.status == RunStatus::interrupted ? "incomplete: rows up to the interruption only"
+                                                        : "incomplete: rows up to the failure only";
   }
   j["rows"] = a.t.size();
   json columns = json::array({"t"});

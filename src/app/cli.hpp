@@ -2,6 +2,7 @@
 // src/app/cmd_<name>.cpp, each exposing add_<name>_command).
 #pragma once
 
+#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "model/scenario.hpp"
 #include "sim/closed_loop.hpp"
@@ -10,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,7 +19,9 @@
 namespace quadbench::cli {
 
 // Exit status: 0 success, 2 bad input (nothing written), 3 a failed run
-// (partial results kept and marked incomplete).
+// (partial results kept and marked incomplete), 128 + signal when SIGINT
+// (130) or SIGTERM (143) stopped it (what was computed is written, marked
+// interrupted: sim/interrupt.hpp).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitRunFailed = 3;
@@ -50,9 +54,28 @@ struct SimulationOptions {
 // Loads a scenario with overrides; a ConfigError becomes Exit{2, message}.
 Scenario load_or_exit(const std::string& scenario_arg, const std::vector<std::string>& overrides);
 
-// Runs the scenario's own integrator and settings on `loop`.  An unknown
-// integrator, or settings the integrator refuses, become Exit{2}.
-RunResult simulate_or_exit(const Scenario& scenario, const ClosedLoop& loop);
+// The scenario's integrator; an unknown name becomes Exit{2} listing the
+// valid ones.
+const IntegratorInfo& integrator_or_exit(const Scenario& scenario);
+
+// Runs the scenario's own integrator and settings on `loop`, rows to `sink`
+// (null: kept in the result).  An unknown integrator, or settings the
+// integrator refuses, become Exit{2}.
+RunResult simulate_or_exit(const Scenario& scenario, const ClosedLoop& loop, SampleSink* sink = nullptr);
+
+// Commands that keep whole runs in memory (compare: reference, cross-check
+// and one run; lyapunov: the run and its values) refuse grids above this
+// many rows before integrating (~0.3 kB a row); `quadbench run` streams.
+inline constexpr double kMaxRowsInMemory = 1e6;
+void check_rows_in_memory(const Scenario& scenario, const std::string& command);
+
+// Prepares `dir` (OutputDir: created, writable, locked, stale temp files
+// removed); its failures become Exit{2} naming the path.
+std::unique_ptr<OutputDir> prepare_output_or_exit(const std::filesystem::path& dir);
+
+// What a command returns after SIGINT/SIGTERM stopped it (prints `what`
+// finished on stderr): 130 or 143.
+int interrupted_exit(const std::string& what_finished);
 
 // Subcommand registration.  `status` receives the command's exit status.
 void add_run_command(CLI::App& app, int& status);

@@ -1,9 +1,12 @@
 #include "app/cli.hpp"
 
 #include "app/output.hpp"
+#include "io/format.hpp"
 #include "scenario/loader.hpp"
+#include "sim/interrupt.hpp"
 
 #include <algorithm>
+#include <iostream>
 
 namespace fs = std::filesystem;
 
@@ -74,18 +77,51 @@ Scenario load_or_exit(const std::string& scenario_arg, const std::vector<std::st
   }
 }
 
-RunResult simulate_or_exit(const Scenario& scenario, const ClosedLoop& loop) {
-  const IntegratorInfo* info = nullptr;
+const IntegratorInfo& integrator_or_exit(const Scenario& scenario) {
   try {
-    info = &find_integrator(scenario.simulation.integrator);
+    return find_integrator(scenario.simulation.integrator);
   } catch (const std::invalid_argument& e) {
     throw Exit{kExitBadInput, e.what()};
   }
+}
+
+RunResult simulate_or_exit(const Scenario& scenario, const ClosedLoop& loop, SampleSink* sink) {
+  const IntegratorInfo& info = integrator_or_exit(scenario);
+  RunSettings settings = RunSettings::from(scenario.simulation);
+  settings.sink = sink;
   try {
-    return info->make()->run(loop, RunSettings::from(scenario.simulation));
+    return info.make()->run(loop, settings);
   } catch (const std::invalid_argument& e) {
     throw Exit{kExitBadInput, scenario.source_path + ": " + e.what()};
   }
+}
+
+void check_rows_in_memory(const Scenario& scenario, const std::string& command) {
+  const SimulationSettings& s = scenario.simulation;
+  const double rows = output_row_count(0.0, s.t_final, s.output_step);
+  if (rows > kMaxRowsInMemory)
+    throw Exit{kExitBadInput, scenario.source_path + ": simulation.t_final / simulation.output_step gives " +
+                                  format_number(rows) + " output rows; `quadbench " + command +
+                                  "` keeps its runs in memory and takes at most " +
+                                  format_number(kMaxRowsInMemory) +
+                                  " (raise output_step; `quadbench run` streams any number of rows)"};
+}
+
+std::unique_ptr<OutputDir> prepare_output_or_exit(const fs::path& dir) {
+  try {
+    auto out = std::make_unique<OutputDir>(dir);
+    for (const fs::path& p : out->removed_stale())
+      std::cerr << "quadbench: removed " << p.string() << " (left by a run that was killed)\n";
+    return out;
+  } catch (const OutputDir::Error& e) {
+    throw Exit{kExitBadInput, e.message};
+  }
+}
+
+int interrupted_exit(const std::string& what_finished) {
+  const int sig = interrupt_signal();
+  std::cerr << "quadbench: interrupted by " << signal_name(sig) << "; " << what_finished << "\n";
+  return interrupted_exit_status(sig);
 }
 
 }  // namespace quadbench::cli

@@ -53,18 +53,25 @@ int execute_compare(const CompareOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw Exit{kExitBadInput, std::string("--integrators: ") + e.what()};
   }
+  check_rows_in_memory(scenario, "compare");
+  const std::unique_ptr<OutputDir> dir =
+      prepare_output_or_exit(o.out ? fs::path(*o.out) : fs::path("results") / "compare" / scenario.name);
   int done = 0;
   const CompareResult result = run_comparison(scenario, spec, [&](const std::string& what) {
     std::cout << "[" << ++done << "/" << total << "] " << scenario.name << ": " << what << "\n" << std::flush;
   });
-  const fs::path dir = o.out ? fs::path(*o.out) : fs::path("results") / "compare" / scenario.name;
   try {
-    atomic_write((dir / "compare.csv").string(), compare_csv(result));
-    atomic_write((dir / "timeseries.csv").string(), timeseries_csv(result));
-    atomic_write((dir / "compare.json").string(), compare_json(result, spec).dump(2) + "\n");
+    atomic_write((*dir / "compare.csv").string(), compare_csv(result));
+    atomic_write((*dir / "timeseries.csv").string(), timeseries_csv(result));
+    atomic_write((*dir / "compare.json").string(), compare_json(result, spec).dump(2) + "\n");
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }
+  dir->keep();
+  if (result.interrupted)
+    return interrupted_exit(std::to_string(result.runs_done) + " of " + std::to_string(result.runs_planned) +
+                            " runs finished; they are in " + (*dir / "compare.csv").string() +
+                            " (compare.json: complete false)");
   if (result.reference.available) {
     std::cout << "reference uncertainty (max disagreement with the cross-check): position "
               << result.reference.uncertainty_pos << " m, attitude " << result.reference.uncertainty_att
@@ -72,8 +79,8 @@ int execute_compare(const CompareOptions& o) {
   } else {
     std::cout << "no reference: " << result.reference.reason << "\n";
   }
-  std::cout << "outputs: " << (dir / "compare.csv").string() << ", " << (dir / "compare.json").string()
-            << ", " << (dir / "timeseries.csv").string() << "\n";
+  std::cout << "outputs: " << (*dir / "compare.csv").string() << ", " << (*dir / "compare.json").string()
+            << ", " << (*dir / "timeseries.csv").string() << "\n";
   return result.reference.available ? kExitOk : kExitRunFailed;
 }
 

@@ -35,6 +35,10 @@ std::string rate_text(const std::optional<double>& r) {
 
 int execute_lyapunov(const LyapunovOptions& o) {
   const Scenario scenario = load_or_exit(o.scenario, o.sim.overrides());
+  integrator_or_exit(scenario);
+  check_rows_in_memory(scenario, "lyapunov");
+  const std::unique_ptr<OutputDir> dir =
+      prepare_output_or_exit(o.out ? fs::path(*o.out) : fs::path("results") / "lyapunov" / scenario.name);
   const ClosedLoop loop(scenario);
   const RunResult result = simulate_or_exit(scenario, loop);
   const RunSettings& settings = result.settings;
@@ -44,7 +48,7 @@ int execute_lyapunov(const LyapunovOptions& o) {
   const std::string trajectory = trajectory_csv(result.samples);
   const std::string values = lyapunov_csv(analysis);
   const std::string report = lyapunov_json(scenario, result, analysis).dump(2) + "\n";
-  const fs::path out_dir = o.out ? fs::path(*o.out) : fs::path("results") / "lyapunov" / scenario.name;
+  const fs::path& out_dir = dir->path();
   try {
     atomic_write((out_dir / "trajectory.csv").string(), trajectory);
     atomic_write((out_dir / "lyapunov.csv").string(), values);
@@ -52,9 +56,11 @@ int execute_lyapunov(const LyapunovOptions& o) {
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }
+  dir->keep();
 
   std::cout << scenario.name << " / " << result.integrator << ": "
-            << (result.completed() ? "completed" : "FAILED") << " at t = "
+            << (result.completed() ? "completed" : result.status == RunStatus::interrupted ? "INTERRUPTED" : "FAILED")
+            << " at t = "
             << (result.samples.empty() ? settings.t0 : result.samples.back().t) << " s, "
             << result.samples.size() << " rows\n";
   if (!result.completed()) std::cout << "  reason: " << result.reason << "\n";
@@ -76,6 +82,9 @@ int execute_lyapunov(const LyapunovOptions& o) {
   std::cout << "  outputs: " << (out_dir / "trajectory.csv").string() << ", "
             << (out_dir / "lyapunov.csv").string() << ", " << (out_dir / "lyapunov.json").string()
             << "\n";
+  if (result.status == RunStatus::interrupted)
+    return interrupted_exit("the analysis of the rows up to t = " + format_double(result.failure_time) +
+                            " s is in the outputs (lyapunov.json: complete false)");
   return result.completed() ? kExitOk : kExitRunFailed;
 }
 

@@ -14,6 +14,7 @@
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/interrupt.hpp"
 #include "sweep/runner.hpp"
 
 #include <chrono>
@@ -229,6 +230,18 @@ int execute_reproduce(const ReproduceOptions& o) {
   total += heading_study_run_count(o.quick);
   ProgressMeter meter(total);
   int failures = 0;
+  // One main job at a time into `out` (a second is refused, exit 2).
+  const std::unique_ptr<OutputDir> out_lock = prepare_output_or_exit(out);
+  out_lock->keep();
+  // SIGINT/SIGTERM: the item in progress stops at its next step and is
+  // written, marked interrupted; nothing after it starts.
+  int finished = 0;
+  auto interrupted = [&]() {
+    if (!interrupt_requested()) return false;
+    std::cout << "interrupted: " << finished << " of " << total << " items finished (written under "
+              << out.string() << "); the figures and the report were not made\n";
+    return true;
+  };
 
   // 1. Every scenario's default run (the paper's figures come from these).
   for (const auto& path : scenario_paths) {
@@ -241,6 +254,8 @@ int execute_reproduce(const ReproduceOptions& o) {
     if (!r.completed()) ++failures;
     meter.step("run " + scenario.name + " (" + scenario.simulation.integrator + "): " +
                (r.completed() ? "completed" : "FAILED: " + r.reason));
+    if (r.status != RunStatus::interrupted) ++finished;
+    if (interrupted()) return interrupted_exit("see the line above");
   }
 
   // 2. Integrator comparisons.
@@ -257,6 +272,8 @@ int execute_reproduce(const ReproduceOptions& o) {
       ++failures;
       std::cout << "  no reference for " << plan.scenario << ": " << result.reference.reason << "\n";
     }
+    finished += result.runs_done;
+    if (interrupted()) return interrupted_exit("see the line above");
   }
 
   // 3. Lyapunov analysis.
@@ -271,6 +288,8 @@ int execute_reproduce(const ReproduceOptions& o) {
     atomic_write((dir / "lyapunov.json").string(), lyapunov_json(scenario, r, analysis).dump(2) + "\n");
     if (!r.completed()) ++failures;
     meter.step("lyapunov " + plan.directory + ": " + (r.completed() ? "completed" : "FAILED: " + r.reason));
+    if (r.status != RunStatus::interrupted) ++finished;
+    if (interrupted()) return interrupted_exit("see the line above");
   }
 
   // 4. The shipped sweeps, on every core, then the thread scaling of study (a).
@@ -283,6 +302,9 @@ int execute_reproduce(const ReproduceOptions& o) {
       throw Exit{kExitBadInput, e.what()};
     }
     const TimedSweep r = run_sweep_timed(spec, spec.samples, threads, true);
+    // An interrupted sweep is not written (its statistics would be over the
+    // samples that happened to run).
+    if (interrupted()) return interrupted_exit("the sweep " + spec.name + " was stopped and not written");
     sweep::write_sweep(spec, r.outcomes, r.throughput, (out / "sweeps" / spec.name).string());
     std::uint64_t ok = 0;
     for (const auto& s : r.outcomes) ok += s.metrics.success ? 1 : 0;
@@ -290,6 +312,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     line << "sweep " << spec.name << ": " << r.outcomes.size() << " samples, " << ok << " successful, "
          << std::setprecision(3) << r.throughput.wall_seconds << " s on " << threads << " threads";
     meter.step(line.str());
+    ++finished;
   }
   if (!heading_only) {
     // Same samples, same bytes, one thread versus all: the ratio is measured
@@ -299,6 +322,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     const std::uint64_t count = std::min<std::uint64_t>(spec.samples, o.quick ? 200 : kScalingSamples);
     const TimedSweep one = run_sweep_timed(spec, count, 1, false);
     const TimedSweep all = run_sweep_timed(spec, count, threads, false);
+    if (interrupted()) return interrupted_exit("the scaling measurement was stopped and not written");
     nlohmann::ordered_json j;
     j["sweep"] = spec.name;
     j["samples"] = count;
@@ -353,9 +377,16 @@ int execute_reproduce(const ReproduceOptions& o) {
                              " --results " + shell_quote(out.string()) + quick + " --command " +
                              shell_quote(regenerate);
   std::cout << "figures: " << figures << "\n" << std::flush;
-  if (std::system(figures.c_str()) != 0) throw Exit{kExitRunFailed, "scripts/figures.py failed"};
+  if (std::system(figures.c_str()) != 0) {
+    if (interrupted()) return interrupted_exit("see the line above");
+    throw Exit{kExitRunFailed, "scripts/figures.py failed"};
+  }
+  if (interrupted()) return interrupted_exit("see the line above");
   std::cout << "report: " << report << "\n" << std::flush;
-  if (std::system(report.c_str()) != 0) throw Exit{kExitRunFailed, "scripts/report.py failed"};
+  if (std::system(report.c_str()) != 0) {
+    if (interrupted()) return interrupted_exit("see the line above");
+    throw Exit{kExitRunFailed, "scripts/report.py failed"};
+  }
   std::cout << "done in " << std::fixed << std::setprecision(1) << meter.seconds() << " s: "
             << (out / "REPORT.md").string() << (failures ? " (" + std::to_string(failures) + " runs failed; see the report)" : "")
             << "\n";

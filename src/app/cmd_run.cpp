@@ -3,10 +3,12 @@
 #include "app/cli.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
+#include "io/format.hpp"
 #include "sim/closed_loop.hpp"
 
 #include <iostream>
 #include <memory>
+#include <optional>
 
 namespace fs = std::filesystem;
 
@@ -22,28 +24,46 @@ struct RunOptions {
 
 int execute_run(const RunOptions& o) {
   const Scenario scenario = load_or_exit(o.scenario, o.sim.overrides());
+  const std::string& integrator = integrator_or_exit(scenario).name;
   const ClosedLoop loop(scenario);
-  const RunResult result = simulate_or_exit(scenario, loop);
-  const RunSettings& settings = result.settings;
 
+  // Preflight (issue 11): the directory is created, proved writable and
+  // locked before integrating, and the rows stream into its temp file, so
+  // neither a bad --out nor a long run is found out at the end.
   const fs::path out_dir =
-      o.out ? fs::path(*o.out) : fs::path("results") / "runs" / scenario.name / result.integrator;
+      o.out ? fs::path(*o.out) : fs::path("results") / "runs" / scenario.name / integrator;
+  const std::unique_ptr<OutputDir> dir = prepare_output_or_exit(out_dir);
+  std::optional<TrajectoryFile> trajectory;
   try {
-    atomic_write((out_dir / "trajectory.csv").string(), trajectory_csv(result.samples));
-    atomic_write((out_dir / "summary.json").string(), summary_json(scenario, result).dump(2) + "\n");
+    trajectory.emplace(*dir / "trajectory.csv");
+  } catch (const std::exception& e) {
+    throw Exit{kExitBadInput, e.what()};
+  }
+  const RunResult result = simulate_or_exit(scenario, loop, &*trajectory);
+  const RunSettings& settings = result.settings;
+  try {
+    trajectory->commit();
+    atomic_write((*dir / "summary.json").string(),
+                 summary_json(scenario, result, trajectory->last(), trajectory->rows()).dump(2) + "\n");
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }
+  dir->keep();
   const Counters& c = result.counters;
-  std::cout << scenario.name << " / " << result.integrator << ": "
-            << (result.completed() ? "completed" : "FAILED") << " at t = "
-            << (result.samples.empty() ? settings.t0 : result.samples.back().t) << " s, "
-            << c.steps << " steps, " << c.field_evals_total << " field evaluations (+"
-            << c.output_evals << " for output columns), "
-            << result.events.size() << " events, " << result.wall_seconds << " s wall\n";
+  const char* status = result.completed() ? "completed"
+                       : result.status == RunStatus::interrupted ? "INTERRUPTED"
+                                                                 : "FAILED";
+  std::cout << scenario.name << " / " << result.integrator << ": " << status << " at t = "
+            << (trajectory->last() ? trajectory->last()->t : settings.t0) << " s, " << c.steps
+            << " steps, " << c.field_evals_total << " field evaluations (+" << c.output_evals
+            << " for output columns), " << result.events.size() << " events, " << trajectory->rows()
+            << " rows, " << result.wall_seconds << " s wall\n";
   if (!result.completed()) std::cout << "  reason: " << result.reason << "\n";
-  std::cout << "  outputs: " << (out_dir / "trajectory.csv").string() << ", "
-            << (out_dir / "summary.json").string() << "\n";
+  std::cout << "  outputs: " << (*dir / "trajectory.csv").string() << ", "
+            << (*dir / "summary.json").string() << "\n";
+  if (result.status == RunStatus::interrupted)
+    return interrupted_exit("the rows up to t = " + format_number(result.failure_time) +
+                            " s are in the outputs (summary.json: status interrupted)");
   return result.completed() ? kExitOk : kExitRunFailed;
 }
 

@@ -7,6 +7,7 @@
 // at any thread count.
 #include "app/cli.hpp"
 #include "app/output.hpp"
+#include "sim/interrupt.hpp"
 #include "sweep/runner.hpp"
 
 #include <chrono>
@@ -54,6 +55,9 @@ int execute_sweep(const SweepOptions& o) {
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }
+  if (interrupt_requested())
+    return interrupted_exit("the sweep was stopped before all " + std::to_string(spec.samples) +
+                            " samples ran; nothing written (statistics over a partial sweep would mislead)");
   sweep::Throughput t;
   t.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   t.threads = o.threads;

@@ -1,7 +1,10 @@
 // quadbench command line: one subcommand per file (src/app/cmd_*.cpp).
 // Exit status: 0 success, 2 bad input (nothing written), 3 a run that failed
-// (partial results kept, marked incomplete), 1 an internal error.
+// (partial results kept, marked incomplete), 130/143 stopped by SIGINT/
+// SIGTERM (what was computed written, marked interrupted), 1 an internal
+// error.
 #include "app/cli.hpp"
+#include "sim/interrupt.hpp"
 
 #include <iostream>
 
@@ -17,6 +20,7 @@ int main(int argc, char** argv) {
   add_reproduce_command(app, status);
   add_lyapunov_command(app, status);
   add_sweep_command(app, status);
+  quadbench::install_interrupt_handlers();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -198,7 +199,17 @@ struct SimulationSettings {
   bool project = false;           // CVODE BDF projection onto SO(3)
   long max_steps = 10'000'000;    // budget per run (all methods)
   double max_wall_seconds = 600;  // budget per run
+  long max_output_rows = 10'000'000;  // output grid cap, checked by the loader (issue 11)
 };
+
+// How many rows the output grid of [t0, t_final] at `output_step` has
+// (SPEC §7: t0 + k·h, then t_final), before OutputGrid's correction near
+// t_final (at most one point fewer).  A double, so that an absurd size
+// (1e300 s at 1e-9 s) is a number to refuse, not an overflow; the loader
+// refuses grids above simulation.max_output_rows with it.
+inline double output_row_count(double t0, double t_final, double output_step) {
+  return std::floor((t_final - t0) / output_step + 1e-9) + 1.0;
+}
 
 enum class Model {
   full,      // R3 × R3 × SO(3) × R3

@@ -1366,7 +1366,7 @@ class Validator {
   // ---------------------------------------------------------- simulation --
   void read_simulation(const Tbl& st, SimulationSettings& s) const {
     check_keys(st, {"t_final", "output_step", "integrator", "rtol", "atol", "dt", "events", "project", "max_steps",
-                    "max_wall_seconds"});
+                    "max_wall_seconds", "max_output_rows"});
     const toml::node* tf = req(st, "t_final");
     s.t_final = positive(*tf, "simulation.t_final");
     const toml::node* os = req(st, "output_step");
@@ -1374,6 +1374,22 @@ class Validator {
     if (s.output_step > s.t_final)
       fail(os, "simulation.output_step",
            "must be <= t_final (" + fmt_num(s.t_final) + "), got " + fmt_num(s.output_step));
+    // The output grid's size is refused here, before anything is integrated
+    // or allocated (issue 11: t_final = 1e300 or output_step = 1e-9 were a
+    // bad_alloc).  Rows stream to disk, so the cap is about disk and time.
+    if (auto n = opt(st, "max_output_rows")) {
+      s.max_output_rows = integer(*n, "simulation.max_output_rows");
+      if (s.max_output_rows <= 0)
+        fail(n, "simulation.max_output_rows", "must be > 0, got " + std::to_string(s.max_output_rows));
+    }
+    if (const double rows = output_row_count(0.0, s.t_final, s.output_step);
+        rows > static_cast<double>(s.max_output_rows)) {
+      const bool tf_set = from_set("simulation.t_final") && !from_set("simulation.output_step");
+      fail(tf_set ? tf : os, tf_set ? "simulation.t_final" : "simulation.output_step",
+           "simulation.t_final / simulation.output_step = " + fmt_num(s.t_final) + " / " + fmt_num(s.output_step) +
+               " gives " + fmt_num(rows) + " output rows, more than simulation.max_output_rows = " +
+               std::to_string(s.max_output_rows) + " (raise output_step, or max_output_rows if you mean it)");
+    }
     if (auto n = opt(st, "integrator")) {
       s.integrator = string(*n, "simulation.integrator");
       if (s.integrator.empty()) fail(n, "simulation.integrator", "must not be empty");

@@ -1,5 +1,7 @@
 #include "sim/driver.hpp"
 
+#include "sim/interrupt.hpp"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -404,6 +406,13 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
       std::ostringstream s;
       s << "wall-clock budget exhausted (max_wall_seconds = " << settings.max_wall_seconds << ")";
       fail(s.str(), t);
+      break;
+    }
+    // SIGINT/SIGTERM (sim/interrupt.hpp): stop here, as a budget would, and
+    // keep the rows written so far.
+    if (const int sig = interrupt_signal(); sig != 0) {
+      fail("interrupted by " + signal_name(sig) + " at t = " + seconds(t) + " s", t);
+      result.status = RunStatus::interrupted;
       break;
     }
   }

@@ -105,14 +105,19 @@ class SampleSink {
   virtual bool wants_derived_columns() const { return true; }
 };
 
-enum class RunStatus { completed, failed };
+// interrupted: SIGINT/SIGTERM stopped the run at a step (sim/interrupt.hpp);
+// like `failed`, the rows up to there are kept and marked incomplete.
+enum class RunStatus { completed, failed, interrupted };
+
+// "completed", "failed" or "interrupted" (summary.json, compare.csv).
+const char* status_name(RunStatus status);
 
 struct RunResult {
   std::string integrator;
   RunSettings settings;
   RunStatus status = RunStatus::completed;
-  std::string reason;          // failed: the solver's own reason (flag name and message)
-  double failure_time = 0.0;   // failed: where it stopped
+  std::string reason;          // failed: the solver's own reason (flag name and message); interrupted: the signal
+  double failure_time = 0.0;   // failed or interrupted: where it stopped
   std::vector<Sample> samples; // kept even when failed (marked incomplete)
   std::vector<EventRecord> events;
   Counters counters;

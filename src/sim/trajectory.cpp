@@ -43,6 +43,15 @@ Counters& Counters::operator+=(const Counters& o) {
   return *this;
 }
 
+const char* status_name(RunStatus status) {
+  switch (status) {
+    case RunStatus::completed: return "completed";
+    case RunStatus::failed: return "failed";
+    case RunStatus::interrupted: return "interrupted";
+  }
+  return "failed";
+}
+
 bool close_in_time(double a, double b) {
   return std::abs(a - b) <= 1e-12 * std::max(1.0, std::max(std::abs(a), std::abs(b)));
 }
@@ -52,9 +61,8 @@ OutputGrid::OutputGrid(double t0, double t_final, double output_step)
   // t0 + k·h computed directly (no accumulated sums), so every method and
   // every rerun sees bit-identical output times; points within 1e-12 of
   // t_final are t_final itself.
-  const double span = t_final - t0;
   const double limit = t_final - 1e-12 * std::max(1.0, std::abs(t_final));
-  const double count = std::floor(span / output_step + 1e-9);
+  const double count = output_row_count(t0, t_final, output_step) - 1.0;
   // A count past 2^53 has no exact integer (and past 2^63 no long): refuse
   // it rather than overflow (the loader caps rows long before this).
   if (!(count >= 0.0 && count < 9.0e15))

@@ -4,6 +4,7 @@
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/interrupt.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -74,6 +75,9 @@ std::vector<SampleOutcome> run_samples(const SweepSpec& spec, const std::vector<
   auto worker = [&] {
     std::string trajectory;
     while (true) {
+      // SIGINT/SIGTERM: the sample in progress stops at its next step; no
+      // new one starts (the caller sees interrupt_requested()).
+      if (interrupt_requested()) break;
       const std::size_t j = next.fetch_add(1, std::memory_order_relaxed);
       if (j >= n) break;
       try {
@@ -106,7 +110,8 @@ std::vector<SampleOutcome> run_samples(const SweepSpec& spec, const std::vector<
   {
     // Progress every 2 s: done/total, rate, estimate (issue 12).
     std::unique_lock lock(mutex);
-    while (!finished.wait_for(lock, std::chrono::seconds(2), [&] { return done.load() >= n || failure; })) {
+    while (!finished.wait_for(lock, std::chrono::seconds(2),
+                              [&] { return done.load() >= n || failure || interrupt_requested(); })) {
       if (!options.progress) continue;
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const std::size_t d = done.load();
