@@ -133,10 +133,10 @@ void expect_step_budget(const std::vector<std::string>& method) {
   const ScenarioRun r = run("helix", method, {"simulation.max_steps=50"});
   EXPECT_EQ(r.result.status, RunStatus::failed);
   EXPECT_NE(r.result.reason.find("step budget exhausted (max_steps = 50)"), std::string::npos) << r.result.reason;
-  EXPECT_EQ(r.result.counters.steps, 51);
+  EXPECT_EQ(r.result.counters.steps, 50);  // the budget is the number of steps taken
   EXPECT_GT(r.result.samples.size(), 1u);
   EXPECT_LT(r.result.samples.back().t, 10.0);
-  // Stopped at the end of step 51; the last row is the last output time
+  // Stopped at the end of step 50; the last row is the last output time
   // before it.
   EXPECT_GE(r.result.failure_time, r.result.samples.back().t);
   EXPECT_LT(r.result.failure_time, 1.0);
