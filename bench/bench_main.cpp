@@ -62,13 +62,18 @@ void step_benchmark(benchmark::State& state, const std::string& integrator, cons
   State x = p.x_mid;
   // A whole step as the driver takes it (SPEC §12): stages 2..s from the
   // kernel, then the end-of-step evaluation that is the next first stage.
-  const Tangent f0 = field(t, x);
+  const Evaluation e0 = field.evaluate(t, x);
   counters.rhs_evals = 0;
+  State next;
+  Evaluation end;
+  std::string reason;
   for (auto _ : state) {
     benchmark::DoNotOptimize(t);
     benchmark::DoNotOptimize(x);
-    State next = kernel->step(field, t, h, x, f0);
-    Evaluation end = field.evaluate(t + h, next);
+    if (!kernel->full_step(field, t, t + h, x, e0, next, end, reason)) {
+      state.SkipWithError(reason.c_str());
+      break;
+    }
     benchmark::DoNotOptimize(next);
     benchmark::DoNotOptimize(end);
   }

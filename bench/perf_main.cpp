@@ -260,7 +260,12 @@ json micro_timings(const Options& o) {
       double t = p.t_mid;
       const double h = p.scenario.simulation.dt;
       State x = p.x_mid;
-      const Tangent f0 = ctx(t, x);
+      const Evaluation e0 = ctx.evaluate(t, x);
+      State next;
+      Evaluation end;
+      std::string reason;
+      counters.rhs_evals = 0;
+      long steps_timed = 0;
       const auto [f_tm, s_tm] = time_interleaved(
           [&] {
             benchmark::DoNotOptimize(t);
@@ -273,14 +278,18 @@ json micro_timings(const Options& o) {
             benchmark::DoNotOptimize(x);
             // A whole step as the driver takes it: stages 2..s, then the
             // end-of-step evaluation (the next step's first stage).
-            State next = kernel->step(ctx, t, h, x, f0);
-            Evaluation end = ctx.evaluate(t + h, next);
+            if (!kernel->full_step(ctx, t, t + h, x, e0, next, end, reason))
+              throw std::runtime_error(integrator + " step failed: " + reason);
+            ++steps_timed;
             benchmark::DoNotOptimize(next);
             benchmark::DoNotOptimize(end);
           },
           batches);
-      const double fe = kernel->stages() * f_tm.ns;
-      json j = {{"integrator", integrator}, {"scenario", name}, {"stages", kernel->stages()},
+      // Evaluations per step as counted (an implicit kernel's vary with
+      // its iteration; the field timings above evaluate outside ctx).
+      const double stages = static_cast<double>(counters.rhs_evals) / static_cast<double>(std::max(1L, steps_timed));
+      const double fe = stages * f_tm.ns;
+      json j = {{"integrator", integrator}, {"scenario", name}, {"stages", stages},
                 {"exponentials", kernel->exponentials()}};
       j.update(timing_json(s_tm));
       j["field_ns"] = f_tm.ns;
@@ -288,7 +297,7 @@ json micro_timings(const Options& o) {
       j["overhead_pct"] = 100.0 * (s_tm.ns / fe - 1.0);
       steps.push_back(j);
       std::cerr << "  step " << integrator << "/" << name << ": " << s_tm.ns << " ns ("
-                << 100.0 * (s_tm.ns / fe - 1.0) << " % over " << kernel->stages() << " x " << f_tm.ns << " ns)\n";
+                << 100.0 * (s_tm.ns / fe - 1.0) << " % over " << stages << " x " << f_tm.ns << " ns)\n";
     }
   }
   {

@@ -269,17 +269,25 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
       Counters counters;
       const Mode mode = s.mode;
       const FieldContext field(*c.loop, mode, false, counters);
-      const Tangent f0 = field(s.t, s.x);
+      const Evaluation e0 = field.evaluate(s.t, s.x);
       counters.rhs_evals = 0;
       State next;
+      Evaluation end;
+      std::string reason;
+      bool ok = false;
       // A whole step as the driver takes it: stages 2..s, then the end one.
       const Allocations a = count_allocations([&] {
-        next = kernel->step(field, s.t, h, s.x, f0);
-        benchmark_sink = field.evaluate(s.t + h, next).thrust;
+        ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason);
+        benchmark_sink = end.thrust;
       });
+      ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
       EXPECT_EQ(a.total(), 0) << info.name << " on " << stem(GetParam()) << " at t = " << s.t << ": "
                               << a.new_calls << " operator new, " << a.malloc_calls << " malloc";
-      EXPECT_EQ(counters.rhs_evals, kernel->stages()) << info.name;
+      if (kernel->stages() == StepKernel::kVariableStages) {
+        EXPECT_GE(counters.rhs_evals, 1) << info.name;  // one per sweep of its iteration
+      } else {
+        EXPECT_EQ(counters.rhs_evals, kernel->stages()) << info.name;
+      }
       EXPECT_TRUE(next.R.allFinite()) << info.name;
     }
   }

@@ -296,7 +296,7 @@ TEST(Integrators, UnknownNameListsValidOnes) {
     EXPECT_NE(msg.find("cvode-adams"), std::string::npos);
     EXPECT_NE(msg.find("arkode-erk"), std::string::npos);
   }
-  EXPECT_EQ(integrator_registry().size(), 13u);
+  EXPECT_EQ(integrator_registry().size(), 14u);
 }
 
 TEST(Integrators, NaiveModeAppliesToCvodeToo) {

@@ -1,5 +1,6 @@
 #include "integrators/fixed_step.hpp"
 
+#include "integrators/lgvi.hpp"
 #include "integrators/methods.hpp"
 #include "sim/dense.hpp"
 #include "sim/driver.hpp"
@@ -42,13 +43,13 @@ class FixedStepper final : public Stepper {
       reason = s.str();
       return false;
     }
-    x1_ = kernel_.step(*field_, t0_, h, x0_, e0_.tangent);
+    if (!kernel_.full_step(*field_, t0_, t_next, x0_, e0_, x1_, e1_, reason)) {
+      x1_ = x0_;  // the run ends at the step's start, whose row is written
+      t1_ = t0_;
+      return false;
+    }
     t1_ = t_next;
     ++k_;
-    // The end-of-step evaluation: next step's first stage (SPEC §12).  A
-    // non-finite state is left for the driver to report.
-    if (x1_.p.allFinite() && x1_.v.allFinite() && x1_.R.allFinite() && x1_.w.allFinite())
-      e1_ = field_->evaluate(t1_, x1_);
     dense_.set(t0_, x0_, e0_.tangent, t1_, x1_, e1_.tangent);
     return true;
   }
@@ -80,6 +81,15 @@ class FixedStepper final : public Stepper {
 
 }  // namespace
 
+bool StepKernel::full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
+                           State& x1, Evaluation& e1, std::string& reason) const {
+  const Outcome outcome = advance(f, t, t1, x, e0, x1, e1, reason);
+  if (outcome == Outcome::failed) return false;
+  if (outcome == Outcome::done && x1.p.allFinite() && x1.v.allFinite() && x1.R.allFinite() && x1.w.allFinite())
+    e1 = f.evaluate(t1, x1);
+  return true;
+}
+
 RunResult FixedStepIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
   if (!(settings.dt > 0.0) || !std::isfinite(settings.dt)) {
     throw std::invalid_argument(name_ + ": dt must be finite and > 0");
@@ -98,6 +108,7 @@ std::unique_ptr<StepKernel> make_step_kernel(const std::string& name) {
   if (name == "rkmk4") return std::make_unique<RungeKuttaMuntheKaas<4>>(kRK4Tableau);
   if (name == "cg3") return std::make_unique<CrouchGrossman<3>>(kCrouchGrossman3Tableau);
   if (name == "cf4") return std::make_unique<CommutatorFree4>();
+  if (name == "lgvi") return std::make_unique<LieGroupVariational>();
   return nullptr;
 }
 

@@ -30,7 +30,33 @@ class StepKernel {
  public:
   virtual ~StepKernel() = default;
   virtual State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const = 0;
-  virtual int stages() const = 0;        // field evaluations per step (the first one included)
+
+  // What the driver calls.  An explicit kernel just steps (the default).
+  // An implicit one (lgvi) may fail to converge — `failed`, with the reason
+  // naming the method and the residual — and its iteration evaluates the
+  // field at the step's end anyway: it leaves that evaluation, at exactly
+  // the returned state, in `e1` and says `done_with_end_field`, so the driver
+  // does not evaluate there again (SPEC §12: one evaluation per stage).
+  enum class Outcome { done, done_with_end_field, failed };
+  // The step is [t, t1] (h = t1 − t); the end evaluation is at t1 exactly.
+  virtual Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
+                          State& x1, Evaluation& /*e1*/, std::string& /*reason*/) const {
+    x1 = step(f, t, t1 - t, x, e0.tangent);
+    return Outcome::done;
+  }
+
+  // A whole step as the driver takes it: advance(), then the end-of-step
+  // evaluation (the next step's first stage, SPEC §12) unless the kernel
+  // made it or the state is not finite (left for the driver to report).
+  // The one definition of a step for the driver, the benchmarks and the
+  // allocation tests.
+  bool full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
+                 Evaluation& e1, std::string& reason) const;
+
+  // Field evaluations per step (the first one included); kVariableStages
+  // when an iteration decides (lgvi: one per fixed-point sweep).
+  static constexpr int kVariableStages = -1;
+  virtual int stages() const = 0;
   virtual int exponentials() const = 0;  // SO(3) exponentials per step
   // True when the method keeps R on SO(3) (group methods, the projected and
   // quaternion ones): its outputs are interpolated on the group.

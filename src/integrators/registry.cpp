@@ -26,6 +26,8 @@ const std::vector<IntegratorInfo>& integrator_registry() {
     fixed("rkmk4", "group", "4", "Runge-Kutta-Munthe-Kaas with the RK4 tableau and dexpinv");
     fixed("cg3", "group", "3", "Crouch-Grossman, 3 stages, exponentials composed on the right");
     fixed("cf4", "group", "4", "commutator-free order 4 (Celledoni, Marthinsen & Owren 2003)");
+    fixed("lgvi", "group", "2",
+          "Lie group variational integrator (Lee, Leok & McClamroch): Newton for F_k, velocity iterated under feedback");
     r.push_back({"rkmk45", "group", "5(4) (adaptive)", false,
                  "RKMK over Dormand-Prince 5(4): exact dexpinv, PI step control, dense output on SO(3)",
                  [] { return std::make_unique<DormandPrinceIntegrator>(DormandPrinceIntegrator::Geometry::group); }});

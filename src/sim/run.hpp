@@ -56,7 +56,8 @@ struct Counters {
   long event_iterations = 0;  // root-localisation iterations (probes on the interpolant)
   long event_evals = 0;       // state-event function evaluations (cheap ones included)
   long rejected_steps = 0;    // adaptive methods: steps refused by the error test
-  // CVODE only (zero elsewhere).
+  // CVODE only (zero elsewhere), but newton_iterations, which lgvi also
+  // fills (its Newton iterations for F_k, SPEC §11; they evaluate no field).
   long newton_iterations = 0;
   long error_test_failures = 0;
   long nonlinear_conv_failures = 0;

@@ -1,0 +1,173 @@
+// The Lie group variational integrator `lgvi` (SPEC §11; Lee, Leok &
+// McClamroch, "A Lie group variational integrator for the attitude dynamics
+// of a rigid body with applications to the 3D pendulum", IEEE CCA 2005, and
+// "Lie group variational integrators for the full body problem", CMAME 196,
+// 2007).  With Π = JΩ, J_d = ½tr(J)I − J and F_k = R_kᵀR_{k+1}:
+//
+//   h Π_k^ + (h²/2) M_k^ = F_k J_d − J_d F_kᵀ                       (1)
+//   R_{k+1} = R_k F_k,   Π_{k+1} = F_kᵀ(Π_k + (h/2)M_k) + (h/2)M_{k+1}  (2)
+//   x_{k+1} = x_k + h v_k + (h²/2m) F^x_k,
+//   v_{k+1} = v_k + (h/2m)(F^x_k + F^x_{k+1})                          (3)
+//
+// (F^x = −mg e3 + f R e3, z up.)  The forcing is read off the closed-loop
+// field, so the method integrates exactly what every other one does:
+// M = JΩ̇ + Ω × JΩ and F^x/m = v̇ from the tangent (attitude-only
+// scenarios have ṗ = v̇ = 0 and keep p, v).
+//
+// (1) is implicit in F_k; it is solved by Newton in Cayley coordinates,
+// F = cay(f) = (I + f^)(I − f^)⁻¹ = I + 2(f^ + f^²)/(1 + |f|²), for which
+// vee(F J_d − J_d Fᵀ) = 2(Jf + f × Jf)/(1 + |f|²), so (1) reads
+//   Φ(f) = 2Jf + 2 f × Jf − (1 + |f|²) g = 0,   g = hΠ_k + (h²/2)M_k,
+//   ∂Φ/∂f = 2J + 2(f^J − (Jf)^) − 2 g fᵀ,
+// from f = (2J)⁻¹g (the leading order).  It converges when the residual of
+// (1), |vee(F J_d − J_d Fᵀ) − g| = |Φ|/(1 + |f|²), is at most
+// kNewtonTolerance·|g|; kNewtonMaxIterations without that is a run failure
+// (e.g. a spherical body, J = jI, has no solution once h|Ω| > 1).  The Newton
+// iterations are counted in Counters::newton_iterations; they evaluate no
+// field (g holds M_k, known at the step's start).
+//
+// Under feedback M_{k+1} and F^x_{k+1} depend on the new state through
+// Ω_{k+1} and v_{k+1}, so (2)–(3) are implicit too: fixed-point iteration,
+// one field evaluation at (t_{k+1}, x^(j)) per sweep, through the
+// FieldContext (counted as integration work), from the predictor
+// M_{k+1} ≈ M_k, F^x_{k+1} ≈ F^x_k.  It stops at the first sweep whose update
+// moves Ω and v by at most kVelocityTolerance·(1 + |·|) (max norms), and the
+// step returns that sweep's state x^(j), at which the field was just
+// evaluated: that evaluation is the next step's first stage, the
+// interpolant's end slope and the event functions' input (SPEC §12), so a
+// step costs as many evaluations as sweeps (1 for a torque-free body).  The
+// iteration contracts by about (h/2)|∂M/∂Ω|/J (the attitude gain); no
+// convergence in kVelocityMaxIterations sweeps is a run failure.
+//
+// Order 2, symplectic for the free rigid body, R on SO(3) to round-off
+// (F is a rotation for any f); the torque-free body keeps its spatial angular
+// momentum R_{k+1}Π_{k+1} = R_k F_k F_kᵀ Π_k = R_kΠ_k exactly.  No
+// exponential (Cayley); outputs are interpolated on SO(3) like every group
+// method's.
+#pragma once
+
+#include "integrators/fixed_step.hpp"
+#include "lie/so3.hpp"
+#include "model/state.hpp"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+namespace quadbench {
+
+class LieGroupVariational final : public StepKernel {
+ public:
+  static constexpr double kNewtonTolerance = 1e-14;  // residual of (1), relative to |g|
+  static constexpr int kNewtonMaxIterations = 20;
+  static constexpr double kVelocityTolerance = 1e-12;  // per sweep, relative to 1 + |Ω|, 1 + |v|
+  static constexpr int kVelocityMaxIterations = 50;
+
+  Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
+                  Evaluation& e1, std::string& reason) const override {
+    const double h = t1 - t;
+    const Mat3& J = f.loop().scenario().vehicle.inertia;
+    const Vec3 Pi = J * x.w;
+    const Vec3 M0 = torque(J, x, e0.tangent);
+    const Vec3 g = h * Pi + (0.5 * h * h) * M0;
+
+    // (1) by Newton in Cayley coordinates.
+    Vec3 c = (2.0 * J).partialPivLu().solve(g);
+    const double g_norm = g.norm();
+    double residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
+    int it = 0;
+    while (!(residual <= kNewtonTolerance * g_norm)) {
+      if (it == kNewtonMaxIterations || !std::isfinite(residual)) {
+        std::ostringstream s;
+        s << "lgvi: Newton for F_k (SPEC §11 (1)) did not converge in " << it << " iterations at t = " << t
+          << " (h = " << h << "): residual " << residual << " > " << kNewtonTolerance << " * |g| = "
+          << kNewtonTolerance * g_norm;
+        reason = s.str();
+        f.counters().newton_iterations += it;
+        return Outcome::failed;
+      }
+      const Vec3 Jc = J * c;
+      const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(Jc)) - 2.0 * g * c.transpose();
+      c -= jacobian.partialPivLu().solve(cayley_residual(J, c, g));
+      residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
+      ++it;
+    }
+    f.counters().newton_iterations += it;
+    const Mat3 C = lie::hat(c);
+    // F = I + D with D = O(h): R_k + R_k D and Π + DᵀΠ round only the
+    // small increment, which keeps R on SO(3) and RΠ to round-off over
+    // long runs (the product R_k F rounds O(1) terms every step: 2.8e-12
+    // off SO(3) after 1e5 free-body steps against 1e-13 this way, measured).
+    const Mat3 D = (2.0 / (1.0 + c.squaredNorm())) * (C + C * C);
+
+    // The explicit parts of (2)–(3).
+    x1.R = x.R + x.R * D;
+    x1.p = x.p + h * e0.tangent.p_dot + (0.5 * h * h) * e0.tangent.v_dot;
+    const Vec3 Pi_half = Pi + (0.5 * h) * M0;
+    const Vec3 Pi_base = Pi_half + D.transpose() * Pi_half;
+    const Vec3 v_base = x.v + (0.5 * h) * e0.tangent.v_dot;
+    const Eigen::PartialPivLU<Mat3> J_lu(J);
+
+    // (2)–(3) under feedback: fixed-point sweeps from the predictor.
+    x1.w = J_lu.solve(Vec3(Pi_base + (0.5 * h) * M0));
+    x1.v = v_base + (0.5 * h) * e0.tangent.v_dot;
+    double change = 0.0;
+    int sweep = 1;
+    for (; sweep <= kVelocityMaxIterations; ++sweep) {
+      if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
+      e1 = f.evaluate(t1, x1);
+      const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * torque(J, x1, e1.tangent)));
+      const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
+      const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
+      const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
+      change = std::max(dw, dv);
+      if (change <= kVelocityTolerance) return Outcome::done_with_end_field;  // e1 is at x1
+      x1.w = w_next;
+      x1.v = v_next;
+    }
+    std::ostringstream s;
+    s << "lgvi: the velocity update under feedback (SPEC §11 (2)-(3)) did not converge in "
+      << std::min(sweep, kVelocityMaxIterations) << " sweeps at t = " << t << " (h = " << h << "): residual "
+      << (sweep > kVelocityMaxIterations ? change : HUGE_VAL) << " > " << kVelocityTolerance;
+    reason = s.str();
+    return Outcome::failed;
+  }
+
+  // The plain interface (benchmarks, allocation tests): a failed step
+  // returns a NaN state, which the driver would report as non-finite; runs
+  // go through advance(), which names the failure.
+  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+    Evaluation e0;
+    e0.tangent = f0;
+    State x1;
+    Evaluation e1;
+    std::string reason;
+    if (advance(f, t, t + h, x, e0, x1, e1, reason) == Outcome::failed) {
+      const double nan = std::nan("");
+      x1.p.setConstant(nan);
+      x1.v.setConstant(nan);
+      x1.R.setConstant(nan);
+      x1.w.setConstant(nan);
+    }
+    return x1;
+  }
+  int stages() const override { return kVariableStages; }
+  int exponentials() const override { return 0; }
+  bool keeps_rotation() const override { return true; }
+
+ private:
+  // The body torque the field applies: JΩ̇ = M − Ω × JΩ (SPEC §2).
+  static Vec3 torque(const Mat3& J, const State& x, const Tangent& d) {
+    return J * d.w_dot + x.w.cross(J * x.w);
+  }
+  // Φ(f) above.
+  static Vec3 cayley_residual(const Mat3& J, const Vec3& c, const Vec3& g) {
+    const Vec3 Jc = J * c;
+    return 2.0 * Jc + 2.0 * c.cross(Jc) - (1.0 + c.squaredNorm()) * g;
+  }
+};
+
+}  // namespace quadbench

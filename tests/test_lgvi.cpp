@@ -1,0 +1,237 @@
+// The Lie group variational integrator `lgvi` (SPEC §11): order 2 on the
+// helix, R on SO(3) to round-off, the free rigid body's spatial angular
+// momentum kept to round-off and its energy bounded without drift over 1e5
+// steps, the feedback iteration counted, events honoured, and the two named
+// convergence failures.
+#include "analysis/metrics.hpp"
+#include "fixtures.hpp"
+#include "integrators/integrator.hpp"
+#include "integrators/lgvi.hpp"
+#include "lie/so3.hpp"
+#include "scenario/loader.hpp"
+#include "sim/closed_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+using namespace quadbench;
+
+namespace {
+
+const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+
+Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  return load_scenario(kScenarios + name + ".toml", overrides);
+}
+
+RunResult run(const Scenario& s, const std::string& integrator, RunSettings settings) {
+  const ClosedLoop loop(s);
+  return find_integrator(integrator).make()->run(loop, settings);
+}
+RunResult run(const Scenario& s, const std::string& integrator = "lgvi") {
+  return run(s, integrator, RunSettings::from(s.simulation));
+}
+
+const RunResult& helix_reference() {
+  static const RunResult ref = run(scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
+  return ref;
+}
+
+// A free asymmetric rigid body (QOATC with zero gains and no gyroscopic
+// term applies M = 0), tumbling about an axis near the unstable middle one
+// so that Ω swings through all three axes.
+Scenario free_body(double t_final, double dt) {
+  Scenario s = quadbench::testing::attitude_regulation_scenario();
+  s.vehicle.inertia = Vec3(1.0e-2, 2.0e-2, 3.0e-2).asDiagonal();
+  s.controller.kq = 0.0;
+  s.controller.kOmega = 0.0;
+  s.controller.gyro_compensation = false;
+  s.initial.attitude = lie::exp(Vec3(0.3, -0.2, 1.0));
+  s.initial.angular_velocity = Vec3(0.2, 2.0, 0.3);
+  s.simulation.t_final = t_final;
+  s.simulation.dt = dt;
+  s.simulation.output_step = 0.1;
+  return s;
+}
+
+}  // namespace
+
+TEST(Lgvi, ObservedOrderTwoOnHelix) {
+  const std::vector<double> hs = {0.02, 0.01, 0.005, 0.0025};
+  std::vector<double> errors;
+  for (double h : hs) {
+    const RunResult r = run(scenario("helix", {"simulation.dt=" + std::to_string(h)}));
+    ASSERT_TRUE(r.completed()) << r.reason;
+    const ErrorMetrics m = compare_to_reference(r.samples, helix_reference().samples);
+    ASSERT_EQ(m.common_rows, static_cast<long>(helix_reference().samples.size()));
+    errors.push_back(m.pos_max);
+    // R stays on SO(3) to round-off however long the run.
+    EXPECT_LT(m.orth_max, 1e-12) << "h = " << h;
+  }
+  const double p = least_squares_slope({std::log(hs[0]), std::log(hs[1]), std::log(hs[2]), std::log(hs[3])},
+                                       {std::log(errors[0]), std::log(errors[1]), std::log(errors[2]),
+                                        std::log(errors[3])});
+  EXPECT_NEAR(p, 2.0, 0.15) << "errors " << errors[0] << " " << errors[1] << " " << errors[2] << " " << errors[3];
+}
+
+namespace {
+
+// Relative energy error ½ΩᵀJΩ/E0 − 1 at every row.
+std::vector<double> energy_error(const RunResult& r, const Scenario& s) {
+  const Mat3& J = s.vehicle.inertia;
+  const double E0 = 0.5 * s.initial.angular_velocity.dot(J * s.initial.angular_velocity);
+  std::vector<double> dE;
+  for (const Sample& smp : r.samples) dE.push_back(0.5 * smp.x.w.dot(J * smp.x.w) / E0 - 1.0);
+  return dE;
+}
+
+double max_abs(const std::vector<double>& v, std::size_t from = 0) {
+  double m = 0.0;
+  for (std::size_t i = from; i < v.size(); ++i) m = std::max(m, std::abs(v[i]));
+  return m;
+}
+
+}  // namespace
+
+TEST(Lgvi, FreeRigidBodyKeepsSpatialMomentumAndEnergyOver1e5Steps) {
+  const Scenario s = free_body(1000.0, 0.01);  // 1e5 steps; Ω tumbles through (±2, ±2, 0.3..1.2) rad/s
+  RunSettings settings = RunSettings::from(s.simulation);
+  settings.derived_columns = false;
+  const RunResult r = run(s, "lgvi", settings);
+  ASSERT_TRUE(r.completed()) << r.reason;
+  ASSERT_EQ(r.counters.steps, 100000);
+  // Torque-free: the predictor M_{k+1} = M_k = 0 is the fixed point, one
+  // sweep (one evaluation) per step.
+  EXPECT_EQ(r.counters.rhs_evals, r.counters.steps + 1);
+
+  const Mat3& J = s.vehicle.inertia;
+  const Vec3 L0 = s.initial.attitude * (J * s.initial.angular_velocity);
+  double momentum = 0.0, orth = 0.0, w_min = 1e300, w_max = -1e300;
+  for (const Sample& smp : r.samples) {
+    momentum = std::max(momentum, (smp.x.R * (J * smp.x.w) - L0).norm() / L0.norm());
+    orth = std::max(orth, lie::orthonormality_error(smp.x.R));
+    w_min = std::min(w_min, smp.x.w.x());
+    w_max = std::max(w_max, smp.x.w.x());
+  }
+  EXPECT_LT(momentum, 1e-12);
+  EXPECT_LT(orth, 1e-12);
+  EXPECT_LT(w_min, -1.5);  // the body does tumble: Ωx swings through ±1.9 rad/s
+  EXPECT_GT(w_max, 1.5);
+
+  // Measured: momentum 9.8e-14, |RᵀR − I| 4.9e-14, energy 2.0e-13.
+  // Energy: for the free rigid body (1)–(2) are the Moser–Veselov
+  // discretisation, which keeps ½ΠᵀJ⁻¹Π exactly; what is left is round-off,
+  // bounded far below any O(h²) oscillation, and no larger in the last
+  // tenth of the run than ε·N.
+  const std::vector<double> dE = energy_error(r, s);
+  EXPECT_LT(max_abs(dE), 1e-11);
+  EXPECT_LT(max_abs(dE, dE.size() - dE.size() / 10), 1e-11);
+  // The same check sees a secular drift where there is one: flat RK4 on the
+  // same body and steps drifts steadily (2.4e-10 in the first tenth,
+  // 1.6e-9 in the last, measured).
+  const RunResult rk4 = run(s, "rk4", settings);
+  ASSERT_TRUE(rk4.completed()) << rk4.reason;
+  const std::vector<double> dE_rk4 = energy_error(rk4, s);
+  const double rk4_first = max_abs(std::vector<double>(dE_rk4.begin(), dE_rk4.begin() + static_cast<long>(dE_rk4.size() / 10)));
+  const double rk4_last = max_abs(dE_rk4, dE_rk4.size() - dE_rk4.size() / 10);
+  EXPECT_GT(rk4_last, 5.0 * rk4_first);
+  EXPECT_GT(rk4_last, 100.0 * max_abs(dE));
+}
+
+TEST(Lgvi, FeedbackIsIteratedAndCounted) {
+  // Under GTC the torque depends on Ω_{k+1}: more than one sweep per step,
+  // each one evaluation, and none for outputs inside the steps.
+  const RunResult coarse_rows = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}));
+  const RunResult fine_rows = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"}));
+  ASSERT_TRUE(coarse_rows.completed()) << coarse_rows.reason;
+  ASSERT_TRUE(fine_rows.completed()) << fine_rows.reason;
+  EXPECT_EQ(fine_rows.counters.steps, 250);
+  EXPECT_EQ(fine_rows.counters.rhs_evals, coarse_rows.counters.rhs_evals);
+  EXPECT_EQ(fine_rows.counters.field_evals_total, fine_rows.counters.rhs_evals);
+  EXPECT_GT(fine_rows.counters.rhs_evals, 2 * fine_rows.counters.steps + 1);
+  EXPECT_LE(fine_rows.counters.rhs_evals,
+            LieGroupVariational::kVelocityMaxIterations * fine_rows.counters.steps + 1);
+  EXPECT_GE(fine_rows.counters.newton_iterations, fine_rows.counters.steps);
+  EXPECT_EQ(fine_rows.counters.exponentials, 0);
+  EXPECT_EQ(fine_rows.samples.size(), 1001u);
+}
+
+TEST(Lgvi, HonoursTimeAndStateEvents) {
+  // Time events landed on: hybrid_flip's ballistic interval 4–8 s (steps of
+  // 0.007 s do not divide it) is a quadratic, which an order-2 method
+  // integrates exactly.
+  const RunResult flip = run(scenario("hybrid_flip", {"simulation.dt=0.007"}));
+  ASSERT_TRUE(flip.completed()) << flip.reason;
+  const Sample *s4 = nullptr, *s8 = nullptr;
+  for (const Sample& smp : flip.samples) {
+    if (smp.t == 4.0) s4 = &smp;
+    if (smp.t == 8.0) s8 = &smp;
+  }
+  ASSERT_NE(s4, nullptr);
+  ASSERT_NE(s8, nullptr);
+  const double T = 4.0, g = 9.81;
+  const Vec3 p = s4->x.p + T * s4->x.v - 0.5 * g * T * T * Vec3::UnitZ();
+  EXPECT_LT((s8->x.p - p).norm() / p.norm(), 1e-8);
+  EXPECT_LT((s8->x.v - (s4->x.v - g * T * Vec3::UnitZ())).norm(), 1e-8);
+
+  // State events located on the interpolant: gtc_flip's two thrust_min
+  // crossings, where the raw command is f_min to the location tolerance,
+  // and close to CVODE's times for an order-2 method.
+  const RunResult r = run(scenario("gtc_flip", {"simulation.dt=1e-4"}));
+  ASSERT_TRUE(r.completed()) << r.reason;
+  const RunResult ref = run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
+  std::vector<double> times, ref_times;
+  for (const auto& e : r.events)
+    if (e.name == "thrust_min") times.push_back(e.t);
+  for (const auto& e : ref.events)
+    if (e.name == "thrust_min") ref_times.push_back(e.t);
+  ASSERT_EQ(times.size(), 2u);
+  ASSERT_EQ(ref_times.size(), 2u);
+  const ClosedLoop loop(scenario("gtc_flip", {"simulation.dt=1e-4"}));
+  for (const Sample& smp : r.samples) {
+    if (std::find(times.begin(), times.end(), smp.t) == times.end()) continue;
+    EXPECT_LT(std::abs(loop.evaluate(smp.t, smp.x, smp.mode).control.thrust), 2e-9) << smp.t;
+  }
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(times[i], ref_times[i], 1e-4);
+}
+
+TEST(Lgvi, NewtonFailureIsANamedRunFailure) {
+  // A spherical body (J = jI): (1) reads h JΩ = j sin θ · axis, no solution
+  // once h|Ω| > 1.  Here h|Ω| = 2.
+  Scenario s = free_body(1.0, 0.01);
+  s.vehicle.inertia = Mat3::Identity() * 1e-2;
+  s.initial.angular_velocity = Vec3(0.0, 0.0, 200.0);
+  const RunResult r = run(s);
+  ASSERT_FALSE(r.completed());
+  EXPECT_NE(r.reason.find("lgvi"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("Newton"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("residual"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.failure_time, 0.0);
+  EXPECT_EQ(r.samples.size(), 1u);  // the row at t0 is kept
+  EXPECT_EQ(r.counters.newton_iterations, LieGroupVariational::kNewtonMaxIterations);
+
+  // Just below the limit (h|Ω| = 0.9) Newton converges.
+  s.initial.angular_velocity = Vec3(0.0, 0.0, 90.0);
+  EXPECT_TRUE(run(s).completed());
+}
+
+TEST(Lgvi, VelocityIterationFailureIsANamedRunFailure) {
+  // A stiff attitude loop (kΩ/J·h/2 ≈ 10): the fixed-point sweeps diverge.
+  Scenario s = quadbench::testing::attitude_regulation_scenario();
+  s.controller.kOmega = 10.0;
+  s.simulation.t_final = 1.0;
+  s.simulation.dt = 0.01;
+  const RunResult r = run(s);
+  ASSERT_FALSE(r.completed());
+  EXPECT_NE(r.reason.find("lgvi"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("velocity update"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("residual"), std::string::npos) << r.reason;
+  // With a step inside the contraction range the same loop runs.
+  s.simulation.dt = 1e-4;
+  s.simulation.t_final = 0.1;
+  EXPECT_TRUE(run(s).completed()) << run(s).reason;
+}
