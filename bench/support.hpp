@@ -46,9 +46,7 @@ struct Reference {
   double uncertainty_pos = -1.0;  // < 0: not computed
   double wall_s = 0.0;
 };
-inline constexpr const char* kReferenceIntegrator = "cvode-adams";
 inline constexpr double kReferenceTol = 1e-12;
-inline constexpr const char* kCrossCheckIntegrator = "cf4";
 inline constexpr double kCrossCheckDt = 1.25e-4;
 const Reference& reference(const std::string& name, double tol = kReferenceTol, bool with_cross_check = false);
 

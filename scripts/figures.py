@@ -821,6 +821,7 @@ def main(argv):
     if not os.path.isdir(args.results):
         sys.stderr.write("figures.py: %s is not a directory\n" % args.results)
         return 2
+    qb.load_registry(args.results)
     F = Figures(args.results)
     paper_figures(F, args.results)
     integrator_figures(F, args.results)

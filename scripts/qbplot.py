@@ -2,7 +2,7 @@
 
 CSV/JSON loading of the `quadbench` outputs, quaternion/rotation -> Euler
 angles (SPEC §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
-integrators with their nominal orders, the stable figure names and the
+integrators with their nominal orders (from list.json), the stable figure names and the
 matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
 by `require_matplotlib`).
 """
@@ -15,12 +15,26 @@ import sys
 
 import numpy as np
 
-# Integrators in the registry's order (quadbench list), with nominal orders
-# (SPEC §5).  Unknown names sort after these, alphabetically.
-INTEGRATORS = ["euler", "euler-paper", "rk4", "rk4-proj", "lie-euler", "rkmk4", "cg3", "cf4",
-               "cvode-bdf", "cvode-adams"]
-NOMINAL_ORDER = {"euler": 1, "euler-paper": 1, "rk4": 4, "rk4-proj": 4, "lie-euler": 1,
-                 "rkmk4": 4, "cg3": 3, "cf4": 4}
+# Integrators in the registry's order with their nominal orders, read from
+# RESULTS/list.json (`quadbench list --json`, written by `quadbench
+# reproduce`) by load_registry(); the registry is the one place that names
+# them.  Unknown names sort after these, alphabetically.
+INTEGRATORS = []
+NOMINAL_ORDER = {}
+
+
+def load_registry(results):
+    """Fill INTEGRATORS and NOMINAL_ORDER (fixed-step methods) from RESULTS/list.json."""
+    path = os.path.join(results, "list.json")
+    if not os.path.exists(path):
+        skip("integrator order and nominal orders", "no %s; run quadbench list --json > %s" % (path, path))
+        return
+    entries = read_json(path)["integrators"]
+    INTEGRATORS[:] = [e["name"] for e in entries]
+    NOMINAL_ORDER.clear()
+    NOMINAL_ORDER.update({e["name"]: e["order"] for e in entries if not e["adaptive"]})
+
+
 MARKERS = "osD^v<>ph*"
 
 SCENARIOS = ["helix", "helix_recovery", "gtc_flip", "attitude_step", "attitude_flip",

@@ -1181,6 +1181,7 @@ def main(argv):
     if not os.path.isdir(args.results):
         sys.stderr.write("report.py: %s is not a directory\n" % args.results)
         return 2
+    qb.load_registry(args.results)
     R = Report(args.results, args.quick)
     runs = {}
     for s in sorted(os.listdir(os.path.join(args.results, "runs")) if os.path.isdir(

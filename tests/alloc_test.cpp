@@ -283,7 +283,7 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
       ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
       EXPECT_EQ(a.total(), 0) << info.name << " on " << stem(GetParam()) << " at t = " << s.t << ": "
                               << a.new_calls << " operator new, " << a.malloc_calls << " malloc";
-      if (kernel->stages() == StepKernel::kVariableStages) {
+      if (kernel->stages() == kVariableCount) {
         EXPECT_GE(counters.rhs_evals, 1) << info.name;  // one per sweep of its iteration
       } else {
         EXPECT_EQ(counters.rhs_evals, kernel->stages()) << info.name;

@@ -2,6 +2,8 @@
 // atomically and only on success (RELIABILITY 1–13, 23, 25).
 #include "test_support.hpp"
 
+#include "integrators/integrator.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -113,10 +115,40 @@ TEST(Cli, ListShowsScenariosAndIntegrators) {
   ASSERT_EQ(o.status, 0) << o.text;
   for (const char* name : {"helix", "helix_recovery", "gtc_flip", "attitude_step", "attitude_flip",
                            "attitude_circular", "attitude_regulation", "hybrid_flip",
-                           "hybrid_flip_geometric", "hybrid_flip_geometric_tuned", "helix_fast_start", "cvode-bdf",
-                           "cvode-adams"})
+                           "hybrid_flip_geometric", "hybrid_flip_geometric_tuned", "helix_fast_start"})
     EXPECT_NE(o.text.find(name), std::string::npos) << name;
+  for (const IntegratorInfo& info : integrator_registry())
+    EXPECT_NE(o.text.find("  " + info.name + "  "), std::string::npos) << info.name;
   EXPECT_EQ(o.text.find("invalid"), std::string::npos) << o.text;
+}
+
+TEST(Cli, ListJsonExportsTheRegistryAndTheScenarios) {
+  // What scripts/qbplot.py reads instead of spelling names.
+  const Output o = run("list --json");
+  ASSERT_EQ(o.status, 0) << o.text;
+  const auto j = nlohmann::json::parse(o.text);
+  const auto& registry = integrator_registry();
+  ASSERT_EQ(j["integrators"].size(), registry.size());
+  for (std::size_t i = 0; i < registry.size(); ++i) {
+    const auto& e = j["integrators"][i];
+    EXPECT_EQ(e["name"], registry[i].name);
+    EXPECT_EQ(e["family"], registry[i].family);
+    EXPECT_EQ(e["order"], registry[i].order);
+    EXPECT_EQ(e["adaptive"], !registry[i].fixed_step);
+    EXPECT_EQ(e["exponentials"], registry[i].exponentials);
+    if (registry[i].stages == kVariableCount) {
+      EXPECT_TRUE(e["stages"].is_null()) << registry[i].name;
+    } else {
+      EXPECT_EQ(e["stages"], registry[i].stages);
+    }
+    EXPECT_FALSE(e["description"].get<std::string>().empty());
+  }
+  bool helix = false;
+  for (const auto& s : j["scenarios"]) {
+    helix = helix || s["name"] == "helix";
+    EXPECT_TRUE(s["valid"].get<bool>()) << s["name"];
+  }
+  EXPECT_TRUE(helix);
 }
 
 TEST(Cli, RerunGivesByteIdenticalCsv) {

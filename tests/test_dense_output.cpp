@@ -140,7 +140,10 @@ TEST(DormandPrince, ObservedOrderFiveAtFixedStep) {
       const ClosedLoop loop(s);
       RunSettings settings = RunSettings::from(s.simulation);
       settings.dt = h;
-      const RunResult r = run_dormand_prince_fixed_step(loop, settings, group);
+      const DormandPrinceIntegrator dp(group ? DormandPrinceIntegrator::Geometry::group
+                                               : DormandPrinceIntegrator::Geometry::flat,
+                                         group ? "rkmk45" : "dp45");
+      const RunResult r = dp.run_fixed_step(loop, settings);
       ASSERT_TRUE(r.completed()) << r.reason;
       errors.push_back(max_position_error(r, helix_reference()));
     }

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -24,19 +25,27 @@ namespace {
 
 const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
 
+// The fixed-step methods of the registry with the facts the typed suite
+// checks them against (a new registry line joins every check below).
 struct MethodSpec {
-  const char* name;
+  std::string name;
+  std::string family;
   int order;
   bool on_group;  // R stays on SO(3) to round-off
-  int stages;
+  int stages;     // kVariableCount: an iteration decides
   int exponentials;
 };
 
-const MethodSpec kMethods[] = {
-    {"euler", 1, false, 1, 0},    {"euler-paper", 1, true, 1, 0}, {"rk4", 4, false, 4, 0},
-    {"rk4-proj", 4, true, 4, 0},  {"lie-euler", 1, true, 1, 1},   {"rkmk4", 4, true, 4, 4},
-    {"cg3", 3, true, 3, 6},       {"cf4", 4, true, 4, 5},
-};
+std::vector<MethodSpec> fixed_step_methods() {
+  std::vector<MethodSpec> out;
+  for (const IntegratorInfo& info : integrator_registry()) {
+    if (!info.fixed_step) continue;
+    out.push_back({info.name, info.family, info.order, info.make_kernel()->keeps_rotation(), info.stages,
+                   info.exponentials});
+  }
+  return out;
+}
+const std::vector<MethodSpec> kMethods = fixed_step_methods();
 
 RunResult run(const Scenario& s, const std::string& integrator, const std::vector<std::string>& = {}) {
   const ClosedLoop loop(s);
@@ -121,16 +130,17 @@ TEST_P(FixedStepMethod, ConstantBodyRateHasExactSolution) {
     worst_orth = std::max(worst_orth, lie::orthonormality_error(smp.x.R));
     ASSERT_LT((smp.x.w - s.initial.angular_velocity).norm(), 1e-13);
   }
-  const std::string name = m.name;
-  if (name == "lie-euler" || name == "rkmk4" || name == "cg3" || name == "cf4") {
-    // The exponential of a constant body rate is exact.
+  const std::string& name = m.name;
+  if (m.family == "group" && m.exponentials > 0) {
+    // The exponential of a constant body rate is exact (lgvi's Cayley
+    // update is not: it turns by asin(h|Ω|) per step, an O(h²) error).
     EXPECT_LT(worst_angle, 1e-12) << name;
   }
   if (m.on_group) {
     EXPECT_LT(worst_orth, 1e-13) << name;
   }
-  if (name == "euler") {
-    EXPECT_GT(worst_orth, 1e-3) << "euler should drift visibly off SO(3)";
+  if (!m.on_group && m.order == 1) {
+    EXPECT_GT(worst_orth, 1e-3) << name << " should drift visibly off SO(3)";
   }
 }
 
@@ -159,15 +169,16 @@ TEST_P(FixedStepMethod, WorkIsCountedPerStage) {
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_EQ(r.counters.steps, 1000);
-  // SPEC §12: s·N + 1 (the end-of-step evaluation is the next first stage).
-  EXPECT_EQ(r.counters.rhs_evals, static_cast<long>(m.stages) * r.counters.steps + 1);
+  if (m.stages == kVariableCount) {
+    // An iteration decides: at least one evaluation per step.
+    EXPECT_GT(r.counters.rhs_evals, r.counters.steps);
+  } else {
+    // SPEC §12: s·N + 1 (the end-of-step evaluation is the next first stage).
+    EXPECT_EQ(r.counters.rhs_evals, static_cast<long>(m.stages) * r.counters.steps + 1);
+  }
   EXPECT_EQ(r.counters.field_evals_total, r.counters.rhs_evals);
   EXPECT_EQ(r.counters.exponentials, static_cast<long>(m.exponentials) * r.counters.steps);
   EXPECT_EQ(r.counters.event_iterations, 0);
-  // The kernel reports the same cost it is counted for.
-  const auto kernel = make_step_kernel(m.name);
-  EXPECT_EQ(kernel->stages(), m.stages);
-  EXPECT_EQ(kernel->exponentials(), m.exponentials);
 }
 
 TEST_P(FixedStepMethod, LocatesThrustSaturationEventsLikeCvode) {
@@ -227,20 +238,30 @@ TEST(Integrators, TableauRowsSumToTheirNodes) {
 }
 
 TEST(Integrators, GroupMethodsStayOnSO3AndBeatFlatRk4OnHelix) {
+  // Every method that keeps R on SO(3) does so on helix; the order-4 group
+  // methods are at least as accurate as the flat order-4 one at equal h.
   std::map<std::string, double> err;
-  for (const char* m : {"rk4", "rk4-proj", "rkmk4", "cf4", "cg3", "lie-euler", "euler-paper"}) {
+  double flat4 = -1.0;
+  for (const MethodSpec& m : kMethods) {
     Scenario s = scenario("helix", {"simulation.dt=0.005"});
-    const RunResult r = run(s, m);
-    ASSERT_TRUE(r.completed());
-    err[m] = max_position_error(r, helix_reference());
-    if (std::string(m) != "rk4") {
+    const RunResult r = run(s, m.name);
+    ASSERT_TRUE(r.completed()) << m.name;
+    err[m.name] = max_position_error(r, helix_reference());
+    if (m.family == "flat" && !m.on_group && m.order == 4) flat4 = err[m.name];
+    if (m.on_group) {
       double orth = 0.0;
       for (const Sample& smp : r.samples) orth = std::max(orth, lie::orthonormality_error(smp.x.R));
-      EXPECT_LT(orth, 1e-12) << m;
+      EXPECT_LT(orth, 1e-12) << m.name;
     }
   }
-  EXPECT_LE(err["rkmk4"], err["rk4"]);
-  EXPECT_LE(err["cf4"], err["rk4"]);
+  ASSERT_GT(flat4, 0.0) << "no flat order-4 method in the registry";
+  int group4 = 0;
+  for (const MethodSpec& m : kMethods) {
+    if (m.family != "group" || m.order != 4) continue;
+    ++group4;
+    EXPECT_LE(err[m.name], flat4) << m.name;
+  }
+  EXPECT_GE(group4, 2);
 }
 
 TEST(Integrators, LocatedEventsKeepOrderNaiveSwitchingLosesIt) {
@@ -292,11 +313,22 @@ TEST(Integrators, UnknownNameListsValidOnes) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     const std::string msg = e.what();
-    for (const MethodSpec& m : kMethods) EXPECT_NE(msg.find(m.name), std::string::npos) << m.name;
-    EXPECT_NE(msg.find("cvode-adams"), std::string::npos);
-    EXPECT_NE(msg.find("arkode-erk"), std::string::npos);
+    for (const IntegratorInfo& info : integrator_registry())
+      EXPECT_NE(msg.find(" " + info.name), std::string::npos) << info.name;
   }
-  EXPECT_EQ(integrator_registry().size(), 14u);
+  // The registry is consistent: unique names, a kernel exactly for the
+  // fixed-step methods, every entry constructible, the roles registered.
+  std::set<std::string> names;
+  for (const IntegratorInfo& info : integrator_registry()) {
+    EXPECT_TRUE(names.insert(info.name).second) << info.name << " twice";
+    EXPECT_EQ(static_cast<bool>(info.make_kernel), info.fixed_step) << info.name;
+    EXPECT_NE(info.make(), nullptr) << info.name;
+    EXPECT_GE(info.order, info.order_min) << info.name;
+    EXPECT_GT(info.order_min, 0) << info.name;
+  }
+  EXPECT_GE(kMethods.size(), 8u);
+  for (const char* role : {kScenarioDefaultIntegrator, kReferenceIntegrator, kCrossCheckIntegrator})
+    EXPECT_TRUE(names.count(role)) << role;
 }
 
 TEST(Integrators, NaiveModeAppliesToCvodeToo) {
@@ -350,7 +382,13 @@ TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_EQ(r.counters.steps, 250);
-  EXPECT_EQ(r.counters.field_evals_total, static_cast<long>(m.stages) * r.counters.steps + 1) << m.name;
+  if (m.stages == kVariableCount) {
+    // An iteration decides the cost: the same as with rows at the step ends only.
+    const RunResult at_steps = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}), m.name);
+    EXPECT_EQ(r.counters.field_evals_total, at_steps.counters.field_evals_total) << m.name;
+  } else {
+    EXPECT_EQ(r.counters.field_evals_total, static_cast<long>(m.stages) * r.counters.steps + 1) << m.name;
+  }
   EXPECT_EQ(r.counters.dense_output_evals, 0);
   EXPECT_EQ(r.samples.size(), 1001u);
   // Rows at step ends reuse the end-of-step evaluation; the three rows

@@ -23,9 +23,9 @@ struct CompareSpec {
   int repeat = 1;                        // wall time is the median of `repeat` runs
   // Reference (SPEC §7): CVODE Adams at 1e-12 with located events,
   // cross-checked against cf4 at a very small step.
-  std::string reference_integrator = "cvode-adams";
+  std::string reference_integrator = kReferenceIntegrator;
   double reference_tol = 1e-12;
-  std::string cross_check_integrator = "cf4";
+  std::string cross_check_integrator = kCrossCheckIntegrator;
   double cross_check_dt = 2.5e-4;
   // Rows kept per run in the time series (drift and error over time).
   int timeseries_points = 200;

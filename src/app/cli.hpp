@@ -81,6 +81,8 @@ int interrupted_exit(const std::string& what_finished);
 void add_run_command(CLI::App& app, int& status);
 void add_lyapunov_command(CLI::App& app, int& status);
 void add_list_command(CLI::App& app, int& status);
+// `quadbench list --json`: scenarios and the integrator registry's facts.
+std::string list_json_text();
 void add_compare_command(CLI::App& app, int& status);
 void add_reproduce_command(CLI::App& app, int& status);
 void add_sweep_command(CLI::App& app, int& status);

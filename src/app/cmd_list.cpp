@@ -1,15 +1,68 @@
-// quadbench list: the scenarios and the integrators.
+// quadbench list [--json]: the scenarios and the integrators.  --json is
+// the registry's export (integrators/registry.cpp) that scripts/qbplot.py
+// and the tests read instead of spelling names; `quadbench reproduce`
+// writes it to results/list.json.
 #include "app/cli.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <iostream>
+#include <memory>
+#include <string>
 
 namespace quadbench::cli {
 
+namespace {
+
+nlohmann::ordered_json list_json() {
+  nlohmann::ordered_json j;
+  j["scenarios"] = nlohmann::ordered_json::array();
+  for (const auto& f : scenario_files()) {
+    nlohmann::ordered_json s = {{"name", f.stem().string()}};
+    try {
+      const Scenario sc = load_scenario(f.string());
+      s["valid"] = true;
+      s["description"] = sc.description.substr(0, sc.description.find('\n'));
+    } catch (const ConfigError& e) {
+      s["valid"] = false;
+      s["error"] = e.what();
+    }
+    j["scenarios"].push_back(s);
+  }
+  j["integrators"] = nlohmann::ordered_json::array();
+  for (const IntegratorInfo& info : integrator_registry()) {
+    nlohmann::ordered_json e = {{"name", info.name},
+                                {"family", info.family},
+                                {"order", info.order},
+                                {"order_min", info.order_min},
+                                {"embedded_order", info.embedded_order},
+                                {"order_text", info.order_text()},
+                                {"adaptive", !info.fixed_step},
+                                {"exponentials", info.exponentials},
+                                {"description", info.summary}};
+    // null: an iteration or the solver decides (kVariableCount).
+    e["stages"] = info.stages == kVariableCount ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(info.stages);
+    j["integrators"].push_back(e);
+  }
+  return j;
+}
+
+}  // namespace
+
+std::string list_json_text() { return list_json().dump(2) + "\n"; }
+
 void add_list_command(CLI::App& app, int& status) {
   CLI::App* cmd = app.add_subcommand("list", "List scenarios and integrators");
-  cmd->callback([&status] {
+  auto json = std::make_shared<bool>(false);
+  cmd->add_flag("--json", *json, "The same as JSON (the registry's facts, for scripts)");
+  cmd->callback([&status, json] {
+    if (*json) {
+      std::cout << list_json_text();
+      status = kExitOk;
+      return;
+    }
     std::cout << "Scenarios (" << scenarios_dir().string() << "):\n";
     for (const auto& f : scenario_files()) {
       try {
@@ -22,7 +75,7 @@ void add_list_command(CLI::App& app, int& status) {
     }
     std::cout << "\nIntegrators:\n";
     for (const auto& info : integrator_registry()) {
-      std::cout << "  " << info.name << "  [" << info.family << ", order " << info.order << ", "
+      std::cout << "  " << info.name << "  [" << info.family << ", order " << info.order_text() << ", "
                 << (info.fixed_step ? "fixed step --dt" : "adaptive --rtol/--atol") << "]  "
                 << info.summary << "\n";
     }

@@ -359,7 +359,10 @@ int execute_reproduce(const ReproduceOptions& o) {
   if (!heading_only)
     failures += run_hysteresis_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
-  // 5. Figures and the report, from the files just written.
+  // 5. Figures and the report, from the files just written (list.json: the
+  // integrator registry, which the scripts read instead of spelling names).
+  fs::create_directories(out);
+  atomic_write((out / "list.json").string(), list_json_text());
   const auto python = find_python();
   if (!python) {
     throw Exit{kExitBadInput,

@@ -74,10 +74,10 @@ RunResult ArkodeErkIntegrator::run(const ClosedLoop& loop, const RunSettings& se
     throw std::invalid_argument("ARKODE: rtol, atol must be > 0 and t_final > t0");
   }
   if (settings.project) {
-    throw std::invalid_argument("arkode-erk has no projection option; use cvode-bdf for --project");
+    throw std::invalid_argument(name_ + " has no projection option; CVODE BDF has (--project)");
   }
   ArkodeErkStepper stepper;
-  return integrate(loop, settings, stepper, "arkode-erk");
+  return integrate(loop, settings, stepper, name_);
 }
 
 }  // namespace quadbench

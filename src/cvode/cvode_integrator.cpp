@@ -155,10 +155,10 @@ RunResult CvodeIntegrator::run(const ClosedLoop& loop, const RunSettings& settin
   }
   if (settings.project && !bdf) {
     throw std::invalid_argument(
-        "CVODE supports projection (CVodeSetProjFn) with BDF only; use cvode-bdf for --project");
+        "CVODE supports projection (CVodeSetProjFn) with BDF only (" + name_ + " is Adams)");
   }
   CvodeStepper stepper(bdf, settings);
-  return integrate(loop, settings, stepper, bdf ? "cvode-bdf" : "cvode-adams");
+  return integrate(loop, settings, stepper, name_);
 }
 
 }  // namespace quadbench

@@ -11,11 +11,12 @@ namespace quadbench {
 class CvodeIntegrator final : public Integrator {
  public:
   enum class Method { bdf, adams };
-  explicit CvodeIntegrator(Method method) : method_(method) {}
+  CvodeIntegrator(Method method, std::string name) : method_(method), name_(std::move(name)) {}
   RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
 
  private:
   Method method_;
+  std::string name_;  // the registry's
 };
 
 // "6.4.1", for summaries.
@@ -31,7 +32,11 @@ namespace quadbench {
 // methods.  Same driver, events and counters as CVODE.
 class ArkodeErkIntegrator final : public Integrator {
  public:
+  explicit ArkodeErkIntegrator(std::string name) : name_(std::move(name)) {}
   RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
+
+ private:
+  std::string name_;  // the registry's
 };
 
 }  // namespace quadbench

@@ -275,18 +275,17 @@ class DormandPrinceStepper final : public Stepper {
 }  // namespace
 
 RunResult DormandPrinceIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  const char* name = geometry_ == Geometry::group ? "rkmk45" : "dp45";
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0))
-    throw std::invalid_argument(std::string(name) + ": rtol and atol must be > 0");
-  if (settings.project) throw std::invalid_argument(std::string(name) + " has no projection option");
+    throw std::invalid_argument(name_ + ": rtol and atol must be > 0");
+  if (settings.project) throw std::invalid_argument(name_ + " has no projection option");
   DormandPrinceStepper stepper(geometry_ == Geometry::group, 0.0);
-  return integrate(loop, settings, stepper, name);
+  return integrate(loop, settings, stepper, name_);
 }
 
-RunResult run_dormand_prince_fixed_step(const ClosedLoop& loop, const RunSettings& settings, bool group) {
-  if (!(settings.dt > 0.0)) throw std::invalid_argument("fixed-step Dormand-Prince: dt must be > 0");
-  DormandPrinceStepper stepper(group, settings.dt);
-  return integrate(loop, settings, stepper, group ? "rkmk45" : "dp45");
+RunResult DormandPrinceIntegrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
+  if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
+  DormandPrinceStepper stepper(geometry_ == Geometry::group, settings.dt);
+  return integrate(loop, settings, stepper, name_);
 }
 
 }  // namespace quadbench

@@ -5,20 +5,22 @@
 
 #include "integrators/integrator.hpp"
 
+#include <string>
+
 namespace quadbench {
 
 class DormandPrinceIntegrator final : public Integrator {
  public:
   enum class Geometry { group, flat };
-  explicit DormandPrinceIntegrator(Geometry g) : geometry_(g) {}
+  DormandPrinceIntegrator(Geometry g, std::string name) : geometry_(g), name_(std::move(name)) {}
   RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
+  // The same code at a fixed step settings.dt (no error control): for the
+  // order check of SPEC §13 ("at fixed step it shows order 5").
+  RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const;
 
  private:
   Geometry geometry_;
+  std::string name_;  // the registry's
 };
-
-// The same code at a fixed step settings.dt (no error control): for the
-// order check of SPEC §13 ("at fixed step it shows order 5").
-RunResult run_dormand_prince_fixed_step(const ClosedLoop& loop, const RunSettings& settings, bool group);
 
 }  // namespace quadbench

@@ -1,7 +1,5 @@
 #include "integrators/fixed_step.hpp"
 
-#include "integrators/lgvi.hpp"
-#include "integrators/methods.hpp"
 #include "sim/dense.hpp"
 #include "sim/driver.hpp"
 #include "sim/stepper.hpp"
@@ -98,18 +96,5 @@ RunResult FixedStepIntegrator::run(const ClosedLoop& loop, const RunSettings& se
   return integrate(loop, settings, stepper, name_);
 }
 
-std::unique_ptr<StepKernel> make_step_kernel(const std::string& name) {
-  if (name == "euler") return std::make_unique<ExplicitRungeKutta<1>>(kEulerTableau);
-  if (name == "euler-paper") return std::make_unique<EulerPaper>();
-  if (name == "rk4") return std::make_unique<ExplicitRungeKutta<4>>(kRK4Tableau);
-  if (name == "rk4-proj")
-    return std::make_unique<ProjectedKernel>(std::make_unique<ExplicitRungeKutta<4>>(kRK4Tableau));
-  if (name == "lie-euler") return std::make_unique<RungeKuttaMuntheKaas<1>>(kEulerTableau);
-  if (name == "rkmk4") return std::make_unique<RungeKuttaMuntheKaas<4>>(kRK4Tableau);
-  if (name == "cg3") return std::make_unique<CrouchGrossman<3>>(kCrouchGrossman3Tableau);
-  if (name == "cf4") return std::make_unique<CommutatorFree4>();
-  if (name == "lgvi") return std::make_unique<LieGroupVariational>();
-  return nullptr;
-}
 
 }  // namespace quadbench

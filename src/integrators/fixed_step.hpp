@@ -53,9 +53,8 @@ class StepKernel {
   bool full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
                  Evaluation& e1, std::string& reason) const;
 
-  // Field evaluations per step (the first one included); kVariableStages
+  // Field evaluations per step (the first one included); kVariableCount
   // when an iteration decides (lgvi: one per fixed-point sweep).
-  static constexpr int kVariableStages = -1;
   virtual int stages() const = 0;
   virtual int exponentials() const = 0;  // SO(3) exponentials per step
   // True when the method keeps R on SO(3) (group methods, the projected and
@@ -75,7 +74,8 @@ class FixedStepIntegrator final : public Integrator {
   std::unique_ptr<StepKernel> kernel_;
 };
 
-// Kernels by registry name ("euler", "rk4", "cf4", ...); nullptr if unknown.
+// A registered fixed-step method's kernel (integrators/registry.cpp);
+// nullptr for an unknown or adaptive name.
 std::unique_ptr<StepKernel> make_step_kernel(const std::string& name);
 
 }  // namespace quadbench

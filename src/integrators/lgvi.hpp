@@ -154,7 +154,7 @@ class LieGroupVariational final : public StepKernel {
     }
     return x1;
   }
-  int stages() const override { return kVariableStages; }
+  int stages() const override { return kVariableCount; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return true; }
 

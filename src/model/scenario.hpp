@@ -6,6 +6,8 @@
 // frames follow SPEC §1: world z up, R maps body to world, Ω in body frame.
 #pragma once
 
+#include "model/integrator_roles.hpp"
+
 #include <Eigen/Core>
 
 #include <array>
@@ -191,7 +193,7 @@ enum class EventHandling { located, naive };
 struct SimulationSettings {
   double t_final = 0.0;
   double output_step = 0.01;
-  std::string integrator = "cvode-bdf";
+  std::string integrator = kScenarioDefaultIntegrator;
   double rtol = 1e-8;
   double atol = 1e-8;
   double dt = 1e-3;  // fixed-step methods
