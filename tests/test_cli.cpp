@@ -117,7 +117,7 @@ TEST(Cli, ListShowsScenariosAndIntegrators) {
                            "attitude_circular", "attitude_regulation", "hybrid_flip",
                            "hybrid_flip_geometric", "hybrid_flip_geometric_tuned", "helix_fast_start"})
     EXPECT_NE(o.text.find(name), std::string::npos) << name;
-  for (const IntegratorInfo& info : integrator_registry())
+  for (const quadbench::IntegratorInfo& info : quadbench::integrator_registry())
     EXPECT_NE(o.text.find("  " + info.name + "  "), std::string::npos) << info.name;
   EXPECT_EQ(o.text.find("invalid"), std::string::npos) << o.text;
 }
@@ -127,7 +127,7 @@ TEST(Cli, ListJsonExportsTheRegistryAndTheScenarios) {
   const Output o = run("list --json");
   ASSERT_EQ(o.status, 0) << o.text;
   const auto j = nlohmann::json::parse(o.text);
-  const auto& registry = integrator_registry();
+  const auto& registry = quadbench::integrator_registry();
   ASSERT_EQ(j["integrators"].size(), registry.size());
   for (std::size_t i = 0; i < registry.size(); ++i) {
     const auto& e = j["integrators"][i];
@@ -136,7 +136,7 @@ TEST(Cli, ListJsonExportsTheRegistryAndTheScenarios) {
     EXPECT_EQ(e["order"], registry[i].order);
     EXPECT_EQ(e["adaptive"], !registry[i].fixed_step);
     EXPECT_EQ(e["exponentials"], registry[i].exponentials);
-    if (registry[i].stages == kVariableCount) {
+    if (registry[i].stages == quadbench::kVariableCount) {
       EXPECT_TRUE(e["stages"].is_null()) << registry[i].name;
     } else {
       EXPECT_EQ(e["stages"], registry[i].stages);

@@ -239,7 +239,7 @@ TEST(Simulation, ProjectionKeepsRotationOnSO3) {
   Scenario sc = load_scenario(kScenarios + "helix.toml", {"simulation.project=true"});
   const ClosedLoop loop(sc);
   try {
-    CvodeIntegrator(CvodeIntegrator::Method::adams).run(loop, RunSettings::from(sc.simulation));
+    find_integrator("cvode-adams").make()->run(loop, RunSettings::from(sc.simulation));
     FAIL() << "Adams with projection must be refused";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("BDF only"), std::string::npos);
