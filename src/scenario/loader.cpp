@@ -1318,7 +1318,15 @@ class Validator {
       const double rad = deg * kPi / 180.0;
       if (!std::isfinite(rad))
         fail(agn, key + ".angle_deg", "is too large to convert to radians, got " + fmt_num(deg));
-      return Eigen::AngleAxisd(rad, axis / nrm).toRotationMatrix();
+      // The angle also fixes the quaternion's sign, as the quaternion form
+      // does: q = (cos θ/2, sin θ/2 n), so 270° about n starts the lift of
+      // the sign rules "none" and "hysteresis" (SPEC §10) at η < 0 — a 270°
+      // error on the lift, not the 90° of the other hemisphere.  R itself is
+      // unchanged (the same AngleAxis as always).
+      const Vec3 n = axis / nrm;
+      quaternion = std::array<double, 4>{std::cos(0.5 * rad), std::sin(0.5 * rad) * n.x(),
+                                         std::sin(0.5 * rad) * n.y(), std::sin(0.5 * rad) * n.z()};
+      return Eigen::AngleAxisd(rad, n).toRotationMatrix();
     }
     if (form == "quaternion") {
       const toml::node* qn = opt(t, "quaternion");
