@@ -95,7 +95,7 @@ std::vector<std::pair<std::string, std::vector<std::string>>> jump_runs(bool qui
     if (quick && info.name != "cvode-bdf" && info.name != "rk4") continue;
     std::vector<std::string> set = {"simulation.integrator=\"" + info.name + "\"", "simulation.t_final=2"};
     if (info.fixed_step) {
-      set.push_back(info.order == "1" ? "simulation.dt=1e-4" : "simulation.dt=1e-3");
+      set.push_back(info.order == 1 ? "simulation.dt=1e-4" : "simulation.dt=1e-3");
     } else {
       set.push_back("simulation.rtol=1e-12");
       set.push_back("simulation.atol=1e-12");
