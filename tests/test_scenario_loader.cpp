@@ -891,5 +891,17 @@ TEST(ScenarioLoader, QuaternionFormKeepsItsSign) {
   EXPECT_EQ(a.initial.attitude, b.initial.attitude);
   EXPECT_EQ((*a.initial.attitude_quaternion)[1], 1.0);
   EXPECT_EQ((*b.initial.attitude_quaternion)[1], -1.0);
-  EXPECT_FALSE(qb::parse_scenario(kAttitudeBase, "t").initial.attitude_quaternion.has_value());
+  // The axis/angle form carries q = (cos θ/2, sin θ/2 n) too: 270° about x
+  // is the rotation of −90° with the quaternion's sign opposite (SPEC §10's
+  // lift starts at η < 0).
+  const qb::Scenario c = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={axis=[1,0,0],angle_deg=270}"});
+  const qb::Scenario d = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={axis=[1,0,0],angle_deg=-90}"});
+  ASSERT_TRUE(c.initial.attitude_quaternion && d.initial.attitude_quaternion);
+  EXPECT_LT(((c.initial.attitude - d.initial.attitude).cwiseAbs().maxCoeff()), 1e-15);
+  EXPECT_NEAR((*c.initial.attitude_quaternion)[0], std::cos(0.75 * M_PI), 1e-15);
+  EXPECT_NEAR((*d.initial.attitude_quaternion)[0], std::cos(0.25 * M_PI), 1e-15);
+  EXPECT_LT((*c.initial.attitude_quaternion)[0], 0.0);
+  // The matrix form has no sign of its own.
+  EXPECT_FALSE(qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={matrix=[[1,0,0],[0,1,0],[0,0,1]]}"})
+                   .initial.attitude_quaternion.has_value());
 }
