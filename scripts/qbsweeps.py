@@ -168,8 +168,9 @@ def fig_rotation_vs_angle(F, plt, S):
         med = [np.median(rot[mask & (angle == a)]) for a in np.unique(angle[mask])]
         ax.plot(np.unique(angle[mask]), med, color="C%d" % j, linewidth=0.8)
     a = np.linspace(0, 180, 50)
-    ax.plot(a, a, "k--", linewidth=0.7, label="shortest way (θ)")
-    ax.plot(a, 360 - a, "k:", linewidth=0.7, label="unwinding (360° − θ)")
+    a = np.linspace(0, max(180.0, float(np.nanmax(angle))), 100)
+    ax.plot(a, np.minimum(a, 360 - a), "k--", linewidth=0.7, label="short way home, min(θ, 360° − θ)")
+    ax.plot(a, a, "k:", linewidth=0.7, label="along the lift (θ)")
     ax.set_xlabel("initial error angle θ (deg)")
     ax.set_ylabel("rotation traversed ∫|Ω|dt (deg)")
     ax.legend(loc="upper left")
@@ -177,8 +178,8 @@ def fig_rotation_vs_angle(F, plt, S):
     fig.tight_layout()
     F.save(fig, "sweep_%s_rotation" % S.name, "sweeps", S.name,
            "%s: rotation traversed ∫|Ω|dt against the initial error angle, per %s (dots: samples with random "
-           "axes, slightly offset per series; lines: medians). The dashed line is the shortest rotation home, "
-           "the dotted one the unwinding rotation 360° − θ." % (S.name, ", ".join(keys) or "sample"))
+           "axes, slightly offset per series; lines: medians). The dashed line is the short way home "
+           "min(θ, 360° − θ), the dotted one the rotation along the lift, θ (unwinding when θ > 180°)." % (S.name, ", ".join(keys) or "sample"))
 
 
 def grid_map(S):
@@ -293,10 +294,15 @@ def rotation_table(R, table, S):
     # shortest rotation, and how far the rules are from each other.
     medians = np.array(medians)
     angles = np.unique(angle)
-    unwound = [int(np.sum(rot[m] > 360.0 - angle[m] - 1e-9)) for m in masks]
-    text = ["Samples whose rotation reached the unwinding length 360° − θ: %s." % ", ".join(
-        "%s %d of %d" % (", ".join("%s = %s" % (k.split(".")[-1], v) for k, v in zip(others, c)), u, int(m.sum()))
-        for c, u, m in zip(combos, unwound, masks))]
+    # Past 180° on the lift the short way home is 360° − θ: the ratio of the
+    # rotation traversed to it tells the unwinding rule (≈ θ/(360° − θ) plus
+    # overshoot) from the ones that turn the short way (≈ 1 plus overshoot).
+    far = (angle > 180.0) & (angle < 360.0)
+    ratios = [float(np.median(rot[m & far] / (360.0 - angle[m & far]))) if (m & far).any() else math.nan
+              for m in masks]
+    text = ["For 180° < θ < 360°, the median of rotation traversed / the short way home (360° − θ): %s." % ", ".join(
+        "%s %s" % (", ".join("%s = %s" % (k.split(".")[-1], v) for k, v in zip(others, c)), qb.fmt(r))
+        for c, r in zip(combos, ratios))]
     if len(masks) >= 2:
         d = np.abs(medians[:, 0] - medians[:, 1])
         k = int(np.nanargmax(d))
