@@ -1,7 +1,8 @@
+#include "methods/registry.hpp"
 #include "support.hpp"
 
 #include "analysis/metrics.hpp"
-#include "cvode/cvode_integrator.hpp"
+#include "sundials/cvode_integrator.hpp"
 #include "peers/peer.hpp"
 #include "scenario/loader.hpp"
 

@@ -6,10 +6,10 @@ add_library(quadbench_core
   sim/trajectory.cpp
   sim/driver.cpp
   sim/interrupt.cpp
-  cvode/cvode_integrator.cpp
-  cvode/sundials_driver.cpp
-  cvode/arkode_integrator.cpp
-  integrators/registry.cpp
+  sundials/cvode_integrator.cpp
+  sundials/sundials_driver.cpp
+  sundials/arkode_integrator.cpp
+  methods/registry.cpp
   integrators/fixed_step.cpp
   integrators/dormand_prince.cpp
   analysis/metrics.cpp

@@ -9,6 +9,7 @@
 // operator new is caught too.  It is its own executable (bench/CMakeLists.txt)
 // and is not built under QUADBENCH_SANITIZE: ASan replaces the same
 // functions.  Counting is armed only around the calls under test.
+#include "methods/registry.hpp"
 #include "integrators/fixed_step.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"

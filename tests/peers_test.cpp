@@ -5,6 +5,7 @@
 // CVODE to their tolerances; every peer honours the time events (restarts at
 // each breakpoint, mode switched there); the SciPy re-implementation of the
 // helix agrees with quadbench's trajectory to 1e-6 m.
+#include "methods/registry.hpp"
 #include "analysis/metrics.hpp"
 #include "integrators/integrator.hpp"
 #include "peers/peer.hpp"

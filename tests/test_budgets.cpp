@@ -3,6 +3,7 @@
 // max_wall_seconds after every step of every method — fixed-step kernels,
 // rkmk45/dp45 and CVODE/ARKODE in one-step mode — and ends a run whose
 // events fire more than kZenoEvents times within kZenoWindow.
+#include "methods/registry.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"

@@ -1,5 +1,6 @@
 // The quadbench executable end to end: exit codes, messages, outputs written
 // atomically and only on success (RELIABILITY 1–13, 23, 25).
+#include "methods/registry.hpp"
 #include "test_support.hpp"
 
 #include "integrators/integrator.hpp"

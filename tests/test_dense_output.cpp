@@ -1,5 +1,6 @@
 // The one driver's dense output and event location (SPEC §12) and the
 // adaptive Dormand–Prince pair rkmk45/dp45 (SPEC §13).
+#include "methods/registry.hpp"
 #include "integrators/dormand_prince.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"

@@ -2,6 +2,7 @@
 // `heading_singular`, the `fail` and `hold` policies, on the reproducer
 // scenarios/helix_fast_start.toml (the S1 helix started at 16 m/s), for
 // every registered integrator.
+#include "methods/registry.hpp"
 #include "control/controllers.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"

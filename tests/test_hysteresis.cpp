@@ -3,6 +3,7 @@
 // continuous lift of qe, the Lyapunov function V = 2kq(1 − hη) + ½ΩᵀJΩ on
 // attitude_hysteresis (S6), the well-posed hybrid_flip_geometric, and the
 // [sensor] noise model.
+#include "methods/registry.hpp"
 #include "analysis/lyapunov.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"

@@ -1,6 +1,7 @@
 // The integrator family (SPEC §5): one typed suite over every fixed-step
 // method — exact solutions, tableaux, observed orders, manifold drift, work
 // accounting — plus events (located vs naive) and agreement with CVODE.
+#include "methods/registry.hpp"
 #include "analysis/metrics.hpp"
 #include "fixtures.hpp"
 #include "integrators/fixed_step.hpp"

@@ -3,6 +3,7 @@
 // momentum kept to round-off and its energy bounded without drift over 1e5
 // steps, the feedback iteration counted, events honoured, and the two named
 // convergence failures.
+#include "methods/registry.hpp"
 #include "analysis/metrics.hpp"
 #include "fixtures.hpp"
 #include "integrators/integrator.hpp"

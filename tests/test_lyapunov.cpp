@@ -1,6 +1,7 @@
 // Lyapunov functions (SPEC §8): the QOATC energy balance, GTC's decrease on
 // the helix, the V̇ > 0 window of the paper's hybrid, the analytic
 // derivatives against finite differences along the flow, and the CLI.
+#include "methods/registry.hpp"
 #include "analysis/lyapunov.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"

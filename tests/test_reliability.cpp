@@ -3,6 +3,7 @@
 // maps every case (1–29) to its tests, here and elsewhere, and says what the
 // program does.  Integration cases (13–18) run the same check on the
 // fixed-step driver (rk4, dense output) and on CVODE.
+#include "methods/registry.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "io/format.hpp"

@@ -3,6 +3,7 @@
 // writable, locked, stale temp files removed) before any integration, and
 // SIGINT/SIGTERM stopping a run at its next step with what was computed
 // written and marked interrupted (exit 130/143).
+#include "methods/registry.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"

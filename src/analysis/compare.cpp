@@ -1,3 +1,4 @@
+#include "methods/registry.hpp"
 #include "analysis/compare.hpp"
 
 #include "app/output.hpp"

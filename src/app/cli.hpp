@@ -2,6 +2,7 @@
 // src/app/cmd_<name>.cpp, each exposing add_<name>_command).
 #pragma once
 
+#include "methods/registry.hpp"
 #include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "model/scenario.hpp"

@@ -1,3 +1,4 @@
+#include "methods/registry.hpp"
 #include "app/cli.hpp"
 
 #include "app/output.hpp"

@@ -2,6 +2,7 @@
 // the registry's export (integrators/registry.cpp) that scripts/qbplot.py
 // and the tests read instead of spelling names; `quadbench reproduce`
 // writes it to results/list.json.
+#include "methods/registry.hpp"
 #include "app/cli.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"

@@ -1,3 +1,4 @@
+#include "methods/registry.hpp"
 #include "app/heading_study.hpp"
 
 #include "app/cli.hpp"

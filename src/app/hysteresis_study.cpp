@@ -1,3 +1,4 @@
+#include "methods/registry.hpp"
 #include "app/hysteresis_study.hpp"
 
 #include "app/cli.hpp"

@@ -1,6 +1,6 @@
 #include "app/output.hpp"
 
-#include "cvode/cvode_integrator.hpp"
+#include "sundials/cvode_integrator.hpp"
 #include "lie/so3.hpp"
 #include "sweep/metrics.hpp"
 

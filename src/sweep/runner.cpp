@@ -1,3 +1,4 @@
+#include "methods/registry.hpp"
 #include "sweep/runner.hpp"
 
 #include "app/output.hpp"

@@ -6,9 +6,9 @@
 // (through `list --json`) the Python scripts all read this list.  A
 // fixed-step kernel states its own cost (stages(), exponentials(): what it
 // counts), which the registry reads off one instance.
-#include "integrators/integrator.hpp"
+#include "methods/registry.hpp"
 
-#include "cvode/cvode_integrator.hpp"
+#include "sundials/cvode_integrator.hpp"
 #include "integrators/dormand_prince.hpp"
 #include "integrators/fixed_step.hpp"
 #include "integrators/lgvi.hpp"

@@ -1,6 +1,6 @@
-#include "cvode/cvode_integrator.hpp"
+#include "sundials/cvode_integrator.hpp"
 
-#include "cvode/sundials_driver.hpp"
+#include "sundials/sundials_driver.hpp"
 #include "lie/so3.hpp"
 #include "sim/driver.hpp"
 

@@ -1,4 +1,4 @@
-#include "cvode/sundials_driver.hpp"
+#include "sundials/sundials_driver.hpp"
 
 #include "lie/so3.hpp"
 

@@ -1,5 +1,5 @@
-#include "cvode/cvode_integrator.hpp"
-#include "cvode/sundials_driver.hpp"
+#include "sundials/cvode_integrator.hpp"
+#include "sundials/sundials_driver.hpp"
 #include "sim/driver.hpp"
 
 #include <arkode/arkode_erkstep.h>
