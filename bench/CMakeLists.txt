@@ -47,7 +47,7 @@ target_link_libraries(quadbench_bench PRIVATE quadbench_bench_support quadbench_
 # ---- the equal-accuracy driver: results/perf.json (+ PERF.md and figures
 # through bench/peers/perf_figure.py)
 add_executable(quadbench_perf perf_main.cpp)
-target_link_libraries(quadbench_perf PRIVATE quadbench_bench_support quadbench_warnings)
+target_link_libraries(quadbench_perf PRIVATE quadbench_bench_support CLI11::CLI11 quadbench_warnings)
 target_compile_definitions(quadbench_perf PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUADBENCH_PYTHON="${QUADBENCH_PYTHON}")

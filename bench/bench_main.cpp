@@ -84,7 +84,7 @@ void step_benchmark(benchmark::State& state, const std::string& integrator, cons
 
 void run_benchmark(benchmark::State& state, const Method& method, const std::string& name, double value) {
   const Problem& p = problem(name);
-  const Reference& ref = reference(name);  // computed once, outside the timed loop
+  const ReferenceInfo& ref = reference(name);  // computed once, outside the timed loop
   const RunSettings settings = settings_for(p.scenario, method.fixed_step, value);
   RunResult last;
   for (auto _ : state) {

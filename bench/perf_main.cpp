@@ -4,9 +4,9 @@
 //   quadbench_perf --perf-out results/perf.json [--md-out results/PERF.md]
 //                  [--figures-dir results/figures] [--quick] [--no-scipy]
 //
-// For helix and hybrid_flip: the reference (CVODE Adams, rtol = atol =
-// 1e-14, located events; see kPerfReferenceTol) and its uncertainty (cf4 at
-// dt = 1.25e-4 against it); then every quadbench integrator and every peer swept over its setting
+// For helix and hybrid_flip: the reference (SPEC §7's ReferenceSpec with
+// rtol = atol = 1e-14 and the cf4 cross-check at dt = 1.25e-4; see
+// perf_reference()) and its uncertainty; then every quadbench integrator and every peer swept over its setting
 // (dt for fixed-step methods, rtol = atol = tol for adaptive ones), each
 // setting timed as the median wall time of repeated whole runs
 // (std::chrono::steady_clock around Integrator::run / the peer's run; the
@@ -15,14 +15,18 @@
 // that meets it and its ratio to the fastest quadbench method there.
 // A sweep stops when a run exceeds --max-run-seconds, when the error is
 // below a tenth of the smallest target, or when the error stops improving.
-// perf.json is written atomically (PATH.tmp, then rename).  With --md-out /
+// perf.json is written atomically (quadbench's atomic_write: temp file,
+// fsync, rename).  With --md-out /
 // --figures-dir the driver then runs bench/peers/perf_figure.py on it.
+#include "analysis/compare.hpp"
 #include "analysis/metrics.hpp"
+#include "app/output.hpp"
 #include "lie/so3.hpp"
 #include "peers/peer.hpp"
 #include "peers/scipy_peer.hpp"
 #include "support.hpp"
 
+#include <CLI/CLI.hpp>
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -51,12 +55,20 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const std::vector<double> kTargets = {1e-4, 1e-6, 1e-8};
-// The perf reference is tighter than SPEC §7's 1e-12: at 1e-12, CVODE Adams
-// is off by ~7e-8 m on hybrid_flip (it disagrees by that much with cf4,
-// rkmk4, rk4 at dt ≤ 2.5e-4, GSL rk8pd and odeint Bulirsch–Stoer at 1e-14,
-// which agree with each other and with Adams at 1e-14 to ≤ 5e-10 m), which
-// would leave the 1e-8 m target unresolvable.  Both are recorded.
-constexpr double kPerfReferenceTol = 1e-14;
+// The perf reference: SPEC §7's definition (ReferenceSpec) with two numbers
+// tightened.  At 1e-12, CVODE Adams is off by ~7e-8 m on hybrid_flip (it
+// disagrees by that much with cf4, rkmk4, rk4 at dt ≤ 2.5e-4, GSL rk8pd and
+// odeint Bulirsch–Stoer at 1e-14, which agree with each other and with
+// Adams at 1e-14 to ≤ 5e-10 m), which would leave the 1e-8 m target
+// unresolvable; and cf4 at SPEC's 2.5e-4 is uncertain by ~2e-9 m there, so
+// the cross-check halves the step.  Both the tightened and SPEC's
+// reference are recorded.
+ReferenceSpec perf_reference() {
+  ReferenceSpec r;
+  r.tol = 1e-14;
+  r.cross_check_dt = 1.25e-4;
+  return r;
+}
 
 struct Options {
   std::string perf_out;
@@ -68,54 +80,24 @@ struct Options {
   std::vector<std::string> scenarios = {"helix", "hybrid_flip"};
 };
 
-[[noreturn]] void usage(const std::string& problem) {
-  std::cerr << "quadbench_perf: " << problem << "\n"
-            << "usage: quadbench_perf --perf-out PATH [--md-out PATH] [--figures-dir DIR] [--quick]\n"
-            << "                      [--no-scipy] [--max-run-seconds S] [--scenarios a,b]\n";
-  std::exit(2);
-}
-
+// Exit 2 with CLI11's message for a bad command line (as quadbench does).
 Options parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--perf-out" || a == "--perf-json") o.perf_out = value();
-    else if (a == "--md-out") o.md_out = value();
-    else if (a == "--figures-dir") o.figures_dir = value();
-    else if (a == "--quick") o.quick = true;
-    else if (a == "--no-scipy") o.scipy = false;
-    else if (a == "--max-run-seconds") o.max_run_seconds = std::stod(value());
-    else if (a == "--scenarios") {
-      o.scenarios.clear();
-      std::stringstream ss(value());
-      for (std::string s; std::getline(ss, s, ',');)
-        if (!s.empty()) o.scenarios.push_back(s);
-    } else if (a == "--help" || a == "-h") {
-      usage("help");
-    } else {
-      usage("unknown option " + a);
-    }
+  CLI::App app{"quadbench_perf: quadbench against its peers at equal accuracy, and the micro timings"};
+  app.add_option("--perf-out,--perf-json", o.perf_out, "perf.json to write")->required();
+  app.add_option("--md-out", o.md_out, "PERF.md to write (bench/peers/perf_figure.py)");
+  app.add_option("--figures-dir", o.figures_dir, "directory for the work-precision figures");
+  app.add_flag("--quick", o.quick, "coarser sweeps, fewer repeats (a smoke run, not a measurement)");
+  app.add_flag("!--no-scipy", o.scipy, "skip the SciPy peer");
+  app.add_option("--max-run-seconds", o.max_run_seconds, "a sweep stops after a run slower than this")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--scenarios", o.scenarios, "scenarios to sweep (comma-separated)")->delimiter(',');
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    std::exit(app.exit(e) == 0 ? 0 : 2);
   }
-  if (o.perf_out.empty()) usage("--perf-out is required");
   return o;
-}
-
-void atomic_write_file(const std::string& path, const std::string& content) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << content;
-    f.flush();
-    if (!f) throw std::runtime_error("cannot write " + tmp);
-  }
-  fs::rename(tmp, target);
 }
 
 double thread_cpu_seconds() {
@@ -126,13 +108,6 @@ double thread_cpu_seconds() {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return kInf;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 std::string load_average() {
@@ -387,12 +362,25 @@ json row_json(const Row& r, double uncertainty) {
   return j;
 }
 
+// The settings are short decimals (read from their decimal text, so the
+// labels, which print the shortest round-trip form, stay short): steps
+// 0.04, 0.02 and 0.01/n for n = 2^a·5^b (exact decimals), tolerances 1 and
+// 3 × 10^-k.
 std::vector<double> dt_sweep(bool quick) {
   std::vector<double> dts = {0.04, 0.02};
-  const int ns[] = {1,   2,   3,   4,   5,   6,   8,    10,   12,   16,   20,   25,   32,   40,   50,  64,
-                    80,  100, 128, 160, 200, 256, 320,  400,  500,  640,  800,  1000, 1280, 1600, 2000, 2560,
-                    3200, 4000, 5000, 6400, 8000, 10000};
-  for (int n : ns) dts.push_back(0.01 / n);
+  const int ns[] = {1,   2,   4,   5,    8,    10,   16,   20,   25,   32,   40,   50,   64,   80,   100, 125, 160, 200,
+                    250, 320, 400, 500,  640,  800,  1000, 1250, 1600, 2000, 2500, 3200, 4000, 5000, 6400, 8000, 10000};
+  for (int n : ns) {
+    // 0.01/n = 2^(m−a)·5^(m−b)·10^−(m+2) with n = 2^a·5^b, m = max(a, b).
+    int a = 0, b = 0;
+    for (int r = n; r % 2 == 0; r /= 2) ++a;
+    for (int r = n; r % 5 == 0; r /= 5) ++b;
+    const int m = std::max(a, b);
+    long mantissa = 1;
+    for (int i = 0; i < m - a; ++i) mantissa *= 2;
+    for (int i = 0; i < m - b; ++i) mantissa *= 5;
+    dts.push_back(std::stod(std::to_string(mantissa) + "e-" + std::to_string(m + 2)));
+  }
   if (quick) {
     std::vector<double> q;
     for (std::size_t i = 0; i < dts.size(); i += 3) q.push_back(dts[i]);
@@ -403,7 +391,10 @@ std::vector<double> dt_sweep(bool quick) {
 
 std::vector<double> tol_sweep(bool quick) {
   std::vector<double> tols;
-  for (int k = 6; k <= 27; k += quick ? 2 : 1) tols.push_back(std::pow(10.0, -0.5 * k));
+  for (int k = 3; k <= 13; ++k) {
+    tols.push_back(std::stod("1e-" + std::to_string(k)));
+    if (!quick) tols.push_back(std::stod("3e-" + std::to_string(k + 1)));
+  }
   return tols;
 }
 
@@ -416,7 +407,7 @@ int repeats_for(double probe_seconds, bool quick) {
 }
 
 // Sweeps one method on one scenario (see the header comment for the stops).
-std::vector<Row> sweep(const Method& m, const Problem& p, const Reference& ref, const Options& o) {
+std::vector<Row> sweep(const Method& m, const Problem& p, const ReferenceInfo& ref, const Options& o) {
   std::vector<Row> rows;
   const std::vector<double> values = m.fixed_step ? dt_sweep(o.quick) : tol_sweep(o.quick);
   const double stop_err = 0.1 * kTargets.back();
@@ -482,7 +473,7 @@ std::vector<Row> sweep(const Method& m, const Problem& p, const Reference& ref, 
   return rows;
 }
 
-std::vector<Row> scipy_rows(const Reference& ref, const Options& o, json& info) {
+std::vector<Row> scipy_rows(const ReferenceInfo& ref, const Options& o, json& info) {
   std::vector<Row> rows;
   std::string why;
   if (!o.scipy) {
@@ -669,8 +660,10 @@ int main(int argc, char** argv) {
     for (const std::string& name : o.scenarios) {
       std::cerr << "scenario " << name << ": reference\n";
       const Problem& p = problem(name);
-      const Reference& ref = reference(name, kPerfReferenceTol, true);
-      const Reference& spec_ref = reference(name, kReferenceTol, false);
+      const ReferenceSpec perf_spec = perf_reference();
+      const ReferenceSpec spec_spec;  // SPEC §7's, as compare uses it
+      const ReferenceInfo& ref = reference(name, perf_spec);
+      const ReferenceInfo& spec_ref = reference(name, spec_spec);
       const double spec_ref_deviation =
           compare_to_reference(spec_ref.solution.samples, ref.solution.samples).pos_max;
       std::vector<Row> rows;
@@ -690,12 +683,13 @@ int main(int argc, char** argv) {
       json sc;
       sc["name"] = name;
       sc["scenario_file"] = scenario_path(name);
-      sc["reference"] = {{"integrator", kReferenceIntegrator},
-                         {"tol", kPerfReferenceTol},
-                         {"wall_s", ref.wall_s},
-                         {"cross_check", std::string(kCrossCheckIntegrator) + " " + setting_label(true, kCrossCheckDt)},
+      sc["reference"] = {{"integrator", perf_spec.integrator},
+                         {"tol", perf_spec.tol},
+                         {"wall_s", ref.solution.wall_seconds},
+                         {"cross_check", perf_spec.cross_check_integrator + " " +
+                                             setting_label(true, perf_spec.cross_check_dt)},
                          {"uncertainty_pos_m", ref.uncertainty_pos},
-                         {"spec_reference_tol", kReferenceTol},
+                         {"spec_reference_tol", spec_spec.tol},
                          {"spec_reference_deviation_pos_m", spec_ref_deviation},
                          {"note",
                           "errors are measured against CVODE Adams at 1e-14; SPEC 7's 1e-12 reference deviates from it by "
@@ -711,7 +705,7 @@ int main(int argc, char** argv) {
     doc["checks"] = target_checks(micro, scenarios);
     doc["machine"]["load_average_end"] = load_average();
     doc["elapsed_s"] = seconds_since(start);
-    atomic_write_file(o.perf_out, doc.dump(1) + "\n");
+    atomic_write(o.perf_out, doc.dump(1) + "\n");
     std::cerr << "wrote " << o.perf_out << " (" << seconds_since(start) << " s)\n";
 
     if (!o.md_out.empty() || !o.figures_dir.empty()) {

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <tuple>
 #include <stdexcept>
 #include <thread>
 
@@ -58,25 +59,15 @@ const Problem& problem(const std::string& name) {
   return *slot;
 }
 
-const Reference& reference(const std::string& name, double tol, bool with_cross_check) {
-  static std::map<std::pair<std::string, double>, std::unique_ptr<Reference>> cache;
-  auto& slot = cache[{name, tol}];
-  const Problem& p = problem(name);
+const ReferenceInfo& reference(const std::string& name, const ReferenceSpec& spec) {
+  using Key = std::tuple<std::string, std::string, double, std::string, double>;
+  static std::map<Key, std::unique_ptr<ReferenceInfo>> cache;
+  auto& slot = cache[{name, spec.integrator, spec.tol, spec.cross_check_integrator, spec.cross_check_dt}];
   if (!slot) {
-    auto r = std::make_unique<Reference>();
-    r->tol = tol;
-    const auto start = std::chrono::steady_clock::now();
-    r->solution = find_integrator(kReferenceIntegrator).make()->run(*p.loop, settings_for(p.scenario, false, tol));
-    r->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!r->solution.completed())
-      throw std::runtime_error("reference run failed on " + name + ": " + r->solution.reason);
-    slot = std::move(r);
-  }
-  if (with_cross_check && slot->uncertainty_pos < 0.0) {
-    slot->cross_check = find_integrator(kCrossCheckIntegrator)
-                            .make()
-                            ->run(*p.loop, settings_for(p.scenario, true, kCrossCheckDt));
-    slot->uncertainty_pos = compare_to_reference(slot->cross_check.samples, slot->solution.samples).pos_max;
+    const Problem& p = problem(name);
+    slot = std::make_unique<ReferenceInfo>(
+        compute_reference(*p.loop, settings_for(p.scenario, false, spec.tol), spec));
+    if (!slot->available) throw std::runtime_error("reference for " + name + ": " + slot->reason);
   }
   return *slot;
 }
@@ -114,12 +105,6 @@ RunSettings settings_for(const Scenario& scenario, bool fixed_step, double value
     s.atol = value;
   }
   return s;
-}
-
-std::string setting_label(bool fixed_step, double value) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%s=%g", fixed_step ? "dt" : "tol", value);
-  return buf;
 }
 
 double err_pos_max(const RunResult& run, const RunResult& ref) {

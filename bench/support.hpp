@@ -4,6 +4,7 @@
 // interface), and the machine description.
 #pragma once
 
+#include "analysis/compare.hpp"
 #include "integrators/fixed_step.hpp"
 #include "integrators/integrator.hpp"
 #include "model/scenario.hpp"
@@ -34,21 +35,10 @@ struct Problem {
 };
 const Problem& problem(const std::string& name);  // cached, built on first use
 
-// SPEC §7's reference: CVODE Adams at rtol = atol = `tol` with located
-// events (the benchmarks: 1e-12, as SPEC §7 says; the perf driver: 1e-14,
-// because at 1e-12 the reference is off by ~7e-8 m on hybrid_flip, above the
-// 1e-8 m target), cross-checked against cf4 at dt = 1.25e-4 (their
-// disagreement is the reference's uncertainty).  Cached per (scenario, tol).
-struct Reference {
-  double tol = 0.0;
-  RunResult solution;
-  RunResult cross_check;
-  double uncertainty_pos = -1.0;  // < 0: not computed
-  double wall_s = 0.0;
-};
-inline constexpr double kReferenceTol = 1e-12;
-inline constexpr double kCrossCheckDt = 1.25e-4;
-const Reference& reference(const std::string& name, double tol = kReferenceTol, bool with_cross_check = false);
+// SPEC §7's reference (analysis/compare.hpp's ReferenceSpec, the one
+// definition) computed once per (scenario, spec) from settings_for's
+// budgets, with its cross-check and uncertainty.
+const ReferenceInfo& reference(const std::string& name, const ReferenceSpec& spec = {});
 
 // One method behind one interface: a quadbench integrator or a C++ peer.
 struct Method {
@@ -64,8 +54,6 @@ std::vector<Method> peer_methods();       // the C++ peers, in order
 // Run settings of a scenario with the step (fixed-step) or rtol = atol
 // (adaptive) replaced; located events; generous budgets.
 RunSettings settings_for(const Scenario& scenario, bool fixed_step, double value);
-// "dt=0.005", "tol=1e-08" (printf %g).
-std::string setting_label(bool fixed_step, double value);
 
 // max |p − p_ref| on the common output grid (compare_to_reference);
 // +inf when the run failed or a compared value was not finite.

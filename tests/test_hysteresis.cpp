@@ -25,20 +25,8 @@ using namespace quadbench;
 namespace {
 
 const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
-
-struct ScenarioRun {
-  Scenario scenario;
-  RunResult result;
-};
-
-ScenarioRun run_scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  ScenarioRun r;
-  r.scenario = load_scenario(kScenarios + name + ".toml", overrides);
-  const ClosedLoop loop(r.scenario);
-  r.result = find_integrator(r.scenario.simulation.integrator).make()->run(
-      loop, RunSettings::from(r.scenario.simulation));
-  return r;
-}
+using quadbench::testing::run_scenario;
+using quadbench::testing::ScenarioRun;
 
 std::vector<double> jump_times(const RunResult& r) {
   std::vector<double> t;

@@ -238,6 +238,31 @@ TEST(Integrators, TableauRowsSumToTheirNodes) {
   EXPECT_EQ(kRK4Tableau.c[3], 1.0);  // the c4 = 0 trap (STYLE)
 }
 
+TEST(Integrators, CommutatorFree4TableauAddsUpToRk4OnRn) {
+  // cf4's exponentials commute on R^n: stage i's total weights (its own row
+  // plus its base stage's) and the two update rows' sum must be RK4's
+  // tableau — rows summing to the nodes, the order-4 weights.  The kernel
+  // runs from this very table.
+  const auto& cf = kCommutatorFree4Tableau;
+  EXPECT_EQ(cf.order, kRK4Tableau.order);
+  std::array<std::array<double, 4>, 4> total{};
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_LT(cf.base[i], i) << "stage " << i << " starts from a later stage";
+    for (int j = 0; j < 4; ++j) {
+      if (j >= i) {
+        EXPECT_EQ(cf.a[i][j], 0.0) << "stage " << i << " uses F" << j + 1 << " (explicit method)";
+      }
+      total[i][j] = cf.a[i][j] + (cf.base[i] < 0 ? 0.0 : total[cf.base[i]][j]);
+      EXPECT_NEAR(total[i][j], kRK4Tableau.a[i][j], 1e-15) << "stage " << i << ", F" << j + 1;
+    }
+    EXPECT_NEAR(std::accumulate(total[i].begin(), total[i].end(), 0.0), cf.c[i], 1e-15) << "stage " << i;
+    EXPECT_EQ(cf.c[i], kRK4Tableau.c[i]) << "node " << i;
+  }
+  for (int j = 0; j < 4; ++j) EXPECT_NEAR(cf.b[0][j] + cf.b[1][j], kRK4Tableau.b[j], 1e-15) << "weight " << j + 1;
+  // Both update rows are consistent on their own (each a half step's worth).
+  for (const auto& row : cf.b) EXPECT_NEAR(std::accumulate(row.begin(), row.end(), 0.0), 0.5, 1e-15);
+}
+
 TEST(Integrators, GroupMethodsStayOnSO3AndBeatFlatRk4OnHelix) {
   // Every method that keeps R on SO(3) does so on helix; the order-4 group
   // methods are at least as accurate as the flat order-4 one at equal h.

@@ -161,7 +161,7 @@ TEST(Lgvi, FeedbackIsIteratedAndCounted) {
   EXPECT_EQ(fine_rows.samples.size(), 1001u);
 }
 
-TEST(Lgvi, HonoursTimeAndStateEvents) {
+TEST(Lgvi, HonoursTimeEvents) {
   // Time events landed on: hybrid_flip's ballistic interval 4–8 s (steps of
   // 0.007 s do not divide it) is a quadratic, which an order-2 method
   // integrates exactly.
@@ -179,25 +179,10 @@ TEST(Lgvi, HonoursTimeAndStateEvents) {
   EXPECT_LT((s8->x.p - p).norm() / p.norm(), 1e-8);
   EXPECT_LT((s8->x.v - (s4->x.v - g * T * Vec3::UnitZ())).norm(), 1e-8);
 
-  // State events located on the interpolant: gtc_flip's two thrust_min
-  // crossings, where the raw command is f_min to the location tolerance,
-  // and close to CVODE's times for an order-2 method.
-  const RunResult r = run(scenario("gtc_flip", {"simulation.dt=1e-4"}));
-  ASSERT_TRUE(r.completed()) << r.reason;
-  const RunResult ref = run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
-  std::vector<double> times, ref_times;
-  for (const auto& e : r.events)
-    if (e.name == "thrust_min") times.push_back(e.t);
-  for (const auto& e : ref.events)
-    if (e.name == "thrust_min") ref_times.push_back(e.t);
-  ASSERT_EQ(times.size(), 2u);
-  ASSERT_EQ(ref_times.size(), 2u);
-  const ClosedLoop loop(scenario("gtc_flip", {"simulation.dt=1e-4"}));
-  for (const Sample& smp : r.samples) {
-    if (std::find(times.begin(), times.end(), smp.t) == times.end()) continue;
-    EXPECT_LT(std::abs(loop.evaluate(smp.t, smp.x, smp.mode).control.thrust), 2e-9) << smp.t;
-  }
-  for (int i = 0; i < 2; ++i) EXPECT_NEAR(times[i], ref_times[i], 1e-4);
+  // State events located on the interpolant (gtc_flip's thrust_min
+  // crossings against CVODE): the typed suite's
+  // FixedStepMethod.LocatesThrustSaturationEventsLikeCvode/lgvi, which every
+  // fixed-step registry entry runs.
 }
 
 TEST(Lgvi, NewtonFailureIsANamedRunFailure) {

@@ -8,6 +8,8 @@
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
 
+#include "test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,20 +21,8 @@ using namespace quadbench;
 namespace {
 
 const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
-
-struct ScenarioRun {
-  Scenario scenario;
-  RunResult result;
-};
-
-ScenarioRun run_scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  ScenarioRun r;
-  r.scenario = load_scenario(kScenarios + name + ".toml", overrides);
-  const ClosedLoop loop(r.scenario);
-  r.result = find_integrator(r.scenario.simulation.integrator).make()->run(
-      loop, RunSettings::from(r.scenario.simulation));
-  return r;
-}
+using quadbench::testing::run_scenario;
+using quadbench::testing::ScenarioRun;
 
 const Sample& sample_at(const RunResult& r, double t) {
   const auto it = std::min_element(r.samples.begin(), r.samples.end(), [t](const Sample& a, const Sample& b) {
@@ -213,7 +203,15 @@ TEST(Simulation, EventAtStartIsNotReportedButItsModeHolds) {
   const ScenarioRun r = run_scenario("hybrid_flip", {"cutoff.start=0.0", "cutoff.end=0.5",
                                              "simulation.t_final=1.0"});
   ASSERT_TRUE(r.result.completed()) << r.result.reason;
-  for (const auto& e : r.result.events) EXPECT_GT(e.t, 0.0);
+  // The cut-off's end fires (so the loop below has something to check) and
+  // its start, at t0, is not reported.
+  bool thrust_on_fired = false;
+  for (const auto& e : r.result.events) {
+    EXPECT_GT(e.t, 0.0) << e.name;
+    EXPECT_EQ(e.name.find("thrust_off"), std::string::npos) << "the cut-off's start at t0 was reported at t = " << e.t;
+    if (e.t == 0.5 && e.name.find("thrust_on") != std::string::npos) thrust_on_fired = true;
+  }
+  EXPECT_TRUE(thrust_on_fired) << "no thrust_on event at t = 0.5";
   EXPECT_TRUE(r.result.samples.front().thrust_cut);
   EXPECT_NEAR(sample_at(r.result, 0.5).x.v.z(), -9.81 * 0.5, 1e-9);
 }

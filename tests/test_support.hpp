@@ -2,7 +2,9 @@
 // the quadbench executable, reading files.
 #pragma once
 
+#include "methods/registry.hpp"
 #include "model/state.hpp"
+#include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
 
 #include <array>
@@ -11,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 namespace quadbench::testing {
@@ -29,6 +32,21 @@ inline State flow_step(const ClosedLoop& loop, double t, const State& x, const M
   const FlatState k3 = f(t + h / 2, y + h / 2 * k2);
   const FlatState k4 = f(t + h, y + h * k3);
   return unpack(FlatState(y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)));
+}
+
+// A shipped scenario (scenarios/<name>.toml, with `--set`-style overrides)
+// run with the integrator it names.
+struct ScenarioRun {
+  Scenario scenario;
+  RunResult result;
+};
+
+inline ScenarioRun run_scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  ScenarioRun r;
+  r.scenario = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/" + name + ".toml", overrides);
+  const ClosedLoop loop(r.scenario);
+  r.result = find_integrator(r.scenario.simulation.integrator).make()->run(loop, RunSettings::from(r.scenario.simulation));
+  return r;
 }
 
 struct CommandOutput {

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <unordered_map>
@@ -32,17 +33,61 @@ RunResult run_once(const ClosedLoop& loop, const std::string& integrator, RunSet
   return find_integrator(integrator).make()->run(loop, settings);
 }
 
-std::string setting_label(const CompareRow& r) {
-  std::ostringstream s;
-  if (r.fixed_step) {
-    s << "dt=" << format_double(r.dt);
-  } else {
-    s << "tol=" << format_double(r.rtol);
-  }
-  return s.str();
-}
+std::string setting_label(const CompareRow& r) { return quadbench::setting_label(r.fixed_step, r.fixed_step ? r.dt : r.rtol); }
 
 }  // namespace
+
+std::string setting_label(bool fixed_step, double value) {
+  return (fixed_step ? "dt=" : "tol=") + format_double(value);
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return std::numeric_limits<double>::infinity();
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base, const ReferenceSpec& spec,
+                                const Progress& progress) {
+  auto say = [&](const std::string& what) {
+    if (progress) progress(what);
+  };
+  ReferenceInfo out;
+  RunSettings s = base;
+  s.events = EventHandling::located;
+  s.rtol = s.atol = spec.tol;
+  say("reference " + spec.integrator + " tol=" + format_double(spec.tol));
+  out.solution = run_once(loop, spec.integrator, s);
+  if (out.solution.status != RunStatus::interrupted) ++out.runs_finished;
+  if (interrupt_requested()) {
+    out.reason = "interrupted during the reference run";
+    return out;
+  }
+  RunSettings c = base;
+  c.events = EventHandling::located;
+  c.dt = spec.cross_check_dt;
+  say("cross-check " + spec.cross_check_integrator + " dt=" + format_double(spec.cross_check_dt));
+  out.cross_check = run_once(loop, spec.cross_check_integrator, c);
+  if (out.cross_check.status != RunStatus::interrupted) ++out.runs_finished;
+  if (interrupt_requested()) {
+    out.reason = "interrupted during the cross-check run";
+    return out;
+  }
+  if (!out.solution.completed()) {
+    out.reason = "reference " + spec.integrator + " failed: " + out.solution.reason;
+  } else if (!out.cross_check.completed()) {
+    out.reason = "cross-check " + spec.cross_check_integrator + " failed: " + out.cross_check.reason;
+  } else {
+    const ErrorMetrics u = compare_to_reference(out.cross_check.samples, out.solution.samples);
+    out.available = u.finite;
+    out.uncertainty_pos = u.pos_max;
+    out.uncertainty_att = u.att_max;
+    out.uncertainty_vel = u.vel_max;
+    if (!u.finite) out.reason = "reference and cross-check disagree by a non-finite amount";
+  }
+  return out;
+}
 
 double CompareRow::primary_error() const { return primary_is_attitude ? errors.att_max : errors.pos_max; }
 
@@ -69,44 +114,11 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
   };
 
   // ---- reference and its uncertainty.
-  {
-    RunSettings s = base;
-    s.events = EventHandling::located;
-    s.rtol = s.atol = spec.reference_tol;
-    say("reference " + spec.reference_integrator + " tol=" + format_double(spec.reference_tol));
-    out.reference.solution = run_once(loop, spec.reference_integrator, s);
-    if (out.reference.solution.status != RunStatus::interrupted) ++out.runs_done;
-    if (interrupt_requested()) {
-      out.interrupted = true;
-      out.reference.reason = "interrupted during the reference run";
-      return out;
-    }
-    RunSettings c = base;
-    c.events = EventHandling::located;
-    c.dt = spec.cross_check_dt;
-    say("cross-check " + spec.cross_check_integrator + " dt=" + format_double(spec.cross_check_dt));
-    out.reference.cross_check = run_once(loop, spec.cross_check_integrator, c);
-    if (out.reference.cross_check.status != RunStatus::interrupted) ++out.runs_done;
-    if (interrupt_requested()) {
-      out.interrupted = true;
-      out.reference.reason = "interrupted during the cross-check run";
-      return out;
-    }
-    if (!out.reference.solution.completed()) {
-      out.reference.reason = "reference " + spec.reference_integrator + " failed: " +
-                             out.reference.solution.reason;
-    } else if (!out.reference.cross_check.completed()) {
-      out.reference.reason = "cross-check " + spec.cross_check_integrator + " failed: " +
-                             out.reference.cross_check.reason;
-    } else {
-      const ErrorMetrics u =
-          compare_to_reference(out.reference.cross_check.samples, out.reference.solution.samples);
-      out.reference.available = u.finite;
-      out.reference.uncertainty_pos = u.pos_max;
-      out.reference.uncertainty_att = u.att_max;
-      out.reference.uncertainty_vel = u.vel_max;
-      if (!u.finite) out.reference.reason = "reference and cross-check disagree by a non-finite amount";
-    }
+  out.reference = compute_reference(loop, base, spec.reference, progress);
+  out.runs_done += out.reference.runs_finished;
+  if (interrupt_requested()) {
+    out.interrupted = true;
+    return out;
   }
   const std::vector<Sample>& ref = out.reference.solution.samples;
   std::unordered_map<double, std::size_t> idx;
@@ -143,9 +155,7 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
           return out;
         }
         if (result.status != RunStatus::interrupted) ++out.runs_done;
-        std::sort(walls.begin(), walls.end());
-        row.wall_seconds = walls[walls.size() / 2];
-        if (walls.size() % 2 == 0) row.wall_seconds = 0.5 * (walls[walls.size() / 2 - 1] + walls[walls.size() / 2]);
+        row.wall_seconds = median(walls);
         row.counters = result.counters;
         row.completed = result.completed();
         row.interrupted = result.status == RunStatus::interrupted;
@@ -250,14 +260,14 @@ nlohmann::ordered_json compare_json(const CompareResult& result, const CompareSp
                         {"runs_planned", result.runs_planned},
                         {"note", "stopped by SIGINT/SIGTERM: compare.csv holds the runs that finished"}};
   const ReferenceInfo& ref = result.reference;
-  j["reference"] = {{"integrator", spec.reference_integrator},
-                    {"tol", spec.reference_tol},
+  j["reference"] = {{"integrator", spec.reference.integrator},
+                    {"tol", spec.reference.tol},
                     {"events", "located"},
                     {"status", status_name(ref.solution.status)},
                     {"field_evals_total", ref.solution.counters.field_evals_total},
                     {"steps", ref.solution.counters.steps}};
-  j["cross_check"] = {{"integrator", spec.cross_check_integrator},
-                      {"dt", spec.cross_check_dt},
+  j["cross_check"] = {{"integrator", spec.reference.cross_check_integrator},
+                      {"dt", spec.reference.cross_check_dt},
                       {"status", status_name(ref.cross_check.status)}};
   j["reference_available"] = ref.available;
   if (ref.available) {

@@ -15,18 +15,25 @@
 
 namespace quadbench {
 
+// The reference solution (SPEC §7): CVODE Adams at rtol = atol = 1e-12 with
+// located events, cross-checked against cf4 at a very small step; their
+// disagreement is the reference's uncertainty.  The one definition: compare,
+// the benchmarks and the perf driver all build theirs from it (the perf
+// driver tightens two numbers, bench/perf_main.cpp says why).
+struct ReferenceSpec {
+  std::string integrator = kReferenceIntegrator;
+  double tol = 1e-12;
+  std::string cross_check_integrator = kCrossCheckIntegrator;
+  double cross_check_dt = 2.5e-4;
+};
+
 struct CompareSpec {
   std::vector<std::string> integrators;  // empty: every registered integrator
   std::vector<double> dts;               // fixed-step methods
   std::vector<double> tols;              // adaptive methods: rtol = atol = tol
   std::vector<EventHandling> events{EventHandling::located};
   int repeat = 1;                        // wall time is the median of `repeat` runs
-  // Reference (SPEC §7): CVODE Adams at 1e-12 with located events,
-  // cross-checked against cf4 at a very small step.
-  std::string reference_integrator = kReferenceIntegrator;
-  double reference_tol = 1e-12;
-  std::string cross_check_integrator = kCrossCheckIntegrator;
-  double cross_check_dt = 2.5e-4;
+  ReferenceSpec reference;
   // Rows kept per run in the time series (drift and error over time).
   int timeseries_points = 200;
 };
@@ -64,6 +71,7 @@ struct ReferenceInfo {
   double uncertainty_pos = 0.0;  // max |p_ref − p_check| on the grid
   double uncertainty_att = 0.0;
   double uncertainty_vel = 0.0;
+  int runs_finished = 0;         // of the two runs, those not interrupted
 };
 
 struct CompareResult {
@@ -82,6 +90,19 @@ struct CompareResult {
 };
 
 using Progress = std::function<void(const std::string& what)>;
+
+// The reference and its cross-check from `base` (its budgets and output
+// grid; events located, the step or tolerance from `spec`).  Stops after the
+// run in progress when SIGINT/SIGTERM arrives (`reason` says which).
+ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base, const ReferenceSpec& spec,
+                                const Progress& progress = {});
+
+// "dt=0.005", "tol=1e-08": the shortest round-trip decimal of the setting.
+std::string setting_label(bool fixed_step, double value);
+
+// The median (the mean of the two middle values for an even count); +inf
+// for none.  Wall times are reported as medians of repeats.
+double median(std::vector<double> values);
 
 // Number of runs run_comparison will make (for progress estimates).
 int comparison_run_count(const CompareSpec& spec);

@@ -110,11 +110,7 @@ class DormandPrinceStepper final : public Stepper {
       const double err = finite(x_try_) ? (fixed_ > 0.0 ? 0.0 : error_norm(h)) : HUGE_VAL;
       if (fixed_ > 0.0 && err == 0.0) {
         ++k_;
-        t1_ = to_limit ? t_limit : t0_ + h;
-        x1_ = x_try_;
-        e1_ = e_try_;
-        h_last_ = h;
-        dense_ready_ = false;
+        accept(h, to_limit ? t_limit : t0_ + h);
         return true;
       }
       if (err <= 1.0) {
@@ -127,11 +123,7 @@ class DormandPrinceStepper final : public Stepper {
         err_old_ = std::max(err, 1e-4);
         // A step cut short by the limit keeps the natural size for later.
         h_ = to_limit ? std::max(h_new, h_) : h_new;
-        t1_ = to_limit ? t_limit : t0_ + h;
-        x1_ = x_try_;
-        e1_ = e_try_;
-        h_last_ = h;
-        dense_ready_ = false;
+        accept(h, to_limit ? t_limit : t0_ + h);
         return true;
       }
       ++field_->counters().rejected_steps;
@@ -184,6 +176,15 @@ class DormandPrinceStepper final : public Stepper {
   static constexpr double kAlpha = 0.2 - 0.75 * kBeta;
   static constexpr double kSafety = 0.9;
   static constexpr double kMinFactor = 0.2, kMaxFactor = 10.0;
+
+  // The trial step of size h becomes the step [t0, t1].
+  void accept(double h, double t1) {
+    t1_ = t1;
+    x1_ = x_try_;
+    e1_ = e_try_;
+    h_last_ = h;
+    dense_ready_ = false;
+  }
 
   static bool finite(const State& x) {
     return x.p.allFinite() && x.v.allFinite() && x.R.allFinite() && x.w.allFinite();

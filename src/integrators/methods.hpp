@@ -195,39 +195,55 @@ class CrouchGrossman final : public StepKernel {
 // Owren 2003), c = (0, ½, ½, 1):
 //   Y2 = y·exp(½hF1),  Y3 = y·exp(½hF2),  Y4 = Y2·exp(h(F3 − ½F1)),
 //   y⁺ = y·exp(h(¼F1 + ⅙F2 + ⅙F3 − 1/12 F4))·exp(h(−1/12 F1 + ⅙F2 + ⅙F3 + ¼F4)).
-// On R^n the two exponentials add up to RK4's weights.
+// On R^n the exponentials add up to RK4's tableau (the test checks it).
+// Stage i starts from stage base[i] (−1: y) and moves by exp(h Σ_j a[i][j] F_j);
+// the update applies the rows of `b` in turn, starting from y.
+struct CommutatorFreeTableau4 {
+  std::array<double, 4> c;
+  std::array<int, 4> base;
+  std::array<std::array<double, 4>, 4> a;
+  std::array<std::array<double, 4>, 2> b;
+  int order;
+};
+inline constexpr CommutatorFreeTableau4 kCommutatorFree4Tableau{
+    {0.0, 0.5, 0.5, 1.0},
+    {-1, -1, -1, 1},
+    {{{0.0, 0.0, 0.0, 0.0}, {0.5, 0.0, 0.0, 0.0}, {0.0, 0.5, 0.0, 0.0}, {-0.5, 0.0, 1.0, 0.0}}},
+    {{{0.25, 1.0 / 6.0, 1.0 / 6.0, -1.0 / 12.0}, {-1.0 / 12.0, 1.0 / 6.0, 1.0 / 6.0, 0.25}}},
+    4};
+
 //   cf4: order 4; 4 evaluations, 5 exponentials per step.
 class CommutatorFree4 final : public StepKernel {
  public:
   State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
-    const Tangent& F1 = f0;
-    const State Y2 = advance(x, {{0.5, F1}}, h);
-    const Tangent F2 = f(t + 0.5 * h, Y2);
-    const State Y3 = advance(x, {{0.5, F2}}, h);
-    const Tangent F3 = f(t + 0.5 * h, Y3);
-    const State Y4 = advance(Y2, {{-0.5, F1}, {1.0, F3}}, h);
-    const Tangent F4 = f(t + h, Y4);
-    const State half = advance(x, {{0.25, F1}, {1.0 / 6.0, F2}, {1.0 / 6.0, F3}, {-1.0 / 12.0, F4}}, h);
+    constexpr const CommutatorFreeTableau4& tab = kCommutatorFree4Tableau;
+    std::array<Tangent, 4> F;
+    std::array<State, 4> Y;
+    F[0] = f0;
+    for (int i = 1; i < 4; ++i) {
+      Y[i] = advance(tab.base[i] < 0 ? x : Y[tab.base[i]], tab.a[i], F, i, h);
+      F[i] = f(t + tab.c[i] * h, Y[i]);
+    }
+    const State half = advance(x, tab.b[0], F, 4, h);
     f.count_exponentials(5);
-    return advance(half, {{-1.0 / 12.0, F1}, {1.0 / 6.0, F2}, {1.0 / 6.0, F3}, {0.25, F4}}, h);
+    return advance(half, tab.b[1], F, 4, h);
   }
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
   bool keeps_rotation() const override { return true; }
 
  private:
-  struct Weighted {
-    double weight;
-    const Tangent& F;
-  };
-  // y·exp(h Σ w_k F_k) on SO(3), additive on the rest.
-  static State advance(const State& x, std::initializer_list<Weighted> terms, double h) {
+  // y·exp(h Σ_{j<n} w_j F_j) on SO(3), additive on the rest; zero weights
+  // are skipped, so the sums are exactly the written ones (same order).
+  static State advance(const State& x, const std::array<double, 4>& w, const std::array<Tangent, 4>& F, int n,
+                       double h) {
     GroupIncrement d;
-    for (const Weighted& wt : terms) {
-      d.p += h * wt.weight * wt.F.p_dot;
-      d.v += h * wt.weight * wt.F.v_dot;
-      d.u += h * wt.weight * wt.F.omega;
-      d.w += h * wt.weight * wt.F.w_dot;
+    for (int j = 0; j < n; ++j) {
+      if (w[j] == 0.0) continue;
+      d.p += h * w[j] * F[j].p_dot;
+      d.v += h * w[j] * F[j].v_dot;
+      d.u += h * w[j] * F[j].omega;
+      d.w += h * w[j] * F[j].w_dot;
     }
     return apply(x, d);
   }

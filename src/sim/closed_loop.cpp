@@ -289,7 +289,7 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
 
 Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                                 const ControlOutput& ctl) const {
-  Evaluation e{.control = ctl};
+  Evaluation e{.tangent = {}, .thrust = 0.0, .torque = Vec3::Zero(), .thrust_cut = false, .control = ctl};
   complete(x, thrust, torque, cut, e);
   return e;
 }
@@ -326,7 +326,12 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) cons
   heading_mode(t, mode, applied);
   // The controller's output is built in place in the result (no copy of
   // the ~340-byte ControlOutput: guaranteed elision of the member's init).
-  Evaluation e{.control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign)};
+  // Every member named: -Wmissing-field-initializers warns otherwise.
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign)};
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
   Vec3 torque = e.control.torque;
   if (sat.torque_max) {

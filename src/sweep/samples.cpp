@@ -27,7 +27,18 @@ std::string scaled(const BaseValue& b, double factor) {
   return out + "]";
 }
 
-std::string vec_toml(const Eigen::Vector3d& v) { return "[" + num(v[0]) + "," + num(v[1]) + "," + num(v[2]) + "]"; }
+// Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive of
+// its inlined string insert) on "[" + std::string&&.
+std::string vec_toml(const Eigen::Vector3d& v) {
+  std::string out = "[";
+  out += num(v[0]);
+  out += ',';
+  out += num(v[1]);
+  out += ',';
+  out += num(v[2]);
+  out += ']';
+  return out;
+}
 
 }  // namespace
 
