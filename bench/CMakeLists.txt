@@ -68,13 +68,13 @@ if(QUADBENCH_BUILD_TESTS)
   # with the main test binary and with ASan: its own executable, not built
   # under the sanitizers.
   if(NOT QUADBENCH_SANITIZE)
-    add_executable(quadbench_alloc_tests ${PROJECT_SOURCE_DIR}/tests/alloc_test.cpp)
+    add_executable(quadbench_alloc_tests ${PROJECT_SOURCE_DIR}/tests/sim/alloc_test.cpp)
     target_link_libraries(quadbench_alloc_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
     target_compile_definitions(quadbench_alloc_tests PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     gtest_discover_tests(quadbench_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS alloc)
   endif()
 
-  add_executable(quadbench_peer_tests ${PROJECT_SOURCE_DIR}/tests/peers_test.cpp)
+  add_executable(quadbench_peer_tests ${PROJECT_SOURCE_DIR}/tests/bench/peers_test.cpp)
   target_link_libraries(quadbench_peer_tests PRIVATE quadbench_peers GTest::gtest_main quadbench_warnings)
   target_compile_definitions(quadbench_peer_tests PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(quadbench_peer_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS peers)

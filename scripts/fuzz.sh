@@ -6,7 +6,7 @@
 # Seeds: scenarios/*.toml (loader), tests/fuzz/corpus_set/* (--set); the
 # growing corpora live in build/fuzz/corpus/<target>.  A crash input is
 # copied to tests/fuzz/regressions/<target>/ so that
-# tests/test_fuzz_regressions.cpp replays it in the normal test build.
+# tests/scenario/test_fuzz_regressions.cpp replays it in the normal test build.
 # Runs under `nice -n 10`: the machine is shared.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -83,7 +83,7 @@ for target in fuzz_scenario_loader fuzz_set_override; do
     for f in $crashes; do
       mkdir -p "tests/fuzz/regressions/$target"
       cp "$f" "tests/fuzz/regressions/$target/"
-      echo "!! saved $root/tests/fuzz/regressions/$target/$(basename "$f") (replayed by tests/test_fuzz_regressions.cpp)"
+      echo "!! saved $root/tests/fuzz/regressions/$target/$(basename "$f") (replayed by tests/scenario/test_fuzz_regressions.cpp)"
     done
   else
     echo "   $target: no crash"

@@ -1,9 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Every tests/test_*.cpp joins one GoogleTest executable; ctest sees each TEST.
-file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# The tests mirror src/: tests/<folder>/test_*.cpp tests src/<folder>/ (plus
+# tests/bench/ for bench/'s peers); every one joins one GoogleTest
+# executable, and ctest sees each TEST.  Shared helpers (test_support.hpp,
+# fixtures.hpp) stay at the top.
+file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES})
+target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
 target_compile_definitions(quadbench_tests PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -19,7 +23,7 @@ if(TARGET quadbench_mpi)
            COMMAND ${CMAKE_COMMAND} -DQUADBENCH=$<TARGET_FILE:quadbench> -DQUADBENCH_MPI=$<TARGET_FILE:quadbench_mpi>
                    -DMPIEXEC=${MPIEXEC_EXECUTABLE}
                    -DSWEEP=${PROJECT_SOURCE_DIR}/scenarios/sweeps/region_of_attraction_gtc.toml
-                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep_mpi -P ${CMAKE_CURRENT_SOURCE_DIR}/sweep_mpi_test.cmake)
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep_mpi -P ${CMAKE_CURRENT_SOURCE_DIR}/sweep/sweep_mpi_test.cmake)
   set_tests_properties(SweepMpi.TwoRanksMatchThreads PROPERTIES TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endif()
