@@ -5,7 +5,8 @@ include(GoogleTest)
 # tests/bench/ for bench/'s peers); every one joins one GoogleTest
 # executable, and ctest sees each TEST.  Shared helpers (test_support.hpp,
 # fixtures.hpp) stay at the top.
-file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)  # (none left at the top once branches land)
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES})
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
