@@ -52,31 +52,20 @@ void field_benchmark(benchmark::State& state, const std::string& name) {
 }
 
 void step_benchmark(benchmark::State& state, const std::string& integrator, const std::string& name) {
-  const Problem& p = problem(name);
-  const auto kernel = make_step_kernel(integrator);
-  Counters counters;
-  const Mode mode = p.mode_mid;
-  const FieldContext field(*p.loop, mode, false, counters);
-  double t = p.t_mid;
-  const double h = p.scenario.simulation.dt;
-  State x = p.x_mid;
-  // A whole step as the driver takes it (SPEC §12): stages 2..s from the
-  // kernel, then the end-of-step evaluation that is the next first stage.
-  const Evaluation e0 = field.evaluate(t, x);
-  counters.rhs_evals = 0;
-  State next;
-  Evaluation end;
+  StepProbe probe(problem(name), integrator);
   std::string reason;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(t);
-    benchmark::DoNotOptimize(x);
-    if (!kernel->full_step(field, t, t + h, x, e0, next, end, reason)) {
+    benchmark::DoNotOptimize(probe.t);
+    benchmark::DoNotOptimize(probe.x);
+    if (!probe.take(reason)) {
       state.SkipWithError(reason.c_str());
       break;
     }
-    benchmark::DoNotOptimize(next);
-    benchmark::DoNotOptimize(end);
+    benchmark::DoNotOptimize(probe.next);
+    benchmark::DoNotOptimize(probe.end);
   }
+  const auto& kernel = probe.kernel;
+  const Counters& counters = probe.counters;
   state.counters["stages"] = kernel->stages();
   state.counters["field_evals_per_step"] =
       static_cast<double>(counters.rhs_evals) / static_cast<double>(std::max<long>(1, state.iterations()));

@@ -228,38 +228,28 @@ json micro_timings(const Options& o) {
   for (const std::string name : {"helix", "hybrid_flip"}) {
     const Problem& p = problem(name);
     for (const std::string& integrator : fixed_step_names()) {
-      const auto kernel = make_step_kernel(integrator);
-      Counters counters;
-      const Mode mode = p.mode_mid;
-      const FieldContext ctx(*p.loop, mode, false, counters);
-      double t = p.t_mid;
-      const double h = p.scenario.simulation.dt;
-      State x = p.x_mid;
-      const Evaluation e0 = ctx.evaluate(t, x);
-      State next;
-      Evaluation end;
+      StepProbe probe(p, integrator);
+      const Mode mode = probe.mode;
       std::string reason;
-      counters.rhs_evals = 0;
       long steps_timed = 0;
       const auto [f_tm, s_tm] = time_interleaved(
           [&] {
-            benchmark::DoNotOptimize(t);
-            benchmark::DoNotOptimize(x);
-            Evaluation e = p.loop->evaluate(t, x, mode);
+            benchmark::DoNotOptimize(probe.t);
+            benchmark::DoNotOptimize(probe.x);
+            Evaluation e = p.loop->evaluate(probe.t, probe.x, mode);
             benchmark::DoNotOptimize(e);
           },
           [&] {
-            benchmark::DoNotOptimize(t);
-            benchmark::DoNotOptimize(x);
-            // A whole step as the driver takes it: stages 2..s, then the
-            // end-of-step evaluation (the next step's first stage).
-            if (!kernel->full_step(ctx, t, t + h, x, e0, next, end, reason))
-              throw std::runtime_error(integrator + " step failed: " + reason);
+            benchmark::DoNotOptimize(probe.t);
+            benchmark::DoNotOptimize(probe.x);
+            if (!probe.take(reason)) throw std::runtime_error(integrator + " step failed: " + reason);
             ++steps_timed;
-            benchmark::DoNotOptimize(next);
-            benchmark::DoNotOptimize(end);
+            benchmark::DoNotOptimize(probe.next);
+            benchmark::DoNotOptimize(probe.end);
           },
           batches);
+      const auto& kernel = probe.kernel;
+      const Counters& counters = probe.counters;
       // Evaluations per step as counted (an implicit kernel's vary with
       // its iteration; the field timings above evaluate outside ctx).
       const double stages = static_cast<double>(counters.rhs_evals) / static_cast<double>(std::max(1L, steps_timed));

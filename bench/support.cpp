@@ -145,6 +145,17 @@ nlohmann::ordered_json machine_json() {
   return m;
 }
 
+StepProbe::StepProbe(const Problem& p, const std::string& integrator)
+    : kernel(make_step_kernel(integrator)),
+      mode(p.mode_mid),
+      field(*p.loop, mode, false, counters),
+      t(p.t_mid),
+      h(p.scenario.simulation.dt),
+      x(p.x_mid),
+      e0(field.evaluate(t, x)) {
+  counters.rhs_evals = 0;
+}
+
 std::vector<std::string> fixed_step_names() {
   std::vector<std::string> out;
   for (const IntegratorInfo& info : integrator_registry())

@@ -63,6 +63,26 @@ double err_pos_max(const RunResult& run, const RunResult& ref);
 // versions.
 nlohmann::ordered_json machine_json();
 
+// One fixed-step kernel's whole step at a problem's mid-run state, as the
+// driver takes it (SPEC §12): stages 2..s from the kernel, then the
+// end-of-step evaluation that is the next first stage.  What the Step/
+// benchmarks and the perf driver's step timings call; `counters` counts the
+// evaluations the steps made (reset after the first-stage evaluation).
+struct StepProbe {
+  StepProbe(const Problem& p, const std::string& integrator);
+  bool take(std::string& reason) {
+    return kernel->full_step(field, t, t + h, x, e0, next, end, reason);
+  }
+  std::unique_ptr<StepKernel> kernel;
+  Counters counters;
+  Mode mode;
+  FieldContext field;
+  double t, h;
+  State x;
+  Evaluation e0, end;
+  State next;
+};
+
 // Fixed-step kernels of the registry (fixed_step entries), by name.
 std::vector<std::string> fixed_step_names();
 

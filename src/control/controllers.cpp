@@ -77,6 +77,16 @@ struct PositionLoop {
   unsigned conditions = condition_none;
 };
 
+// The position loop's part of a controller's output: errors and thrust.
+void take_position_loop(const PositionLoop& p, const State& x, const PositionTarget& ref, ControlOutput& out) {
+  out.ex = x.p - ref.x[0];
+  out.ev = x.v - ref.x[1];
+  out.thrust = p.thrust;
+  out.force_norm = p.force_norm;
+  out.heading_margin = p.heading_margin;
+  out.conditions = p.conditions;
+}
+
 // GTC's position loop and desired attitude (SPEC §3.1), writing the target
 // straight into `desired` (a ControlOutput's, so the big struct is not
 // copied on the way).  With `need_target` false only A, |A|, f and the
@@ -287,12 +297,7 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, exact,
                                        /*need_target=*/attitude_override == nullptr, out.desired);
   if (attitude_override) out.desired = *attitude_override;
-  out.ex = x.p - ref.x[0];
-  out.ev = x.v - ref.x[1];
-  out.thrust = p.thrust;
-  out.force_norm = p.force_norm;
-  out.heading_margin = p.heading_margin;
-  out.conditions = p.conditions;
+  take_position_loop(p, x, ref, out);
   const AttitudeTarget& d = out.desired;
   const Mat3& J = vehicle.inertia;
   // Q = Rᵀ Rd serves eR (attitude_error), eΩ and the feed-forward.
@@ -351,12 +356,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, /*exact=*/attitude_override == nullptr,
                                        /*need_target=*/attitude_override == nullptr, out.desired);
   if (attitude_override) out.desired = *attitude_override;
-  out.ex = x.p - ref.x[0];
-  out.ev = x.v - ref.x[1];
-  out.thrust = p.thrust;
-  out.force_norm = p.force_norm;
-  out.heading_margin = p.heading_margin;
-  out.conditions = p.conditions;
+  take_position_loop(p, x, ref, out);
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
                c.omega_feedforward, out);

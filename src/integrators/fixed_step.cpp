@@ -57,13 +57,7 @@ class FixedStepper final : public Stepper {
   const State& x_end() const override { return x1_; }
   const Evaluation* end_evaluation() const override { return &e1_; }
   void interpolate(double t, State& x) override {
-    if (t <= t0_) {
-      x = x0_;
-    } else if (t >= t1_) {
-      x = x1_;
-    } else {
-      dense_.evaluate(t, x);
-    }
+    if (inside_step(t, t0_, x0_, t1_, x1_, x)) dense_.evaluate(t, x);
   }
 
  private:

@@ -46,6 +46,20 @@ class Stepper {
   // and cannot locate a state event inside a step (it fails the run).
   virtual bool has_dense_output() const { return true; }
   virtual void interpolate(double t, State& x) = 0;
+  // interpolate()'s ends: at and beyond the step's ends x is the step's own
+  // state (exact, not rounded through the interpolant).  Returns true when
+  // t lies strictly inside [t0, t1], where the interpolant must answer.
+  static bool inside_step(double t, double t0, const State& x0, double t1, const State& x1, State& x) {
+    if (t <= t0) {
+      x = x0;
+      return false;
+    }
+    if (t >= t1) {
+      x = x1;
+      return false;
+    }
+    return true;
+  }
   // True when restart() uses the evaluation it is handed (as its first
   // stage).  False (SUNDIALS, the peers: they evaluate the field themselves
   // at a restart): the driver makes none for it, so none is counted twice.
