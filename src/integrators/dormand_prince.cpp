@@ -16,6 +16,7 @@
 // grow.  First step: Hairer's estimate (one extra evaluation, counted).
 #include "integrators/dormand_prince.hpp"
 
+#include "integrators/rk_increment.hpp"
 #include "lie/so3.hpp"
 #include "sim/driver.hpp"
 #include "sim/stepper.hpp"
@@ -47,9 +48,8 @@ constexpr std::array<double, kStages> d = {-12715105075.0 / 11282082432.0, 0.0, 
                                            -10690763975.0 / 1880347072.0,  701980252875.0 / 199316789632.0,
                                            -1453857185.0 / 822651844.0,    69997945.0 / 29380423.0};
 
-// An increment of the whole state: 18 numbers.  Group form: p, v, u ∈ so(3),
-// Ω, and three unused; flat form: the flat packing.
-using Increment = FlatState;
+// An increment of the whole state (integrators/rk_increment.hpp).
+using rk::Increment;
 
 class DormandPrinceStepper final : public Stepper {
  public:
@@ -186,77 +186,24 @@ class DormandPrinceStepper final : public Stepper {
     dense_ready_ = false;
   }
 
-  static bool finite(const State& x) {
-    return x.p.allFinite() && x.v.allFinite() && x.R.allFinite() && x.w.allFinite();
-  }
-
-  // x ⊕ U: group form R·exp(u^) and additive elsewhere; flat form y + U.
-  State apply(const State& x, const Increment& U) const {
-    if (!group_) return unpack(FlatState(pack(x) + U));
-    State y;
-    y.p = x.p + U.segment<3>(0);
-    y.v = x.v + U.segment<3>(3);
-    y.R = x.R * lie::exp(U.segment<3>(6));
-    y.w = x.w + U.segment<3>(9);
-    return y;
-  }
-  // K = the rate of the increment at stage state Y with stage increment U.
+  State apply(const State& x, const Increment& U) const { return rk::apply(group_, x, U); }
   Increment increment_rate(const State& Y, const Tangent& F, const Increment& U) const {
-    if (!group_) return flat_derivative(Y, F);
-    Increment K = Increment::Zero();
-    K.segment<3>(0) = F.p_dot;
-    K.segment<3>(3) = F.v_dot;
-    K.segment<3>(6) = lie::dexpinv_exact(U.segment<3>(6), F.omega);
-    K.segment<3>(9) = F.w_dot;
-    return K;
+    return rk::rate(group_, Y, F, U);
   }
+  static bool finite(const State& x) { return rk::finite(x); }
   // Scaled RMS norm of h Σ e_i K_i over the integrated components.
   double error_norm(double h) const {
     Increment err = Increment::Zero();
     for (int i = 0; i < kStages; ++i)
       if (e[i] != 0.0) err += (h * e[i]) * K_[i];
-    const FlatState y0 = pack(x0_), y1 = pack(x_try_);
-    const int n = group_ ? 12 : kStateSize;
+    Increment scale;
+    const int n = rk::error_scales(group_, x0_, x_try_, atol_, rtol_, scale);
     double sum = 0.0;
-    for (int k = 0; k < n; ++k) {
-      double size = 1.0;  // algebra components: |R e_i| = 1
-      if (!group_ || k < 6 || k >= 9) {
-        // Group form: k indexes p, v (0–5), u (6–8), Ω (9–11 ↔ flat 15–17).
-        const int flat = group_ && k >= 9 ? k + 6 : k;
-        size = std::max(std::abs(y0(flat)), std::abs(y1(flat)));
-      }
-      const double sc = atol_ + rtol_ * size;
-      sum += (err(k) / sc) * (err(k) / sc);
-    }
+    for (int k = 0; k < n; ++k) sum += (err(k) / scale(k)) * (err(k) / scale(k));
     return std::sqrt(sum / n);
   }
-  // Hairer's starting step (Solving ODEs I, §II.4): one Euler probe.
   double initial_step(double t_limit) {
-    const double span = t_limit - t0_;
-    const FlatState y0 = pack(x0_);
-    const FlatState f0 = flat_derivative(x0_, e0_.tangent);
-    double d0 = 0.0, d1 = 0.0;
-    for (int k = 0; k < kStateSize; ++k) {
-      const double sc = atol_ + rtol_ * std::abs(y0(k));
-      d0 += (y0(k) / sc) * (y0(k) / sc);
-      d1 += (f0(k) / sc) * (f0(k) / sc);
-    }
-    d0 = std::sqrt(d0 / kStateSize);
-    d1 = std::sqrt(d1 / kStateSize);
-    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
-    h0 = std::min(h0, span);
-    const State x_probe = apply(x0_, h0 * K_[0]);
-    const Tangent f_probe = (*field_)(t0_ + h0, x_probe);
-    const FlatState f1 = flat_derivative(x_probe, f_probe);
-    double d2 = 0.0;
-    for (int k = 0; k < kStateSize; ++k) {
-      const double sc = atol_ + rtol_ * std::abs(y0(k));
-      d2 += ((f1(k) - f0(k)) / sc) * ((f1(k) - f0(k)) / sc);
-    }
-    d2 = std::sqrt(d2 / kStateSize) / h0;
-    const double h1 = std::max(d1, d2) <= 1e-15 ? std::max(1e-6, h0 * 1e-3)
-                                                : std::pow(0.01 / std::max(d1, d2), 1.0 / 5.0);
-    return std::min({100.0 * h0, h1, span});
+    return rk::initial_step(group_, *field_, t0_, x0_, e0_.tangent, K_[0], t_limit - t0_, atol_, rtol_, 5);
   }
 
   bool group_;

@@ -12,8 +12,10 @@ namespace quadbench {
 class FieldContext {
  public:
   // Why an evaluation was made; each purpose has its own counter and
-  // Counters::field_evals_total is their sum.
-  enum class Purpose { integration, events };
+  // Counters::field_evals_total is their sum.  dense_output: stages a
+  // method's interpolant needs beyond the step's own (rkmk853/dp853's three
+  // contd8 stages); every other method's interpolant needs none.
+  enum class Purpose { integration, events, dense_output };
 
   FieldContext(const ClosedLoop& loop, const Mode& mode, bool naive, Counters& counters)
       : loop_(loop), mode_(mode), naive_(naive), counters_(counters) {}
@@ -21,7 +23,9 @@ class FieldContext {
   // The whole evaluation (inputs and controller outputs as well as the
   // tangent), counted under the current purpose.
   Evaluation evaluate(double t, const State& x) const {
-    ++(purpose_ == Purpose::integration ? counters_.rhs_evals : counters_.event_field_evals);
+    ++(purpose_ == Purpose::integration ? counters_.rhs_evals
+       : purpose_ == Purpose::events    ? counters_.event_field_evals
+                                        : counters_.dense_output_evals);
     const Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);
     if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
     if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
@@ -30,19 +34,23 @@ class FieldContext {
   Tangent operator()(double t, const State& x) const { return evaluate(t, x).tangent; }
 
   void count_exponentials(long n) const { counters_.exponentials += n; }
-  // Evaluations made while `scope` lives are counted as event work
-  // (location probes, the exact re-step to a root).
-  class EventScope {
+  // Evaluations made while a scope lives are counted under its purpose:
+  // EventScope for event work (location probes, the exact re-step to a
+  // root), DenseOutputScope for stages made only to interpolate.
+  template <Purpose P>
+  class Scope {
    public:
-    explicit EventScope(const FieldContext& f) : f_(f), saved_(f.purpose_) { f_.purpose_ = Purpose::events; }
-    ~EventScope() { f_.purpose_ = saved_; }
-    EventScope(const EventScope&) = delete;
-    EventScope& operator=(const EventScope&) = delete;
+    explicit Scope(const FieldContext& f) : f_(f), saved_(f.purpose_) { f_.purpose_ = P; }
+    ~Scope() { f_.purpose_ = saved_; }
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
 
    private:
     const FieldContext& f_;
     Purpose saved_;
   };
+  using EventScope = Scope<Purpose::events>;
+  using DenseOutputScope = Scope<Purpose::dense_output>;
 
   const ClosedLoop& loop() const { return loop_; }
   const Mode& mode() const { return mode_; }

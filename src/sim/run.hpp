@@ -47,7 +47,8 @@ struct Counters {
   // a run makes is counted in exactly one of these:
   long rhs_evals = 0;          // the method's own: stages, the end-of-step (FSAL) one, Jacobians
   long event_field_evals = 0;  // event detection/location and mode classification
-  long dense_output_evals = 0; // evaluations made only to interpolate (0 for every method: SPEC §12)
+  long dense_output_evals = 0; // evaluations made only to interpolate (contd8's 3 stages per interpolated
+                               // step of rkmk853/dp853; 0 for every other method: SPEC §12)
   long output_evals = 0;       // derived output columns (f, M, desired and error attitude), apart
   // rhs_evals + event_field_evals + dense_output_evals: what integrating cost
   // (set by the driver at the end of a run; output_evals are not in it).
