@@ -12,6 +12,7 @@ add_library(quadbench_core
   methods/registry.cpp
   integrators/fixed_step.cpp
   integrators/dormand_prince.cpp
+  integrators/dop853.cpp
   analysis/metrics.cpp
   analysis/compare.cpp
   scenario/loader.cpp

@@ -9,6 +9,7 @@
 #include "methods/registry.hpp"
 
 #include "sundials/cvode_integrator.hpp"
+#include "integrators/dop853.hpp"
 #include "integrators/dormand_prince.hpp"
 #include "integrators/fixed_step.hpp"
 #include "integrators/lgvi.hpp"
@@ -98,6 +99,14 @@ const std::vector<IntegratorInfo>& integrator_registry() {
                "Dormand-Prince 5(4) on the 18 flat numbers: rkmk45's code in the embedding",
                [](const std::string& n) -> std::unique_ptr<Integrator> {
                  return std::make_unique<DormandPrinceIntegrator>(DormandPrinceIntegrator::Geometry::flat, n); });
+    b.adaptive("rkmk853", "group", 8, 8, 5, 12, 12,
+               "RKMK over Hairer's DOP853 8(5,3): exact dexpinv, its step control, 7th-order dense output on SO(3)",
+               [](const std::string& n) -> std::unique_ptr<Integrator> {
+                 return std::make_unique<Dop853Integrator>(Dop853Integrator::Geometry::group, n); });
+    b.adaptive("dp853", "flat", 8, 8, 5, 12, 0,
+               "DOP853 8(5,3) on the 18 flat numbers: rkmk853's code in the embedding",
+               [](const std::string& n) -> std::unique_ptr<Integrator> {
+                 return std::make_unique<Dop853Integrator>(Dop853Integrator::Geometry::flat, n); });
     b.adaptive(kScenarioDefaultIntegrator /* cvode-bdf */, "cvode", 1, 5, 0, kVar, 0,
                "SUNDIALS CVODE, BDF, Newton + dense LU; --project projects R onto SO(3)",
                [](const std::string& n) -> std::unique_ptr<Integrator> {
