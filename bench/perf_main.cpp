@@ -16,11 +16,12 @@
 // A sweep stops when a run exceeds --max-run-seconds, when the error is
 // below a tenth of the smallest target, or when the error stops improving.
 // perf.json is written atomically (quadbench's atomic_write: temp file,
-// fsync, rename).  With --md-out /
+// fsync, rename), non-finite numbers as "nan"/"inf" (io/json.hpp).  With --md-out /
 // --figures-dir the driver then runs bench/peers/perf_figure.py on it.
 #include "analysis/compare.hpp"
 #include "analysis/metrics.hpp"
-#include "app/output.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
 #include "lie/so3.hpp"
 #include "peers/peer.hpp"
 #include "peers/scipy_peer.hpp"
@@ -123,9 +124,6 @@ std::string now_iso() {
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
   return buf;
 }
-
-// A JSON number, or null when not finite (JSON has no inf/nan).
-json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 // ------------------------------------------------------------- micro --
 
@@ -338,14 +336,14 @@ json row_json(const Row& r, double uncertainty) {
   j["fixed_step"] = r.fixed_step;
   j["setting"] = r.setting;
   j[r.fixed_step ? "dt" : "tol"] = r.value;
-  j["wall_s"] = num(r.wall_s);
+  j["wall_s"] = r.wall_s;
   j["wall_all"] = r.walls;
-  j["cpu_s"] = num(r.cpu_s);
+  j["cpu_s"] = r.cpu_s;
   j["rhs_evals"] = r.rhs_evals;
   j["steps"] = r.steps;
   j["dense_output_evals"] = r.dense_output_evals;
   j["event_evals"] = r.event_evals;
-  j["err_pos_max"] = num(r.err);
+  j["err_pos_max"] = r.err;
   j["resolved"] = std::isfinite(r.err) && r.err > uncertainty;
   j["completed"] = r.completed;
   if (!r.reason.empty()) j["reason"] = r.reason;
@@ -560,12 +558,12 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty) {
         e["wall_s"] = c->wall_s;
         e["rhs_evals"] = c->rhs_evals;
         e["err_pos_max"] = c->err;
-        e["ratio_to_fastest_quadbench"] = fastest_q ? num(c->wall_s / fastest_q->wall_s) : json(nullptr);
+        e["ratio_to_fastest_quadbench"] = fastest_q ? json(c->wall_s / fastest_q->wall_s) : json(nullptr);
       } else {
         double best_err = kInf;
         for (const Row& r : rows)
           if (r.name == n && r.completed) best_err = std::min(best_err, r.err);
-        e["best_err_in_sweep"] = num(best_err);
+        e["best_err_in_sweep"] = best_err;
       }
       entries.push_back(e);
     }
@@ -695,7 +693,7 @@ int main(int argc, char** argv) {
     doc["checks"] = target_checks(micro, scenarios);
     doc["machine"]["load_average_end"] = load_average();
     doc["elapsed_s"] = seconds_since(start);
-    atomic_write(o.perf_out, doc.dump(1) + "\n");
+    atomic_write(o.perf_out, json_text(doc, 1));  // non-finite numbers as io/json.hpp says
     std::cerr << "wrote " << o.perf_out << " (" << seconds_since(start) << " s)\n";
 
     if (!o.md_out.empty() || !o.figures_dir.empty()) {

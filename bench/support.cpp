@@ -2,7 +2,7 @@
 #include "support.hpp"
 
 #include "analysis/metrics.hpp"
-#include "sundials/cvode_integrator.hpp"
+#include "sundials/version.hpp"
 #include "peers/peer.hpp"
 #include "scenario/loader.hpp"
 

@@ -19,7 +19,6 @@ Needs matplotlib (Debian: python3-matplotlib) -- run it with /usr/bin/python3.
 
 import argparse
 import csv
-import json
 import math
 import os
 import sys
@@ -35,6 +34,9 @@ except ImportError:
         "Install Debian's python3-matplotlib and run the script with /usr/bin/python3 "
         "(the first python3 on PATH may be another interpreter without it)." % sys.executable
     )
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import qbplot as qb  # noqa: E402
 
 DERIVATIVE = {
     "V1": "Vdot1",
@@ -54,8 +56,7 @@ class Run:
             if not os.path.isfile(path):
                 sys.exit("plot_lyapunov.py: %s not found (run `quadbench lyapunov ... --out %s`)"
                          % (path, directory))
-        with open(json_path) as f:
-            self.report = json.load(f)
+        self.report = qb.read_json(json_path)  # "nan"/"inf" strings as floats (README "Outputs")
         with open(csv_path, newline="") as f:
             reader = csv.reader(f)
             header = next(reader)

@@ -88,9 +88,25 @@ def integrator_style(name):
 # ---------------------------------------------------------------------------
 # Loading
 
+# quadbench's JSON rule for non-finite numbers (README "Outputs"): NaN and
+# +/-inf are the strings "nan", "inf", "-inf" (the CSV files' tokens); null
+# means "does not apply".  read_json turns those strings back into floats.
+NON_FINITE = {"nan": float("nan"), "inf": float("inf"), "-inf": float("-inf")}
+
+
+def json_numbers(x):
+    if isinstance(x, str):
+        return NON_FINITE.get(x, x)
+    if isinstance(x, list):
+        return [json_numbers(v) for v in x]
+    if isinstance(x, dict):
+        return {k: json_numbers(v) for k, v in x.items()}
+    return x
+
+
 def read_json(path):
     with open(path, encoding="utf-8") as f:
-        return json.load(f)
+        return json_numbers(json.load(f))
 
 
 def read_rows(path):

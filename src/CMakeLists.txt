@@ -1,5 +1,10 @@
 # Core library: everything but the command-line front end.
 add_library(quadbench_core
+  io/atomic_file.cpp
+  io/output_dir.cpp
+  io/json.cpp
+  sim/trajectory_csv.cpp
+  analysis/summary.cpp
   reference/profile.cpp
   control/controllers.cpp
   sim/closed_loop.cpp
@@ -16,7 +21,6 @@ add_library(quadbench_core
   analysis/metrics.cpp
   analysis/compare.cpp
   scenario/loader.cpp
-  app/output.cpp
   analysis/lyapunov.cpp
   sweep/sweep_file.cpp
   sweep/samples.cpp
@@ -33,7 +37,7 @@ target_compile_definitions(quadbench_core PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The version string changes with every commit: only the file that writes
 # it is recompiled for it (not the whole library).
-set_source_files_properties(app/output.cpp PROPERTIES
+set_source_files_properties(io/json.cpp PROPERTIES
   COMPILE_DEFINITIONS "QUADBENCH_GIT_DESCRIBE=\"${QUADBENCH_GIT_DESCRIBE}\"")
 
 add_executable(quadbench

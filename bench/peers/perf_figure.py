@@ -28,6 +28,16 @@ def atomic_write_text(path, text):
     os.replace(path + ".tmp", path)
 
 
+def load_json(path):
+    """perf.json as written by quadbench_perf.  Non-finite numbers are the
+    strings "nan", "inf", "-inf" (README "Outputs"); here they read as None,
+    "no number", which is what every check below tests for."""
+    def hook(d):
+        return {k: (None if isinstance(v, str) and v in ("nan", "inf", "-inf") else v) for k, v in d.items()}
+    with open(path) as fh:
+        return json.load(fh, object_hook=hook)
+
+
 def fmt_ms(s):
     if s is None:
         return "—"
@@ -374,8 +384,7 @@ def main(argv=None):
     ap.add_argument("--md-out", help="write the PERF.md fragment here")
     ap.add_argument("--before", help="an earlier perf.json for the before/after section")
     args = ap.parse_args(argv)
-    with open(args.perf) as fh:
-        doc = json.load(fh)
+    doc = load_json(args.perf)
     figures = {}
     if args.figures_dir:
         for sc in doc["scenarios"]:
@@ -387,8 +396,7 @@ def main(argv=None):
                 figures[sc["name"]] = f"perf_work_precision_{sc['name']}.png"
         before = None
         if args.before and os.path.exists(args.before):
-            with open(args.before) as fh:
-                before = json.load(fh)
+            before = load_json(args.before)
         atomic_write_text(args.md_out, markdown(doc, figures, before))
         print("wrote", args.md_out)
     return 0

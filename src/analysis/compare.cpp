@@ -1,7 +1,9 @@
 #include "methods/registry.hpp"
 #include "analysis/compare.hpp"
 
-#include "app/output.hpp"
+#include "analysis/summary.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"
 #include "sim/closed_loop.hpp"
@@ -38,7 +40,7 @@ std::string setting_label(const CompareRow& r) { return quadbench::setting_label
 }  // namespace
 
 std::string setting_label(bool fixed_step, double value) {
-  return (fixed_step ? "dt=" : "tol=") + format_double(value);
+  return (fixed_step ? "dt=" : "tol=") + format_number(value);
 }
 
 double median(std::vector<double> values) {
@@ -57,7 +59,7 @@ ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base,
   RunSettings s = base;
   s.events = EventHandling::located;
   s.rtol = s.atol = spec.tol;
-  say("reference " + spec.integrator + " tol=" + format_double(spec.tol));
+  say("reference " + spec.integrator + " tol=" + format_number(spec.tol));
   out.solution = run_once(loop, spec.integrator, s);
   if (out.solution.status != RunStatus::interrupted) ++out.runs_finished;
   if (interrupt_requested()) {
@@ -67,7 +69,7 @@ ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base,
   RunSettings c = base;
   c.events = EventHandling::located;
   c.dt = spec.cross_check_dt;
-  say("cross-check " + spec.cross_check_integrator + " dt=" + format_double(spec.cross_check_dt));
+  say("cross-check " + spec.cross_check_integrator + " dt=" + format_number(spec.cross_check_dt));
   out.cross_check = run_once(loop, spec.cross_check_integrator, c);
   if (out.cross_check.status != RunStatus::interrupted) ++out.runs_finished;
   if (interrupt_requested()) {
@@ -209,7 +211,7 @@ CompareResult run_comparison(const Scenario& scenario, const CompareSpec& spec,
 
 namespace {
 
-std::string num(double v) { return std::isfinite(v) ? format_double(v) : std::string(std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf")); }
+std::string num(double v) { return std::isfinite(v) ? format_number(v) : std::string(std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf")); }
 
 }  // namespace
 
@@ -315,7 +317,7 @@ nlohmann::ordered_json compare_json(const CompareResult& result, const CompareSp
   j["observed_orders"] = orders;
   j["asymptotic_range"] = "errors between 10x the reference uncertainty and 1 (m or rad); least-squares "
                           "slope of log(" + result.primary_metric + ") over log(dt)";
-  j["versions"] = versions_json();
+  j["versions"] = run_versions_json();
   return j;
 }
 

@@ -1,6 +1,8 @@
 #include "analysis/lyapunov.hpp"
 
-#include "app/output.hpp"
+#include "analysis/summary.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
 #include "control/controllers.hpp"
 #include "lie/so3.hpp"
 
@@ -54,16 +56,6 @@ std::string fmt(double v) {
   s.precision(6);
   s << v;
   return s.str();
-}
-
-// nlohmann writes NaN as null: numbers go through this (as in output.cpp).
-nlohmann::ordered_json number(double v) {
-  if (std::isfinite(v)) return v;
-  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
-}
-nlohmann::ordered_json number(const std::optional<double>& v) {
-  if (!v) return nullptr;
-  return number(*v);
 }
 
 }  // namespace
@@ -598,17 +590,21 @@ std::string lyapunov_csv(const LyapunovAnalysis& a) {
   out += '\n';
   out.reserve(out.size() + a.t.size() * (1 + 2 * a.functions.size()) * 25);
   for (std::size_t i = 0; i < a.t.size(); ++i) {
-    out += format_double(a.t[i]);
+    out += format_number(a.t[i]);
     for (const FunctionAnalysis& f : a.functions) {
       out += ',';
-      out += format_double(f.V[i]);
+      out += format_number(f.V[i]);
       out += ',';
-      out += format_double(f.Vdot[i]);
+      out += format_number(f.Vdot[i]);
     }
     out += '\n';
   }
   return out;
 }
+
+// The rows of lyapunov.json that are a struct as it stands.
+QUADBENCH_JSON_FIELDS(PositiveInterval, start, end, first_row, last_row, rows, max_Vdot)
+QUADBENCH_JSON_FIELDS(HysteresisJump, t, V_before, V_after, drop)
 
 nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& result,
                                      const LyapunovAnalysis& a) {
@@ -625,13 +621,13 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
                    {"rtol", st.rtol},
                    {"atol", st.atol},
                    {"dt", st.dt},
-                   {"events", st.events == EventHandling::located ? "located" : "naive"},
+                   {"events", st.events},
                    {"project", st.project}};
   j["status"] = status_name(result.status);
   j["complete"] = result.completed();
   if (!result.completed()) {
     j["reason"] = result.reason;
-    j["failure_time"] = number(result.failure_time);
+    j["failure_time"] = result.failure_time;
     j["note"] = result.status == RunStatus::interrupted ? "incomplete: rows up to the interruption only"
                                                         : "incomplete: rows up to the failure only";
   }
@@ -648,38 +644,38 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
   json evs = json::array();
   for (const EventRecord& e : result.events) {
     evs.push_back({{"name", e.name},
-                   {"time", number(e.t)},
+                   {"time", e.t},
                    {"kind", e.kind == EventRecord::Kind::time ? "time" : "state"}});
   }
   j["events"] = evs;
   if (a.cross_terms) {
     const CrossTerms& ct = *a.cross_terms;
     json c;
-    c["c1"] = number(ct.c1);
+    c["c1"] = ct.c1;
     c["c1_source"] = ct.c1_from_scenario ? "scenario" : "default: half of the bound of condition (a)";
-    c["c2"] = number(ct.c2);
+    c["c2"] = ct.c2;
     c["c2_source"] = ct.c2_from_scenario ? "scenario" : "default: half of the bound of condition (b)";
-    c["psi0"] = number(ct.psi0);
-    c["psi1"] = number(ct.psi1);
-    c["alpha"] = number(ct.alpha);
+    c["psi0"] = ct.psi0;
+    c["psi1"] = ct.psi1;
+    c["alpha"] = ct.alpha;
     c["condition_a"] = {{"text", "c1 < min{kv(1-a), 4 m kx kv (1-a)^2/(kv^2 (1+a)^2 + 4 m kx (1-a)), sqrt(kx m)}, "
                                  "kx = min kx_i, kv = min kv_i except max kv_i in kv^2"},
                         {"holds", ct.a.holds},
-                        {"value", number(ct.a.lhs)},
-                        {"bound", number(ct.a.rhs)}};
+                        {"value", ct.a.lhs},
+                        {"bound", ct.a.rhs}};
     c["condition_b"] = {{"text", "c2 < min{kOmega, 4 kOmega kR lm^2/(kOmega^2 lM + 4 kR lm^2), sqrt(kR lm)}, "
                                  "lm, lM the extreme eigenvalues of J"},
                         {"holds", ct.b.holds},
-                        {"value", number(ct.b.lhs)},
-                        {"bound", number(ct.b.rhs)}};
+                        {"value", ct.b.lhs},
+                        {"bound", ct.b.rhs}};
     if (ct.c) {
       c["condition_c"] = {{"text", "lambda_min(W2) > 4 |W12|^2 / lambda_min(W1), B = max |m g e3 + m xd''| "
                                    "and ex_max = max |ex| over this run"},
                           {"holds", ct.c->holds},
-                          {"lambda_min_W2", number(ct.c->lhs)},
-                          {"bound", number(ct.c->rhs)},
-                          {"B", number(ct.B)},
-                          {"ex_max", number(ct.ex_max)}};
+                          {"lambda_min_W2", ct.c->lhs},
+                          {"bound", ct.c->rhs},
+                          {"B", ct.B},
+                          {"ex_max", ct.ex_max}};
     }
     c["reference"] = "T. Lee, M. Leok, N. H. McClamroch, Geometric tracking control of a quadrotor UAV "
                      "on SE(3), IEEE CDC 2010 (arXiv:1003.2005), Proposition 2";
@@ -688,22 +684,21 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
   if (a.hysteresis) {
     const HysteresisCheck& h = *a.hysteresis;
     json jumps = json::array();
-    for (const HysteresisJump& jp : h.jumps)
-      jumps.push_back({{"t", number(jp.t)},
-                       {"V_before", number(jp.V_before)},
-                       {"V_after", number(jp.V_after)},
-                       {"drop", number(jp.drop)},
-                       {"drop_minus_expected", number(jp.drop - h.expected_drop)}});
+    for (const HysteresisJump& jp : h.jumps) {
+      json jj = jp;
+      jj["drop_minus_expected"] = jp.drop - h.expected_drop;
+      jumps.push_back(jj);
+    }
     j["hysteresis"] = {
         {"text", "SPEC §10: V = 2kq(1 - h eta) + 1/2 eW'J eW; flow: dV/dt = -kOmega |eW|^2; each jump lowers V "
                  "by 4 kq delta"},
-        {"delta", number(h.delta)},
-        {"expected_drop", number(h.expected_drop)},
+        {"delta", h.delta},
+        {"expected_drop", h.expected_drop},
         {"jumps", jumps},
-        {"flow_max_abs_residual", number(h.flow_residual)},
-        {"flow_max_dissipation", number(h.flow_scale)},
-        {"balance", {{"V0_minus_VT_minus_drops", number(h.balance_V)},
-                     {"integral_kOmega_eW2_trapezoid", number(h.balance_dissipated)}}}};
+        {"flow_max_abs_residual", h.flow_residual},
+        {"flow_max_dissipation", h.flow_scale},
+        {"balance", {{"V0_minus_VT_minus_drops", h.balance_V},
+                     {"integral_kOmega_eW2_trapezoid", h.balance_dissipated}}}};
   }
   j["warnings"] = a.warnings;
   j["notes"] = a.notes;
@@ -728,45 +723,34 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
     fj["value_column"] = lyapunov_name(f.function);
     fj["derivative_column"] = lyapunov_derivative_name(f.function);
     if (!f.V.empty()) {
-      fj["V_initial"] = number(f.V.front());
-      fj["V_final"] = number(f.V.back());
+      fj["V_initial"] = f.V.front();
+      fj["V_final"] = f.V.back();
       double vmax = 0.0;
       for (double v : f.V)
         if (std::isfinite(v)) vmax = std::max(vmax, v);
-      fj["V_max"] = number(vmax);
+      fj["V_max"] = vmax;
     }
     json rates = json::array();
     for (const RateFit& r : f.rate_intervals) {
-      json rj = {{"start", number(r.t_start)}, {"end", number(r.t_end)}, {"rows", r.rows}};
+      json rj = {{"start", r.t_start}, {"end", r.t_end}, {"rows", r.rows}};
       if (r.rate) {
-        rj["t_first"] = number(r.t_first);
-        rj["t_last"] = number(r.t_last);
-        rj["rate"] = number(*r.rate);
-        rj["log_V_at_t_first"] = number(r.log_V_at_first);
-      } else {
-        rj["rate"] = nullptr;
+        rj["t_first"] = r.t_first;
+        rj["t_last"] = r.t_last;
       }
+      rj["rate"] = r.rate;  // null: no row to fit
+      if (r.rate) rj["log_V_at_t_first"] = r.log_V_at_first;
       rates.push_back(rj);
     }
-    fj["rate"] = {{"overall", number(f.overall_rate)}, {"intervals", rates}};
-    json pos = json::array();
-    for (const PositiveInterval& p : f.positive_intervals) {
-      pos.push_back({{"start", number(p.start)},
-                     {"end", number(p.end)},
-                     {"first_row", number(p.first_row)},
-                     {"last_row", number(p.last_row)},
-                     {"rows", p.rows},
-                     {"max_Vdot", number(p.max_Vdot)}});
-    }
-    fj["positive_derivative"] = {{"threshold", number(f.positive_threshold)}, {"intervals", pos}};
-    fj["fd_check"] = {{"max_relative_mismatch", number(f.fd_max_relative_mismatch)},
-                      {"at_t", f.fd_max_relative_mismatch ? number(f.fd_worst_t) : json(nullptr)},
+    fj["rate"] = {{"overall", f.overall_rate}, {"intervals", rates}};
+    fj["positive_derivative"] = {{"threshold", f.positive_threshold}, {"intervals", f.positive_intervals}};
+    fj["fd_check"] = {{"max_relative_mismatch", f.fd_max_relative_mismatch},
+                      {"at_t", f.fd_max_relative_mismatch ? json(f.fd_worst_t) : json(nullptr)},
                       {"rows_compared", f.fd_rows_compared},
-                      {"floor", number(f.fd_floor)}};
+                      {"floor", f.fd_floor}};
     fns[lyapunov_name(f.function)] = fj;
   }
   j["lyapunov"] = fns;
-  j["versions"] = versions_json();
+  j["versions"] = run_versions_json();
   return j;
 }
 

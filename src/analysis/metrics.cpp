@@ -7,6 +7,12 @@
 
 namespace quadbench {
 
+double position_error(const Sample& row) { return (row.x.p - row.xd).norm(); }
+
+double attitude_error(const Sample& row) {
+  return 2.0 * std::atan2(row.qe.vec().norm(), std::abs(row.qe.w()));
+}
+
 double quaternion_norm_defect(const Mat3& R) {
   // Eigen's Quaternion(Matrix3) applies Shepperd's branch formula without
   // normalising, so its norm measures how far R is from a rotation.

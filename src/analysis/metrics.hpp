@@ -8,6 +8,14 @@
 
 namespace quadbench {
 
+// Tracking errors of one output row (its derived columns xd and qe), as
+// summary.json's final_errors and the sweeps (SPEC §14) report them:
+// |p − xd| (m), and the geodesic angle between R and the desired attitude
+// Rd the controller used (rad, in [0, π]): the rotation angle of
+// qe = qd* ⊗ q, 2·atan2(|vec|, |w|), independent of the quaternions' signs.
+double position_error(const Sample& row);
+double attitude_error(const Sample& row);
+
 struct ErrorMetrics {
   double pos_max = 0.0;    // max |p − p_ref| (m)
   double pos_final = 0.0;  // at the last common time

@@ -3,7 +3,12 @@
 #pragma once
 
 #include "methods/registry.hpp"
-#include "app/output.hpp"
+#include "analysis/summary.hpp"
+#include "io/atomic_file.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "io/output_dir.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "model/scenario.hpp"
 #include "sim/closed_loop.hpp"

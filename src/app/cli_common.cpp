@@ -1,7 +1,6 @@
 #include "methods/registry.hpp"
 #include "app/cli.hpp"
 
-#include "app/output.hpp"
 #include "io/format.hpp"
 #include "scenario/loader.hpp"
 #include "sim/interrupt.hpp"
@@ -61,9 +60,9 @@ void SimulationOptions::add_to(CLI::App& cmd) {
 std::vector<std::string> SimulationOptions::overrides() const {
   std::vector<std::string> o;
   if (integrator) o.push_back("simulation.integrator=" + toml_string(*integrator));
-  if (rtol) o.push_back("simulation.rtol=" + format_double(*rtol));
-  if (atol) o.push_back("simulation.atol=" + format_double(*atol));
-  if (dt) o.push_back("simulation.dt=" + format_double(*dt));
+  if (rtol) o.push_back("simulation.rtol=" + format_number(*rtol));
+  if (atol) o.push_back("simulation.atol=" + format_number(*atol));
+  if (dt) o.push_back("simulation.dt=" + format_number(*dt));
   if (events) o.push_back("simulation.events=" + toml_string(*events));
   if (project) o.push_back("simulation.project=true");
   o.insert(o.end(), sets.begin(), sets.end());

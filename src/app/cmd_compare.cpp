@@ -2,7 +2,6 @@
 //                            [--events located|naive|both] [--repeat N] [--out DIR]
 #include "analysis/compare.hpp"
 #include "app/cli.hpp"
-#include "app/output.hpp"
 
 #include <iomanip>
 #include <iostream>
@@ -43,10 +42,10 @@ int execute_compare(const CompareOptions& o) {
   }
   for (double v : o.dts)
     if (!(v > 0.0) || !(v <= scenario.simulation.t_final))
-      throw Exit{kExitBadInput, "--dt: every step must be > 0 and <= t_final (got " + format_double(v) + ")"};
+      throw Exit{kExitBadInput, "--dt: every step must be > 0 and <= t_final (got " + format_number(v) + ")"};
   for (double v : o.tols)
     if (!(v >= 1e-15) || !(v <= 1.0))
-      throw Exit{kExitBadInput, "--tol: every tolerance must be in [1e-15, 1] (got " + format_double(v) + ")"};
+      throw Exit{kExitBadInput, "--tol: every tolerance must be in [1e-15, 1] (got " + format_number(v) + ")"};
   int total = 0;
   try {
     total = comparison_run_count(spec);
@@ -63,7 +62,7 @@ int execute_compare(const CompareOptions& o) {
   try {
     atomic_write((*dir / "compare.csv").string(), compare_csv(result));
     atomic_write((*dir / "timeseries.csv").string(), timeseries_csv(result));
-    atomic_write((*dir / "compare.json").string(), compare_json(result, spec).dump(2) + "\n");
+    write_json((*dir / "compare.json").string(), compare_json(result, spec));
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }

@@ -52,7 +52,7 @@ nlohmann::ordered_json list_json() {
 
 }  // namespace
 
-std::string list_json_text() { return list_json().dump(2) + "\n"; }
+std::string list_json_text() { return json_text(list_json()); }
 
 void add_list_command(CLI::App& app, int& status) {
   CLI::App* cmd = app.add_subcommand("list", "List scenarios and integrators");

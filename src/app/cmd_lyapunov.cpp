@@ -10,7 +10,6 @@
 // incomplete).
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
-#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -30,7 +29,7 @@ struct LyapunovOptions {
 };
 
 std::string rate_text(const std::optional<double>& r) {
-  return r ? format_double(*r) + " 1/s" : std::string("n/a");
+  return r ? format_number(*r) + " 1/s" : std::string("n/a");
 }
 
 int execute_lyapunov(const LyapunovOptions& o) {
@@ -47,7 +46,7 @@ int execute_lyapunov(const LyapunovOptions& o) {
   // Everything is formatted before anything is written.
   const std::string trajectory = trajectory_csv(result.samples);
   const std::string values = lyapunov_csv(analysis);
-  const std::string report = lyapunov_json(scenario, result, analysis).dump(2) + "\n";
+  const std::string report = json_text(lyapunov_json(scenario, result, analysis));
   const fs::path& out_dir = dir->path();
   try {
     atomic_write((out_dir / "trajectory.csv").string(), trajectory);
@@ -66,16 +65,16 @@ int execute_lyapunov(const LyapunovOptions& o) {
   if (!result.completed()) std::cout << "  reason: " << result.reason << "\n";
   if (analysis.cross_terms) {
     const CrossTerms& ct = *analysis.cross_terms;
-    std::cout << "  c1 = " << format_double(ct.c1) << (ct.c1_from_scenario ? " (scenario)" : " (default)")
-              << ", c2 = " << format_double(ct.c2) << (ct.c2_from_scenario ? " (scenario)" : " (default)")
-              << "  [Lee et al. 2010 bounds " << format_double(ct.c1_bound) << ", "
-              << format_double(ct.c2_bound) << "]\n";
+    std::cout << "  c1 = " << format_number(ct.c1) << (ct.c1_from_scenario ? " (scenario)" : " (default)")
+              << ", c2 = " << format_number(ct.c2) << (ct.c2_from_scenario ? " (scenario)" : " (default)")
+              << "  [Lee et al. 2010 bounds " << format_number(ct.c1_bound) << ", "
+              << format_number(ct.c2_bound) << "]\n";
   }
   for (const FunctionAnalysis& f : analysis.functions) {
     std::cout << "  " << lyapunov_name(f.function) << ": rate " << rate_text(f.overall_rate) << ", "
               << f.positive_intervals.size() << " interval(s) with V-dot > 0";
     if (f.fd_max_relative_mismatch)
-      std::cout << ", max |V-dot - FD|/scale = " << format_double(*f.fd_max_relative_mismatch);
+      std::cout << ", max |V-dot - FD|/scale = " << format_number(*f.fd_max_relative_mismatch);
     std::cout << "\n";
   }
   for (const std::string& w : analysis.warnings) std::cerr << "quadbench: warning: " << w << "\n";
@@ -83,7 +82,7 @@ int execute_lyapunov(const LyapunovOptions& o) {
             << (out_dir / "lyapunov.csv").string() << ", " << (out_dir / "lyapunov.json").string()
             << "\n";
   if (result.status == RunStatus::interrupted)
-    return interrupted_exit("the analysis of the rows up to t = " + format_double(result.failure_time) +
+    return interrupted_exit("the analysis of the rows up to t = " + format_number(result.failure_time) +
                             " s is in the outputs (lyapunov.json: complete false)");
   return result.completed() ? kExitOk : kExitRunFailed;
 }

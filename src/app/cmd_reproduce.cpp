@@ -10,7 +10,6 @@
 #include "app/cli.hpp"
 #include "app/heading_study.hpp"
 #include "app/hysteresis_study.hpp"
-#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
@@ -250,7 +249,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     const RunResult r = simulate_or_exit(scenario, loop);
     const fs::path dir = out / "runs" / scenario.name;
     atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.samples));
-    atomic_write((dir / "summary.json").string(), summary_json(scenario, r).dump(2) + "\n");
+    write_json((dir / "summary.json").string(), summary_json(scenario, r));
     if (!r.completed()) ++failures;
     meter.step("run " + scenario.name + " (" + scenario.simulation.integrator + "): " +
                (r.completed() ? "completed" : "FAILED: " + r.reason));
@@ -267,7 +266,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     const fs::path dir = out / "compare" / plan.scenario;
     atomic_write((dir / "compare.csv").string(), compare_csv(result));
     atomic_write((dir / "timeseries.csv").string(), timeseries_csv(result));
-    atomic_write((dir / "compare.json").string(), compare_json(result, plan.spec).dump(2) + "\n");
+    write_json((dir / "compare.json").string(), compare_json(result, plan.spec));
     if (!result.reference.available) {
       ++failures;
       std::cout << "  no reference for " << plan.scenario << ": " << result.reference.reason << "\n";
@@ -285,7 +284,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     const fs::path dir = out / "lyapunov" / plan.directory;
     atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.samples));
     atomic_write((dir / "lyapunov.csv").string(), lyapunov_csv(analysis));
-    atomic_write((dir / "lyapunov.json").string(), lyapunov_json(scenario, r, analysis).dump(2) + "\n");
+    write_json((dir / "lyapunov.json").string(), lyapunov_json(scenario, r, analysis));
     if (!r.completed()) ++failures;
     meter.step("lyapunov " + plan.directory + ": " + (r.completed() ? "completed" : "FAILED: " + r.reason));
     if (r.status != RunStatus::interrupted) ++finished;
@@ -341,7 +340,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     for (std::size_t i = 0; same && i < one.outcomes.size(); ++i)
       same = sweep::sweep_csv(spec, {one.outcomes[i]}) == sweep::sweep_csv(spec, {all.outcomes[i]});
     j["identical_outcomes"] = same;
-    atomic_write((out / "sweeps" / "scaling.json").string(), j.dump(2) + "\n");
+    write_json((out / "sweeps" / "scaling.json").string(), j);
     std::ostringstream line;
     line << "sweep scaling " << spec.name << " (" << count << " samples): 1 thread " << std::setprecision(3)
          << one.throughput.wall_seconds << " s, " << threads << " threads " << all.throughput.wall_seconds

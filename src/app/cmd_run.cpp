@@ -1,7 +1,6 @@
 // quadbench run SCENARIO [--integrator NAME] [--rtol R] [--atol A] [--dt H]
 //                        [--events located|naive] [--set key=value ...] [--out DIR]
 #include "app/cli.hpp"
-#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "io/format.hpp"
 #include "sim/closed_loop.hpp"
@@ -43,8 +42,8 @@ int execute_run(const RunOptions& o) {
   const RunSettings& settings = result.settings;
   try {
     trajectory->commit();
-    atomic_write((*dir / "summary.json").string(),
-                 summary_json(scenario, result, trajectory->last(), trajectory->rows()).dump(2) + "\n");
+    write_json((*dir / "summary.json").string(),
+                 summary_json(scenario, result, trajectory->last(), trajectory->rows()));
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }

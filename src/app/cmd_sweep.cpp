@@ -6,7 +6,6 @@
 // sweep.csv (one row per sample, index order) and sweep.json are the same
 // at any thread count.
 #include "app/cli.hpp"
-#include "app/output.hpp"
 #include "sim/interrupt.hpp"
 #include "sweep/runner.hpp"
 

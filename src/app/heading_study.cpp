@@ -2,7 +2,6 @@
 #include "app/heading_study.hpp"
 
 #include "app/cli.hpp"
-#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -31,7 +30,7 @@ double angle_between(const Mat3& A, const Mat3& B) {
   return 2.0 * std::asin(std::min(1.0, (A - B).norm() / (2.0 * std::sqrt(2.0))));
 }
 
-std::string num(double v) { return std::isfinite(v) ? format_double(v) : ""; }
+std::string num(double v) { return std::isfinite(v) ? format_number(v) : ""; }
 
 const EventRecord* first_event(const RunResult& r, const std::string& name) {
   for (const EventRecord& e : r.events)
@@ -84,7 +83,7 @@ int run_heading_study(const fs::path& out, bool quick, const std::function<void(
       const RunResult r = simulate_or_exit(scenario, loop);
       const fs::path dir = out / "heading" / policy / integrator;
       atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.samples));
-      atomic_write((dir / "summary.json").string(), summary_json(scenario, r).dump(2) + "\n");
+      write_json((dir / "summary.json").string(), summary_json(scenario, r));
 
       const EventRecord* in = first_event(r, "heading_singular");
       const EventRecord* release = first_event(r, "heading_release");
@@ -101,8 +100,8 @@ int run_heading_study(const fs::path& out, bool quick, const std::function<void(
       long heading_events = 0;
       for (const EventRecord& e : r.events) heading_events += e.name.rfind("heading_", 0) == 0 ? 1 : 0;
       const bool fixed = find_integrator(integrator).fixed_step;
-      const std::string setting = fixed ? "dt=" + format_double(scenario.simulation.dt)
-                                        : "rtol=" + format_double(scenario.simulation.rtol);
+      const std::string setting = fixed ? "dt=" + format_number(scenario.simulation.dt)
+                                        : "rtol=" + format_number(scenario.simulation.rtol);
       const double t_end = r.samples.empty() ? NAN : r.samples.back().t;
       const bool as_expected = policy == "fail" ? (!r.completed() && in != nullptr && r.failure_time == in->t)
                                                 : r.completed();
@@ -116,7 +115,7 @@ int run_heading_study(const fs::path& out, bool quick, const std::function<void(
           << heading_events << ',' << r.counters.steps << ',' << r.counters.field_evals_total << ',' << r.counters.event_field_evals << ','
           << num(r.wall_seconds) << ",\"" << reason << "\"\n";
       progress("heading " + policy + " " + integrator + ": " +
-               (r.completed() ? "completed" : "failed at t = " + format_double(r.failure_time)) +
+               (r.completed() ? "completed" : "failed at t = " + format_number(r.failure_time)) +
                (as_expected ? "" : " (UNEXPECTED)"));
     }
   }

@@ -2,7 +2,6 @@
 #include "app/hysteresis_study.hpp"
 
 #include "app/cli.hpp"
-#include "app/output.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
@@ -30,10 +29,6 @@ const std::vector<std::string> kRules = {"none", "memoryless", "hysteresis"};
 
 std::string rule_set(const std::string& rule) { return "controller.sign_mode=\"" + rule + "\""; }
 
-json number(double v) {
-  if (std::isfinite(v)) return v;
-  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
-}
 
 long count_events(const RunResult& r, const std::string& name) {
   long n = 0;
@@ -59,11 +54,11 @@ json run_json(const std::string& rule, const std::vector<std::string>& set, cons
   j["sign_switches_between_rows"] = sign_switches(r.samples);
   j["hysteresis_jumps"] = count_events(r, kHysteresisJumpName);
   j["lift_charts"] = count_events(r, "lift_chart");
-  j["rotation_traversed_rad"] = number(rotation_traversed(r.samples));
+  j["rotation_traversed_rad"] = rotation_traversed(r.samples);
   if (!r.samples.empty()) {
     const Eigen::Quaterniond& qe = r.samples.back().qe;
     j["final_attitude_error_deg"] =
-        number(2.0 * std::atan2(qe.vec().norm(), std::abs(qe.w())) * 180.0 / 3.141592653589793);
+        2.0 * std::atan2(qe.vec().norm(), std::abs(qe.w())) * 180.0 / 3.141592653589793;
   }
   j["steps"] = r.counters.steps;
   j["field_evals_total"] = r.counters.field_evals_total;
@@ -84,7 +79,7 @@ Run run(const std::vector<std::string>& set) {
 
 void write_run(const fs::path& dir, const Run& r) {
   atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.result.samples));
-  atomic_write((dir / "summary.json").string(), summary_json(r.scenario, r.result).dump(2) + "\n");
+  write_json((dir / "summary.json").string(), summary_json(r.scenario, r.result));
 }
 
 // The integrators of the jump-time table and their settings: adaptive ones
@@ -166,7 +161,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
     }
     json times = json::array();
     for (const EventRecord& e : r.result.events)
-      if (e.name == kHysteresisJumpName) times.push_back(number(e.t));
+      if (e.name == kHysteresisJumpName) times.push_back(e.t);
     j["jump_times"] = times;
     if (name == "cvode-bdf" && times.size() == 1) reference = times[0].get<double>();
     jumps.push_back(j);
@@ -174,7 +169,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   }
   for (json& j : jumps) {
     if (j["jump_times"].size() == 1 && j["jump_times"][0].is_number() && std::isfinite(reference))
-      j["minus_cvode_bdf"] = number(j["jump_times"][0].get<double>() - reference);
+      j["minus_cvode_bdf"] = j["jump_times"][0].get<double>() - reference;
   }
   study["jump_reference"] = "cvode-bdf at rtol = atol = 1e-12";
   study["jumps"] = jumps;
@@ -197,16 +192,16 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
       j["status"] = r.completed() ? "completed" : "failed";
       if (!r.completed()) {
         j["reason"] = r.reason;
-        j["failure_time"] = number(r.failure_time);
+        j["failure_time"] = r.failure_time;
       }
-      j["final_time"] = r.samples.empty() ? json(nullptr) : number(r.samples.back().t);
+      j["final_time"] = r.samples.empty() ? json(nullptr) : json(r.samples.back().t);
       j["steps"] = r.counters.steps;
       j["field_evals_total"] = r.counters.field_evals_total;
       j["error_test_failures"] = r.counters.error_test_failures;
       j["hysteresis_jumps"] = count_events(r, kHysteresisJumpName);
       j["lift_charts"] = count_events(r, "lift_chart");
       j["events"] = r.events.size();
-      j["wall_seconds"] = number(r.wall_seconds);
+      j["wall_seconds"] = r.wall_seconds;
       flips.push_back(j);
       // The memoryless original failing here is its documented verdict, not a failure of the job.
       if (!r.completed() && scenario.controller.sign_mode == SignMode::hysteresis) ++failures;
@@ -214,8 +209,8 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
     }
     study["geometric_flip_rtol_1e-12"] = flips;
   }
-  study["versions"] = versions_json();
-  atomic_write((dir / "study.json").string(), study.dump(2) + "\n");
+  study["versions"] = run_versions_json();
+  write_json((dir / "study.json").string(), study);
   return failures;
 }
 

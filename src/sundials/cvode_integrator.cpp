@@ -1,6 +1,7 @@
 #include "sundials/cvode_integrator.hpp"
 
 #include "sundials/sundials_driver.hpp"
+#include "sundials/version.hpp"
 #include "lie/so3.hpp"
 #include "sim/driver.hpp"
 

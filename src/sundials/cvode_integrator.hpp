@@ -19,9 +19,6 @@ class CvodeIntegrator final : public Integrator {
   std::string name_;  // the registry's
 };
 
-// "6.4.1", for summaries.
-std::string sundials_version();
-
 }  // namespace quadbench
 
 namespace quadbench {

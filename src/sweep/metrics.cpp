@@ -1,18 +1,12 @@
 #include "sweep/metrics.hpp"
 
-#include "app/output.hpp"
+#include "io/format.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
 namespace quadbench::sweep {
-
-double position_error(const Sample& row) { return (row.x.p - row.xd).norm(); }
-
-double attitude_error(const Sample& row) {
-  return 2.0 * std::atan2(row.qe.vec().norm(), std::abs(row.qe.w()));
-}
 
 void MetricsSink::write(const Sample& row) {
   const double w = row.x.w.norm();
@@ -60,16 +54,16 @@ SampleMetrics MetricsSink::finish(const RunResult& result) const {
   if (rows_ == 0) {
     m.reason = "no output rows";
   } else if (success_.position_error && full_ && !(m.final_pos_err <= *success_.position_error)) {
-    m.reason = "final position error " + format_double(m.final_pos_err) + " m > " +
-               format_double(*success_.position_error) + " m";
+    m.reason = "final position error " + format_number(m.final_pos_err) + " m > " +
+               format_number(*success_.position_error) + " m";
   } else if (success_.attitude_error_deg && !(m.final_att_err * deg <= *success_.attitude_error_deg)) {
-    m.reason = "final attitude error " + format_double(m.final_att_err * deg) + " deg > " +
-               format_double(*success_.attitude_error_deg) + " deg";
+    m.reason = "final attitude error " + format_number(m.final_att_err * deg) + " deg > " +
+               format_number(*success_.attitude_error_deg) + " deg";
   } else if (success_.settle_by && !(m.settle_time <= *success_.settle_by)) {
-    m.reason = "settled at " + format_double(m.settle_time) + " s > settle_by " + format_double(*success_.settle_by) +
+    m.reason = "settled at " + format_number(m.settle_time) + " s > settle_by " + format_number(*success_.settle_by) +
                " s";
   } else if (success_.min_altitude && full_ && !(m.min_altitude >= *success_.min_altitude)) {
-    m.reason = "min altitude " + format_double(m.min_altitude) + " m < " + format_double(*success_.min_altitude) + " m";
+    m.reason = "min altitude " + format_number(m.min_altitude) + " m < " + format_number(*success_.min_altitude) + " m";
   } else {
     m.success = true;
   }

@@ -3,6 +3,7 @@
 // Wilson 95 % intervals and quantiles.
 #pragma once
 
+#include "analysis/metrics.hpp"  // position_error, attitude_error of a row
 #include "sim/run.hpp"
 #include "sweep/sweep_file.hpp"
 
@@ -14,13 +15,6 @@
 #include <vector>
 
 namespace quadbench::sweep {
-
-// |p − xd| of one output row (m).
-double position_error(const Sample& row);
-// Geodesic angle between R and the desired attitude Rd the controller used
-// (rad, in [0, π]): the rotation angle of qe = qd* ⊗ q, 2·atan2(|vec|, |w|),
-// independent of the quaternions' signs.
-double attitude_error(const Sample& row);
 
 // What sweep.csv says about one sample, after its varied columns.
 struct SampleMetrics {

@@ -11,7 +11,6 @@
 //   mpirun -np 4 quadbench_mpi scenarios/sweeps/region_of_attraction_gtc.toml
 //
 // Exit status as quadbench: 0 success, 2 bad input, 3 a failure writing.
-#include "app/output.hpp"
 #include "sweep/runner.hpp"
 
 #include <CLI/CLI.hpp>

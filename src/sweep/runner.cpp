@@ -1,7 +1,12 @@
 #include "methods/registry.hpp"
 #include "sweep/runner.hpp"
 
-#include "app/output.hpp"
+#include "analysis/summary.hpp"
+#include "io/atomic_file.hpp"
+#include "io/csv.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
@@ -130,32 +135,13 @@ std::vector<SampleOutcome> run_samples(const SweepSpec& spec, const std::vector<
 
 namespace {
 
-// RFC 4180: a field with a comma, quote or line break is quoted, quotes doubled.
-void csv_field(std::string& out, const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) {
-    out += s;
-    return;
-  }
-  out += '"';
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  out += '"';
-}
-
-nlohmann::ordered_json number(double v) {
-  if (std::isfinite(v)) return v;
-  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
-}
-
 // Successes and Wilson interval of a group of samples.
 nlohmann::ordered_json rate_json(std::uint64_t k, std::uint64_t n) {
   const Interval w = wilson95(k, n);
   nlohmann::ordered_json j;
   j["samples"] = n;
   j["successes"] = k;
-  j["rate"] = n ? number(static_cast<double>(k) / static_cast<double>(n)) : nlohmann::ordered_json(nullptr);
+  j["rate"] = n ? nlohmann::ordered_json(static_cast<double>(k) / static_cast<double>(n)) : nlohmann::ordered_json(nullptr);
   j["wilson95"] = {w.low, w.high};
   return j;
 }
@@ -241,7 +227,7 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SampleOutcome>& o
   std::string out = "index";
   for (const auto& c : varied_columns(spec)) {
     out += ',';
-    csv_field(out, c);
+    append_csv_field(out, c);
   }
   out += ",set";
   for (auto c : kMetricColumns) {
@@ -253,20 +239,20 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SampleOutcome>& o
     out += std::to_string(o.draw.index);
     for (const auto& s : o.draw.shown) {
       out += ',';
-      csv_field(out, s);
+      append_csv_field(out, s);
     }
     out += ',';
-    csv_field(out, join_set(o.draw.set));
+    append_csv_field(out, join_set(o.draw.set));
     const SampleMetrics& m = o.metrics;
     // In kMetricColumns order.
     out += ',' + m.status + ',' + (m.success ? "1" : "0");
     for (double v : {m.final_pos_err, m.final_att_err, m.max_att_err, m.settle_time, m.min_altitude,
                      m.rotation_traversed}) {
       out += ',';
-      out += format_double(v);
+      out += format_number(v);
     }
     out += ',' + std::to_string(m.field_evals) + ',';
-    csv_field(out, m.reason);
+    append_csv_field(out, m.reason);
     out += '\n';
   }
   return out;
@@ -332,15 +318,15 @@ nlohmann::ordered_json sweep_json(const SweepSpec& spec, const std::vector<Sampl
   }
 
   nlohmann::ordered_json t;
-  t["wall_seconds"] = number(throughput.wall_seconds);
+  t["wall_seconds"] = throughput.wall_seconds;
   t["threads_per_rank"] = throughput.threads;
   t["ranks"] = throughput.ranks;
   const double rate = static_cast<double>(outcomes.size()) / std::max(throughput.wall_seconds, 1e-12);
-  t["samples_per_second"] = number(rate);
-  t["samples_per_minute"] = number(60.0 * rate);
+  t["samples_per_second"] = rate;
+  t["samples_per_minute"] = 60.0 * rate;
   t["simulated_seconds_per_sample"] = spec.base.simulation.t_final;
   j["throughput"] = t;
-  j["versions"] = versions_json();
+  j["versions"] = run_versions_json();
   return j;
 }
 
@@ -348,7 +334,7 @@ void write_sweep(const SweepSpec& spec, const std::vector<SampleOutcome>& outcom
                  const std::string& out_dir) {
   const std::filesystem::path dir(out_dir);
   atomic_write((dir / "sweep.csv").string(), sweep_csv(spec, outcomes));
-  atomic_write((dir / "sweep.json").string(), sweep_json(spec, outcomes, throughput).dump(2) + "\n");
+  write_json((dir / "sweep.json").string(), sweep_json(spec, outcomes, throughput));
 }
 
 // -------------------------------------------------------- serialisation --

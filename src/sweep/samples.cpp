@@ -1,6 +1,6 @@
 #include "sweep/samples.hpp"
 
-#include "app/output.hpp"
+#include "io/format.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -11,7 +11,7 @@ namespace {
 
 // Numbers in --set strings: the shortest decimal that reads back to the same
 // double (std::to_chars), so the loader sees exactly the drawn value.
-std::string num(double v) { return format_double(v); }
+std::string num(double v) { return format_number(v); }
 
 // The base value scaled by `factor`, element-wise, as a TOML value.
 std::string scaled(const BaseValue& b, double factor) {

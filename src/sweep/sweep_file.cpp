@@ -1,6 +1,6 @@
 #include "sweep/sweep_file.hpp"
 
-#include "app/output.hpp"
+#include "io/format.hpp"
 #include "sweep/samples.hpp"
 
 #include <toml++/toml.h>
@@ -181,7 +181,7 @@ void read_grid(const Reader& r, const toml::table& t, const std::string& p, Vary
       if (v.is_integer() || v.is_floating_point()) {
         const double x = r.number(v, vk);
         numbers.push_back(x);
-        e.grid_toml.push_back(v.is_integer() ? std::to_string(v.as_integer()->get()) : format_double(x));
+        e.grid_toml.push_back(v.is_integer() ? std::to_string(v.as_integer()->get()) : format_number(x));
         e.grid_shown.push_back(e.grid_toml.back());
       } else if (auto b = v.as_boolean()) {
         e.grid_toml.push_back(b->get() ? "true" : "false");
@@ -208,7 +208,7 @@ void read_grid(const Reader& r, const toml::table& t, const std::string& p, Vary
       // a + (b − a)·k/(n − 1) directly (no accumulated sum); the last is b.
       const double x = n == 1 ? a : (k == n - 1 ? b : a + (b - a) * static_cast<double>(k) / static_cast<double>(n - 1));
       numbers.push_back(x);
-      e.grid_toml.push_back(format_double(x));
+      e.grid_toml.push_back(format_number(x));
       e.grid_shown.push_back(e.grid_toml.back());
     }
   }

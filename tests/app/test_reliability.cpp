@@ -4,7 +4,7 @@
 // program does.  Integration cases (13–18) run the same check on the
 // fixed-step driver (rk4, dense output) and on CVODE.
 #include "methods/registry.hpp"
-#include "app/output.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "io/format.hpp"
 #include "scenario/loader.hpp"

@@ -4,7 +4,9 @@
 // SIGINT/SIGTERM stopping a run at its next step with what was computed
 // written and marked interrupted (exit 130/143).
 #include "methods/registry.hpp"
-#include "app/output.hpp"
+#include "analysis/summary.hpp"
+#include "io/output_dir.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"

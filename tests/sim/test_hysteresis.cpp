@@ -5,7 +5,7 @@
 // [sensor] noise model.
 #include "methods/registry.hpp"
 #include "analysis/lyapunov.hpp"
-#include "app/output.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"

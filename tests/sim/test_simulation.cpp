@@ -1,7 +1,7 @@
 // Closed-loop runs with CVODE on the canonical scenarios (SPEC §3, §4, §6):
 // the figures a correct implementation shows, events, failures, determinism.
 #include "methods/registry.hpp"
-#include "app/output.hpp"
+#include "sim/trajectory_csv.hpp"
 #include "sundials/cvode_integrator.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"

@@ -1,0 +1,134 @@
+#include "sim/trajectory_csv.hpp"
+
+#include "io/csv.hpp"
+#include "lie/so3.hpp"
+
+namespace quadbench {
+
+ContinuousSigns::Row ContinuousSigns::next(const Sample& s) {
+  Row r{lie::quat_from_matrix(s.x.R), s.qd, s.qe, s.sign};
+  auto keep_side = [this](Eigen::Quaterniond& q, const Eigen::Quaterniond& previous) {
+    const bool flip = !first_ && q.coeffs().dot(previous.coeffs()) < 0.0;
+    if (flip) q.coeffs() = -q.coeffs();
+    return flip;
+  };
+  if (first_ && r.q.w() < 0.0) r.q.coeffs() = -r.q.coeffs();  // the first row: w >= 0
+  keep_side(r.q, q_);
+  keep_side(r.qd, qd_);
+  if (keep_side(r.qe, qe_)) r.h = -r.h;  // h·qe is the law's: flip both
+  q_ = r.q;
+  qd_ = r.qd;
+  qe_ = r.qe;
+  first_ = false;
+  return r;
+}
+
+long sign_switches(const std::vector<Sample>& samples) {
+  ContinuousSigns signs;
+  long switches = 0;
+  double previous = 0.0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double h = signs.next(samples[i]).h;
+    if (i > 0 && h != previous) ++switches;
+    previous = h;
+  }
+  return switches;
+}
+
+namespace {
+
+// A number or an integer and its comma (io/csv.hpp: no allocation).
+void put_number(std::string& out, double v) {
+  append_number(out, v);
+  out += ',';
+}
+
+void put_int(std::string& out, int v) {
+  append_int(out, v);
+  out += ',';
+}
+
+}  // namespace
+
+const char* TrajectoryFormatter::header() {
+  return "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,"
+         "mode,thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,qdw,qdx,qdy,qdz,qew,qex,"
+         "qey,qez,h\n";
+}
+
+void TrajectoryFormatter::append(std::string& out, const Sample& s) {
+  // q from R, qd and qe in the hemisphere continuous with the previous
+  // row, so the plotted components do not jump between q and −q.
+  const ContinuousSigns::Row r = signs_.next(s);
+  const Eigen::Quaterniond& q = r.q;
+  put_number(out, s.t);
+  for (int i = 0; i < 3; ++i) put_number(out, s.x.p[i]);
+  for (int i = 0; i < 3; ++i) put_number(out, s.x.v[i]);
+  put_number(out, q.w());
+  put_number(out, q.x());
+  put_number(out, q.y());
+  put_number(out, q.z());
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) put_number(out, s.x.R(i, j));
+  for (int i = 0; i < 3; ++i) put_number(out, s.x.w[i]);
+  put_number(out, s.thrust);
+  for (int i = 0; i < 3; ++i) put_number(out, s.torque[i]);
+  put_int(out, s.mode.segment);
+  put_int(out, s.thrust_cut ? 1 : 0);
+  put_int(out, s.mode.thrust_saturation);
+  for (int i = 0; i < 3; ++i) put_int(out, s.mode.torque_saturation[static_cast<std::size_t>(i)]);
+  put_int(out, s.mode.thrust_fallback ? 1 : 0);
+  for (int i = 0; i < 3; ++i) put_number(out, s.xd[i]);
+  for (const Eigen::Quaterniond* qq : {&r.qd, &r.qe}) {
+    put_number(out, qq->w());
+    put_number(out, qq->x());
+    put_number(out, qq->y());
+    put_number(out, qq->z());
+  }
+  put_number(out, r.h);
+  out.back() = '\n';
+}
+
+std::string trajectory_csv(const std::vector<Sample>& samples) {
+  std::string out;
+  out.reserve(samples.size() * 660 + 256);
+  out += TrajectoryFormatter::header();
+  TrajectoryFormatter format;
+  for (const Sample& s : samples) format.append(out, s);
+  return out;
+}
+
+namespace {
+
+// A row is at most 46 numbers of ≤ 24 characters: flush before the buffer
+// could need to grow.
+constexpr std::size_t kBufferBytes = 1 << 20;
+constexpr std::size_t kRowRoom = 46 * 26;
+
+}  // namespace
+
+TrajectoryFile::TrajectoryFile(std::filesystem::path path) : file_(std::move(path)) {
+  buffer_.reserve(kBufferBytes + kRowRoom);
+  buffer_ += TrajectoryFormatter::header();
+}
+
+TrajectoryFile::~TrajectoryFile() = default;
+
+void TrajectoryFile::flush() {
+  file_.append(buffer_.data(), buffer_.size());
+  buffer_.clear();
+}
+
+void TrajectoryFile::write(const Sample& row) {
+  format_.append(buffer_, row);
+  last_ = row;
+  ++rows_;
+  if (buffer_.size() >= kBufferBytes) flush();
+}
+
+void TrajectoryFile::commit() {
+  flush();
+  file_.commit();
+}
+
+}  // namespace quadbench
