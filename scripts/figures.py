@@ -223,8 +223,7 @@ def fig_euler(F, traj, figs, group):
 
 def fig_errors(F, traj, figs, group):
     ex = traj.p - traj.xd
-    vd, how = qb.desired_velocity(traj, REPO)
-    ev = traj.v - vd
+    ev = traj.v - traj.vd
     axes = ["x", "y", "z"]
     panels = [
         components("ex (m)", ex.T, ["ex_" + a for a in axes]),
@@ -235,8 +234,8 @@ def fig_errors(F, traj, figs, group):
     ]
     name = "%s_errors" % traj.name
     F.save(time_figure(traj, panels, "%s: tracking errors%s" % (traj.name, figs), height=1.5), name, group,
-           traj.name, "%s: position error ex = p − xd and velocity error ev = v − ẋd (ẋd %s), components "
-           "and norms (log scale)%s." % (traj.name, how, figs))
+           traj.name, "%s: position error ex = p − xd and velocity error ev = v − ẋd (ẋd the reference's "
+           "derivative the controller used), components and norms (log scale)%s." % (traj.name, figs))
 
 
 def fig_path3d(F, traj, figs, group):

@@ -212,6 +212,13 @@ class Trajectory:
         return self.vec("vx", "vy", "vz")
 
     @property
+    def vd(self):
+        """Desired velocity ẋd: the reference's derivative the controller used
+        (trajectory.csv's vxd, vyd, vzd; quadbench writes them, so no profile
+        is evaluated here)."""
+        return self.vec("vxd", "vyd", "vzd")
+
+    @property
     def is_full(self):
         """False for attitude-only runs (position columns absent or identically zero)."""
         if not self.has("px", "py", "pz", "xd", "yd", "zd"):
@@ -496,60 +503,6 @@ def fmt(v, digits=3):
     if "." in mant:
         mant = mant.rstrip("0").rstrip(".")
     return "%se%d" % (mant, int(exp))
-
-
-# ---------------------------------------------------------------------------
-# Reference profiles (scenarios/SCHEMA.md "Profiles"): value and first derivative
-
-def profile_value_rate(profile, t):
-    """(value, d/dt) arrays of a scenario profile (a number or {offset, terms}) at times t."""
-    t = np.asarray(t, dtype=float)
-    if isinstance(profile, (int, float)):
-        return np.full_like(t, float(profile)), np.zeros_like(t)
-    val = np.full_like(t, float(profile.get("offset", 0.0)))
-    rate = np.zeros_like(t)
-    for term in profile.get("terms", []):
-        kind = term["kind"]
-        if kind == "step":
-            val += np.where(t > term["start"], term["amount"], 0.0)
-        elif kind in ("ramp", "smoothstep"):
-            s0, s1, a = term["start"], term["end"], term["amount"]
-            tau = np.clip((t - s0) / (s1 - s0), 0.0, 1.0)
-            inside = (t > s0) & (t < s1)
-            if kind == "ramp":
-                val += a * tau
-                rate += np.where(inside, a / (s1 - s0), 0.0)
-            else:
-                val += a * (10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5)
-                rate += np.where(inside, a * (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4) / (s1 - s0), 0.0)
-        elif kind == "rate":
-            val += np.where(t > term["start"], term["rate"] * (t - term["start"]), 0.0)
-            rate += np.where(t > term["start"], term["rate"], 0.0)
-        elif kind in ("sine", "cosine"):
-            A, w, ph = term["amplitude"], term["omega"], term.get("phase", 0.0)
-            if kind == "sine":
-                val += A * np.sin(w * t + ph)
-                rate += A * w * np.cos(w * t + ph)
-            else:
-                val += A * np.cos(w * t + ph)
-                rate -= A * w * np.sin(w * t + ph)
-        else:
-            raise ValueError("unknown profile kind %r" % kind)
-    return val, rate
-
-
-def desired_velocity(traj, repo_root):
-    """ẋd on the trajectory's rows: exact from the scenario's position profiles when the
-    TOML can be read (and reproduces the xd column), else a central difference of xd.
-    Returns (array (N,3), how) with how = "exact" or "finite difference"."""
-    doc = scenario_toml(traj.summary, repo_root)
-    pos = ((doc or {}).get("reference") or {}).get("position")
-    if pos and all(k in pos for k in "xyz"):
-        vals, rates = zip(*(profile_value_rate(pos[k], traj.t) for k in "xyz"))
-        agree = np.all(np.abs(np.column_stack(vals) - traj.xd) <= 1e-9, axis=1)
-        if agree.mean() >= 0.99:  # event rows may sit on either side of a step
-            return np.column_stack(rates), "exact"
-    return np.gradient(traj.xd, traj.t, axis=0), "finite difference"
 
 
 def compact_png(path, colors=128):

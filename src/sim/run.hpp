@@ -89,6 +89,7 @@ struct Sample {
   bool thrust_cut = false;
   // What the controller was asked to do at this instant (for the figures).
   Vec3 xd = Vec3::Zero();                                   // desired position
+  Vec3 vd = Vec3::Zero();                                   // desired velocity ẋd (the reference's, as the law used it)
   Eigen::Quaterniond qd = Eigen::Quaterniond::Identity();  // desired attitude used
   Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q (lifted: SPEC §10)
   double sign = 1.0;  // the s the attitude law applied to qe.xyz (h with hysteresis)
@@ -103,7 +104,7 @@ class SampleSink {
   virtual ~SampleSink() = default;
   virtual void write(const Sample& row) = 0;
   // False: rows carry t, the state and the mode only; the derived columns
-  // (f, M, xd, qd, qe) are left at their defaults and cost no evaluation.
+  // (f, M, xd, vd, qd, qe) are left at their defaults and cost no evaluation.
   virtual bool wants_derived_columns() const { return true; }
 };
 

@@ -87,6 +87,7 @@ Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode&
   s.x = x;
   auto desired = [&s, &x](const Evaluation& e) {
     s.xd = x.p - e.control.ex;
+    s.vd = x.v - e.control.ev;
     s.qd = e.control.desired.q;
     s.qe = e.control.qe;
     s.sign = e.control.qe_sign;
@@ -113,6 +114,7 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   s.t = t;
   s.x = x;
   s.xd = x.p - e.control.ex;
+  s.vd = x.v - e.control.ev;
   s.qd = e.control.desired.q;
   s.qe = e.control.qe;
   s.sign = e.control.qe_sign;

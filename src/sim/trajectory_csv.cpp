@@ -52,7 +52,7 @@ void put_int(std::string& out, int v) {
 
 const char* TrajectoryFormatter::header() {
   return "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,"
-         "mode,thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,qdw,qdx,qdy,qdz,qew,qex,"
+         "mode,thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,vxd,vyd,vzd,qdw,qdx,qdy,qdz,qew,qex,"
          "qey,qez,h\n";
 }
 
@@ -79,6 +79,7 @@ void TrajectoryFormatter::append(std::string& out, const Sample& s) {
   for (int i = 0; i < 3; ++i) put_int(out, s.mode.torque_saturation[static_cast<std::size_t>(i)]);
   put_int(out, s.mode.thrust_fallback ? 1 : 0);
   for (int i = 0; i < 3; ++i) put_number(out, s.xd[i]);
+  for (int i = 0; i < 3; ++i) put_number(out, s.vd[i]);
   for (const Eigen::Quaterniond* qq : {&r.qd, &r.qe}) {
     put_number(out, qq->w());
     put_number(out, qq->x());
@@ -100,10 +101,10 @@ std::string trajectory_csv(const std::vector<Sample>& samples) {
 
 namespace {
 
-// A row is at most 46 numbers of ≤ 24 characters: flush before the buffer
+// A row is at most 49 numbers of ≤ 24 characters: flush before the buffer
 // could need to grow.
 constexpr std::size_t kBufferBytes = 1 << 20;
-constexpr std::size_t kRowRoom = 46 * 26;
+constexpr std::size_t kRowRoom = 49 * 26;
 
 }  // namespace
 

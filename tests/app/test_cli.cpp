@@ -42,7 +42,10 @@ TEST(Cli, RunWritesTrajectoryAndSummary) {
   EXPECT_NE(o.text.find("completed"), std::string::npos);
   EXPECT_NE(o.text.find((out / "trajectory.csv").string()), std::string::npos) << o.text;
   const std::string csv = slurp(out / "trajectory.csv");
-  EXPECT_EQ(csv.rfind("t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,mode", 0), 0u);
+  EXPECT_EQ(csv.substr(0, csv.find('\n') + 1),
+            "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,mode,"
+            "thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,vxd,vyd,vzd,qdw,qdx,qdy,qdz,qew,qex,"
+            "qey,qez,h\n");
   const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
   EXPECT_EQ(summary["status"], "completed");
   EXPECT_EQ(summary["scenario"], "hybrid_flip");

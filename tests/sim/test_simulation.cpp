@@ -36,7 +36,27 @@ Vec3 helix_reference(double t) {
   return Vec3(0.4 * t, 0.4 * std::sin(pi * t), 0.6 * std::cos(pi * t));
 }
 
+Vec3 helix_reference_rate(double t) {
+  const double pi = 3.141592653589793;
+  return Vec3(0.4, 0.4 * pi * std::cos(pi * t), -0.6 * pi * std::sin(pi * t));
+}
+
 }  // namespace
+
+// The rows carry the reference the controller was given: xd and its
+// derivative vd (trajectory.csv's vxd, vyd, vzd, which the figures use for
+// ev = v − ẋd instead of evaluating the profiles again).
+TEST(Simulation, RowsCarryDesiredPositionAndVelocity) {
+  const ScenarioRun r = run_scenario("helix", {"simulation.t_final=2"});
+  ASSERT_TRUE(r.result.completed()) << r.result.reason;
+  ASSERT_GT(r.result.samples.size(), 100u);
+  for (const Sample& s : r.result.samples) {
+    EXPECT_LT((s.xd - helix_reference(s.t)).norm(), 1e-14) << s.t;
+    EXPECT_LT((s.vd - helix_reference_rate(s.t)).norm(), 1e-14) << s.t;
+  }
+  // Not the state's own velocity: the run starts 0.6 m off the helix at rest.
+  EXPECT_GT((r.result.samples.front().vd - r.result.samples.front().x.v).norm(), 1.0);
+}
 
 TEST(Simulation, HelixTracksToBelow1em7) {
   // The setting, rtol = 1e-10 (the file itself uses 1e-12).
