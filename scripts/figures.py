@@ -554,7 +554,7 @@ def fig_events_order(F, C):
 
 
 def fig_events_timeseries(F, C, ts, results):
-    method = "rk4"
+    method = (qb.fixed_step("flat", 4) or [None])[0]  # rk4: the registry's first flat 4th-order method
     keys = [k for k in ts if k[0] == method]
     naive = {k[1] for k in keys if k[2] == "naive"}
     located = {k[1] for k in keys if k[2] == "located"}

@@ -21,6 +21,7 @@ import numpy as np
 # them.  Unknown names sort after these, alphabetically.
 INTEGRATORS = []
 NOMINAL_ORDER = {}
+FAMILY = {}
 
 
 def load_registry(results):
@@ -33,6 +34,13 @@ def load_registry(results):
     INTEGRATORS[:] = [e["name"] for e in entries]
     NOMINAL_ORDER.clear()
     NOMINAL_ORDER.update({e["name"]: e["order"] for e in entries if not e["adaptive"]})
+    FAMILY.clear()
+    FAMILY.update({e["name"]: e["family"] for e in entries})
+
+
+def fixed_step(family, order):
+    """The fixed-step integrators of a family and nominal order, in the registry's order."""
+    return [n for n in INTEGRATORS if FAMILY.get(n) == family and NOMINAL_ORDER.get(n) == order]
 
 
 MARKERS = "osD^v<>ph*"

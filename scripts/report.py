@@ -255,9 +255,9 @@ def max_torque(traj):
     return float(np.max(np.abs(traj.vec("Mx", "My", "Mz"))))
 
 
-# Each check: (quantity, SPEC expects, value(traj, ctx) -> float or None, unit, predicate or None)
-def helix_rate(traj, ctx):
-    sel = window(traj, 2.0, traj.t[-1]) & (ex_norm(traj) > 0)
+def ex_decay_rate(traj, t0):
+    """Decay rate of |ex| (1/s): log-linear fit over t >= t0."""
+    sel = window(traj, t0, traj.t[-1]) & (ex_norm(traj) > 0)
     if sel.sum() < 2:
         return None
     return float(-np.polyfit(traj.t[sel], np.log(ex_norm(traj)[sel]), 1)[0])
@@ -293,106 +293,89 @@ def max_roll_lag(traj, t0, t1):
     return float(np.max(np.abs(act[0][sel] - des[0][sel]))) if sel.any() else None
 
 
-def vq_checks():
-    return [
-        ("V_q(0)", "4.68e-2", lambda T, c: float(vq_series(T, c)[0]), "",
-         lambda v: abs(v - 4.68e-2) < 0.005e-2),
-        ("V_q(30 s)", "< 1e-10", lambda T, c: float(vq_series(T, c)[-1]), "", lambda v: v < 1e-10),
-        ("largest rise of V_q between rows", "none (falls monotonically)",
-         lambda T, c: float(max(0.0, np.max(np.diff(vq_series(T, c))))), "", lambda v: v <= 0),
-        ("V_q(0) − V_q(T) − ∫ kΩ|Ω|² dt (Simpson on the output grid)", "0 to round-off",
-         lambda T, c: float(vq_series(T, c)[0] - vq_series(T, c)[-1]
-                            - simpson(T.t, c.kOmega * np.sum(T.vec("wx", "wy", "wz") ** 2, axis=1))), "",
-         lambda v: abs(v) < 1e-9),
-    ]
+# Each metric: value(traj, ctx, check) -> float; `check` is the [[expect.check]]
+# entry (its t, window, point, z parameters), as list.json carries it.
+def _t(e):
+    return float(e["t"])
 
 
-def qoatc_checks(extra=()):
-    return list(extra) + [
-        ("max |M_i|", "≤ 1.5e-3 N·m (saturation)", lambda T, c: max_torque(T), "N·m",
-         lambda v: v <= 1.5e-3 * (1 + 1e-12)),
-        ("attitude error 2·atan(|qe.xyz|/|qe.w|) at T", "— (not stated)", lambda T, c: qe_angle_deg(T), "deg",
-         None),
-    ]
+def _point(e):
+    return e["point"]
 
 
-CHECKS = {
-    "helix": [
-        ("|ex(0)|", "0.6 m", lambda T, c: float(ex_norm(T)[0]), "m", lambda v: abs(v - 0.6) < 1e-9),
-        ("|ex(10 s)|", "< 1e-8 m (falls exponentially, §3.1)", lambda T, c: float(ex_norm(T)[-1]), "m",
-         lambda v: v < 1e-8),
-        ("decay rate of |ex| (log-linear fit, t ≥ 2 s)", "— (exponential)", helix_rate, "1/s", None),
-    ],
-    "helix_recovery": [
-        ("roll(0)", "178° (R0 = Rx(178°))", lambda T, c: float(roll_deg(T)[0]), "deg",
-         lambda v: abs(v - 178) < 1e-6),
-        ("|ex(10 s)|", "< 1e-7 m (§3.1)", lambda T, c: float(ex_norm(T)[-1]), "m", lambda v: v < 1e-7),
-    ],
-    "gtc_flip": [
-        ("roll turned (unwrapped, end − start)", "360° (the roll completes)",
-         lambda T, c: float(roll_deg(T, True)[-1] - roll_deg(T, True)[0]), "deg", lambda v: abs(v - 360) < 10),
-        ("z(3 s)", "≈ −2.1 m", lambda T, c: T.at("pz", 3.0), "m", lambda v: abs(v + 2.1) < 0.2),
-        ("altitude lost, 1 m − min z", "about 3 m", lambda T, c: float(1.0 - T["pz"].min()), "m",
-         lambda v: abs(v - 3.0) < 0.5),
-        ("|p − (0,0,1)| at 5.5 s", "< 0.05 m", lambda T, c: dist_to(T, (0, 0, 1), 5.5), "m", lambda v: v < 0.05),
-    ],
-    "attitude_step": qoatc_checks(),
-    "attitude_flip": qoatc_checks([
-        ("largest roll reached (unwrapped)", "— (reference: 360° over 1–3 s)",
-         lambda T, c: float(roll_deg(T, True).max()), "deg", None)]),
-    "attitude_circular": qoatc_checks([
-        ("yaw turned (unwrapped, end − start)", "— (reference 0.5 rad/s × 10 s = 286°)",
-         lambda T, c: float(np.degrees(np.unwrap(T.euler()[2]))[-1] - np.degrees(T.euler()[2][0])), "deg",
-         None)]),
-    "attitude_regulation": vq_checks(),
-    "hybrid_flip": [
-        ("|p − (0,0,1)| at 4 s", "≈ 0 (hovers at 1 m by 4 s)", lambda T, c: dist_to(T, (0, 0, 1), 4.0), "m",
-         lambda v: v < 0.01),
-        ("z drop over the cut-off (4 → 8 s)", "≈ 78.5 m (½ g 4²)", z_drop, "m", lambda v: abs(v - 78.48) < 0.5),
-        ("ballistic check: max(|Δp|, |Δv|) vs the free-fall formula", "0 (exact, §4)", ballistic_residual, "",
-         lambda v: v < 1e-6),
-        ("roll at 8 s (wrapped to ±180°)", "≈ −47°", lambda T, c: float(roll_deg(T)[T.index_at(8.0)]), "deg",
-         lambda v: abs(v + 47) < 2),
-        ("z(9 s)", "≈ 1 m", lambda T, c: T.at("pz", 9.0), "m", lambda v: abs(v - 1) < 0.1),
-        ("|y(15 s)|", "of order 1e3 m", lambda T, c: abs(T.at("py", 15.0)), "m", lambda v: 300 <= v <= 3000),
-        ("max |x| over the run", "— (paper §5: x drifts)", lambda T, c: float(np.max(np.abs(T["px"]))), "m",
-         None),
-    ],
-    "hybrid_flip_geometric": [
-        ("max |p − (0,0,1)| over 15–20 s", "metres (never settles)",
-         lambda T, c: float(dist_to(T, (0, 0, 1))[window(T, 15, 20)].max()), "m", lambda v: v >= 0.5),
-        ("range of the unwrapped roll after 8 s", "tumbling: roll swings through ±180°",
-         lambda T, c: roll_range_after(T, 8.0), "deg", lambda v: v >= 180),
-    ],
-    "hybrid_flip_geometric_tuned": [
-        ("max |roll − roll_d| over the cut-off 4–8 s", "— (the roll follows the ramp)",
-         lambda T, c: max_roll_lag(T, 4, 8), "deg", None),
-        ("z drop over the cut-off (4 → 8 s)", "≈ 78.5 m", z_drop, "m", lambda v: abs(v - 78.48) < 0.5),
-        ("max |p − (0,0,1)| over 15–20 s", "< 1e-3 m (holds within 1 mm from ≈ 15 s)",
-         lambda T, c: float(dist_to(T, (0, 0, 1))[window(T, 15, 20)].max()), "m", lambda v: v < 1e-3),
-        ("|p − (0,0,1)| at 20 s", "< 1e-3 m", lambda T, c: dist_to(T, (0, 0, 1), 20.0), "m", lambda v: v < 1e-3),
-        ("peak thrust f", "— (no thrust limit in this scenario)", lambda T, c: float(T["f"].max()), "N", None),
-    ],
+def _window(e):
+    return e["window"]
+
+
+METRICS = {
+    "ex_norm_initial": lambda T, c, e: float(ex_norm(T)[0]),
+    "ex_norm_final": lambda T, c, e: float(ex_norm(T)[-1]),
+    "ex_decay_rate": lambda T, c, e: ex_decay_rate(T, _t(e)),
+    "roll_initial": lambda T, c, e: float(roll_deg(T)[0]),
+    "roll_at": lambda T, c, e: float(roll_deg(T)[T.index_at(_t(e))]),
+    "roll_turned": lambda T, c, e: float(roll_deg(T, True)[-1] - roll_deg(T, True)[0]),
+    "roll_max_unwrapped": lambda T, c, e: float(roll_deg(T, True).max()),
+    "roll_range_after": lambda T, c, e: roll_range_after(T, _t(e)),
+    "roll_lag_max": lambda T, c, e: max_roll_lag(T, *_window(e)),
+    "yaw_turned": lambda T, c, e: float(np.degrees(np.unwrap(T.euler()[2]))[-1] - np.degrees(T.euler()[2][0])),
+    "z_at": lambda T, c, e: T.at("pz", _t(e)),
+    "abs_y_at": lambda T, c, e: abs(T.at("py", _t(e))),
+    "abs_x_max": lambda T, c, e: float(np.max(np.abs(T["px"]))),
+    "altitude_lost": lambda T, c, e: float(float(e["z"]) - T["pz"].min()),
+    "distance_at": lambda T, c, e: dist_to(T, _point(e), _t(e)),
+    "distance_max": lambda T, c, e: float(dist_to(T, _point(e))[window(T, *_window(e))].max()),
+    "z_drop_cutoff": lambda T, c, e: z_drop(T, c),
+    "ballistic_residual": lambda T, c, e: ballistic_residual(T, c),
+    "torque_max": lambda T, c, e: max_torque(T),
+    "thrust_max": lambda T, c, e: float(T["f"].max()),
+    "attitude_error_final": lambda T, c, e: qe_angle_deg(T),
+    "vq_initial": lambda T, c, e: float(vq_series(T, c)[0]),
+    "vq_final": lambda T, c, e: float(vq_series(T, c)[-1]),
+    "vq_max_rise": lambda T, c, e: float(max(0.0, np.max(np.diff(vq_series(T, c))))),
+    "vq_energy_residual": lambda T, c, e: float(vq_series(T, c)[0] - vq_series(T, c)[-1]
+                                                - simpson(T.t, c.kOmega * np.sum(T.vec("wx", "wy", "wz") ** 2, axis=1))),
+    "hysteresis_jumps": lambda T, c, e: float(len(hyst_jumps(T))),
+    "hysteresis_jump_time": lambda T, c, e: hyst_jumps(T)[0],
+    "completed": lambda T, c, e: 1.0 if T.summary.get("status") == "completed" else 0.0,
 }
 
-SPEC_TEXT = {
-    "helix": "S1 (Algorithm 2, Figs. 2–8): GTC tracking the helix xd = (0.4t, 0.4 sin πt, 0.6 cos πt) "
-             "from rest at the origin, T = 10 s.",
-    "helix_recovery": "S1b: S1 from R0 = Rx(178°).",
-    "gtc_flip": "S2 (Algorithm 1): hover at (0,0,1), roll flip over [2, 3] s, then GTC stabilises, T = 6 s.",
-    "attitude_step": "S3 (Algorithm 3, Figs. 9–12): QOATC, |M_i| ≤ 1.5e-3 N·m, steps φ = 30° at 1 s, "
-                     "θ = −20° at 4 s, ψ = 45° at 7 s, T = 12 s.",
-    "attitude_flip": "S3: a smooth 360° roll (quintic smoothstep over [1 s, 3 s]), T = 8 s.",
-    "attitude_circular": "S3: constant yaw rate 0.5 rad/s, T = 10 s.",
-    "attitude_regulation": "S3b: QOATC regulation to qd = identity from a 170° error, no saturation, T = 30 s "
-                           "(the Lyapunov check).",
-    "hybrid_flip": "S4 (Algorithm 4, §5, Figs. 14–17): the paper's hybrid as printed, thrust cut for "
-                   "4 < t < 8 s during a 360° roll reference, T = 15 s.",
-    "hybrid_flip_geometric": "S5: the project's underactuated-consistent hybrid (SPEC §3.4) with the paper's "
-                             "gains, T = 20 s: expected never to settle.",
-    "hybrid_flip_geometric_tuned": "S5b: S5 retuned (Kx = 4I, Kv = 3I, kq = 2, kΩ = 0.15), T = 20 s: expected "
-                                   "to recover and hold (0,0,1).",
-}
+
+def agrees(e, v):
+    """The check's predicate on v (scenarios/SCHEMA.md "Experiment"): True, False, or
+    None when the check states no number."""
+    tests = []
+    if "value" in e:
+        tests.append(abs(v - e["value"]) < e["tolerance"])
+    if "below" in e:
+        tests.append(v < e["below"])
+    if "at_most" in e:
+        tests.append(v <= e["at_most"] + e.get("tolerance", 0.0))
+    if "at_least" in e:
+        tests.append(v >= e["at_least"])
+    return all(tests) if tests else None
+
+
+# Each scenario's [expect] table (scenarios/SCHEMA.md "Experiment"), as
+# `quadbench list --json` exports it into RESULTS/list.json: the scenario file
+# is the one place saying which checks a scenario has and what SPEC expects;
+# METRICS above computes them.
+EXPECT = {}
+
+
+def load_expectations(results):
+    path = os.path.join(results, "list.json")
+    if not os.path.exists(path):
+        return  # load_registry has said so
+    for s in qb.read_json(path)["scenarios"]:
+        if "expect" not in s:
+            continue
+        unknown = [c["metric"] for c in s["expect"].get("checks", []) if c["metric"] not in METRICS]
+        if unknown:
+            sys.stderr.write("report.py: scenarios/%s.toml: [[expect.check]] metric %s is not one report.py "
+                             "computes (known: %s)\n" % (s["name"], ", ".join(repr(u) for u in unknown),
+                                                         ", ".join(sorted(METRICS))))
+            sys.exit(2)
+        EXPECT[s["name"]] = s["expect"]
 
 
 def run_line(traj):
@@ -443,7 +426,7 @@ def scenarios_section(R, runs, compares):
           "(runs/<scenario>/) shows. \"agrees\" is computed: ✓ within the stated value, ✗ outside it, — when "
           "SPEC states no number.")
     R.add()
-    for scenario in sorted(set(list(runs) + list(CHECKS)), key=scenario_key):
+    for scenario in sorted(set(list(runs) + list(EXPECT)), key=scenario_key):
         if scenario not in runs:
             R.skip("scenario %s" % scenario, "no runs/%s/trajectory.csv" % scenario)
             continue
@@ -451,25 +434,28 @@ def scenarios_section(R, runs, compares):
         ctx = Ctx(traj)
         R.add("### %s" % scenario)
         R.add()
-        if scenario in SPEC_TEXT:
-            R.add(SPEC_TEXT[scenario])
+        expect = EXPECT.get(scenario, {})
+        if expect.get("text"):
+            R.add(expect["text"])
             R.add()
         R.add(run_line(traj))
         R.add()
         rows = []
-        for quantity, expect, fn, unit, ok in CHECKS.get(scenario, []):
+        for check in expect.get("checks", []):
+            quantity, unit = check["quantity"], check.get("unit", "")
             try:
-                v = fn(traj, ctx)
+                v = METRICS[check["metric"]](traj, ctx, check)
             except (KeyError, IndexError, ValueError) as e:
                 v = None
                 R.skip("%s: %s" % (scenario, quantity), "cannot compute: %s" % e)
-            verdict = "—" if (ok is None or v is None) else ("✓" if ok(v) else "✗")
-            rows.append((quantity, expect, ("%s %s" % (fmt(v), unit)).strip() if v is not None else "n/a",
+            ok = agrees(check, v) if v is not None else None
+            verdict = "—" if ok is None else ("✓" if ok else "✗")
+            rows.append((quantity, check["expected"], ("%s %s" % (fmt(v), unit)).strip() if v is not None else "n/a",
                          verdict))
         if rows:
             R.add(table(["quantity", "SPEC expects", "ours", "agrees"], rows))
             R.add()
-        if not ctx.from_toml and scenario in ("attitude_regulation",):
+        if not ctx.from_toml and any(c["metric"].startswith("vq_") for c in expect.get("checks", [])):
             R.add("(Gains and inertia: the scenario TOML could not be read; SPEC's values were used.)")
             R.add()
         failed_ex = any(r[0].startswith("|ex") and r[3] == "✗" for r in rows)
@@ -530,19 +516,21 @@ def findings(R, C, runs):
         by_wall = min(rows, key=lambda r: (r["wall_s"], r["field_evals_total"], qb.row_key(r)))
         lines.append("Accuracy %s: fewest right-hand-side evaluations: %s; least wall time: %s."
                      % (label, describe(by_evals, C, "field_evals_total"), describe(by_wall, C, "wall_s")))
-    # 2. Lie-group 4th order vs flat rk4 at equal dt
+    # 2. Lie-group 4th order vs flat rk4 at equal dt (from the registry: the
+    # group methods of order 4 against the first flat one of order 4)
     fixed = [r for r in C.located() if qb.is_fixed(r)]
-    rk4 = {r["dt"]: r for r in fixed if r["integrator"] == "rk4" and C.resolved(r)}
+    flat4 = (qb.fixed_step("flat", 4) or [None])[0]
+    rk4 = {r["dt"]: r for r in fixed if r["integrator"] == flat4 and C.resolved(r)}
     axis = single_axis(runs.get(C.scenario))
-    for other in ("rkmk4", "cf4"):
+    for other in qb.fixed_step("group", 4):
         ratios = sorted(rk4[r["dt"]][C.metric] / r[C.metric] for r in fixed
                         if r["integrator"] == other and r["dt"] in rk4 and C.resolved(r) and r[C.metric] > 0)
         if ratios:
             med = float(np.median(ratios))
             same = 1 / 1.1 <= med <= 1.1
-            lines.append("%s vs rk4 at equal dt: rk4's error / %s's error has median %s over %d steps "
+            lines.append("%s vs %s at equal dt: %s's error / %s's error has median %s over %d steps "
                          "(range %s–%s): %s is %s%s." % (
-                             other, other, fmt(med), len(ratios), fmt(ratios[0]), fmt(ratios[-1]), other,
+                             other, flat4, flat4, other, fmt(med), len(ratios), fmt(ratios[0]), fmt(ratios[-1]), other,
                              "as accurate (within 10%)" if same else
                              ("%s× more accurate" % fmt(med)) if med > 1 else
                              ("%s× less accurate" % fmt(1 / med)),
@@ -559,7 +547,8 @@ def findings(R, C, runs):
         lines.append("On SO(3) (max |RᵀR − I|_F < %g over all their runs): %s. Off it: %s." % (
             SO3_TOL, ", ".join(on) or "none",
             ", ".join("%s (up to %s)" % (m, fmt(worst[m])) for m in off) or "none"))
-    for m in ("euler", "rk4"):
+    # the flat fixed-step methods of orders 1 and 4 (euler, rk4)
+    for m in [(qb.fixed_step("flat", k) or [None])[0] for k in (1, 4)]:
         mine = [r for r in fixed if r["integrator"] == m and qb.finite(r.get("orth_max"))]
         if len(mine) >= 1:
             a, b = mine[0], mine[-1]  # coarsest, finest
@@ -877,23 +866,6 @@ def hyst_jumps(traj):
     return [t for t, n in traj.events("state") if n == "hysteresis_jump"]
 
 
-CHECKS["attitude_hysteresis"] = [
-    ("hysteresis_jump events", "exactly one", lambda T, c: float(len(hyst_jumps(T))), "", lambda v: v == 1),
-    ("jump time", "≈ 0.385 s", lambda T, c: hyst_jumps(T)[0], "s", lambda v: abs(v - 0.385) < 0.005),
-    ("attitude error 2·atan(|qe.xyz|/|qe.w|) at T", "near the identity", lambda T, c: qe_angle_deg(T), "deg",
-     lambda v: v < 1.0),
-]
-CHECKS["hybrid_flip_geometric_hysteresis"] = [
-    ("status at its rtol = 1e-10", "completed (well posed)",
-     lambda T, c: 1.0 if T.summary.get("status") == "completed" else 0.0, "(1 = completed)", lambda v: v == 1),
-    ("hysteresis_jump events", "— (SPEC states none)", lambda T, c: float(len(hyst_jumps(T))), "", None),
-] + CHECKS["hybrid_flip_geometric"]
-SPEC_TEXT["attitude_hysteresis"] = ("S6 (SPEC §10): QOATC with the hysteretic sign memory h, δ = 0.4, from 150° "
-                                    "about (1,2,3)/√14 spinning through 180° at 5 rad/s, T = 20 s.")
-SPEC_TEXT["hybrid_flip_geometric_hysteresis"] = ("S5 with sign_mode = \"hysteresis\" (δ = 0.4) instead of the "
-                                                 "memoryless sign fix — the only change (SPEC §10, issue 13).")
-
-
 def hysteresis_section(R, results):
     R.add("## Hysteretic hybrid attitude control (SPEC §10)")
     R.add()
@@ -1182,6 +1154,7 @@ def main(argv):
         sys.stderr.write("report.py: %s is not a directory\n" % args.results)
         return 2
     qb.load_registry(args.results)
+    load_expectations(args.results)
     R = Report(args.results, args.quick)
     runs = {}
     for s in sorted(os.listdir(os.path.join(args.results, "runs")) if os.path.isdir(

@@ -20,6 +20,8 @@ add_library(quadbench_core
   integrators/dop853.cpp
   analysis/metrics.cpp
   analysis/compare.cpp
+  analysis/main_job.cpp
+  scenario/experiment.cpp
   scenario/loader.cpp
   analysis/lyapunov.cpp
   sweep/sweep_file.cpp

@@ -10,6 +10,8 @@
 #include "io/output_dir.hpp"
 #include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
+#include "analysis/main_job.hpp"
+#include "model/experiment.hpp"
 #include "model/scenario.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/run.hpp"
@@ -56,6 +58,13 @@ struct SimulationOptions {
   void add_to(CLI::App& cmd);
   std::vector<std::string> overrides() const;
 };
+
+// Every scenario file with its [benchmark] and [expect] tables
+// (scenario/experiment.hpp), sorted by name, integrator names checked
+// against the registry; a ConfigError becomes Exit{2, message}.
+std::vector<NamedExperiment> experiments_or_exit();
+// One scenario's experiment (a name or a path), checked the same way.
+Experiment experiment_or_exit(const std::string& scenario_arg);
 
 // Loads a scenario with overrides; a ConfigError becomes Exit{2, message}.
 Scenario load_or_exit(const std::string& scenario_arg, const std::vector<std::string>& overrides);

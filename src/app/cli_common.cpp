@@ -2,6 +2,7 @@
 #include "app/cli.hpp"
 
 #include "io/format.hpp"
+#include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
 #include "sim/interrupt.hpp"
 
@@ -67,6 +68,25 @@ std::vector<std::string> SimulationOptions::overrides() const {
   if (project) o.push_back("simulation.project=true");
   o.insert(o.end(), sets.begin(), sets.end());
   return o;
+}
+
+Experiment experiment_or_exit(const std::string& scenario_arg) {
+  const std::string path = resolve_scenario(scenario_arg);
+  std::vector<std::string> known;
+  for (const IntegratorInfo& info : integrator_registry()) known.push_back(info.name);
+  try {
+    ScenarioExperiment se = load_scenario_experiment(path);
+    check_integrator_names(se.experiment, path, known);
+    return std::move(se.experiment);
+  } catch (const ConfigError& e) {
+    throw Exit{kExitBadInput, e.what()};
+  }
+}
+
+std::vector<NamedExperiment> experiments_or_exit() {
+  std::vector<NamedExperiment> out;
+  for (const fs::path& f : scenario_files()) out.push_back({f.stem().string(), experiment_or_exit(f.string())});
+  return out;
 }
 
 Scenario load_or_exit(const std::string& scenario_arg, const std::vector<std::string>& overrides) {

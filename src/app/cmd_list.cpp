@@ -5,6 +5,7 @@
 #include "methods/registry.hpp"
 #include "app/cli.hpp"
 #include "integrators/integrator.hpp"
+#include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
 
 #include <nlohmann/json.hpp>
@@ -17,15 +18,41 @@ namespace quadbench::cli {
 
 namespace {
 
+// [expect] as scripts/report.py reads it (only the keys the file gives).
+nlohmann::ordered_json expect_json(const Expectations& x) {
+  nlohmann::ordered_json j;
+  j["text"] = x.text;
+  j["checks"] = nlohmann::ordered_json::array();
+  for (const Expectation& e : x.checks) {
+    nlohmann::ordered_json c = {{"quantity", e.quantity}, {"expected", e.expected}, {"metric", e.metric}};
+    if (!e.unit.empty()) c["unit"] = e.unit;
+    auto put = [&c](const char* key, const auto& v) {
+      if (v) c[key] = *v;
+    };
+    put("t", e.t);
+    put("window", e.window);
+    put("point", e.point);
+    put("z", e.z);
+    put("value", e.value);
+    put("tolerance", e.tolerance);
+    put("below", e.below);
+    put("at_most", e.at_most);
+    put("at_least", e.at_least);
+    j["checks"].push_back(c);
+  }
+  return j;
+}
+
 nlohmann::ordered_json list_json() {
   nlohmann::ordered_json j;
   j["scenarios"] = nlohmann::ordered_json::array();
   for (const auto& f : scenario_files()) {
     nlohmann::ordered_json s = {{"name", f.stem().string()}};
     try {
-      const Scenario sc = load_scenario(f.string());
+      const ScenarioExperiment se = load_scenario_experiment(f.string());
       s["valid"] = true;
-      s["description"] = sc.description.substr(0, sc.description.find('\n'));
+      s["description"] = se.scenario.description.substr(0, se.scenario.description.find('\n'));
+      if (se.experiment.expect) s["expect"] = expect_json(*se.experiment.expect);
     } catch (const ConfigError& e) {
       s["valid"] = false;
       s["error"] = e.what();

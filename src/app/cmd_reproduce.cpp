@@ -1,7 +1,8 @@
 // quadbench reproduce [--out results] [--quick]
 //
 // The main job: every scenario's default run, the integrator comparisons,
-// the Lyapunov analysis, the shipped sweeps (scenarios/sweeps/*.toml, SPEC
+// the Lyapunov analysis (what runs with each scenario: its [benchmark]
+// table, analysis/main_job.hpp), the shipped sweeps (scenarios/sweeps/*.toml, SPEC
 // §14) with a thread-scaling measurement, then the figures and
 // results/REPORT.md (made by scripts/figures.py and scripts/report.py from
 // the CSV/JSON files only).
@@ -38,85 +39,6 @@ struct ReproduceOptions {
   // the report — to regenerate that section without the whole job.
   std::string only;
 };
-
-struct ComparePlan {
-  std::string scenario;
-  CompareSpec spec;
-};
-
-struct LyapunovPlan {
-  std::string scenario;
-  std::vector<std::string> overrides;  // integrator and step, for the overlays
-  std::string directory;               // under <out>/lyapunov/
-};
-
-const std::vector<double> kTols = {1e-4, 1e-6, 1e-8, 1e-10};
-
-std::vector<ComparePlan> compare_plans(bool quick, int repeat) {
-  auto plan = [&](const std::string& s, std::vector<double> dts, bool both = false) {
-    ComparePlan p;
-    p.scenario = s;
-    p.spec.dts = std::move(dts);
-    p.spec.tols = quick ? std::vector<double>{1e-6, 1e-8} : kTols;
-    p.spec.repeat = quick ? 1 : repeat;
-    if (both) p.spec.events = {EventHandling::located, EventHandling::naive};
-    return p;
-  };
-  if (quick) {
-    return {plan("helix", {0.01, 0.005, 0.0025}),
-            plan("hybrid_flip", {0.006, 0.003, 0.0015}, true)};
-  }
-  // hybrid_flip_geometric is left out on purpose: after the thrust reversal
-  // at t ≈ 1.09 s its solution is decided by round-off (see its scenario
-  // file), so no reference exists to measure errors against; its hysteretic
-  // variant (last below) is the comparison's version of that flip.
-  return {plan("helix", {0.02, 0.01, 0.005, 0.0025, 0.00125}),
-          plan("helix_recovery", {0.02, 0.01, 0.005, 0.0025, 0.00125}),
-          plan("gtc_flip", {0.004, 0.002, 0.001, 0.0005}),
-          // The attitude loops are slow (ωn ≈ 1 rad/s): fourth-order methods
-          // reach the reference's uncertainty by h = 0.01, so start coarse.
-          plan("attitude_step", {0.08, 0.04, 0.02, 0.01, 0.005}),
-          plan("attitude_flip", {0.08, 0.04, 0.02, 0.01, 0.005}),
-          plan("attitude_circular", {0.08, 0.04, 0.02, 0.01, 0.005}),
-          plan("attitude_regulation", {0.16, 0.08, 0.04, 0.02, 0.01}),
-          plan("hybrid_flip", {0.006, 0.003, 0.0015, 0.00075}, true),
-          // kq = 2 makes the attitude loop fast (≈ 13 rad/s): the asymptotic
-          // range starts below h = 0.002.
-          plan("hybrid_flip_geometric_tuned", {0.002, 0.001, 0.0005, 0.00025}),
-          // SPEC §10 (issue 13): with the hysteretic sign rule the same flip
-          // is well posed, so it has a reference at 1e-12 and joins the
-          // comparison.  Steps as hybrid_flip's (the same Kx,z = 100 loop).
-          plan("hybrid_flip_geometric_hysteresis", {0.006, 0.003, 0.0015, 0.00075})};
-}
-
-std::vector<LyapunovPlan> lyapunov_plans(bool quick) {
-  std::vector<LyapunovPlan> plans;
-  const std::vector<std::string> all =
-      quick ? std::vector<std::string>{"helix", "hybrid_flip", "attitude_regulation"}
-            : std::vector<std::string>{"helix",         "helix_recovery",      "gtc_flip",
-                                       "attitude_step", "attitude_flip",       "attitude_circular",
-                                       "attitude_regulation", "hybrid_flip",   "hybrid_flip_geometric",
-                                       "hybrid_flip_geometric_tuned"};
-  for (const auto& s : all) plans.push_back({s, {}, s});
-  // SPEC §10: V = 2kq(1 − hη) + ½ΩᵀJΩ with its jump, on 1 ms rows (the
-  // finite-difference check and the energy balance need them).
-  plans.push_back({"attitude_hysteresis", {"simulation.output_step=0.001"}, "attitude_hysteresis"});
-  // The same V under several integrators and steps: numerical artefacts.
-  auto overlay = [&](const std::string& s, const std::string& integrator, const std::string& dt) {
-    plans.push_back({s,
-                     {"simulation.integrator=\"" + integrator + "\"", "simulation.dt=" + dt},
-                     s + "__" + integrator + "_dt" + dt});
-  };
-  overlay("attitude_regulation", "euler", "0.05");
-  overlay("attitude_regulation", "euler", "0.01");
-  overlay("attitude_regulation", "rk4", "0.05");
-  if (!quick) {
-    overlay("helix", "euler", "0.01");
-    overlay("helix", "rk4", "0.01");
-    overlay("helix", "cf4", "0.01");
-  }
-  return plans;
-}
 
 // An interpreter that has matplotlib (Debian's python3-matplotlib).  On some
 // machines the first python3 on PATH is not Debian's, so try /usr/bin first.
@@ -211,17 +133,14 @@ class ProgressMeter {
 int execute_reproduce(const ReproduceOptions& o) {
   const fs::path out(o.out);
   const bool heading_only = o.only == "heading";
-  const std::vector<ComparePlan> compares =
-      heading_only ? std::vector<ComparePlan>{} : compare_plans(o.quick, o.repeat);
-  const std::vector<LyapunovPlan> lyapunovs =
-      heading_only ? std::vector<LyapunovPlan>{} : lyapunov_plans(o.quick);
+  // What runs with each scenario is said by its file's [benchmark] table
+  // (scenarios/SCHEMA.md "Experiment"); a bad one stops the job here (exit 2).
+  const MainJobPlan plan =
+      heading_only ? MainJobPlan{} : main_job_plan(experiments_or_exit(), o.quick, o.repeat);
+  const std::vector<ComparePlan>& compares = plan.compares;
+  const std::vector<LyapunovPlan>& lyapunovs = plan.lyapunovs;
   std::vector<fs::path> scenario_paths;
-  for (const auto& f : heading_only ? std::vector<fs::path>{} : scenario_files()) {
-    if (f.stem() == kHeadingStudyScenario) continue;  // step 4b runs it, both policies
-    if (!o.quick || f.stem() == "helix" || f.stem() == "hybrid_flip" ||
-        f.stem() == "attitude_regulation")
-      scenario_paths.push_back(f);
-  }
+  for (const std::string& name : plan.runs) scenario_paths.push_back(scenarios_dir() / (name + ".toml"));
   const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
   int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1)) +
               (heading_only ? 0 : hysteresis_study_runs(o.quick));

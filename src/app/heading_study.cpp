@@ -17,10 +17,15 @@ namespace {
 
 const std::vector<std::string> kPolicies = {"fail", "hold"};
 
+// Every registered integrator; --quick: the subset the study's scenario
+// file names ([benchmark] quick_integrators).
 std::vector<std::string> study_integrators(bool quick) {
-  if (quick) return {"cvode-bdf", "rk4", "rkmk45"};
   std::vector<std::string> names;
-  for (const IntegratorInfo& info : integrator_registry()) names.push_back(info.name);
+  if (quick)
+    for (const NamedIntegrator& n : experiment_or_exit(kHeadingStudyScenario).benchmark.quick_integrators)
+      names.push_back(n.name);
+  if (names.empty())
+    for (const IntegratorInfo& info : integrator_registry()) names.push_back(info.name);
   return names;
 }
 

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -85,10 +86,15 @@ void write_run(const fs::path& dir, const Run& r) {
 // The integrators of the jump-time table and their settings: adaptive ones
 // at rtol = atol = 1e-12, fixed-step ones at dt = 1e-3 s (first order at
 // 1e-4 s), every registered method.
+// --quick: the subset attitude_hysteresis.toml names ([benchmark]
+// quick_integrators).
 std::vector<std::pair<std::string, std::vector<std::string>>> jump_runs(bool quick) {
+  std::vector<std::string> subset;
+  if (quick)
+    for (const NamedIntegrator& n : experiment_or_exit(kScenario).benchmark.quick_integrators) subset.push_back(n.name);
   std::vector<std::pair<std::string, std::vector<std::string>>> out;
   for (const IntegratorInfo& info : integrator_registry()) {
-    if (quick && info.name != "cvode-bdf" && info.name != "rk4") continue;
+    if (!subset.empty() && std::find(subset.begin(), subset.end(), info.name) == subset.end()) continue;
     std::vector<std::string> set = {"simulation.integrator=\"" + info.name + "\"", "simulation.t_final=2"};
     if (info.fixed_step) {
       set.push_back(info.order == 1 ? "simulation.dt=1e-4" : "simulation.dt=1e-3");
@@ -148,6 +154,9 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
 
   // (c) The jump time per integrator.
   json jumps = json::array();
+  // The jump times are compared with the scenario's own integrator (its
+  // file's simulation.integrator) at 1e-12.
+  const std::string reference_integrator = load_or_exit(kScenario, {}).simulation.integrator;
   double reference = std::nan("");
   for (const auto& [name, set] : jump_runs(quick)) {
     const Run r = run(set);
@@ -163,7 +172,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
     for (const EventRecord& e : r.result.events)
       if (e.name == kHysteresisJumpName) times.push_back(e.t);
     j["jump_times"] = times;
-    if (name == "cvode-bdf" && times.size() == 1) reference = times[0].get<double>();
+    if (name == reference_integrator && times.size() == 1) reference = times[0].get<double>();
     jumps.push_back(j);
     step("hysteresis jump time " + name + ": " + std::to_string(times.size()) + " jump(s)");
   }
@@ -171,7 +180,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
     if (j["jump_times"].size() == 1 && j["jump_times"][0].is_number() && std::isfinite(reference))
       j["minus_cvode_bdf"] = j["jump_times"][0].get<double>() - reference;
   }
-  study["jump_reference"] = "cvode-bdf at rtol = atol = 1e-12";
+  study["jump_reference"] = reference_integrator + " at rtol = atol = 1e-12";
   study["jumps"] = jumps;
 
   // (d) hybrid_flip_geometric at rtol = atol = 1e-12 under both rules: the
@@ -180,8 +189,10 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   if (!quick) {
     json flips = json::array();
     for (const std::string name : {"hybrid_flip_geometric", "hybrid_flip_geometric_hysteresis"}) {
-      const std::vector<std::string> set = {"simulation.integrator=\"cvode-bdf\"", "simulation.rtol=1e-12",
-                                            "simulation.atol=1e-12"};
+      // Each file's own integrator, at 1e-12.
+      const std::vector<std::string> set = {
+          "simulation.integrator=\"" + load_or_exit(name, {}).simulation.integrator + "\"", "simulation.rtol=1e-12",
+          "simulation.atol=1e-12"};
       const Scenario scenario = load_or_exit(name, set);
       const ClosedLoop loop(scenario);
       const RunResult r = simulate_or_exit(scenario, loop);

@@ -18,6 +18,8 @@
 //                    physical constraints, cross-checks between tables.
 #include "scenario/loader.hpp"
 
+#include "scenario/experiment_toml.hpp"
+
 #include "io/format.hpp"
 
 #include <toml++/toml.h>
@@ -725,7 +727,9 @@ class Validator {
   Scenario run(const toml::table& root) {
     Scenario sc;
     const Tbl doc{&root, ""};
-    check_keys(doc, {"scenario", "vehicle", "controller", "reference", "initial", "cutoff", "simulation", "sensor"});
+    // [benchmark] and [expect]: scenario/experiment.cpp.
+    check_keys(doc, {"scenario", "vehicle", "controller", "reference", "initial", "cutoff", "simulation", "sensor",
+                     kBenchmarkTable, kExpectTable});
 
     // [scenario]
     const Tbl st = table(doc, "scenario", true).value();
@@ -1435,13 +1439,15 @@ class Validator {
 }  // namespace
 
 Scenario parse_scenario(std::string_view text, const std::string& source_name,
-                        const std::vector<std::string>& overrides) {
+                        const std::vector<std::string>& overrides, Experiment* experiment) {
   const std::size_t start = Prescanner(text, source_name).run();
   toml::table doc = parse_toml(text.substr(start), source_name, source_name);
   std::set<std::string> touched;
   for (const auto& o : overrides) apply_override(doc, o, source_name, touched);
   Scenario sc = Validator(source_name, touched).run(doc);
   sc.source_path = source_name;
+  Experiment e = parse_experiment(doc, source_name);
+  if (experiment) *experiment = std::move(e);
   return sc;
 }
 

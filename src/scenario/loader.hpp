@@ -41,9 +41,13 @@ class ConfigError : public std::runtime_error {
 // validation, so they are checked exactly like the file.  Throws ConfigError.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
+struct Experiment;
+
 // Same, from text already in memory; `source_name` is used in messages.
+// The file's [benchmark] and [expect] tables are validated too
+// (scenario/experiment.cpp) and, when `experiment` is given, stored there.
 Scenario parse_scenario(std::string_view text, const std::string& source_name,
-                        const std::vector<std::string>& overrides = {});
+                        const std::vector<std::string>& overrides = {}, Experiment* experiment = nullptr);
 
 // The bytes of a configuration file, with the limits load_scenario applies
 // (regular file, at most 1 MiB).  load_scenario(p, o) is exactly

@@ -1,0 +1,103 @@
+// What a scenario file says about its own experiment (issue 10 item 4):
+// the optional [benchmark] table (what the main job, `quadbench reproduce`,
+// runs with the scenario: its default run, the integrator comparison, the
+// Lyapunov analysis and its overlays) and the optional [expect] table (what
+// SPEC expects of the default run, which scripts/report.py checks).
+// Parsed by scenario/experiment.cpp; keys in scenarios/SCHEMA.md.
+#pragma once
+
+#include "model/scenario.hpp"
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace quadbench {
+
+// Where a value stood in its file (1-based; 0 when unknown or from --set),
+// kept for checks made after loading (integrator names against the
+// registry, which lives above scenario/).
+struct SourcePosition {
+  int line = 0;
+  int column = 0;
+};
+
+struct NamedIntegrator {
+  std::string name;
+  std::string key;  // dotted, e.g. "benchmark.compare.integrators[2]"
+  SourcePosition where;
+};
+
+// [benchmark.compare]: the sweep `quadbench compare` makes (CompareSpec).
+struct CompareBenchmark {
+  std::vector<NamedIntegrator> integrators;  // empty: every registered integrator
+  std::vector<double> dts;                   // fixed-step methods (s)
+  std::vector<double> tols;                  // adaptive methods, rtol = atol
+  // --quick: the comparison runs in the smoke run only when quick_dts is set.
+  std::vector<double> quick_dts;
+  std::vector<double> quick_tols;
+  std::vector<EventHandling> events{EventHandling::located};
+};
+
+// [[benchmark.lyapunov.overlay]]: the Lyapunov analysis again under another
+// integrator and step (numerical artefacts in V), written to
+// lyapunov/<scenario>__<integrator>_dt<dt>/.
+struct LyapunovOverlay {
+  NamedIntegrator integrator;
+  double dt = 0.0;
+  bool quick = false;  // also in --quick
+};
+
+// [benchmark.lyapunov]: the analysis of the default run (lyapunov/<scenario>/).
+struct LyapunovBenchmark {
+  bool base = true;               // the analysis of the scenario as written (plus `set`)
+  bool quick = false;             // the base analysis also in --quick
+  std::vector<std::string> set;   // --set overrides for the base analysis
+  std::vector<LyapunovOverlay> overlays;
+};
+
+struct Benchmark {
+  bool in_main_job = true;  // the default run goes to <out>/runs/<scenario>/
+  bool quick = false;       // ... also in --quick
+  // --quick: the integrators a study of this scenario runs (the heading
+  // study on helix_fast_start); empty: every registered one.
+  std::vector<NamedIntegrator> quick_integrators;
+  std::optional<CompareBenchmark> compare;
+  std::optional<LyapunovBenchmark> lyapunov;
+};
+
+// One row of the report's "SPEC expects / ours / agrees" table: `metric` is
+// a name scripts/report.py computes from the default run (its METRICS), with
+// the metric's parameters; the verdict is the predicate below (none: "—").
+struct Expectation {
+  std::string quantity;  // the row's label
+  std::string expected;  // what SPEC says, as the report shows it
+  std::string metric;
+  std::string unit;
+  std::optional<double> t;                     // a time (s)
+  std::optional<std::array<double, 2>> window; // [t0, t1] (s)
+  std::optional<std::array<double, 3>> point;  // a position (m)
+  std::optional<double> z;                     // a height (m)
+  // Predicate: |v − value| < tolerance, or bounds below (v < ·), at_most
+  // (v ≤ · + tolerance), at_least (v ≥ ·); none of them: no verdict.
+  std::optional<double> value, tolerance, below, at_most, at_least;
+};
+
+struct Expectations {
+  std::string text;  // SPEC's description of the scenario, shown above the table
+  std::vector<Expectation> checks;
+};
+
+struct Experiment {
+  Benchmark benchmark;  // [benchmark] absent: the defaults (in the main job, no comparison)
+  std::optional<Expectations> expect;
+};
+
+// A scenario with its experiment, as `quadbench reproduce` reads each file.
+struct ScenarioExperiment {
+  Scenario scenario;
+  Experiment experiment;
+};
+
+}  // namespace quadbench

@@ -1,0 +1,309 @@
+// [benchmark] and [expect] (scenarios/SCHEMA.md "Experiment"): what the main
+// job runs with a scenario and what SPEC expects of its default run.
+#include "scenario/experiment.hpp"
+
+#include "io/format.hpp"
+#include "scenario/experiment_toml.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadbench {
+
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(const std::string& file) : file_(file) {}
+
+  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
+    const SourcePosition p = position(n);
+    // A value from --set has no line in the file.
+    const bool from_set = n && n->source().path && *n->source().path != file_;
+    throw ConfigError(file_, p.line, p.column, from_set ? key + " (from --set)" : key, problem);
+  }
+
+  SourcePosition position(const toml::node* n) const {
+    if (!n || n->source().begin.line == 0 || (n->source().path && *n->source().path != file_)) return {};
+    return {static_cast<int>(n->source().begin.line), static_cast<int>(n->source().begin.column)};
+  }
+
+  const toml::table& table(const toml::node& n, const std::string& key) const {
+    if (!n.is_table()) fail(&n, key, "expected a table, got " + type(n));
+    return *n.as_table();
+  }
+
+  void keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
+    for (auto&& [k, v] : t) {
+      (void)v;
+      if (std::find(allowed.begin(), allowed.end(), k.str()) != allowed.end()) continue;
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw ConfigError(file_, static_cast<int>(k.source().begin.line), static_cast<int>(k.source().begin.column),
+                        path + "." + std::string(k.str()), "unknown key (allowed here: " + list + ")");
+    }
+  }
+
+  bool boolean(const toml::node& n, const std::string& key) const {
+    if (auto b = n.as_boolean()) return b->get();
+    fail(&n, key, "must be true or false, got " + type(n));
+  }
+
+  std::string string(const toml::node& n, const std::string& key) const {
+    if (auto s = n.as_string()) return s->get();
+    fail(&n, key, "must be a string, got " + type(n));
+  }
+
+  std::string nonempty(const toml::node& n, const std::string& key) const {
+    std::string s = string(n, key);
+    if (s.empty()) fail(&n, key, "must not be empty");
+    return s;
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    double v = 0.0;
+    if (auto i = n.as_integer())
+      v = static_cast<double>(i->get());
+    else if (auto f = n.as_floating_point())
+      v = f->get();
+    else
+      fail(&n, key, "expected a number, got " + type(n));
+    if (!std::isfinite(v)) fail(&n, key, "must be a finite number, got " + format_number(v));
+    return v;
+  }
+
+  double positive(const toml::node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!(v > 0.0)) fail(&n, key, "must be > 0, got " + format_number(v));
+    return v;
+  }
+
+  const toml::array& array(const toml::node& n, const std::string& key, const std::string& what) const {
+    if (auto a = n.as_array()) return *a;
+    fail(&n, key, "expected " + what + ", got " + type(n));
+  }
+
+  // A non-empty list of distinct positive numbers (steps or tolerances).
+  std::vector<double> positives(const toml::node& n, const std::string& key) const {
+    const toml::array& a = array(n, key, "an array of positive numbers");
+    if (a.empty()) fail(&n, key, "must not be empty (leave the key out for the default)");
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const double v = positive(*a.get(i), k);
+      if (std::find(out.begin(), out.end(), v) != out.end()) fail(a.get(i), k, "repeats " + format_number(v));
+      out.push_back(v);
+    }
+    return out;
+  }
+
+  std::vector<std::string> strings(const toml::node& n, const std::string& key) const {
+    const toml::array& a = array(n, key, "an array of strings");
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < a.size(); ++i) out.push_back(nonempty(*a.get(i), key + "[" + std::to_string(i) + "]"));
+    return out;
+  }
+
+  template <std::size_t N>
+  std::array<double, N> numbers(const toml::node& n, const std::string& key) const {
+    const toml::array& a = array(n, key, "an array of " + std::to_string(N) + " numbers");
+    if (a.size() != N)
+      fail(&n, key, "expected an array of " + std::to_string(N) + " numbers, got " + std::to_string(a.size()));
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = number(*a.get(i), key + "[" + std::to_string(i) + "]");
+    return out;
+  }
+
+  NamedIntegrator integrator(const toml::node& n, const std::string& key) const {
+    return {nonempty(n, key), key, position(&n)};
+  }
+
+  // Distinct names; empty means "every registered integrator", so an empty
+  // array is refused (leave the key out instead).
+  std::vector<NamedIntegrator> integrators(const toml::node& n, const std::string& key) const {
+    const toml::array& a = array(n, key, "an array of integrator names");
+    if (a.empty()) fail(&n, key, "must not be empty (leave the key out for every registered integrator)");
+    std::vector<NamedIntegrator> out;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      NamedIntegrator ni = integrator(*a.get(i), key + "[" + std::to_string(i) + "]");
+      for (const auto& o : out)
+        if (o.name == ni.name) fail(a.get(i), ni.key, "repeats \"" + ni.name + "\"");
+      out.push_back(std::move(ni));
+    }
+    return out;
+  }
+
+  static std::string type(const toml::node& n) {
+    switch (n.type()) {
+      case toml::node_type::table: return "a table";
+      case toml::node_type::array: return "an array";
+      case toml::node_type::string: return "a string";
+      case toml::node_type::integer: return "an integer";
+      case toml::node_type::floating_point: return "a float";
+      case toml::node_type::boolean: return "a boolean";
+      default: return "a date/time";
+    }
+  }
+
+ private:
+  const std::string& file_;
+};
+
+CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
+  r.keys(t, path, {"integrators", "dts", "tols", "quick_dts", "quick_tols", "events"});
+  CompareBenchmark c;
+  // SPEC §7's tolerance ladder; --quick its middle two.
+  c.tols = {1e-4, 1e-6, 1e-8, 1e-10};
+  c.quick_tols = {1e-6, 1e-8};
+  const toml::node* dts = t.get("dts");
+  if (!dts) r.fail(&t, path + ".dts", "missing required key (the steps of the fixed-step methods)");
+  c.dts = r.positives(*dts, path + ".dts");
+  if (auto n = t.get("tols")) c.tols = r.positives(*n, path + ".tols");
+  if (auto n = t.get("quick_dts")) c.quick_dts = r.positives(*n, path + ".quick_dts");
+  if (auto n = t.get("quick_tols")) c.quick_tols = r.positives(*n, path + ".quick_tols");
+  if (auto n = t.get("integrators")) c.integrators = r.integrators(*n, path + ".integrators");
+  if (auto n = t.get("events")) {
+    const std::string key = path + ".events";
+    const toml::array& a = r.array(*n, key, "an array of \"located\" / \"naive\"");
+    if (a.empty()) r.fail(n, key, "must not be empty (leave the key out for [\"located\"])");
+    c.events.clear();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const std::string v = r.string(*a.get(i), k);
+      if (v != "located" && v != "naive") r.fail(a.get(i), k, "must be \"located\" or \"naive\", got \"" + v + "\"");
+      const EventHandling e = v == "located" ? EventHandling::located : EventHandling::naive;
+      if (std::find(c.events.begin(), c.events.end(), e) != c.events.end()) r.fail(a.get(i), k, "repeats \"" + v + "\"");
+      c.events.push_back(e);
+    }
+  }
+  return c;
+}
+
+LyapunovBenchmark read_lyapunov(const Reader& r, const toml::table& t, const std::string& path) {
+  r.keys(t, path, {"base", "quick", "set", "overlay"});
+  LyapunovBenchmark l;
+  if (auto n = t.get("base")) l.base = r.boolean(*n, path + ".base");
+  if (auto n = t.get("quick")) l.quick = r.boolean(*n, path + ".quick");
+  if (auto n = t.get("set")) l.set = r.strings(*n, path + ".set");
+  if (auto n = t.get("overlay")) {
+    const std::string key = path + ".overlay";
+    const toml::array& a = r.array(*n, key, "an array of tables ([[" + key + "]])");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const toml::table& o = r.table(*a.get(i), k);
+      r.keys(o, k, {"integrator", "dt", "quick"});
+      LyapunovOverlay ov;
+      const toml::node* in = o.get("integrator");
+      const toml::node* dt = o.get("dt");
+      if (!in) r.fail(&o, k + ".integrator", "missing required key");
+      if (!dt) r.fail(&o, k + ".dt", "missing required key");
+      ov.integrator = r.integrator(*in, k + ".integrator");
+      ov.dt = r.positive(*dt, k + ".dt");
+      if (auto q = o.get("quick")) ov.quick = r.boolean(*q, k + ".quick");
+      l.overlays.push_back(std::move(ov));
+    }
+  }
+  return l;
+}
+
+Benchmark read_benchmark(const Reader& r, const toml::table& t) {
+  const std::string path = kBenchmarkTable;
+  r.keys(t, path, {"in_main_job", "quick", "quick_integrators", "compare", "lyapunov"});
+  Benchmark b;
+  if (auto n = t.get("in_main_job")) b.in_main_job = r.boolean(*n, path + ".in_main_job");
+  if (auto n = t.get("quick")) b.quick = r.boolean(*n, path + ".quick");
+  if (auto n = t.get("quick_integrators")) b.quick_integrators = r.integrators(*n, path + ".quick_integrators");
+  if (auto n = t.get("compare")) b.compare = read_compare(r, r.table(*n, path + ".compare"), path + ".compare");
+  if (auto n = t.get("lyapunov")) b.lyapunov = read_lyapunov(r, r.table(*n, path + ".lyapunov"), path + ".lyapunov");
+  return b;
+}
+
+Expectation read_check(const Reader& r, const toml::table& t, const std::string& path) {
+  r.keys(t, path, {"quantity", "expected", "metric", "unit", "t", "window", "point", "z", "value", "tolerance",
+                   "below", "at_most", "at_least"});
+  Expectation e;
+  for (const char* k : {"quantity", "expected", "metric"})
+    if (!t.get(k)) r.fail(&t, path + "." + k, "missing required key");
+  e.quantity = r.nonempty(*t.get("quantity"), path + ".quantity");
+  e.expected = r.nonempty(*t.get("expected"), path + ".expected");
+  e.metric = r.nonempty(*t.get("metric"), path + ".metric");
+  if (auto n = t.get("unit")) e.unit = r.string(*n, path + ".unit");
+  if (auto n = t.get("t")) e.t = r.number(*n, path + ".t");
+  if (auto n = t.get("window")) {
+    e.window = r.numbers<2>(*n, path + ".window");
+    if (!((*e.window)[0] < (*e.window)[1]))
+      r.fail(n, path + ".window", "must be [t0, t1] with t0 < t1, got [" + format_number((*e.window)[0]) + ", " +
+                                      format_number((*e.window)[1]) + "]");
+  }
+  if (auto n = t.get("point")) e.point = r.numbers<3>(*n, path + ".point");
+  if (auto n = t.get("z")) e.z = r.number(*n, path + ".z");
+  if (auto n = t.get("value")) e.value = r.number(*n, path + ".value");
+  if (auto n = t.get("tolerance")) {
+    e.tolerance = r.number(*n, path + ".tolerance");
+    if (!(*e.tolerance > 0.0)) r.fail(n, path + ".tolerance", "must be > 0, got " + format_number(*e.tolerance));
+  }
+  if (auto n = t.get("below")) e.below = r.number(*n, path + ".below");
+  if (auto n = t.get("at_most")) e.at_most = r.number(*n, path + ".at_most");
+  if (auto n = t.get("at_least")) e.at_least = r.number(*n, path + ".at_least");
+  // One predicate: value ± tolerance, or bounds (tolerance then widens at_most).
+  if (e.value && !e.tolerance) r.fail(t.get("value"), path + ".value", "needs a tolerance (|v − value| < tolerance)");
+  if (e.value && (e.below || e.at_most || e.at_least))
+    r.fail(t.get("value"), path + ".value", "give either value ± tolerance or bounds (below, at_most, at_least), not both");
+  if (e.tolerance && !e.value && !e.at_most)
+    r.fail(t.get("tolerance"), path + ".tolerance", "applies to value or at_most only");
+  if (e.below && e.at_most) r.fail(t.get("below"), path + ".below", "give below or at_most, not both");
+  return e;
+}
+
+Expectations read_expect(const Reader& r, const toml::table& t) {
+  const std::string path = kExpectTable;
+  r.keys(t, path, {"text", "check"});
+  Expectations x;
+  if (auto n = t.get("text")) x.text = r.string(*n, path + ".text");
+  if (auto n = t.get("check")) {
+    const std::string key = path + ".check";
+    const toml::array& a = r.array(*n, key, "an array of tables ([[" + key + "]])");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      x.checks.push_back(read_check(r, r.table(*a.get(i), k), k));
+    }
+  }
+  return x;
+}
+
+}  // namespace
+
+Experiment parse_experiment(const toml::table& doc, const std::string& file) {
+  const Reader r(file);
+  Experiment e;
+  if (auto n = doc.get(kBenchmarkTable)) e.benchmark = read_benchmark(r, r.table(*n, kBenchmarkTable));
+  if (auto n = doc.get(kExpectTable)) e.expect = read_expect(r, r.table(*n, kExpectTable));
+  return e;
+}
+
+ScenarioExperiment parse_scenario_experiment(std::string_view text, const std::string& source_name) {
+  ScenarioExperiment se;
+  se.scenario = parse_scenario(text, source_name, {}, &se.experiment);
+  return se;
+}
+
+ScenarioExperiment load_scenario_experiment(const std::string& path) {
+  return parse_scenario_experiment(read_config_file(path), path);
+}
+
+void check_integrator_names(const Experiment& e, const std::string& file, const std::vector<std::string>& known) {
+  auto check = [&](const NamedIntegrator& n) {
+    if (std::find(known.begin(), known.end(), n.name) != known.end()) return;
+    std::string list;
+    for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+    throw ConfigError(file, n.where.line, n.where.column, n.key,
+                      "unknown integrator \"" + n.name + "\" (known: " + list + ")");
+  };
+  for (const auto& n : e.benchmark.quick_integrators) check(n);
+  if (const auto& c = e.benchmark.compare)
+    for (const auto& n : c->integrators) check(n);
+  if (const auto& l = e.benchmark.lyapunov)
+    for (const auto& o : l->overlays) check(o.integrator);
+}
+
+}  // namespace quadbench
