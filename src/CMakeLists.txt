@@ -22,6 +22,7 @@ add_library(quadbench_core
   analysis/compare.cpp
   analysis/main_job.cpp
   scenario/experiment.cpp
+  scenario/prescan.cpp
   scenario/loader.cpp
   analysis/lyapunov.cpp
   sweep/sweep_file.cpp
