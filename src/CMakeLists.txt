@@ -23,6 +23,7 @@ add_library(quadbench_core
   analysis/main_job.cpp
   scenario/experiment.cpp
   scenario/prescan.cpp
+  scenario/schema.cpp
   scenario/loader.cpp
   analysis/lyapunov.cpp
   sweep/sweep_file.cpp

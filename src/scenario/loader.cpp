@@ -18,6 +18,7 @@
 
 #include "io/format.hpp"
 #include "scenario/prescan.hpp"
+#include "scenario/schema.hpp"
 
 #include <toml++/toml.h>
 
@@ -76,6 +77,8 @@ ConfigError::ConfigError(std::string file, int line, int column, std::string key
       problem_(std::move(problem)) {}
 
 namespace {
+
+namespace sk = schema;
 
 constexpr std::size_t kMaxFileBytes = kMaxConfigFileBytes;
 constexpr std::size_t kMaxOverrideBytes = 64 * 1024;
@@ -268,6 +271,11 @@ std::string join(const std::string& path, std::string_view key) {
   return path.empty() ? printable_key(key) : path + "." + printable_key(key);
 }
 
+// Everything about a key (its name, type, range, which controller types have
+// it, whether it is required) comes from the schema table,
+// scenario/schema.cpp.  Only the keys whose value is more
+// than a scalar, and the checks that tie several keys together, are written
+// out below.
 class Validator {
  public:
   Validator(const std::string& file, const std::set<std::string>& touched) : file_(file), touched_(touched) {}
@@ -275,39 +283,34 @@ class Validator {
   Scenario run(const toml::table& root) {
     Scenario sc;
     const Tbl doc{&root, ""};
-    // [benchmark] and [expect]: scenario/experiment.cpp.
-    check_keys(doc, {"scenario", "vehicle", "controller", "reference", "initial", "cutoff", "simulation", "sensor",
-                     kBenchmarkTable, kExpectTable});
+    // [benchmark] and [expect] are read by scenario/experiment.cpp.
+    check_keys(doc, sk::children(""));
 
     // [scenario]
     const Tbl st = table(doc, "scenario", true).value();
-    check_keys(st, {"name", "description", "model"});
-    sc.name = string(*req(st, "name"), join(st.path, "name"));
-    if (sc.name.empty()) fail(req(st, "name"), "scenario.name", "must not be empty");
-    sc.description = string(*req(st, "description"), "scenario.description");
-    const std::string model = choice(*req(st, "model"), "scenario.model", {"full", "attitude"});
-    sc.model = model == "full" ? Model::full : Model::attitude;
+    check_keys(st, sk::children(st.path));
+    read_keys(st, sc);
 
     // [controller] (first: which keys are legal elsewhere depends on its type)
     const Tbl ct = table(doc, "controller", true).value();
-    const toml::node* type_node = req(ct, "type");
-    const std::string type =
-        choice(*type_node, "controller.type", {"gtc", "qoatc", "hybrid_paper", "hybrid_geometric"});
-    read_controller(ct, type, sc.controller);
-    if (type == "qoatc" && sc.model != Model::attitude)
+    const toml::node* type_node = read_controller(ct, sc);
+    const ControllerType ctype = sc.controller.type;
+    const std::string type = choice_name("controller.type", static_cast<std::size_t>(ctype));
+    const std::string model = choice_name("scenario.model", static_cast<std::size_t>(sc.model));
+    if (ctype == ControllerType::qoatc && sc.model != Model::attitude)
       fail(type_node, "controller.type",
            "controller type \"qoatc\" controls attitude only and needs scenario.model = \"attitude\" (got \"" +
                model + "\")");
-    if (type != "qoatc" && sc.model != Model::full)
+    if (ctype != ControllerType::qoatc && sc.model != Model::full)
       fail(type_node, "controller.type",
            "controller type \"" + type + "\" needs scenario.model = \"full\" (got \"" + model + "\")");
 
-    read_vehicle(table(doc, "vehicle", true).value(), sc.vehicle);
+    read_vehicle(table(doc, "vehicle", true).value(), sc);
     read_reference(doc, type, sc);
-    read_initial(table(doc, "initial", true).value(), sc.model, sc.initial);
+    read_initial(table(doc, "initial", true).value(), sc);
     if (auto cut = table(doc, "cutoff", false)) sc.thrust_cutoff = window(*cut);
-    read_simulation(table(doc, "simulation", true).value(), sc.simulation);
-    if (auto st = table(doc, "sensor", false)) sc.sensor = read_sensor(*st, sc.simulation.t_final);
+    read_simulation(table(doc, "simulation", true).value(), sc);
+    if (auto sn = table(doc, "sensor", false)) read_sensor(*sn, sc);
     return sc;
   }
 
@@ -357,6 +360,21 @@ class Validator {
     }
   }
 
+  // check_keys for a table whose keys depend on a selecting key's value
+  // (controller.type, term.kind): a key the schema has for another value is
+  // refused with `not_here` + " (its keys: ...)" rather than as unknown.
+  void check_selected_keys(const Tbl& t, std::string_view shape, const std::vector<std::string>& allowed,
+                           const std::string& not_here) const {
+    const std::vector<std::string> all = sk::children(shape);
+    check_keys(t, allowed, [&](std::string_view k) -> std::string {
+      if (std::find(all.begin(), all.end(), k) == all.end()) return "";
+      std::vector<std::string> own;
+      for (const std::string& a : allowed)
+        if (!sk::key(std::string(shape) + "." + a).selects) own.push_back(a);
+      return not_here + " (its keys: " + join_list(own) + ")";
+    });
+  }
+
   const toml::node* opt(const Tbl& t, std::string_view key) const { return t.t->get(key); }
 
   const toml::node* req(const Tbl& t, std::string_view key, const std::string& why = "") const {
@@ -374,6 +392,136 @@ class Validator {
     }
     if (!n->is_table()) fail(n, dotted, "expected a table, got " + type_name(*n));
     return Tbl{n->as_table(), dotted};
+  }
+
+  static std::string choice_name(std::string_view key, std::size_t index) {
+    return std::string(sk::key(key).choices.at(index));
+  }
+
+  // ---------------------------------------------------------- schema keys --
+  // The value of a sibling key a range refers to (Bound::ref), if it has one.
+  using RefLookup = std::function<std::optional<double>(std::string_view)>;
+
+  // Checks node `n` against schema entry `k` (type, range, choices); `shown`
+  // is the dotted key for messages.
+  sk::Value value(const toml::node& n, const sk::Key& k, const std::string& shown, const RefLookup& ref = nullptr) const {
+    sk::Value v;
+    switch (k.type) {
+      case sk::Type::number:
+        v.number = checked_number(n, k.range, shown, ref);
+        break;
+      case sk::Type::integer: {
+        v.integer = integer(n, shown);
+        check_range(n, k.range, shown, static_cast<double>(v.integer), ref, std::to_string(v.integer),
+                    [](double b) { return std::to_string(static_cast<long>(b)); });
+        break;
+      }
+      case sk::Type::boolean:
+        v.boolean = boolean(n, shown);
+        break;
+      case sk::Type::string:
+        v.text = string(n, shown);
+        if (k.non_empty && v.text.empty()) fail(&n, shown, "must not be empty");
+        break;
+      case sk::Type::choice: {
+        const std::vector<std::string> options(k.choices.begin(), k.choices.end());
+        const std::string c = choice(n, shown, options);
+        v.choice = static_cast<std::size_t>(std::find(options.begin(), options.end(), c) - options.begin());
+        break;
+      }
+      case sk::Type::vec3: {
+        const toml::array& a = array_of(n, shown, 3, "an array of 3 numbers");
+        for (int i = 0; i < 3; ++i)
+          v.vec[i] = checked_number(a[static_cast<std::size_t>(i)], k.range, shown + "[" + std::to_string(i) + "]", ref);
+        break;
+      }
+      default:
+        throw std::logic_error("scenario schema: " + std::string(k.name) + " is not read generically");
+    }
+    return v;
+  }
+
+  // A finite number within `r`.  -0.0 is kept for the checks ("must be > 0"
+  // refuses it) and stored as +0.0.
+  double checked_number(const toml::node& n, const sk::Range& r, const std::string& shown, const RefLookup& ref) const {
+    const double v = raw_number_checked(n, shown);
+    check_range(n, r, shown, v, ref, fmt_num(v), fmt_num);
+    return v + 0.0;
+  }
+
+  template <class Fmt>
+  void check_range(const toml::node& n, const sk::Range& r, const std::string& shown, double v, const RefLookup& ref,
+                   const std::string& got, Fmt fmt) const {
+    // A bound: its value and how it is named in messages ("0", "t_final (5)").
+    struct B {
+      bool on = false;
+      double at = 0.0;
+      std::string text;
+    };
+    auto bound = [&](const sk::Bound& b) {
+      B out;
+      if (b.value) {
+        out = {true, *b.value, fmt(*b.value)};
+      } else if (!b.ref.empty() && ref) {
+        if (const auto x = ref(b.ref)) out = {true, *x, std::string(b.ref) + " (" + fmt_num(*x) + ")"};
+      }
+      return out;
+    };
+    const B lo = bound(r.min), hi = bound(r.max);
+    const bool lo_ok = !lo.on || (r.min.open ? v > lo.at : v >= lo.at);
+    const bool hi_ok = !hi.on || (r.max.open ? v < hi.at : v <= hi.at);
+    if (lo_ok && hi_ok) return;
+    if (lo.on && hi.on && !r.separate) {
+      const std::string sym = r.symbol.empty() ? shown.substr(shown.rfind('.') + 1) : std::string(r.symbol);
+      fail(&n, shown,
+           "must satisfy " + lo.text + (r.min.open ? " < " : " <= ") + sym + (r.max.open ? " < " : " <= ") + hi.text +
+               ", got " + got);
+    }
+    // A bound that is another key's value is compared with the number as
+    // read (-0 shown as 0), as the loader always did.
+    if (!lo_ok)
+      fail(&n, shown, std::string("must be ") + (r.min.open ? "> " : ">= ") + lo.text + ", got " +
+                          (r.min.ref.empty() ? got : fmt_num(v + 0.0)));
+    fail(&n, shown, std::string("must be ") + (r.max.open ? "< " : "<= ") + hi.text + std::string(r.max_note) +
+                        ", got " + (r.max.ref.empty() ? got : fmt_num(v + 0.0)));
+  }
+
+  // Reads schema key `k` from `t` into `root` through its accessor (the
+  // member `acc` of the entry: store for Scenario, term for ProfileTerm).
+  // Absent and not required: nothing is stored (the default stays).
+  template <class Root>
+  const toml::node* read_key(const Tbl& t, const sk::Key& k, Root& root, sk::Access<Root> sk::Key::*acc,
+                             const std::string& why, bool required) const {
+    const std::string_view leaf = k.leaf();
+    const toml::node* n = required ? req(t, leaf, why) : opt(t, leaf);
+    if (!n) return nullptr;
+    const RefLookup ref = [&](std::string_view sibling) -> std::optional<double> {
+      sk::Value sv;
+      const sk::Key& s = sk::key(std::string(k.parent()) + "." + std::string(sibling));
+      if ((s.*acc).get && (s.*acc).get(root, sv)) return sv.number;
+      return std::nullopt;
+    };
+    const sk::Value v = value(*n, k, join(t.path, leaf), ref);
+    (k.*acc).set(root, v);
+    return n;
+  }
+  const toml::node* read_key(const Tbl& t, const sk::Key& k, Scenario& sc, const std::string& why = "") const {
+    return read_key(t, k, sc, &sk::Key::store, why, k.need == sk::Need::required);
+  }
+
+  // A hook for the keys of a table that need more than read_key: called
+  // first for each key, returns true when it has read the key itself.
+  using Bespoke = std::function<bool(const sk::Key&)>;
+
+  // Reads every key of table `t` that applies to `controllers`, in schema
+  // order: plain ones through read_key, the others through `bespoke`.
+  void read_keys(const Tbl& t, Scenario& sc, unsigned controllers = sk::kAllControllers, const std::string& why = "",
+                 const Bespoke& bespoke = nullptr) const {
+    for (const sk::Key& k : sk::keys()) {
+      if (k.parent() != t.path || !(k.controllers & controllers) || k.selects) continue;
+      if (bespoke && bespoke(k)) continue;
+      if (sk::is_generic(k.type) && k.need != sk::Need::conditional) read_key(t, k, sc, why);
+    }
   }
 
   // ---------------------------------------------------------- values --
@@ -395,16 +543,6 @@ class Validator {
     return "";
   }
 
-  double positive(const toml::node& n, const std::string& key) const {
-    const double v = raw_number_checked(n, key);
-    if (!(v > 0.0)) fail(&n, key, "must be > 0, got " + fmt_num(v));
-    return v;
-  }
-  double nonnegative(const toml::node& n, const std::string& key) const {
-    const double v = raw_number_checked(n, key);
-    if (std::signbit(v) && v != 0.0) fail(&n, key, "must be >= 0, got " + fmt_num(v));
-    return v + 0.0;
-  }
   // Like number() but keeps -0.0 so that "must be > 0" can refuse it.
   double raw_number_checked(const toml::node& n, const std::string& key) const {
     if (auto f = n.as_floating_point()) {
@@ -460,209 +598,141 @@ class Validator {
     for (int i = 0; i < 3; ++i) v[i] = number(a[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
     return v;
   }
-  Vec3 positive_vec3(const toml::node& n, const std::string& key) const {
-    const toml::array& a = array_of(n, key, 3, "an array of 3 numbers");
-    Vec3 v;
-    for (int i = 0; i < 3; ++i)
-      v[i] = positive(a[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
-    return v;
-  }
 
+  // { start, end } (window.* in the schema).
   TimeWindow window(const Tbl& t) const {
-    check_keys(t, {"start", "end"});
+    check_keys(t, sk::children("window"));
+    const sk::Key& ks = sk::key("window.start");
+    const sk::Key& ke = sk::key("window.end");
     TimeWindow w;
-    const toml::node* s = req(t, "start");
-    const toml::node* e = req(t, "end");
-    w.start = nonnegative(*s, join(t.path, "start"));
-    w.end = number(*e, join(t.path, "end"));
-    if (!(w.start < w.end))
-      fail(e, join(t.path, "end"), "must be > start (" + fmt_num(w.start) + "), got " + fmt_num(w.end));
+    const toml::node* s = req(t, ks.leaf());
+    const toml::node* e = req(t, ke.leaf());
+    w.start = value(*s, ks, join(t.path, ks.leaf())).number;
+    w.end = value(*e, ke, join(t.path, ke.leaf()), [&](std::string_view) { return std::optional<double>(w.start); })
+                .number;
     return w;
   }
 
   // ---------------------------------------------------------- controller --
-  static const std::vector<std::string>& keys_for(const std::string& type) {
-    static const std::vector<std::string> gtc{"type", "kx", "kv", "kR", "kOmega", "feedforward",
-                                              "c1", "c2", "attitude_override", "nominal",
-                                              "heading_singularity", "heading_margin",
-                                              "heading_release_margin", "heading_return_seconds"};
-    // sign_fix: the old spelling of sign_mode (true = "memoryless", false =
-    // "none"), still read so older files and sweeps keep working.
-    static const std::vector<std::string> qoatc{"type", "kq", "kOmega", "sign_mode", "hysteresis", "sign_fix",
-                                                "gyro_compensation", "c1", "c2", "nominal"};
-    static const std::vector<std::string> hp{"type", "kx", "kv", "kq", "kOmega", "sign_mode", "hysteresis",
-                                             "sign_fix", "c1", "c2", "nominal"};
-    static const std::vector<std::string> hg{"type", "kx", "kv", "kq", "kOmega", "sign_mode", "hysteresis",
-                                             "sign_fix", "gyro_compensation", "omega_feedforward", "c1", "c2",
-                                             "attitude_override", "nominal", "heading_singularity",
-                                             "heading_margin", "heading_release_margin", "heading_return_seconds"};
-    if (type == "gtc") return gtc;
-    if (type == "qoatc") return qoatc;
-    if (type == "hybrid_paper") return hp;
-    return hg;
-  }
-
-  void read_controller(const Tbl& ct, const std::string& type, ControllerParams& c) const {
-    const auto& allowed = keys_for(type);
-    static const std::vector<std::string> all{"type", "kx", "kv", "kR", "kOmega", "feedforward", "kq", "sign_fix",
-                                              "sign_mode", "hysteresis", "gyro_compensation", "omega_feedforward",
-                                              "c1", "c2", "attitude_override", "heading_singularity", "heading_margin",
-                                              "heading_release_margin", "heading_return_seconds"};
-    check_keys(ct, allowed, [&](std::string_view k) -> std::string {
-      if (std::find(all.begin(), all.end(), k) == all.end()) return "";
-      std::vector<std::string> own(allowed.begin() + 1, allowed.end());
-      return "not applicable to controller type \"" + type + "\" (its keys: " + join_list(own) + ")";
-    });
-    const auto key = [&](std::string_view k) { return join(ct.path, k); };
-    c.type = type == "gtc"            ? ControllerType::gtc
-             : type == "qoatc"        ? ControllerType::qoatc
-             : type == "hybrid_paper" ? ControllerType::hybrid_paper
-                                      : ControllerType::hybrid_geometric;
+  // Returns controller.type's node (for the model cross-check's message).
+  const toml::node* read_controller(const Tbl& ct, Scenario& sc) const {
+    const toml::node* type_node = read_key(ct, sk::key("controller.type"), sc);
+    ControllerParams& c = sc.controller;
+    const unsigned bit = sk::controller_bit(c.type);
+    const std::string type = choice_name("controller.type", static_cast<std::size_t>(c.type));
+    check_selected_keys(ct, "controller", sk::children("controller", bit),
+                        "not applicable to controller type \"" + type + "\"");
     const std::string why = " (required for controller type \"" + type + "\")";
-    auto has = [&](std::string_view k) { return std::find(allowed.begin(), allowed.end(), k) != allowed.end(); };
-    if (has("kx")) c.kx = positive_vec3(*req(ct, "kx", why), key("kx"));
-    if (has("kv")) c.kv = positive_vec3(*req(ct, "kv", why), key("kv"));
-    if (has("kR")) c.kR = positive(*req(ct, "kR", why), key("kR"));
-    c.kOmega = positive(*req(ct, "kOmega", why), key("kOmega"));
-    if (has("kq")) c.kq = positive(*req(ct, "kq", why), key("kq"));
-    if (has("feedforward"))
-      c.feedforward = choice(*req(ct, "feedforward", why), key("feedforward"), {"exact", "none"}) == "exact"
-                          ? Feedforward::exact
-                          : Feedforward::none;
-    if (has("sign_mode")) read_sign_rule(ct, why, c);
-    if (has("gyro_compensation"))
-      c.gyro_compensation = boolean(*req(ct, "gyro_compensation", why), key("gyro_compensation"));
-    else
-      c.gyro_compensation = false;
-    if (has("omega_feedforward"))
-      c.omega_feedforward = boolean(*req(ct, "omega_feedforward", why), key("omega_feedforward"));
-    else
-      c.omega_feedforward = false;
-    if (auto n = opt(ct, "c1")) c.c1 = positive(*n, key("c1"));
-    if (auto n = opt(ct, "c2")) c.c2 = positive(*n, key("c2"));
-    if (auto w = table(ct, "attitude_override", false)) c.attitude_override = window(*w);
-    read_heading_singularity(ct, c);
-    // [controller.nominal]: the model the controller uses, so a sweep can
-    // vary the plant while the controller keeps its values (SPEC §14 (c)).
-    if (auto nt = table(ct, "nominal", false)) {
-      check_keys(*nt, {"mass", "inertia"});
-      if (auto n = opt(*nt, "mass")) c.nominal_mass = positive(*n, "controller.nominal.mass");
-      if (auto n = opt(*nt, "inertia")) c.nominal_inertia = inertia(*n, "controller.nominal.inertia");
-    }
-  }
-
-  // GTC's heading singularity (SPEC §3.1, issue 14): policy and margins.
-  // Optional keys of gtc and hybrid_geometric (check_keys refused them for
-  // the other types).
-  void read_heading_singularity(const Tbl& ct, ControllerParams& c) const {
-    const auto key = [&](std::string_view k) { return join(ct.path, k); };
-    if (auto n = opt(ct, "heading_singularity"))
-      c.heading_singularity = choice(*n, key("heading_singularity"), {"fail", "hold"}) == "fail"
-                                  ? HeadingSingularity::fail
-                                  : HeadingSingularity::hold;
-    const toml::node* margin = opt(ct, "heading_margin");
-    if (margin) {
-      c.heading_margin = raw_number_checked(*margin, key("heading_margin"));
-      if (!(c.heading_margin > 0.0 && c.heading_margin < 1.0))
-        fail(margin, key("heading_margin"), "must satisfy 0 < heading_margin < 1, got " + fmt_num(c.heading_margin));
-    }
-    c.heading_release_margin = kDefaultHeadingReleaseFactor * c.heading_margin;
-    if (auto n = opt(ct, "heading_release_margin")) {
-      c.heading_release_margin = raw_number_checked(*n, key("heading_release_margin"));
-      if (!(c.heading_release_margin > c.heading_margin && c.heading_release_margin < 1.0))
-        fail(n, key("heading_release_margin"),
-             "must satisfy heading_margin (" + fmt_num(c.heading_margin) + ") < heading_release_margin < 1, got " +
-                 fmt_num(c.heading_release_margin));
-    } else if (!(c.heading_release_margin < 1.0)) {
-      fail(margin, key("heading_margin"),
-           "must be < " + fmt_num(1.0 / kDefaultHeadingReleaseFactor) +
-               " when heading_release_margin is not given (its default is " +
-               fmt_num(kDefaultHeadingReleaseFactor) + " x heading_margin, which must stay < 1), got " +
-               fmt_num(c.heading_margin));
-    }
-    if (auto n = opt(ct, "heading_return_seconds")) c.heading_return_seconds = positive(*n, key("heading_return_seconds"));
+    const toml::node* margin = nullptr;
+    read_keys(ct, sc, bit, why, [&](const sk::Key& k) {
+      const std::string_view leaf = k.leaf();
+      if (leaf == "sign_mode") {
+        read_sign_rule(ct, why, sc);
+      } else if (leaf == "hysteresis" || leaf == "sign_fix") {
+        // read with sign_mode
+      } else if (leaf == "attitude_override") {
+        if (auto w = table(ct, leaf, false)) c.attitude_override = window(*w);
+      } else if (leaf == "nominal") {
+        // [controller.nominal]: the model the controller uses, so a sweep can
+        // vary the plant while the controller keeps its values (SPEC §14 (c)).
+        if (auto nt = table(ct, leaf, false)) {
+          check_keys(*nt, sk::children(nt->path));
+          read_keys(*nt, sc);
+          if (auto n = opt(*nt, "inertia")) c.nominal_inertia = inertia(*n, join(nt->path, "inertia"));
+        }
+      } else if (leaf == "heading_margin") {
+        margin = read_key(ct, k, sc);
+      } else if (leaf == "heading_release_margin") {
+        // GTC's heading singularity (SPEC §3.1, issue 14): the release
+        // margin defaults to a multiple of the margin, which must stay < 1.
+        c.heading_release_margin = kDefaultHeadingReleaseFactor * c.heading_margin;
+        if (!read_key(ct, k, sc) && !(c.heading_release_margin < 1.0))
+          fail(margin, join(ct.path, "heading_margin"),
+               "must be < " + fmt_num(1.0 / kDefaultHeadingReleaseFactor) +
+                   " when heading_release_margin is not given (its default is " +
+                   fmt_num(kDefaultHeadingReleaseFactor) + " x heading_margin, which must stay < 1), got " +
+                   fmt_num(c.heading_margin));
+      } else {
+        return false;
+      }
+      return true;
+    });
+    return type_node;
   }
 
   // QOATC's sign rule (SPEC §3.2, §10): sign_mode, or the old spelling
   // sign_fix.  A --set of either spelling replaces the other one in the file
   // (a sweep varying sign_fix keeps working on a file that says sign_mode);
   // both in the file, or both from --set, is refused.
-  void read_sign_rule(const Tbl& ct, const std::string& why, ControllerParams& c) const {
-    const auto key = [&](std::string_view k) { return join(ct.path, k); };
-    const toml::node* mode_node = opt(ct, "sign_mode");
-    const toml::node* fix_node = opt(ct, "sign_fix");
+  void read_sign_rule(const Tbl& ct, const std::string& why, Scenario& sc) const {
+    ControllerParams& c = sc.controller;
+    const sk::Key& mode = sk::key("controller.sign_mode");
+    const sk::Key& fix = sk::key("controller.sign_fix");
+    const std::string mode_key(mode.name), fix_key(fix.name);
+    const toml::node* mode_node = opt(ct, mode.leaf());
+    const toml::node* fix_node = opt(ct, fix.leaf());
     if (mode_node && fix_node) {
-      const bool mode_set = from_set(key("sign_mode")), fix_set = from_set(key("sign_fix"));
+      const bool mode_set = from_set(mode_key), fix_set = from_set(fix_key);
       if (mode_set == fix_set)
-        fail(fix_node, key("sign_fix"),
+        fail(fix_node, fix_key,
              "give sign_mode or its old spelling sign_fix, not both (sign_fix = true is sign_mode = "
              "\"memoryless\", false is \"none\")");
       (mode_set ? fix_node : mode_node) = nullptr;
     }
-    if (!mode_node && !fix_node)
-      fail_src(where(ct), key("sign_mode"),
-               "missing required key" + why + ": \"none\", \"memoryless\" or \"hysteresis\"");
-    if (mode_node) {
-      const std::string m = choice(*mode_node, key("sign_mode"), {"none", "memoryless", "hysteresis"});
-      c.sign_mode = m == "none" ? SignMode::none : m == "memoryless" ? SignMode::memoryless : SignMode::hysteresis;
-    } else {
-      c.sign_mode = boolean(*fix_node, key("sign_fix")) ? SignMode::memoryless : SignMode::none;
+    if (!mode_node && !fix_node) {
+      std::string list;
+      for (std::size_t i = 0; i < mode.choices.size(); ++i)
+        list += std::string(i == 0 ? "" : i + 1 == mode.choices.size() ? " or " : ", ") + "\"" +
+                std::string(mode.choices[i]) + "\"";
+      fail_src(where(ct), mode_key, "missing required key" + why + ": " + list);
     }
+    if (mode_node)
+      mode.store.set(sc, value(*mode_node, mode, mode_key));
+    else
+      c.sign_mode = boolean(*fix_node, fix_key) ? SignMode::memoryless : SignMode::none;
     // δ is required with "hysteresis" and allowed (validated, unused) with
     // the other rules, so that one file serves all three through --set
     // (attitude_hysteresis with sign_mode = "memoryless"; a sweep over rules).
-    const toml::node* delta = opt(ct, "hysteresis");
-    if (c.sign_mode == SignMode::hysteresis && !delta)
-      fail_src(where(ct), key("hysteresis"),
+    const sk::Key& delta = sk::key("controller.hysteresis");
+    if (c.sign_mode == SignMode::hysteresis && !opt(ct, delta.leaf()))
+      fail_src(where(ct), std::string(delta.name),
                "missing required key (sign_mode = \"hysteresis\" needs its width delta in (0, 1))");
-    if (delta) {
-      c.hysteresis = raw_number_checked(*delta, key("hysteresis"));
-      if (!(c.hysteresis > 0.0 && c.hysteresis < 1.0))
-        fail(delta, key("hysteresis"), "must satisfy 0 < delta < 1, got " + fmt_num(c.hysteresis));
-    }
+    read_key(ct, delta, sc, &sk::Key::store, "", false);
   }
 
   // ---------------------------------------------------------- sensor --
-  Sensor read_sensor(const Tbl& st, double t_final) const {
-    check_keys(st, {"attitude_noise_deg", "sample_rate", "seed"});
-    Sensor s;
-    s.attitude_noise_deg = nonnegative(*req(st, "attitude_noise_deg"), "sensor.attitude_noise_deg");
-    if (s.attitude_noise_deg > 180.0)
-      fail(opt(st, "attitude_noise_deg"), "sensor.attitude_noise_deg",
-           "must be <= 180 (a standard deviation per axis, degrees), got " + fmt_num(s.attitude_noise_deg));
-    const toml::node* rate = req(st, "sample_rate");
-    s.sample_rate = positive(*rate, "sensor.sample_rate");
-    // Every sample is a time event: bound their number like the rows.
-    if (!(t_final * s.sample_rate <= 1e5))
-      fail(rate, "sensor.sample_rate",
-           "gives more than 1e5 samples over t_final = " + fmt_num(t_final) + " s (got " +
-               fmt_num(s.sample_rate) + " Hz)");
-    const toml::node* seed = req(st, "seed");
-    const long v = integer(*seed, "sensor.seed");
-    if (v < 0) fail(seed, "sensor.seed", "must be >= 0, got " + std::to_string(v));
-    s.seed = static_cast<std::uint64_t>(v);
-    return s;
+  void read_sensor(const Tbl& st, Scenario& sc) const {
+    check_keys(st, sk::children(st.path));
+    sc.sensor.emplace();
+    read_keys(st, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+      if (k.leaf() != "sample_rate") return false;
+      const toml::node* rate = read_key(st, k, sc);
+      // Every sample is a time event: bound their number like the rows.
+      const double t_final = sc.simulation.t_final;
+      if (!(t_final * sc.sensor->sample_rate <= 1e5))
+        fail(rate, join(st.path, k.leaf()),
+             "gives more than 1e5 samples over t_final = " + fmt_num(t_final) + " s (got " +
+                 fmt_num(sc.sensor->sample_rate) + " Hz)");
+      return true;
+    });
   }
 
   // ---------------------------------------------------------- vehicle --
-  void read_vehicle(const Tbl& vt, Vehicle& v) const {
-    check_keys(vt, {"mass", "gravity", "inertia", "saturation"});
-    v.mass = positive(*req(vt, "mass"), "vehicle.mass");
-    v.gravity = nonnegative(*req(vt, "gravity"), "vehicle.gravity");
-    v.inertia = inertia(*req(vt, "inertia"), "vehicle.inertia");
-    if (auto st = table(vt, "saturation", false)) {
-      check_keys(*st, {"thrust_min", "thrust_max", "torque_max"});
-      const toml::node* fmin = opt(*st, "thrust_min");
-      const toml::node* fmax = opt(*st, "thrust_max");
-      if (fmin) v.saturation.thrust_min = number(*fmin, "vehicle.saturation.thrust_min");
-      if (fmax) v.saturation.thrust_max = number(*fmax, "vehicle.saturation.thrust_max");
-      if (fmin && fmax && !(*v.saturation.thrust_max > *v.saturation.thrust_min))
-        fail(fmax, "vehicle.saturation.thrust_max",
-             "must be > thrust_min (" + fmt_num(*v.saturation.thrust_min) + "), got " +
-                 fmt_num(*v.saturation.thrust_max));
-      if (auto tm = opt(*st, "torque_max"))
-        v.saturation.torque_max = positive_vec3(*tm, "vehicle.saturation.torque_max");
-    }
+  void read_vehicle(const Tbl& vt, Scenario& sc) const {
+    check_keys(vt, sk::children(vt.path));
+    read_keys(vt, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+      if (k.type == sk::Type::inertia) {
+        sc.vehicle.inertia = inertia(*req(vt, k.leaf()), std::string(k.name));
+      } else if (k.type == sk::Type::table) {
+        if (auto st = table(vt, k.leaf(), false)) {
+          check_keys(*st, sk::children(st->path));
+          read_keys(*st, sc);
+        }
+      } else {
+        return false;
+      }
+      return true;
+    });
   }
 
   Mat3 inertia(const toml::node& n, const std::string& key) const {
@@ -702,6 +772,7 @@ class Validator {
     return J;
   }
 
+
   // ---------------------------------------------------------- reference --
   ScalarProfile profile(const toml::node& n, const std::string& key) const {
     ScalarProfile p;
@@ -713,75 +784,55 @@ class Validator {
       fail(&n, key,
            "expected a number or a table { offset = ..., terms = [ ... ] }, got " + type_name(n) + describe(n));
     const Tbl t{n.as_table(), key};
-    check_keys(t, {"offset", "terms"});
-    if (auto o = opt(t, "offset")) p.offset = number(*o, key + ".offset");
-    if (auto tn = opt(t, "terms")) {
+    check_keys(t, sk::children("profile"));
+    const sk::Key& offset = sk::key("profile.offset");
+    const sk::Key& terms = sk::key("profile.terms");
+    if (auto o = opt(t, offset.leaf())) p.offset = value(*o, offset, join(key, offset.leaf())).number;
+    if (auto tn = opt(t, terms.leaf())) {
+      const std::string tk = join(key, terms.leaf());
       const auto* arr = tn->as_array();
-      if (!arr) fail(tn, key + ".terms", "expected an array of term tables, got " + type_name(*tn));
+      if (!arr) fail(tn, tk, "expected an array of term tables, got " + type_name(*tn));
       for (std::size_t i = 0; i < arr->size(); ++i)
-        p.terms.push_back(term((*arr)[i], key + ".terms[" + std::to_string(i) + "]"));
+        p.terms.push_back(term((*arr)[i], tk + "[" + std::to_string(i) + "]"));
     }
     return p;
   }
 
+  // One term of a profile (term.* in the schema): its kind decides its keys.
   ProfileTerm term(const toml::node& n, const std::string& key) const {
     if (!n.is_table())
       fail(&n, key, "expected a term table like { kind = \"step\", start = 1.0, amount = 0.5 }, got " + type_name(n));
     const Tbl t{n.as_table(), key};
-    static const std::vector<std::string> kinds{"step", "ramp", "smoothstep", "rate", "sine", "cosine"};
-    const toml::node* kn = t.t->get("kind");
-    if (!kn) fail(&n, key + ".kind", "missing required key (one of step, ramp, smoothstep, rate, sine, cosine)");
-    const std::string kind = choice(*kn, key + ".kind", kinds);
-    std::vector<std::string> allowed;
+    const sk::Key& kind_key = sk::key("term.kind");
+    if (!t.t->get(kind_key.leaf())) {
+      std::string kinds;
+      for (std::string_view k : kind_key.choices) kinds += (kinds.empty() ? "" : ", ") + std::string(k);
+      fail(&n, join(key, kind_key.leaf()), "missing required key (one of " + kinds + ")");
+    }
     ProfileTerm pt;
-    if (kind == "step") {
-      pt.kind = ProfileTerm::Kind::step;
-      allowed = {"kind", "start", "amount"};
-    } else if (kind == "ramp" || kind == "smoothstep") {
-      pt.kind = kind == "ramp" ? ProfileTerm::Kind::ramp : ProfileTerm::Kind::smoothstep;
-      allowed = {"kind", "start", "end", "amount"};
-    } else if (kind == "rate") {
-      pt.kind = ProfileTerm::Kind::rate;
-      allowed = {"kind", "start", "rate"};
-    } else {
-      pt.kind = kind == "sine" ? ProfileTerm::Kind::sine : ProfileTerm::Kind::cosine;
-      allowed = {"kind", "amplitude", "omega", "phase"};
-    }
-    static const std::vector<std::string> all{"kind", "start", "end", "amount", "rate", "amplitude", "omega", "phase"};
-    check_keys(t, allowed, [&](std::string_view k) -> std::string {
-      if (std::find(all.begin(), all.end(), k) == all.end()) return "";
-      return "not a key of a \"" + kind + "\" term (its keys: " +
-             join_list(std::vector<std::string>(allowed.begin() + 1, allowed.end())) + ")";
-    });
+    read_key(t, kind_key, pt, &sk::Key::term, "", true);
+    const std::string kind(kind_key.choices[static_cast<std::size_t>(pt.kind)]);
+    const unsigned bit = sk::kind_bit(pt.kind);
+    check_selected_keys(t, "term", sk::children("term", sk::kAllControllers, bit),
+                        "not a key of a \"" + kind + "\" term");
     const std::string why = " (required for a \"" + kind + "\" term)";
-    auto has = [&](std::string_view k) { return std::find(allowed.begin(), allowed.end(), k) != allowed.end(); };
-    if (has("start")) pt.start = nonnegative(*req(t, "start", why), key + ".start");
-    if (has("end")) {
-      const toml::node* e = req(t, "end", why);
-      pt.end = number(*e, key + ".end");
-      if (!(pt.end > pt.start))
-        fail(e, key + ".end", "must be > start (" + fmt_num(pt.start) + "), got " + fmt_num(pt.end));
-    }
-    if (has("amount")) pt.amount = number(*req(t, "amount", why), key + ".amount");
-    if (has("rate")) pt.rate = number(*req(t, "rate", why), key + ".rate");
-    if (has("amplitude")) pt.amplitude = number(*req(t, "amplitude", why), key + ".amplitude");
-    if (has("omega")) pt.omega = number(*req(t, "omega", why), key + ".omega");
-    if (has("phase")) {
-      if (auto ph = opt(t, "phase")) pt.phase = number(*ph, key + ".phase");
-    }
+    for (const sk::Key& k : sk::keys())
+      if (k.parent() == "term" && !k.selects && (k.kinds & bit))
+        read_key(t, k, pt, &sk::Key::term, why, k.need == sk::Need::required);
     return pt;
   }
 
   void read_reference(const Tbl& doc, const std::string& type, Scenario& sc) const {
     const bool full = sc.model == Model::full;
+    const ControllerType ct = sc.controller.type;
     const bool has_override = sc.controller.attitude_override.has_value();
-    const bool needs_attitude =
-        type == "qoatc" || type == "hybrid_paper" ||
-        ((type == "gtc" || type == "hybrid_geometric") && has_override);
-    const bool heading = type == "gtc" || type == "hybrid_geometric";
+    const bool needs_attitude = ct == ControllerType::qoatc || ct == ControllerType::hybrid_paper ||
+                                ((ct == ControllerType::gtc || ct == ControllerType::hybrid_geometric) && has_override);
+    const sk::Key& heading_key = sk::key("reference.position.heading");
+    const bool heading = (heading_key.controllers & sk::controller_bit(ct)) != 0;
 
     const Tbl rt = table(doc, "reference", true).value();
-    check_keys(rt, {"position", "attitude"});
+    check_keys(rt, sk::children(rt.path));
     if (const toml::node* pn = opt(rt, "position"); pn && !full)
       fail(pn, "reference.position", "not used when scenario.model = \"attitude\" (remove it)");
     if (const toml::node* an = opt(rt, "attitude"); an && !needs_attitude)
@@ -789,49 +840,63 @@ class Validator {
            "not used by controller type \"" + type +
                "\" without controller.attitude_override (add the override window or remove this table)");
 
+    // Every required profile of `t` (x, y, z; roll, pitch, yaw).
+    auto read_profiles = [&](const Tbl& t) {
+      for (const sk::Key& k : sk::keys())
+        if (k.parent() == t.path && k.type == sk::Type::profile && k.need == sk::Need::required)
+          k.profile(sc) = profile(*req(t, k.leaf()), std::string(k.name));
+    };
     if (full) {
       const Tbl pt = table(rt, "position", true, " (needed when scenario.model = \"full\")").value();
-      check_keys(pt, {"x", "y", "z", "heading"});
+      check_keys(pt, sk::children(pt.path));
       if (!heading) {
-        if (const toml::node* h = opt(pt, "heading"))
-          fail(h, "reference.position.heading",
-               "not applicable to controller type \"" + type + "\" (only gtc and hybrid_geometric use a heading)");
+        if (const toml::node* h = opt(pt, heading_key.leaf())) {
+          std::vector<std::string> users;
+          for (std::size_t i = 0; i < sk::key("controller.type").choices.size(); ++i)
+            if (heading_key.controllers & (1u << i)) users.push_back(choice_name("controller.type", i));
+          std::string who;
+          for (std::size_t i = 0; i < users.size(); ++i)
+            who += (i == 0 ? "" : i + 1 == users.size() ? " and " : ", ") + users[i];
+          fail(h, std::string(heading_key.name),
+               "not applicable to controller type \"" + type + "\" (only " + who + " use a heading)");
+        }
       }
-      const char* axes[3] = {"x", "y", "z"};
-      for (int i = 0; i < 3; ++i)
-        sc.position_reference.axis[static_cast<std::size_t>(i)] =
-            profile(*req(pt, axes[i]), std::string("reference.position.") + axes[i]);
+      read_profiles(pt);
       if (heading)
-        sc.position_reference.yaw =
-            profile(*req(pt, "heading", " (GTC's heading ψd, required for controller type \"" + type + "\")"),
-                    "reference.position.heading");
+        heading_key.profile(sc) =
+            profile(*req(pt, heading_key.leaf(), " (GTC's heading ψd, required for controller type \"" + type + "\")"),
+                    std::string(heading_key.name));
     }
     if (needs_attitude) {
-      const std::string why = (type == "qoatc" || type == "hybrid_paper")
+      const std::string why = (ct == ControllerType::qoatc || ct == ControllerType::hybrid_paper)
                                   ? " (needed by controller type \"" + type + "\")"
                                   : " (needed because controller.attitude_override is set)";
       const Tbl at = table(rt, "attitude", true, why).value();
-      check_keys(at, {"roll", "pitch", "yaw"});
-      sc.attitude_reference.roll = profile(*req(at, "roll"), "reference.attitude.roll");
-      sc.attitude_reference.pitch = profile(*req(at, "pitch"), "reference.attitude.pitch");
-      sc.attitude_reference.yaw = profile(*req(at, "yaw"), "reference.attitude.yaw");
+      check_keys(at, sk::children(at.path));
+      read_profiles(at);
     }
   }
 
   // ---------------------------------------------------------- initial --
-  void read_initial(const Tbl& it, Model model, InitialState& s) const {
-    const bool full = model == Model::full;
-    check_keys(it, {"position", "velocity", "angular_velocity", "attitude"});
-    if (full) {
-      s.position = vec3(*req(it, "position", " (needed when scenario.model = \"full\")"), "initial.position");
-      s.velocity = vec3(*req(it, "velocity", " (needed when scenario.model = \"full\")"), "initial.velocity");
-    } else {
-      for (const char* k : {"position", "velocity"})
-        if (const toml::node* n = opt(it, k))
-          fail(n, std::string("initial.") + k, "not used when scenario.model = \"attitude\" (remove it)");
-    }
-    s.angular_velocity = vec3(*req(it, "angular_velocity"), "initial.angular_velocity");
-    s.attitude = attitude(it, s.attitude_quaternion);
+  void read_initial(const Tbl& it, Scenario& sc) const {
+    check_keys(it, sk::children(it.path));
+    // The conditional keys of [initial] (position, velocity) are the
+    // full model's.
+    const bool full = sc.model == Model::full;
+    read_keys(it, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+      if (k.need == sk::Need::conditional) {
+        if (full) {
+          read_key(it, k, sc, &sk::Key::store, " (needed when scenario.model = \"full\")", true);
+        } else if (const toml::node* n = opt(it, k.leaf())) {
+          fail(n, std::string(k.name), "not used when scenario.model = \"attitude\" (remove it)");
+        }
+      } else if (k.type == sk::Type::attitude) {
+        sc.initial.attitude = attitude(it, sc.initial.attitude_quaternion);
+      } else {
+        return false;
+      }
+      return true;
+    });
   }
 
   Mat3 attitude(const Tbl& it, std::optional<std::array<double, 4>>& quaternion) const {
@@ -843,7 +908,7 @@ class Validator {
            "{ matrix = [[...],[...],[...]] } or { euler_deg = [roll, pitch, yaw] }; got " +
                type_name(*an));
     const Tbl t{an->as_table(), key};
-    check_keys(t, {"axis", "angle_deg", "quaternion", "matrix", "euler_deg"});
+    check_keys(t, sk::children(key));
     std::vector<std::string> forms;
     if (opt(t, "axis") || opt(t, "angle_deg")) forms.push_back("axis/angle_deg");
     if (opt(t, "quaternion")) forms.push_back("quaternion");
@@ -923,61 +988,36 @@ class Validator {
         .toRotationMatrix();
   }
 
+
   // ---------------------------------------------------------- simulation --
-  void read_simulation(const Tbl& st, SimulationSettings& s) const {
-    check_keys(st, {"t_final", "output_step", "integrator", "rtol", "atol", "dt", "events", "project", "max_steps",
-                    "max_wall_seconds", "max_output_rows"});
-    const toml::node* tf = req(st, "t_final");
-    s.t_final = positive(*tf, "simulation.t_final");
-    const toml::node* os = req(st, "output_step");
-    s.output_step = positive(*os, "simulation.output_step");
-    if (s.output_step > s.t_final)
-      fail(os, "simulation.output_step",
-           "must be <= t_final (" + fmt_num(s.t_final) + "), got " + fmt_num(s.output_step));
-    // The output grid's size is refused here, before anything is integrated
-    // or allocated (issue 11: t_final = 1e300 or output_step = 1e-9 were a
-    // bad_alloc).  Rows stream to disk, so the cap is about disk and time.
-    if (auto n = opt(st, "max_output_rows")) {
-      s.max_output_rows = integer(*n, "simulation.max_output_rows");
-      if (s.max_output_rows <= 0)
-        fail(n, "simulation.max_output_rows", "must be > 0, got " + std::to_string(s.max_output_rows));
-    }
-    if (const double rows = output_row_count(0.0, s.t_final, s.output_step);
-        rows > static_cast<double>(s.max_output_rows)) {
-      const bool tf_set = from_set("simulation.t_final") && !from_set("simulation.output_step");
-      fail(tf_set ? tf : os, tf_set ? "simulation.t_final" : "simulation.output_step",
-           "simulation.t_final / simulation.output_step = " + fmt_num(s.t_final) + " / " + fmt_num(s.output_step) +
-               " gives " + fmt_num(rows) + " output rows, more than simulation.max_output_rows = " +
-               std::to_string(s.max_output_rows) + " (raise output_step, or max_output_rows if you mean it)");
-    }
-    if (auto n = opt(st, "integrator")) {
-      s.integrator = string(*n, "simulation.integrator");
-      if (s.integrator.empty()) fail(n, "simulation.integrator", "must not be empty");
-    }
-    if (auto n = opt(st, "rtol")) {
-      s.rtol = raw_number_checked(*n, "simulation.rtol");
-      if (!(s.rtol >= 1e-15 && s.rtol <= 1.0))
-        fail(n, "simulation.rtol", "must satisfy 1e-15 <= rtol <= 1, got " + fmt_num(s.rtol));
-    }
-    if (auto n = opt(st, "atol")) {
-      s.atol = raw_number_checked(*n, "simulation.atol");
-      if (!(s.atol > 0.0 && s.atol <= 1.0))
-        fail(n, "simulation.atol", "must satisfy 0 < atol <= 1, got " + fmt_num(s.atol));
-    }
-    if (auto n = opt(st, "dt")) {
-      s.dt = positive(*n, "simulation.dt");
-      if (s.dt > s.t_final)
-        fail(n, "simulation.dt", "must be <= t_final (" + fmt_num(s.t_final) + "), got " + fmt_num(s.dt));
-    }
-    if (auto n = opt(st, "events"))
-      s.events = choice(*n, "simulation.events", {"located", "naive"}) == "located" ? EventHandling::located
-                                                                                   : EventHandling::naive;
-    if (auto n = opt(st, "project")) s.project = boolean(*n, "simulation.project");
-    if (auto n = opt(st, "max_steps")) {
-      s.max_steps = integer(*n, "simulation.max_steps");
-      if (s.max_steps <= 0) fail(n, "simulation.max_steps", "must be > 0, got " + std::to_string(s.max_steps));
-    }
-    if (auto n = opt(st, "max_wall_seconds")) s.max_wall_seconds = positive(*n, "simulation.max_wall_seconds");
+  void read_simulation(const Tbl& st, Scenario& sc) const {
+    check_keys(st, sk::children(st.path));
+    SimulationSettings& s = sc.simulation;
+    const toml::node* tf = nullptr;
+    read_keys(st, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+      const std::string_view leaf = k.leaf();
+      if (leaf == "t_final") {
+        tf = read_key(st, k, sc);
+        return true;
+      }
+      if (leaf == "max_output_rows") return true;  // read with output_step
+      if (leaf != "output_step") return false;
+      const toml::node* os = read_key(st, k, sc);
+      // The output grid's size is refused here, before anything is
+      // integrated or allocated (issue 11: t_final = 1e300 or output_step =
+      // 1e-9 were a bad_alloc).  Rows stream to disk, so the cap is about
+      // disk and time.
+      read_key(st, sk::key("simulation.max_output_rows"), sc);
+      if (const double rows = output_row_count(0.0, s.t_final, s.output_step);
+          rows > static_cast<double>(s.max_output_rows)) {
+        const bool tf_set = from_set("simulation.t_final") && !from_set("simulation.output_step");
+        fail(tf_set ? tf : os, tf_set ? "simulation.t_final" : "simulation.output_step",
+             "simulation.t_final / simulation.output_step = " + fmt_num(s.t_final) + " / " + fmt_num(s.output_step) +
+                 " gives " + fmt_num(rows) + " output rows, more than simulation.max_output_rows = " +
+                 std::to_string(s.max_output_rows) + " (raise output_step, or max_output_rows if you mean it)");
+      }
+      return true;
+    });
   }
 
   const std::string& file_;
