@@ -24,6 +24,7 @@ add_library(quadbench_core
   scenario/experiment.cpp
   scenario/prescan.cpp
   scenario/schema.cpp
+  scenario/schema_markdown.cpp
   scenario/loader.cpp
   analysis/lyapunov.cpp
   sweep/sweep_file.cpp
@@ -54,6 +55,7 @@ add_executable(quadbench
   app/hysteresis_study.cpp
   app/cmd_lyapunov.cpp
   app/cmd_sweep.cpp
+  app/cmd_schema.cpp
   app/heading_study.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)

@@ -101,5 +101,6 @@ std::string list_json_text();
 void add_compare_command(CLI::App& app, int& status);
 void add_reproduce_command(CLI::App& app, int& status);
 void add_sweep_command(CLI::App& app, int& status);
+void add_schema_command(CLI::App& app, int& status);
 
 }  // namespace quadbench::cli

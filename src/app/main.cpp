@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   add_reproduce_command(app, status);
   add_lyapunov_command(app, status);
   add_sweep_command(app, status);
+  add_schema_command(app, status);
   quadbench::install_interrupt_handlers();
   try {
     app.parse(argc, argv);

@@ -5,7 +5,9 @@
 // for the keys whose value is a scalar, a string, a choice or a vec3 — where
 // it is stored in Scenario (a chain of pointers to members).  The loader
 // (scenario/loader.cpp) takes its allowed-key lists, "did you mean" hints,
-// type and range checks from this table.  Keys whose value is more than a scalar (inertia, profiles,
+// type and range checks from this table, and `quadbench schema --markdown`
+// writes scenarios/SCHEMA.md from it (tests/test_schema.cpp fails when the
+// file differs).  Keys whose value is more than a scalar (inertia, profiles,
 // windows, the initial attitude) keep bespoke parsing in the loader; their
 // names, docs and places in the allowed lists still come from here.
 #pragma once
@@ -134,6 +136,9 @@ const Key& key(std::string_view dotted);
 // order; with `controllers`/`kinds`, only those that apply.
 std::vector<std::string> children(std::string_view parent, unsigned controllers = kAllControllers,
                                   unsigned kinds = kAllKinds);
+
+// scenarios/SCHEMA.md, generated from the table and the prose around it.
+std::string markdown();
 
 // ------------------------------------------------------------ storing --
 
