@@ -55,9 +55,15 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
     SCOPED_TRACE(std::string(k.name));
     EXPECT_TRUE(names.insert(std::string(k.name)).second) << "spelled twice";
     EXPECT_FALSE(k.doc.empty());
-    if (numeric(k.type) || k.type == sk::Type::profile) EXPECT_FALSE(k.unit.empty()) << "a number needs its unit";
-    if (k.type == sk::Type::choice) EXPECT_FALSE(k.choices.empty());
-    if (k.need == sk::Need::conditional) EXPECT_FALSE(k.when.empty()) << "say when it is required";
+    if (numeric(k.type) || k.type == sk::Type::profile) {
+      EXPECT_FALSE(k.unit.empty()) << "a number needs its unit";
+    }
+    if (k.type == sk::Type::choice) {
+      EXPECT_FALSE(k.choices.empty());
+    }
+    if (k.need == sk::Need::conditional) {
+      EXPECT_FALSE(k.when.empty()) << "say when it is required";
+    }
     // A key the loader reads generically must say where it goes.
     if (sk::is_generic(k.type) && k.need != sk::Need::conditional && !k.store && !k.term) {
       const std::string_view p = k.parent();
