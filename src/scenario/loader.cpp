@@ -42,6 +42,13 @@
 #include <utility>
 #include <vector>
 
+// GCC 12 reports -Wrestrict inside libstdc++'s inlined string insert for
+// `"literal" + std::string&&` (a false positive: GCC bug 105329, fixed in
+// GCC 13); the concatenations here are ordinary.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace quadbench {
 
 namespace {

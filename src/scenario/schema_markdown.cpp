@@ -9,6 +9,13 @@
 #include <string_view>
 #include <vector>
 
+// GCC 12 reports -Wrestrict inside libstdc++'s inlined string insert for
+// `"literal" + std::string&&` (a false positive: GCC bug 105329, fixed in
+// GCC 13); the concatenations here are ordinary.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace quadbench::schema {
 
 namespace {
@@ -220,6 +227,7 @@ std::string markdown() {
   md += section("cutoff") + "A window (also the type of `controller.attitude_override`):\n\n" + key_table("window");
   md += section("simulation") + key_table("simulation") + prose::kSimulationEnd + "\n";
   md += section("sensor") + key_table("sensor") + prose::kSensorEnd + "\n";
+  md += prose::kExperiment + std::string("\n");
   md += prose::kTail + std::string("\n") + prose::kSweep + "\n";
   // One blank line between blocks, however the pieces end.
   std::string out;

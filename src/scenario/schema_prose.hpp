@@ -120,6 +120,89 @@ applies from t = 0. Ω, p and v are measured exactly.
 
 )md";
 
+// [benchmark] and [expect]: read by scenario/experiment.cpp, not the
+// key table (their values are lists and tables of plans and checks).
+inline constexpr const char* kExperiment = R"md(## Experiment: `[benchmark]` and `[expect]` — optional
+
+What the main job (`quadbench reproduce`) runs with the scenario and what
+SPEC expects of its default run (`src/scenario/experiment.cpp`;
+`src/analysis/main_job.cpp` builds the plans). Adding a scenario to the main
+job is its file alone: a file without these tables has its default run in
+`results/runs/` and nothing else. Integrator names are checked against the
+registry (`quadbench list`) when the main job reads the files.
+
+### `[benchmark]`
+
+| key | type | default | meaning |
+|---|---|---|---|
+| `in_main_job` | bool | `true` | the default run goes to `<out>/runs/<scenario>/` (`false`: helix_fast_start, which the heading study runs) |
+| `quick` | bool | `false` | the default run is also part of `--quick` |
+| `quick_integrators` | array of integrator names | every registered one | `--quick`: the integrators a study of this scenario runs (the heading study on helix_fast_start, the hysteresis study's jump-time table on attitude_hysteresis) |
+
+### `[benchmark.compare]` — the integrator comparison (`quadbench compare`)
+
+| key | type | default | meaning |
+|---|---|---|---|
+| `dts` | array of floats > 0 (s) | required | steps of the fixed-step methods |
+| `tols` | array of floats > 0 | `[1e-4, 1e-6, 1e-8, 1e-10]` | rtol = atol of the adaptive methods |
+| `quick_dts` | array of floats > 0 (s) | none | `--quick` steps; without it the comparison is not part of `--quick` |
+| `quick_tols` | array of floats > 0 | `[1e-6, 1e-8]` | `--quick` tolerances |
+| `events` | array of `"located"`, `"naive"` | `["located"]` | event handling of each run |
+| `integrators` | array of integrator names | every registered one | the methods compared |
+
+Arrays are non-empty and without repeats (leave a key out for its default).
+The reference (SPEC §7) and the timed repeats (`reproduce --repeat`, 1 in
+`--quick`) are not the file's.
+
+### `[benchmark.lyapunov]` — the Lyapunov analysis (`quadbench lyapunov`)
+
+| key | type | default | meaning |
+|---|---|---|---|
+| `base` | bool | `true` | analyse the scenario as written, into `<out>/lyapunov/<scenario>/` |
+| `quick` | bool | `false` | the base analysis is also part of `--quick` |
+| `set` | array of strings | `[]` | `--set` overrides of the base analysis (e.g. `"simulation.output_step=0.001"`) |
+
+`[[benchmark.lyapunov.overlay]]` (zero or more): the analysis again under
+`integrator` (a registered name, required) at step `dt` (float > 0, s,
+required), into `<out>/lyapunov/<scenario>__<integrator>_dt<dt>/`; `quick`
+(bool, default `false`): also in `--quick`.
+
+### `[expect]` — what SPEC expects (the report's "Scenarios reproduced")
+
+| key | type | meaning |
+|---|---|---|
+| `text` | string | what SPEC says of the scenario, shown above the table |
+
+`[[expect.check]]`, one per row of the report's table:
+
+| key | type | required | meaning |
+|---|---|---|---|
+| `quantity` | string | yes | the row's label |
+| `expected` | string | yes | what SPEC expects, as shown |
+| `metric` | string | yes | what `scripts/report.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the report, exit 2) |
+| `unit` | string | no | shown after the value |
+| `t` | float (s) | per metric | a time (`roll_at`, `z_at`, `abs_y_at`, `distance_at`; the fit's start for `ex_decay_rate`, the start for `roll_range_after`) |
+| `window` | `[t0, t1]`, t0 < t1 (s) | per metric | `distance_max`, `roll_lag_max` |
+| `point` | 3 floats (m) | per metric | `distance_at`, `distance_max` |
+| `z` | float (m) | per metric | `altitude_lost` (z − min pz) |
+| `value`, `tolerance` | floats, tolerance > 0 | no | ✓ when \|v − value\| < tolerance |
+| `below` | float | no | ✓ when v < below |
+| `at_most` | float | no | ✓ when v ≤ at_most (+ `tolerance` when given) |
+| `at_least` | float | no | ✓ when v ≥ at_least |
+
+`value` needs `tolerance` and excludes the bounds; `below` excludes
+`at_most`. With none of them the row shows "—" (SPEC states no number).
+Metrics: `ex_norm_initial`, `ex_norm_final`, `ex_decay_rate`, `roll_initial`,
+`roll_at`, `roll_turned`, `roll_max_unwrapped`, `roll_range_after`,
+`roll_lag_max`, `yaw_turned`, `z_at`, `abs_y_at`, `abs_x_max`,
+`altitude_lost`, `distance_at`, `distance_max`, `z_drop_cutoff`,
+`ballistic_residual`, `torque_max`, `thrust_max`, `attitude_error_final`,
+`vq_initial`, `vq_final`, `vq_max_rise`, `vq_energy_residual`,
+`hysteresis_jumps`, `hysteresis_jump_time`, `completed` (1 when the run
+completed); each is defined next to its name in `scripts/report.py`.
+
+)md";
+
 inline constexpr const char* kTail = R"md(## Cross-checks
 
 - `qoatc` requires `model = "attitude"`; `gtc`, `hybrid_paper`,
