@@ -32,10 +32,20 @@ add_library(quadbench_core
   sweep/metrics.cpp
   sweep/runner.cpp
 )
-target_include_directories(quadbench_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Headers are included by their path under src/ ("sim/closed_loop.hpp"),
+# from the source tree and, installed, from <prefix>/include/quadbench.
+include(GNUInstallDirs)
+target_include_directories(quadbench_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/quadbench>)
+# The name it has for a consumer (README "Using quadbench as a library").
+set_target_properties(quadbench_core PROPERTIES EXPORT_NAME core)
+add_library(quadbench::core ALIAS quadbench_core)
+# A static library's PRIVATE dependencies stay in its link interface (the
+# consumer's config finds them again); the warning flags are this build's.
 target_link_libraries(quadbench_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE quadbench_warnings tomlplusplus::tomlplusplus
+  PRIVATE $<BUILD_INTERFACE:quadbench_warnings> tomlplusplus::tomlplusplus
           SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint)
 target_compile_definitions(quadbench_core PRIVATE
@@ -68,3 +78,22 @@ if(MPI_CXX_FOUND)
   add_executable(quadbench_mpi sweep/mpi_main.cpp)
   target_link_libraries(quadbench_mpi PRIVATE quadbench_core MPI::MPI_CXX CLI11::CLI11 quadbench_warnings)
 endif()
+
+# ---------------------------------------------------------------- install
+# `cmake --install BUILD --prefix P` (README "Using quadbench as a library"):
+# the core library, its headers under P/include/quadbench/<folder>/ (app/,
+# the command line, is not part of the library), the quadbench executable
+# and P/lib/cmake/quadbench/ for find_package(quadbench).
+include(CMakePackageConfigHelpers)
+install(TARGETS quadbench_core EXPORT quadbenchTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadbench
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE)
+install(TARGETS quadbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT quadbenchTargets NAMESPACE quadbench:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadbench)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/quadbenchConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/quadbenchConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadbench)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/quadbenchConfigVersion.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/quadbenchConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/quadbenchConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadbench)

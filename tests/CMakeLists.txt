@@ -28,3 +28,14 @@ if(TARGET quadbench_mpi)
   set_tests_properties(SweepMpi.TwoRanksMatchThreads PROPERTIES TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endif()
+
+# quadbench as a library (issue 10 item 6): `cmake --install` of this build
+# into a prefix under the build tree, then examples/custom_controller
+# configured, built and run against that prefix alone.
+add_test(NAME Install.CustomControllerExample
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DEXAMPLE_DIR=${PROJECT_SOURCE_DIR}/examples/custom_controller
+                 -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/helix.toml -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install_example
+                 -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+                 "-DCXX_FLAGS=$<$<BOOL:${QUADBENCH_SANITIZE}>:-fsanitize=address,undefined>"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example_test.cmake)
+set_tests_properties(Install.CustomControllerExample PROPERTIES TIMEOUT 600)

@@ -22,7 +22,10 @@ void append_name(std::string& names, const std::string& name) {
 
 }  // namespace
 
-ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
+ClosedLoop::ClosedLoop(const Scenario& scenario) : ClosedLoop(scenario, nullptr) {}
+
+ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controller> controller)
+    : scenario_(scenario), custom_(std::move(controller)) {
   const char* axis_names[3] = {"x", "y", "z"};
   const char* angle_names[3] = {"roll", "pitch", "yaw"};
   const auto& pos = scenario_.position_reference;
@@ -156,6 +159,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : scenario_(scenario) {
     }
     events_need_field_ = true;
   }
+  // A custom law's thrust is known only from the whole law: its thrust
+  // events cost (and count) a field evaluation.
+  if (custom_ && (sat.thrust_min || sat.thrust_max)) events_need_field_ = true;
   // SPEC §10: the lift's chart event (none, hysteresis) and the jump.
   if (sign_uses_lift()) state_events_.push_back({K::lift_chart, 0, "lift_chart"});
   if (uses_sign_rule() && scenario_.controller.sign_mode == SignMode::hysteresis)
@@ -168,7 +174,9 @@ bool ClosedLoop::hysteresis_jump_fired(const int* fired) const {
   return false;
 }
 
-bool ClosedLoop::uses_sign_rule() const { return scenario_.controller.type != ControllerType::gtc; }
+// QOATC's sign rule and GTC's thrust-axis events belong to the built-in
+// laws: a custom controller has neither.
+bool ClosedLoop::uses_sign_rule() const { return !custom_ && scenario_.controller.type != ControllerType::gtc; }
 
 bool ClosedLoop::sign_uses_lift() const {
   return uses_sign_rule() && scenario_.controller.sign_mode != SignMode::memoryless;
@@ -212,7 +220,7 @@ void ClosedLoop::update_sign(double t, const State& x, Mode& mode, long* field_e
 }
 
 bool ClosedLoop::uses_geometric_thrust_axis() const {
-  return scenario_.model == Model::full && (scenario_.controller.type == ControllerType::gtc ||
+  return !custom_ && scenario_.model == Model::full && (scenario_.controller.type == ControllerType::gtc ||
                                             scenario_.controller.type == ControllerType::hybrid_geometric);
 }
 
@@ -263,6 +271,18 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
   // The controller's model of the vehicle ([controller.nominal] or the
   // plant's own values, SPEC §14 (c)), built once in the constructor.
   const Vehicle& vehicle = controller_vehicle_;
+  if (custom_) {
+    const PositionTarget position = position_target(t, segment);
+    const AttitudeTarget attitude = attitude_target(t, segment);
+    ControlOutput out = custom_->compute({t, x, position, attitude, vehicle, c, applied});
+    // The errors the outputs and metrics read, from the scenario's
+    // reference and the law's Rd (control/controller.hpp).
+    out.ex = x.p - position.x[0];
+    out.ev = x.v - position.x[1];
+    out.qe = raw_error_quaternion(out.desired.q, x.R);
+    out.qe_sign = 1.0;
+    return out;
+  }
   switch (c.type) {
     case ControllerType::gtc: {
       if (attitude_override) {
@@ -391,6 +411,10 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x_tr
   ThrustCommand c;
   const ControllerParams& k = scenario_.controller;
   const Vehicle& vehicle = scenario_.vehicle;
+  if (custom_) {  // the raw command of the whole law (callers count it)
+    c.thrust = control(t, x_true, segment, override_active(segment), ThrustMode{}, mode.sign).thrust;
+    return c;
+  }
   if (scenario_.model != Model::full || k.type == ControllerType::qoatc) return c;
   State buffer;
   const State& x = sensed(x_true, segment, buffer);  // what the controller sees
@@ -562,6 +586,8 @@ Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals
   // The raw thrust and |A| do not depend on the mode (thrust_command); the
   // torque depends on the applied thrust through GTC's feed-forward, so it
   // is read last, in the mode with the thrust flags already decided.
+  if (custom_ && !sat.any()) return mode;
+  if (custom_ && field_evals) ++*field_evals;  // a custom law's thrust is a whole evaluation
   ThrustCommand command = thrust_command(t, x, mode);
   if (uses_geometric_thrust_axis()) {
     const bool fallback = command.force_norm < singular_force();

@@ -8,12 +8,14 @@
 // clip inside the field; it exists to measure what that costs.
 #pragma once
 
+#include "control/controller.hpp"
 #include "control/controllers.hpp"
 #include "model/scenario.hpp"
 #include "model/state.hpp"
 #include "reference/profile.hpp"
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -80,6 +82,11 @@ struct StateEventInfo {
 class ClosedLoop {
  public:
   explicit ClosedLoop(const Scenario& scenario);
+  // With a law of your own (control/controller.hpp) in place of the
+  // scenario's controller.type; null: the built-in law.  Shared, because a
+  // ClosedLoop may be copied (and is read from several threads in sweeps).
+  ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controller> controller);
+  const Controller* custom_controller() const { return custom_.get(); }
 
   const Scenario& scenario() const { return scenario_; }
   const Schedule& schedule() const { return schedule_; }
@@ -192,6 +199,7 @@ class ClosedLoop {
   // [sensor]: the measurement rotation in effect in each segment (empty
   // without a sensor), drawn once here so the field only reads it.
   std::vector<Mat3> sensor_noise_;
+  std::shared_ptr<const Controller> custom_;  // null: the built-in law of controller.type
 };
 
 }  // namespace quadbench

@@ -10,6 +10,7 @@
 // and is not built under QUADBENCH_SANITIZE: ASan replaces the same
 // functions.  Counting is armed only around the calls under test.
 #include "methods/registry.hpp"
+#include "control/controller.hpp"
 #include "integrators/fixed_step.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
@@ -343,3 +344,25 @@ TEST(Alloc, AdaptiveRunsAllocateNothingPerStep) {
 
 INSTANTIATE_TEST_SUITE_P(Alloc, EveryScenario, ::testing::ValuesIn(scenario_files()),
                          [](const ::testing::TestParamInfo<std::string>& info) { return stem(info.param); });
+
+// The controller extension point (control/controller.hpp) adds no
+// allocation to the hot path: GTC itself, called through the interface,
+// evaluated by ClosedLoop along helix's states.
+class GtcThroughTheInterface final : public Controller {
+ public:
+  ControlOutput compute(const ControllerInput& in) const override {
+    return control_gtc(in.params, in.vehicle, in.position, in.x, in.applied, nullptr);
+  }
+};
+
+TEST(CustomController, FieldEvaluationDoesNotAllocate) {
+  const Case& c = case_for(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix.toml");
+  const ClosedLoop loop(c.scenario, std::make_shared<GtcThroughTheInterface>());
+  ASSERT_FALSE(c.states.empty());
+  for (const Sample& s : c.states) {
+    Evaluation e;
+    const Allocations a = count_allocations([&] { e = loop.evaluate(s.t, s.x, s.mode); });
+    EXPECT_EQ(a.total(), 0) << "at t = " << s.t;
+    EXPECT_TRUE(e.tangent.w_dot.allFinite());
+  }
+}

@@ -1,0 +1,145 @@
+// A controller of one's own, run by quadbench on a shipped scenario under
+// two integrators of its registry.
+//
+// The law: a PD position loop whose horizontal acceleration command is
+// saturated smoothly (a_max·tanh(|a|/a_max), so the field stays smooth and
+// the integrators keep their order), the desired attitude built from the
+// thrust direction and the heading as in Lee, Leok & McClamroch (CDC 2010,
+// Eqs. 11-12: b3d = A/|A|, b2d ∥ b3d × b1c), and a geometric attitude PD
+// without feed-forward (Ωd = 0): M = −kR eR − kΩ Ω + Ω × JΩ with
+// eR = ½ (RdᵀR − RᵀRd)^∨.  A researcher's first variant of GTC: what the
+// tilt limit and the missing feed-forward cost on the helix.
+//
+//   custom_controller SCENARIO.toml [A_MAX]
+//
+// prints, for rk4 (the scenario's dt) and rkmk45 (its rtol/atol), the
+// maximum and final position error |p − xd| and the maximum angle between
+// R and the law's Rd over the output grid, then how closely the two
+// integrators agree.
+#include "analysis/metrics.hpp"
+#include "control/controller.hpp"
+#include "lie/so3.hpp"
+#include "methods/registry.hpp"
+#include "scenario/loader.hpp"
+#include "sim/closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace {
+
+using quadbench::Mat3;
+using quadbench::Vec3;
+
+class SaturatedGeometricPD final : public quadbench::Controller {
+ public:
+  explicit SaturatedGeometricPD(double max_horizontal_accel) : a_max_(max_horizontal_accel) {}
+
+  quadbench::ControlOutput compute(const quadbench::ControllerInput& in) const override {
+    const quadbench::State& x = in.x;
+    const quadbench::ControllerParams& k = in.params;
+    const double m = in.vehicle.mass;
+    const Vec3 e3 = Vec3::UnitZ();
+    // PD on position with the reference acceleration as feed-forward.
+    Vec3 a = -k.kx.cwiseProduct(x.p - in.position.x[0]) - k.kv.cwiseProduct(x.v - in.position.x[1]) +
+             in.position.x[2];
+    // Smooth saturation of the horizontal part (the tilt the law may ask for).
+    const double horizontal = std::hypot(a.x(), a.y());
+    if (horizontal > 0.0) {
+      const double scale = a_max_ * std::tanh(horizontal / a_max_) / horizontal;
+      a.x() *= scale;
+      a.y() *= scale;
+    }
+    const Vec3 A = m * (a + in.vehicle.gravity * e3);
+    quadbench::ControlOutput out;
+    // Rd = [b2d × b3d, b2d, b3d] from the thrust direction and the heading.
+    const Vec3 b3 = A.normalized();
+    const double psi = in.position.heading.d[0];
+    const Vec3 b1c(std::cos(psi), std::sin(psi), 0.0);
+    const Vec3 b2 = b3.cross(b1c).normalized();
+    Mat3 Rd;
+    Rd.col(0) = b2.cross(b3);
+    Rd.col(1) = b2;
+    Rd.col(2) = b3;
+    out.desired.R = Rd;
+    out.desired.q = quadbench::lie::quat_from_matrix(Rd);
+    // Thrust along the body axis, attitude PD (no Ωd feed-forward).
+    out.thrust = A.dot(x.R.col(2));
+    const Mat3 E = Rd.transpose() * x.R - x.R.transpose() * Rd;
+    const Vec3 eR = 0.5 * quadbench::lie::vee(E);
+    const Mat3& J = in.vehicle.inertia;
+    out.torque = -k.kR * eR - k.kOmega * x.w + x.w.cross(J * x.w);
+    out.eR = eR;
+    out.eOmega = x.w;
+    return out;
+  }
+
+ private:
+  double a_max_;  // m/s²
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || argc > 3) {
+    std::fprintf(stderr, "usage: %s SCENARIO.toml [MAX_HORIZONTAL_ACCEL]\n", argv[0]);
+    return 2;
+  }
+  try {
+    const quadbench::Scenario scenario = quadbench::load_scenario(argv[1]);
+    const double a_max = argc == 3 ? std::stod(argv[2]) : 3.0;
+    const quadbench::ClosedLoop loop(scenario, std::make_shared<SaturatedGeometricPD>(a_max));
+    std::printf("%s with a saturated geometric PD (a_max = %g m/s^2)\n", scenario.name.c_str(), a_max);
+    std::printf("%-8s %-10s %8s %12s %16s %16s %16s\n", "method", "status", "steps", "field_evals",
+                "max_pos_err_m", "final_pos_err_m", "max_att_err_deg");
+    int status = 0;
+    std::vector<quadbench::RunResult> runs;
+    for (const char* name : {"rk4", "rkmk45"}) {
+      const quadbench::IntegratorInfo& info = quadbench::find_integrator(name);
+      runs.push_back(info.make()->run(loop, quadbench::RunSettings::from(scenario.simulation)));
+      const quadbench::RunResult& r = runs.back();
+      // Errors of each output row: |p − xd| against the scenario's
+      // reference, the angle between R and the law's own Rd.
+      double pos = 0.0, att = 0.0;
+      for (const quadbench::Sample& s : r.samples) {
+        pos = std::max(pos, quadbench::position_error(s));
+        att = std::max(att, quadbench::attitude_error(s));
+      }
+      const double final_pos = r.samples.empty() ? std::nan("") : quadbench::position_error(r.samples.back());
+      std::printf("%-8s %-10s %8ld %12ld %16.9e %16.9e %16.9e\n", name, quadbench::status_name(r.status),
+                  r.counters.steps, r.counters.field_evals_total, pos, final_pos, att * 180.0 / std::numbers::pi);
+      if (!r.completed()) {
+        std::fprintf(stderr, "%s: %s\n", name, r.reason.c_str());
+        status = 3;
+      }
+    }
+    // Both solved the same field: on the common output grid their
+    // positions differ by the integrators' errors only.
+    double diff = 0.0;
+    std::size_t rows = 0;
+    for (std::size_t i = 0, j = 0; i < runs[0].samples.size() && j < runs[1].samples.size();) {
+      const quadbench::Sample& a = runs[0].samples[i];
+      const quadbench::Sample& b = runs[1].samples[j];
+      if (a.t < b.t) {
+        ++i;
+      } else if (b.t < a.t) {
+        ++j;
+      } else {
+        diff = std::max(diff, (a.x.p - b.x.p).norm());
+        ++rows, ++i, ++j;
+      }
+    }
+    std::printf("agreement: max |p(rk4) - p(rkmk45)| = %.3e m over %zu rows\n", diff, rows);
+    return status;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+}
