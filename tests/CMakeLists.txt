@@ -5,8 +5,7 @@ include(GoogleTest)
 # tests/bench/ for bench/'s peers); every one joins one GoogleTest
 # executable, and ctest sees each TEST.  Shared helpers (test_support.hpp,
 # fixtures.hpp) stay at the top.
-file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)  # (none left at the top once branches land)
+file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES})
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
@@ -37,5 +36,5 @@ add_test(NAME Install.CustomControllerExample
                  -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/helix.toml -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install_example
                  -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
                  "-DCXX_FLAGS=$<$<BOOL:${QUADBENCH_SANITIZE}>:-fsanitize=address,undefined>"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example_test.cmake)
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example_test.cmake)
 set_tests_properties(Install.CustomControllerExample PROPERTIES TIMEOUT 600)
