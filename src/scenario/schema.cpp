@@ -271,14 +271,6 @@ std::vector<Key> make_table() {
           "most 1e6 rows",
    .store = in<&S::simulation, &Sim::max_output_rows>()},
 
-  // ------------------------------------------------- [benchmark], [expect]
-  // The scenario's own experiment: read and validated by
-  // scenario/experiment.cpp (SCHEMA.md's "Experiment" section).
-  {.name = kBenchmarkTable, .type = Type::table,
-   .doc = "what `quadbench reproduce` runs for this scenario: comparisons, Lyapunov overlays (see Experiment)"},
-  {.name = kExpectTable, .type = Type::table,
-   .doc = "SPEC's expectations the report checks, with the text it shows (see Experiment)"},
-
   // -------------------------------------------------------------- [sensor]
   {.name = "sensor", .type = Type::table, .doc = "what the controller measures (issue 13); absent: the state itself"},
   {.name = "sensor.attitude_noise_deg", .type = Type::number, .need = Need::required,
@@ -294,6 +286,14 @@ std::vector<Key> make_table() {
    .doc = "`n` of sample `k` is a pure function of `(seed, k)` (the counter-based generator of sweeps, "
           "`src/random/counter.hpp`, draws 0–5 by Box–Muller): same seed, same bytes",
    .store = in<&S::sensor, &Sensor::seed>()},
+
+  // ------------------------------------------------- [benchmark], [expect]
+  // The scenario's own experiment: read and validated by
+  // scenario/experiment.cpp (SCHEMA.md's "Experiment" section).
+  {.name = kBenchmarkTable, .type = Type::table,
+   .doc = "what `quadbench reproduce` runs for this scenario: comparisons, Lyapunov overlays (see Experiment)"},
+  {.name = kExpectTable, .type = Type::table,
+   .doc = "SPEC's expectations the report checks, with the text it shows (see Experiment)"},
   };
   // clang-format on
 }

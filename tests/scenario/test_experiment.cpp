@@ -61,6 +61,8 @@ std::string refusal(const std::string& text) {
 }
 
 // The line (1-based) of the first occurrence of `needle` in `text`.
+// The line of needle's first occurrence (needles must not occur in the base
+// scenario's own text, comments included: "events" does).
 int line_of(const std::string& text, const std::string& needle) {
   const auto pos = text.find(needle);
   return pos == std::string::npos ? 0 : 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
@@ -81,7 +83,9 @@ TEST(Experiment, EveryShippedScenarioParses) {
     for (const Expectation& e : s.experiment.expect->checks) {
       EXPECT_FALSE(e.quantity.empty());
       EXPECT_FALSE(e.metric.empty());
-      if (e.value) EXPECT_TRUE(e.tolerance.has_value()) << e.quantity;
+      if (e.value) {
+        EXPECT_TRUE(e.tolerance.has_value()) << e.quantity;
+      }
     }
   }
   // Every scenario of the main job but the heading study's has SPEC's expectations.
@@ -123,7 +127,7 @@ TEST(Experiment, BadInputNamesFileLineAndKey) {
       {"[benchmark.compare]\ndts = \"0.1\"\n", "dts", "benchmark.compare.dts", "expected an array"},
       {"[benchmark.compare]\ndts = [0.1]\nintegrators = [\"rk4\", \"rk5\"]\n", "integrators",
        "benchmark.compare.integrators[1]", "unknown integrator \"rk5\""},
-      {"[benchmark.compare]\ndts = [0.1]\nevents = [\"located\", \"lazy\"]\n", "events",
+      {"[benchmark.compare]\ndts = [0.1]\nevents = [\"located\", \"lazy\"]\n", "events = [",
        "benchmark.compare.events[1]", "must be \"located\" or \"naive\""},
       {"[benchmark.compare]\ntols = [1e-6]\n", "[benchmark.compare]", "benchmark.compare.dts", "missing required key"},
       {"[benchmark.lyapunov]\n[[benchmark.lyapunov.overlay]]\nintegrator = \"eular\"\ndt = 0.01\n", "\"eular\"",

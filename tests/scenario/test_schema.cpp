@@ -81,7 +81,8 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
 
 TEST(Schema, AllowedListsComeFromTheTable) {
   EXPECT_EQ(sk::children(""), (std::vector<std::string>{"scenario", "vehicle", "controller", "reference", "initial",
-                                                         "cutoff", "simulation", "sensor"}));
+                                                         "cutoff", "simulation", "sensor", "benchmark",
+                                                         "expect"}));
   // Which keys a controller type has: the "not applicable" refusal lists them.
   const std::vector<std::string> gtc = sk::children("controller", sk::kGtc);
   EXPECT_NE(std::find(gtc.begin(), gtc.end(), "kR"), gtc.end());
