@@ -13,7 +13,13 @@ set(QUADBENCH_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-saniti
 # so the fuzzer sees coverage inside toml++ and its internal assertions fire
 # as crashes.  Those assertions are what become undefined behaviour in NDEBUG
 # builds, so an input that trips one is an input the pre-scanner must refuse.
-add_library(quadbench_fuzz_loader STATIC ${PROJECT_SOURCE_DIR}/src/scenario/loader.cpp)
+# The loader's own sources (the schema table, the pre-scanner and the
+# [benchmark]/[expect] reader are part of what is fuzzed).
+add_library(quadbench_fuzz_loader STATIC
+  ${PROJECT_SOURCE_DIR}/src/scenario/loader.cpp
+  ${PROJECT_SOURCE_DIR}/src/scenario/prescan.cpp
+  ${PROJECT_SOURCE_DIR}/src/scenario/schema.cpp
+  ${PROJECT_SOURCE_DIR}/src/scenario/experiment.cpp)
 target_include_directories(quadbench_fuzz_loader PUBLIC ${PROJECT_SOURCE_DIR}/src)
 get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(quadbench_fuzz_loader PRIVATE ${_toml_inc})
