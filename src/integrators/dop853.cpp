@@ -37,9 +37,7 @@
 // located in it), once per step, and counted as dense_output_evals.
 #include "integrators/dop853.hpp"
 
-#include "integrators/rk_increment.hpp"
-#include "sim/driver.hpp"
-#include "sim/stepper.hpp"
+#include "integrators/adaptive_rk.hpp"
 
 #include <algorithm>
 #include <array>
@@ -88,86 +86,33 @@ constexpr double d[4][kExtended] = {
 
 constexpr double b(int j) { return a[kFsal][j]; }
 
-using rk::Increment;
+// DOP853 on the adaptive stepper base (adaptive_rk.hpp), in the group
+// (Group = true) or the flat form.
+template <bool Group>
+class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop853Stepper<Group>> {
+  using Base = rk::AdaptiveRkStepper<Group, kExtended, Dop853Stepper<Group>>;
+  using typename Base::Increment;
+  using Base::apply, Base::field_, Base::K_, Base::U_, Base::t0_, Base::t1_, Base::x0_, Base::x1_,
+      Base::x_try_, Base::e1_, Base::h_last_, Base::dense_ready_, Base::atol_, Base::rtol_;
 
-class Dop853Stepper final : public Stepper {
  public:
-  Dop853Stepper(bool group, double fixed_step) : group_(group), fixed_(fixed_step) {}
+  static constexpr int kOrder = 8;
+  // dop853.f's defaults: SAFE, FAC1, FAC2, BETA; EXPO1 = 1/8 − 0.2·BETA.
+  static constexpr rk::StepControl kControl = {1.0 / 8.0 - 0.2 * 0.0, 0.0, 0.9, 0.333, 6.0};
 
-  void bind(const FieldContext& field, const RunSettings& settings) override {
-    field_ = &field;
-    rtol_ = settings.rtol;
-    atol_ = settings.atol;
-  }
-  void restart(double t, const State& x, const Evaluation& at_x) override {
-    t1_ = t;
-    x1_ = x;
-    e1_ = at_x;
-    err_old_ = 1e-4;
-    origin_ = t;
-    k_ = 0;
-    // The step size survives an event; only the very first step is estimated.
-  }
+  explicit Dop853Stepper(double fixed_step) : Base(fixed_step) {}
 
-  bool step(double t_limit, std::string& reason) override {
-    t0_ = t1_;
-    x0_ = x1_;
-    e0_ = e1_;
-    K_[0] = rk::rate(group_, x0_, e0_.tangent, Increment::Zero());
-    if (fixed_ > 0.0) h_ = origin_ + static_cast<double>(k_ + 1) * fixed_ - t0_;
-    if (h_ == 0.0)
-      h_ = rk::initial_step(group_, *field_, t0_, x0_, e0_.tangent, K_[0], t_limit - t0_, atol_, rtol_, 8);
-    bool rejected = false;
-    for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
-      double h = std::min(h_, t_limit - t0_);
-      const bool to_limit = h >= t_limit - t0_ || close_in_time(t0_ + h, t_limit);
-      if (to_limit) h = t_limit - t0_;
-      if (!(h > 1e-14 * std::max(1.0, std::abs(t0_)))) {
-        std::ostringstream s;
-        s << "step size underflow: h = " << h << " at t = " << t0_;
-        reason = s.str();
-        return false;
-      }
-      const double t_end = to_limit ? t_limit : t0_ + h;
-      for (int i = 1; i < kStages; ++i) stage(i, h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
-      combine(U_, kFsal, h);
-      x_try_ = apply(x0_, U_);
-      const double err = rk::finite(x_try_) ? (fixed_ > 0.0 ? 0.0 : error_norm(h)) : HUGE_VAL;
-      if (err <= 1.0) {
-        // Accepted: the end evaluation, the next step's first stage.
-        e1_ = field_->evaluate(t_end, x_try_);
-        if (fixed_ > 0.0) {
-          ++k_;
-        } else {
-          double fac = std::pow(err, kExpo) / std::pow(err_old_, kBeta);
-          fac = std::clamp(fac / kSafety, 1.0 / kMaxFactor, 1.0 / kMinFactor);
-          double h_new = h / fac;
-          if (rejected) h_new = std::min(h_new, h);
-          err_old_ = std::max(err, 1e-4);
-          // A step cut short by the limit keeps the natural size for later.
-          h_ = to_limit ? std::max(h_new, h_) : h_new;
-        }
-        t1_ = t_end;
-        x1_ = x_try_;
-        h_last_ = h;
-        dense_ready_ = false;
-        return true;
-      }
-      ++field_->counters().rejected_steps;
-      rejected = true;
-      const double fac11 = std::isfinite(err) ? std::pow(err, kExpo) : kSafety / kMinFactor;
-      h_ = h / std::min(1.0 / kMinFactor, fac11 / kSafety);
-    }
-    std::ostringstream s;
-    s << kMaxAttempts << " rejected steps in a row at t = " << t0_;
-    reason = s.str();
-    return false;
+  // Stages 2–12 and y⁺ = y ⊕ h Σ b_i K_i; the end evaluation waits for
+  // acceptance (on_accept).
+  double trial(double h, double t_end) {
+    for (int i = 1; i < kStages; ++i) stage(i, h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
+    combine(U_, kFsal, h);
+    x_try_ = apply(x0_, U_);
+    if (!rk::finite(x_try_)) return HUGE_VAL;
+    return this->at_fixed_step() ? 0.0 : error_norm(h);
   }
-
-  double t_begin() const override { return t0_; }
-  double t_end() const override { return t1_; }
-  const State& x_end() const override { return x1_; }
-  const Evaluation* end_evaluation() const override { return &e1_; }
+  // Accepted: the end evaluation, the next step's first stage.
+  void on_accept(double t_end) { e1_ = field_->evaluate(t_end, x_try_); }
 
   void interpolate(double t, State& x) override {
     if (t <= t0_) {
@@ -187,18 +132,6 @@ class Dop853Stepper final : public Stepper {
   }
 
  private:
-  static constexpr int kMaxAttempts = 100;
-  // dop853.f's defaults: SAFE, FAC1, FAC2, BETA; EXPO1 = 1/8 − 0.2·BETA.
-  static constexpr double kSafety = 0.9;
-  static constexpr double kMinFactor = 0.333, kMaxFactor = 6.0;
-  static constexpr double kBeta = 0.0;
-  static constexpr double kExpo = 1.0 / 8.0 - 0.2 * kBeta;
-
-  // x ⊕ U, counting the exponential of the group form.
-  State apply(const State& x, const Increment& U) const {
-    if (group_) field_->count_exponentials(1);
-    return rk::apply(group_, x, U);
-  }
   // out = h Σ_{j<i} a_ij K_j.
   void combine(Increment& out, int i, double h) const {
     out.setZero();
@@ -210,7 +143,7 @@ class Dop853Stepper final : public Stepper {
     Increment U;
     combine(U, i, h);
     const State Y = apply(x0_, U);
-    K_[i] = rk::rate(group_, Y, (*field_)(t, Y), U);
+    K_[i] = Base::C::rate(Y, (*field_)(t, Y), U);
   }
 
   // dop853.f's error: the 5th-order estimate weighted by the 3rd-order one.
@@ -221,7 +154,8 @@ class Dop853Stepper final : public Stepper {
       if (b(j) - bhh[j] != 0.0) e3 += (b(j) - bhh[j]) * K_[j];
     }
     Increment scale;
-    const int n = rk::error_scales(group_, x0_, x_try_, atol_, rtol_, scale);
+    Base::C::error_scales(x0_, x_try_, atol_, rtol_, scale);
+    constexpr int n = Base::C::kDim;
     double s5 = 0.0, s3 = 0.0;
     for (int k = 0; k < n; ++k) {
       s5 += (e5(k) / scale(k)) * (e5(k) / scale(k));
@@ -236,7 +170,7 @@ class Dop853Stepper final : public Stepper {
   // three extra stages (counted as dense-output evaluations), once per step.
   void prepare_dense() {
     const double h = h_last_;
-    K_[kFsal] = rk::rate(group_, x1_, e1_.tangent, U_);
+    K_[kFsal] = Base::C::rate(x1_, e1_.tangent, U_);
     {
       const FieldContext::DenseOutputScope scope(*field_);
       for (int i = kFsal + 1; i < kExtended; ++i) stage(i, h, t0_ + c[i] * h);
@@ -251,19 +185,7 @@ class Dop853Stepper final : public Stepper {
     dense_ready_ = true;
   }
 
-  bool group_;
-  double fixed_;  // > 0: fixed step t_origin + k·fixed (no error control)
-  double origin_ = 0.0;
-  long k_ = 0;
-  const FieldContext* field_ = nullptr;
-  double rtol_ = 1e-6, atol_ = 1e-6;
-  double t0_ = 0.0, t1_ = 0.0, h_ = 0.0, h_last_ = 0.0, err_old_ = 1e-4;
-  State x0_, x1_, x_try_;
-  Evaluation e0_, e1_;
-  std::array<Increment, kExtended> K_;
-  Increment U_ = Increment::Zero();
   std::array<Increment, 6> r_;  // r2 … r7 of the interpolant above
-  bool dense_ready_ = false;
 };
 
 }  // namespace
@@ -272,13 +194,20 @@ RunResult Dop853Integrator::run(const ClosedLoop& loop, const RunSettings& setti
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0))
     throw std::invalid_argument(name_ + ": rtol and atol must be > 0");
   if (settings.project) throw std::invalid_argument(name_ + " has no projection option");
-  Dop853Stepper stepper(geometry_ == Geometry::group, 0.0);
-  return integrate(loop, settings, stepper, name_);
+  return run_with(loop, settings, 0.0);
 }
 
 RunResult Dop853Integrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
   if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
-  Dop853Stepper stepper(geometry_ == Geometry::group, settings.dt);
+  return run_with(loop, settings, settings.dt);
+}
+
+RunResult Dop853Integrator::run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const {
+  if (geometry_ == Geometry::group) {
+    Dop853Stepper<true> stepper(fixed_step);
+    return integrate(loop, settings, stepper, name_);
+  }
+  Dop853Stepper<false> stepper(fixed_step);
   return integrate(loop, settings, stepper, name_);
 }
 

@@ -19,6 +19,7 @@ class DormandPrinceIntegrator final : public Integrator {
   RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const;
 
  private:
+  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const;
   Geometry geometry_;
   std::string name_;  // the registry's
 };

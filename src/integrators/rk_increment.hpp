@@ -1,77 +1,95 @@
 // What the adaptive explicit Runge–Kutta codes share (rkmk45/dp45 in
-// dormand_prince.cpp, rkmk853/dp853 in dop853.cpp): the increment of the
-// whole state, x ⊕ U, the stage rate K, the error scales and Hairer's
-// starting step.
+// dormand_prince.cpp, rkmk853/dp853 in dop853.cpp, both on the stepper base
+// of adaptive_rk.hpp): the increment of the whole state, x ⊕ U, the stage
+// rate K, the error scales and Hairer's starting step.
 //
-// Group form (RKMK, SPEC §13): an increment holds p, v, u ∈ so(3), Ω and
-// three unused numbers; x ⊕ U = (p + U_p, v + U_v, R·exp(u^), Ω + U_Ω), and
-// the rate of u at a stage with increment U is the exact dexpinv_{−u}(Ω)
-// for the body-frame right action (lie/so3.hpp).  Flat form: the 18
-// numbers of pack(x), added.
+// Group form (RKMK, SPEC §13): an increment holds p, v, u ∈ so(3) and Ω
+// (12 numbers); x ⊕ U = (p + U_p, v + U_v, R·exp(u^), Ω + U_Ω), and the rate
+// of u at a stage with increment U is the exact dexpinv_{−u}(Ω) for the
+// body-frame right action (lie/so3.hpp).  Flat form: the 18 numbers of
+// pack(x), added.  The form is a template parameter, so each stage
+// combination, error norm and interpolant works on exactly the numbers its
+// form integrates (12 or 18; an 18-number increment with six unused zeros
+// made rkmk45's vector work half as large again, measured by callgrind).
 #pragma once
 
 #include "lie/so3.hpp"
 #include "sim/field.hpp"
+
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
 
 namespace quadbench::rk {
 
-using Increment = FlatState;
-
 inline bool finite(const State& x) {
   return x.p.allFinite() && x.v.allFinite() && x.R.allFinite() && x.w.allFinite();
 }
 
-// x ⊕ U.
-inline State apply(bool group, const State& x, const Increment& U) {
-  if (!group) return unpack(FlatState(pack(x) + U));
-  State y;
-  y.p = x.p + U.segment<3>(0);
-  y.v = x.v + U.segment<3>(3);
-  y.R = x.R * lie::exp(U.segment<3>(6));
-  y.w = x.w + U.segment<3>(9);
-  return y;
-}
+template <bool Group>
+struct Chart;
 
-// K: the rate of the increment at stage state Y = x ⊕ U with field F.
-inline Increment rate(bool group, const State& Y, const Tangent& F, const Increment& U) {
-  if (!group) return flat_derivative(Y, F);
-  Increment K = Increment::Zero();
-  K.segment<3>(0) = F.p_dot;
-  K.segment<3>(3) = F.v_dot;
-  K.segment<3>(6) = lie::dexpinv_exact(U.segment<3>(6), F.omega);
-  K.segment<3>(9) = F.w_dot;
-  return K;
-}
+// RKMK's chart u ↦ R·exp(u^) on the rotation; p, v, Ω add.
+template <>
+struct Chart<true> {
+  static constexpr int kDim = 12;
+  using Increment = Eigen::Matrix<double, kDim, 1>;
 
-// The error weights atol + rtol·max(|y0|, |y1|) of the integrated
-// components, in increment order; returns how many there are (12 in the
-// group form: p, v, u, Ω — for u the size is 1, that of R's columns; 18
-// flat).
-inline int error_scales(bool group, const State& x0, const State& x1, double atol, double rtol,
-                        Increment& scale) {
-  const FlatState y0 = pack(x0), y1 = pack(x1);
-  const int n = group ? 12 : kStateSize;
-  for (int k = 0; k < n; ++k) {
-    double size = 1.0;  // algebra components: |R e_i| = 1
-    if (!group || k < 6 || k >= 9) {
-      // Group form: k indexes p, v (0–5), u (6–8), Ω (9–11 ↔ flat 15–17).
-      const int flat = group && k >= 9 ? k + 6 : k;
-      size = std::max(std::abs(y0(flat)), std::abs(y1(flat)));
-    }
-    scale(k) = atol + rtol * size;
+  // x ⊕ U.
+  static State apply(const State& x, const Increment& U) {
+    State y;
+    y.p = x.p + U.segment<3>(0);
+    y.v = x.v + U.segment<3>(3);
+    y.R = x.R * lie::exp(U.segment<3>(6));
+    y.w = x.w + U.segment<3>(9);
+    return y;
   }
-  return n;
-}
+  // K: the rate of the increment at stage state Y = x ⊕ U with field F.
+  static Increment rate(const State&, const Tangent& F, const Increment& U) {
+    Increment K;
+    K.segment<3>(0) = F.p_dot;
+    K.segment<3>(3) = F.v_dot;
+    K.segment<3>(6) = lie::dexpinv_exact(U.segment<3>(6), F.omega);
+    K.segment<3>(9) = F.w_dot;
+    return K;
+  }
+  // The error weights atol + rtol·max(|y0|, |y1|), in increment order; for
+  // the algebra components the size is 1, that of R's columns.
+  static void error_scales(const State& x0, const State& x1, double atol, double rtol, Increment& scale) {
+    for (int k = 0; k < 3; ++k) {
+      scale(k) = atol + rtol * std::max(std::abs(x0.p(k)), std::abs(x1.p(k)));
+      scale(3 + k) = atol + rtol * std::max(std::abs(x0.v(k)), std::abs(x1.v(k)));
+      scale(6 + k) = atol + rtol * 1.0;
+      scale(9 + k) = atol + rtol * std::max(std::abs(x0.w(k)), std::abs(x1.w(k)));
+    }
+  }
+  // Exponentials one x ⊕ U costs (the `exponentials` counter).
+  static constexpr int kExponentialsPerApply = 1;
+};
+
+// The flat embedding: the 18 numbers of pack(x), added.
+template <>
+struct Chart<false> {
+  static constexpr int kDim = kStateSize;
+  using Increment = FlatState;
+
+  static State apply(const State& x, const Increment& U) { return unpack(FlatState(pack(x) + U)); }
+  static Increment rate(const State& Y, const Tangent& F, const Increment&) { return flat_derivative(Y, F); }
+  static void error_scales(const State& x0, const State& x1, double atol, double rtol, Increment& scale) {
+    const FlatState y0 = pack(x0), y1 = pack(x1);
+    for (int k = 0; k < kDim; ++k) scale(k) = atol + rtol * std::max(std::abs(y0(k)), std::abs(y1(k)));
+  }
+  static constexpr int kExponentialsPerApply = 0;
+};
 
 // Hairer's starting step (Solving ODEs I, §II.4, and HINIT in dopri5.f /
 // dop853.f) for a method of order `order`: one Euler probe of size h0 along
 // K0 (one field evaluation, counted by `field`), then
 // h = min(100·h0, (0.01 / max(|f0|, |f'|))^(1/order), span).
-inline double initial_step(bool group, const FieldContext& field, double t0, const State& x0, const Tangent& f0_tangent,
-                           const Increment& K0, double span, double atol, double rtol, int order) {
+template <bool Group>
+double initial_step(const FieldContext& field, double t0, const State& x0, const Tangent& f0_tangent,
+                    const typename Chart<Group>::Increment& K0, double span, double atol, double rtol, int order) {
   const FlatState y0 = pack(x0);
   const FlatState f0 = flat_derivative(x0, f0_tangent);
   double d0 = 0.0, d1 = 0.0;
@@ -84,7 +102,8 @@ inline double initial_step(bool group, const FieldContext& field, double t0, con
   d1 = std::sqrt(d1 / kStateSize);
   double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
   h0 = std::min(h0, span);
-  const State x_probe = apply(group, x0, h0 * K0);
+  const State x_probe = Chart<Group>::apply(x0, h0 * K0);
+  field.count_exponentials(Chart<Group>::kExponentialsPerApply);
   const Tangent f_probe = field(t0 + h0, x_probe);
   const FlatState f1 = flat_derivative(x_probe, f_probe);
   double d2 = 0.0;
