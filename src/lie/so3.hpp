@@ -38,21 +38,60 @@ inline Vec3 vee(const Mat3& m) {
   return Vec3(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)) * 0.5;
 }
 
-// Rodrigues: exp(hat(w)) = I + a·W + b·W², a = sin θ/θ, b = (1 - cos θ)/θ².
-// Taylor series below θ = 1e-4 so both coefficients keep full precision.
+// Rodrigues: exp(hat(w)) = I + a·W + b·W², a = sin θ/θ, b = (1 − cos θ)/θ²,
+// and W² = w·wᵀ − θ²·I.  Below θ = 1 both coefficients come from their
+// Taylor series in θ² (Horner, k = 0..8; the first omitted terms, 1/19! and
+// 1/20!, are below 1e-17 relative), which also avoids 0/0 at θ = 0 and
+// needs neither the square root nor sin/cos: the group integrators take one
+// exponential per stage and per interpolated row, and libm's sincos was a
+// third of rkmk45's cost per exponential (callgrind).  Above θ = 1 the closed
+// forms lose at most a few ulp.
 inline Mat3 exp(const Vec3& w) {
   const double theta2 = w.squaredNorm();
-  const double theta = std::sqrt(theta2);
   double a, b;
-  if (theta < 1e-4) {
-    a = 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0;
-    b = 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0;
+  if (theta2 < 1.0) {
+    constexpr double ka[9] = {1.0,
+                              -1.0 / 6.0,
+                              1.0 / 120.0,
+                              -1.0 / 5040.0,
+                              1.0 / 362880.0,
+                              -1.0 / 39916800.0,
+                              1.0 / 6227020800.0,
+                              -1.0 / 1307674368000.0,
+                              1.0 / 355687428096000.0};
+    constexpr double kb[9] = {1.0 / 2.0,
+                              -1.0 / 24.0,
+                              1.0 / 720.0,
+                              -1.0 / 40320.0,
+                              1.0 / 3628800.0,
+                              -1.0 / 479001600.0,
+                              1.0 / 87178291200.0,
+                              -1.0 / 20922789888000.0,
+                              1.0 / 6402373705728000.0};
+    a = ka[8];
+    b = kb[8];
+    for (int k = 7; k >= 0; --k) {
+      a = a * theta2 + ka[k];
+      b = b * theta2 + kb[k];
+    }
   } else {
+    const double theta = std::sqrt(theta2);
     a = std::sin(theta) / theta;
     b = (1.0 - std::cos(theta)) / theta2;
   }
-  const Mat3 W = hat(w);
-  return Mat3::Identity() + a * W + b * (W * W);
+  Mat3 E = b * (w * w.transpose());
+  const double diag = 1.0 - b * theta2;
+  E(0, 0) += diag;
+  E(1, 1) += diag;
+  E(2, 2) += diag;
+  const Vec3 aw = a * w;
+  E(0, 1) -= aw.z();
+  E(1, 0) += aw.z();
+  E(0, 2) += aw.y();
+  E(2, 0) -= aw.y();
+  E(1, 2) -= aw.x();
+  E(2, 1) += aw.x();
+  return E;
 }
 
 // log: SO(3) → so(3) as a vector with |w| ∈ [0, π].

@@ -13,7 +13,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -138,7 +140,12 @@ TEST_P(FixedStepMethod, ConstantBodyRateHasExactSolution) {
     EXPECT_LT(worst_angle, 1e-12) << name;
   }
   if (m.on_group) {
-    EXPECT_LT(worst_orth, 1e-13) << name;
+    // Round-off only: each exponential (or Cayley factor) is orthogonal to
+    // ~1 ulp, and with a constant rate every step multiplies by the same
+    // factor, so its error adds up coherently: allow 2 eps per factor.
+    const double factors = static_cast<double>(std::max(r.counters.exponentials, r.counters.steps));
+    EXPECT_LT(worst_orth, std::max(1e-13, 2.0 * std::numeric_limits<double>::epsilon() * factors))
+        << name << ": " << factors << " factors";
   }
   if (!m.on_group && m.order == 1) {
     EXPECT_GT(worst_orth, 1e-3) << name << " should drift visibly off SO(3)";

@@ -43,6 +43,22 @@ TEST(Lie, ExpIsRotationAndMatchesEigenAngleAxis) {
   }
 }
 
+// exp's coefficients come from their Taylor series below θ = 1 and from
+// sin/cos above (lie/so3.hpp); both sides of the switch, and angles down to
+// round-off, agree with Eigen's closed form to a few ulp.
+TEST(Lie, ExpSeriesAndClosedFormAgreeAcrossTheSwitch) {
+  const Vec3 axes[] = {Vec3::UnitX(), Vec3(1.0, -2.0, 0.5).normalized(), Vec3(-0.3, 0.1, 0.9).normalized()};
+  for (const double th : {1e-12, 1e-8, 1e-4, 0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 1.0 - 1e-9, 1.0 - 1e-15,
+                          1.0, 1.0 + 1e-15, 1.0 + 1e-9, 1.2, 2.0}) {
+    for (const Vec3& n : axes) {
+      const Mat3 R = lie::exp(th * n);
+      const Mat3 ref = Eigen::AngleAxisd(th, n).toRotationMatrix();
+      EXPECT_LT((R - ref).norm(), 2e-15) << "theta " << th << " axis " << n.transpose();
+      EXPECT_LT(lie::orthonormality_error(R), 4e-15) << "theta " << th;
+    }
+  }
+}
+
 TEST(Lie, LogInvertsExpAtHardPoints) {
   for (const Vec3& w : hard_rotation_vectors()) {
     const Vec3 back = lie::log(lie::exp(w));
