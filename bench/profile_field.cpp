@@ -1,9 +1,16 @@
-// quadbench_profile_field: calls ClosedLoop::evaluate N times at a scenario's
-// mid-run state inside one non-inlined function, for profilers:
+// quadbench_profile_field: the hot loops in single non-inlined functions, for
+// profilers (perf is usually unavailable in the containers; callgrind is
+// enough, and its instruction counts do not depend on the machine's load).
+//
+// N field evaluations at a scenario's mid-run state:
 //   valgrind --tool=callgrind --toggle-collect='hot_loop*'
-//       build/bench/bench/quadbench_profile_field helix 20000
+//       build/release/bench/quadbench_profile_field helix 20000
+// N whole timed runs of one method (quadbench's or a peer's), as the perf
+// driver times them (bench::settings_for):
+//   valgrind --tool=callgrind --toggle-collect='run_loop*'
+//       build/release/bench/quadbench_profile_field --run hybrid_flip rkmk45 1e-6 5
+// then
 //   callgrind_annotate --inclusive=yes callgrind.out.<pid>
-// (perf is usually unavailable in the containers; callgrind is enough.)
 #include "support.hpp"
 
 #include <benchmark/benchmark.h>
@@ -11,6 +18,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <string>
 
 using namespace quadbench;
 
@@ -27,7 +35,44 @@ __attribute__((noinline)) double hot_loop(const bench::Problem& p, long n) {
   return acc;
 }
 
+__attribute__((noinline)) long run_loop(const bench::Method& m, const bench::Problem& p, const RunSettings& s,
+                                        long n) {
+  long evals = 0;
+  for (long i = 0; i < n; ++i) {
+    const RunResult r = m.run(*p.loop, s);
+    evals += r.counters.field_evals_total;
+  }
+  return evals;
+}
+
+int run_mode(int argc, char** argv) {
+  if (argc < 5) {
+    std::cerr << "usage: quadbench_profile_field --run <scenario> <method> <dt or tol> [runs]\n";
+    return 2;
+  }
+  const std::string scenario = argv[2], name = argv[3];
+  const double value = std::atof(argv[4]);
+  const long n = argc > 5 ? std::atol(argv[5]) : 10;
+  std::vector<bench::Method> methods = bench::quadbench_methods();
+  for (auto& m : bench::peer_methods()) methods.push_back(m);
+  for (const bench::Method& m : methods) {
+    if (m.name != name) continue;
+    const bench::Problem& p = bench::problem(scenario);
+    const RunSettings s = bench::settings_for(p.scenario, m.fixed_step, value);
+    const auto t0 = std::chrono::steady_clock::now();
+    const long evals = run_loop(m, p, s, n);
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << scenario << " " << name << " " << value << ": " << n << " runs, " << sec / double(n) * 1e3
+              << " ms each, " << evals / n << " field evaluations each, " << sec / double(evals) * 1e9
+              << " ns per evaluation\n";
+    return 0;
+  }
+  std::cerr << "quadbench_profile_field: no method named '" << name << "'\n";
+  return 2;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--run") return run_mode(argc, argv);
   const std::string name = argc > 1 ? argv[1] : "helix";
   const long n = argc > 2 ? std::atol(argv[2]) : 1000000;
   const bench::Problem& p = bench::problem(name);
