@@ -12,7 +12,9 @@
 // (std::chrono::steady_clock around Integrator::run / the peer's run; the
 // SciPy peer times itself around solve_ivp only); then, for each target max
 // position error (1e-4, 1e-6, 1e-8 m), the cheapest setting of each method
-// that meets it and its ratio to the fastest quadbench method there.
+// that meets it and its ratio to the fastest quadbench method there; and the
+// cell's verdict from a head-to-head of the three fastest of each side, run
+// again in interleaved rounds (see head_to_head()).
 // A sweep stops when a run exceeds --max-run-seconds, when the error is
 // below a tenth of the smallest target, or when the error stops improving.
 // perf.json is written atomically (quadbench's atomic_write: temp file,
@@ -56,6 +58,13 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const std::vector<double> kTargets = {1e-4, 1e-6, 1e-8};
+// Issue 9: a fixed-step method's step costs at most 10 % more than stages ×
+// field.
+constexpr double kStepOverheadTargetPct = 10.0;
+// The head-to-head of each equal-accuracy cell: the fastest candidates of
+// each side by the sweep, timed again in interleaved rounds.
+constexpr int kHeadToHeadCandidates = 3;
+constexpr int kHeadToHeadRounds = 21;
 // The perf reference: SPEC §7's definition (ReferenceSpec) with two numbers
 // tightened.  At 1e-12, CVODE Adams is off by ~7e-8 m on hybrid_flip (it
 // disagrees by that much with cf4, rkmk4, rk4 at dt ≤ 2.5e-4, GSL rk8pd and
@@ -176,11 +185,15 @@ Timing time_per_call(F&& f, int batches) {
 }
 
 // f and g in alternating batches, so that both see the same machine load
-// (a step's overhead is a ratio of the two).
+// (a step's overhead is a ratio of the two); `ratios` gets g/f per pair of
+// batches (thread CPU time), whose median is what the overhead reports: the
+// machine's speed changes within seconds, so a ratio of two medians taken
+// over the whole run is not one measurement.
 template <class F, class G>
-std::pair<Timing, Timing> time_interleaved(F&& f, G&& g, int batches) {
+std::pair<Timing, Timing> time_interleaved(F&& f, G&& g, int batches, std::vector<double>& ratios) {
   const long nf = calibrate(f), ng = calibrate(g);
   Samples sf, sg;
+  ratios.clear();
   for (int b = 0; b < batches; ++b) {
     auto [cf, wf] = batch(f, nf);
     sf.cpu.push_back(cf);
@@ -188,8 +201,28 @@ std::pair<Timing, Timing> time_interleaved(F&& f, G&& g, int batches) {
     auto [cg, wg] = batch(g, ng);
     sg.cpu.push_back(cg);
     sg.wall.push_back(wg);
+    ratios.push_back(cg / cf);
   }
   return {sf.timing(), sg.timing()};
+}
+
+// The q-quantile (linear between order statistics) of v.
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return kInf;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(pos);
+  const double frac = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? v[i] + frac * (v[i + 1] - v[i]) : v[i];
+}
+
+json spread_json(const std::vector<double>& v) {
+  return {{"min", quantile(v, 0.0)},
+          {"p25", quantile(v, 0.25)},
+          {"median", quantile(v, 0.5)},
+          {"p75", quantile(v, 0.75)},
+          {"max", quantile(v, 1.0)},
+          {"n", v.size()}};
 }
 
 json timing_json(const Timing& t) { return {{"ns", t.ns}, {"ns_wall", t.ns_wall}, {"ns_wall_min", t.ns_min}}; }
@@ -201,8 +234,9 @@ json micro_timings(const Options& o) {
       "ns per call: median over " + std::to_string(batches) +
       " batches of ~10 ms of thread CPU time (CLOCK_THREAD_CPUTIME_ID, so that other jobs on the shared machine "
       "do not inflate it; ns_wall / ns_wall_min: wall-clock median / fastest batch); field and steps at the "
-      "output row nearest T/2 of an rk4 run, in its mode, h = the scenario's dt; a step's overhead compares it "
-      "with stages x the field time measured in alternating batches";
+      "output row nearest T/2 of an rk4 run, in its mode, h = the scenario's dt; a step's overhead_pct is the "
+      "median over adjacent pairs of alternating field and step batches of step / (stages x field) - 1, "
+      "overhead_pct_spread its quartiles";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
   for (const std::string name : {"helix", "hybrid_flip", "attitude_step", "gtc_flip"}) {
     const Problem& p = problem(name);
@@ -230,6 +264,7 @@ json micro_timings(const Options& o) {
       const Mode mode = probe.mode;
       std::string reason;
       long steps_timed = 0;
+      std::vector<double> ratios;
       const auto [f_tm, s_tm] = time_interleaved(
           [&] {
             benchmark::DoNotOptimize(probe.t);
@@ -245,22 +280,29 @@ json micro_timings(const Options& o) {
             benchmark::DoNotOptimize(probe.next);
             benchmark::DoNotOptimize(probe.end);
           },
-          batches);
+          batches, ratios);
       const auto& kernel = probe.kernel;
       const Counters& counters = probe.counters;
       // Evaluations per step as counted (an implicit kernel's vary with
       // its iteration; the field timings above evaluate outside ctx).
       const double stages = static_cast<double>(counters.rhs_evals) / static_cast<double>(std::max(1L, steps_timed));
       const double fe = stages * f_tm.ns;
+      // Overhead per pair of adjacent batches: step / (stages × field) − 1.
+      std::vector<double> overhead;
+      for (double r : ratios) overhead.push_back(100.0 * (r / stages - 1.0));
+      const double pct = quantile(overhead, 0.5);
       json j = {{"integrator", integrator}, {"scenario", name}, {"stages", stages},
                 {"exponentials", kernel->exponentials()}};
       j.update(timing_json(s_tm));
       j["field_ns"] = f_tm.ns;
       j["stages_x_field_ns"] = fe;
-      j["overhead_pct"] = 100.0 * (s_tm.ns / fe - 1.0);
+      j["overhead_pct"] = pct;
+      j["overhead_pct_spread"] = spread_json(overhead);
+      j["overhead_pct_of_medians"] = 100.0 * (s_tm.ns / fe - 1.0);
       steps.push_back(j);
-      std::cerr << "  step " << integrator << "/" << name << ": " << s_tm.ns << " ns ("
-                << 100.0 * (s_tm.ns / fe - 1.0) << " % over " << stages << " x " << f_tm.ns << " ns)\n";
+      std::cerr << "  step " << integrator << "/" << name << ": " << s_tm.ns << " ns (" << pct << " % over " << stages
+                << " x " << f_tm.ns << " ns; per batch pair " << quantile(overhead, 0.25) << " … "
+                << quantile(overhead, 0.75) << " %)\n";
     }
   }
   {
@@ -313,6 +355,7 @@ json micro_timings(const Options& o) {
 // ------------------------------------------------------------ sweeps --
 
 struct Row {
+  int method = -1;  // index into the swept methods; -1: not re-runnable here (SciPy)
   std::string name, library;
   bool quadbench = false, fixed_step = false;
   std::string setting;
@@ -386,16 +429,19 @@ std::vector<double> tol_sweep(bool quick) {
   return tols;
 }
 
+// Repeats of a sweep setting after its probe run.  The sweep maps the
+// work-precision curve; the cells' verdicts come from the head-to-head, so
+// runs slower than 0.3 s (never a cell's contender: the fastest method of
+// every cell runs in milliseconds) are timed once.
 int repeats_for(double probe_seconds, bool quick) {
   if (quick) return 1;
   if (probe_seconds < 0.05) return 7;
-  if (probe_seconds < 0.3) return 5;
-  if (probe_seconds < 1.5) return 3;
+  if (probe_seconds < 0.3) return 3;
   return 1;
 }
 
 // Sweeps one method on one scenario (see the header comment for the stops).
-std::vector<Row> sweep(const Method& m, const Problem& p, const ReferenceInfo& ref, const Options& o) {
+std::vector<Row> sweep(const Method& m, int index, const Problem& p, const ReferenceInfo& ref, const Options& o) {
   std::vector<Row> rows;
   const std::vector<double> values = m.fixed_step ? dt_sweep(o.quick) : tol_sweep(o.quick);
   const double stop_err = 0.1 * kTargets.back();
@@ -404,6 +450,7 @@ std::vector<Row> sweep(const Method& m, const Problem& p, const ReferenceInfo& r
   for (double v : values) {
     const RunSettings s = settings_for(p.scenario, m.fixed_step, v);
     Row r;
+    r.method = index;
     r.name = m.name;
     r.library = m.library;
     r.quadbench = m.quadbench;
@@ -482,7 +529,7 @@ std::vector<Row> scipy_rows(const ReferenceInfo& ref, const Options& o, json& in
   so.tols = tol_sweep(o.quick);
   so.repeat = o.quick ? 1 : 3;
   so.reference_csv = csv;
-  so.max_wall = std::max(o.max_run_seconds, 4.0);
+  so.max_wall = o.max_run_seconds;
   so.stop_below = 0.1 * kTargets.back();
   std::cerr << "  helix scipy: RK45, DOP853, LSODA (python)\n";
   const auto doc = peers::run_scipy(so);
@@ -525,7 +572,41 @@ const Row* cheapest(const std::vector<Row>& rows, const std::string& name, doubl
   return best;
 }
 
-json equal_accuracy(const std::vector<Row>& rows, double uncertainty) {
+// One cell's head-to-head: the kHeadToHeadCandidates fastest (method,
+// setting) pairs of each side by the sweep's medians (each method's cheapest
+// setting meeting the target), run again in kHeadToHeadRounds interleaved
+// rounds (each round runs every candidate once, the order rotated by one
+// each round), so that the ratio the cell reports compares runs taken
+// seconds apart under the same machine load rather than medians taken
+// minutes apart (the sweep's).  Rows that cannot be re-run here (SciPy, which
+// times itself in Python) keep their sweep medians.
+struct HeadToHead {
+  std::vector<const Row*> candidates;
+  std::vector<std::vector<double>> walls;  // [candidate][round]
+};
+
+HeadToHead head_to_head(const std::vector<const Row*>& candidates, const std::vector<Method>& methods,
+                        const Problem& p, const Options& o) {
+  HeadToHead h;
+  h.candidates = candidates;
+  h.walls.assign(candidates.size(), {});
+  const int rounds = o.quick ? 3 : kHeadToHeadRounds;
+  std::vector<RunSettings> settings;
+  for (const Row* c : candidates) settings.push_back(settings_for(p.scenario, c->fixed_step, c->value));
+  for (int k = 0; k < rounds; ++k) {
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const std::size_t c = (i + static_cast<std::size_t>(k)) % candidates.size();
+      const auto t0 = std::chrono::steady_clock::now();
+      const RunResult run = methods[static_cast<std::size_t>(candidates[c]->method)].run(*p.loop, settings[c]);
+      h.walls[c].push_back(seconds_since(t0));
+      benchmark::DoNotOptimize(run.counters.steps);
+    }
+  }
+  return h;
+}
+
+json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std::vector<Method>& methods,
+                    const Problem& p, const Options& o) {
   std::vector<std::string> names;
   for (const Row& r : rows)
     if (std::find(names.begin(), names.end(), r.name) == names.end()) names.push_back(r.name);
@@ -534,14 +615,72 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty) {
     json t;
     t["target_m"] = target;
     t["resolvable"] = target > 10.0 * uncertainty;
-    const Row* fastest_q = nullptr;
-    const Row* fastest_peer = nullptr;
+    // Each method's cheapest setting meeting the target, by the sweep.
+    std::vector<const Row*> best_q, best_peer;
     for (const std::string& n : names) {
       const Row* c = cheapest(rows, n, target);
-      if (!c) continue;
-      if (c->quadbench && (!fastest_q || c->wall_s < fastest_q->wall_s)) fastest_q = c;
-      if (!c->quadbench && (!fastest_peer || c->wall_s < fastest_peer->wall_s)) fastest_peer = c;
+      if (c) (c->quadbench ? best_q : best_peer).push_back(c);
     }
+    auto by_wall = [](const Row* a, const Row* b) { return a->wall_s < b->wall_s; };
+    std::sort(best_q.begin(), best_q.end(), by_wall);
+    std::sort(best_peer.begin(), best_peer.end(), by_wall);
+    const Row* sweep_q = best_q.empty() ? nullptr : best_q.front();
+    const Row* sweep_peer = best_peer.empty() ? nullptr : best_peer.front();
+    // The head-to-head among the re-runnable leaders of both sides.
+    std::vector<const Row*> candidates;
+    for (const auto* side : {&best_q, &best_peer}) {
+      int taken = 0;
+      for (const Row* r : *side)
+        if (r->method >= 0 && taken < kHeadToHeadCandidates) {
+          candidates.push_back(r);
+          ++taken;
+        }
+    }
+    std::map<const Row*, double> final_wall;  // the head-to-head medians
+    const Row* fastest_q = sweep_q;
+    const Row* fastest_peer = sweep_peer;
+    json h2h = nullptr;
+    if (sweep_q && sweep_peer) {
+      const HeadToHead h = head_to_head(candidates, methods, p, o);
+      json cands = json::array();
+      for (std::size_t i = 0; i < h.candidates.size(); ++i) {
+        final_wall[h.candidates[i]] = median(h.walls[i]);
+        cands.push_back({{"name", h.candidates[i]->name},
+                         {"setting", h.candidates[i]->setting},
+                         {"quadbench", h.candidates[i]->quadbench},
+                         {"wall_median_s", final_wall[h.candidates[i]]},
+                         {"wall_all", h.walls[i]}});
+      }
+      // Rows outside the head-to-head (SciPy) keep their sweep medians.
+      auto wall_of = [&](const Row* r) { return final_wall.count(r) ? final_wall[r] : r->wall_s; };
+      auto fastest = [&](const std::vector<const Row*>& side) {
+        const Row* f = nullptr;
+        for (const Row* r : side)
+          if ((final_wall.count(r) || r->method < 0) && (!f || wall_of(r) < wall_of(f))) f = r;
+        return f;
+      };
+      fastest_q = fastest(best_q);
+      fastest_peer = fastest(best_peer);
+      std::vector<double> per_round;
+      const auto index_of = [&](const Row* r) {
+        return static_cast<std::size_t>(std::find(h.candidates.begin(), h.candidates.end(), r) - h.candidates.begin());
+      };
+      if (final_wall.count(fastest_q) && final_wall.count(fastest_peer)) {
+        const auto& wq = h.walls[index_of(fastest_q)];
+        const auto& wp = h.walls[index_of(fastest_peer)];
+        for (std::size_t k = 0; k < wq.size(); ++k) per_round.push_back(wp[k] / wq[k]);
+      }
+      h2h = {{"rounds", o.quick ? 3 : kHeadToHeadRounds},
+             {"candidates", cands},
+             {"peer_over_quadbench_per_round", per_round.empty() ? json(nullptr) : spread_json(per_round)},
+             {"peer_over_quadbench_sweep", sweep_peer->wall_s / sweep_q->wall_s}};
+      t["peer_over_quadbench"] = wall_of(fastest_peer) / wall_of(fastest_q);
+      t["quadbench_beats_every_peer"] = wall_of(fastest_q) < wall_of(fastest_peer);
+    } else {
+      t["peer_over_quadbench"] = nullptr;
+      t["quadbench_beats_every_peer"] = fastest_q != nullptr;
+    }
+    auto wall_final = [&](const Row* r) { return final_wall.count(r) ? final_wall[r] : r->wall_s; };
     json entries = json::array();
     for (const std::string& n : names) {
       const Row* c = cheapest(rows, n, target);
@@ -558,7 +697,7 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty) {
         e["wall_s"] = c->wall_s;
         e["rhs_evals"] = c->rhs_evals;
         e["err_pos_max"] = c->err;
-        e["ratio_to_fastest_quadbench"] = fastest_q ? json(c->wall_s / fastest_q->wall_s) : json(nullptr);
+        e["ratio_to_fastest_quadbench"] = sweep_q ? json(c->wall_s / sweep_q->wall_s) : json(nullptr);
       } else {
         double best_err = kInf;
         for (const Row& r : rows)
@@ -567,21 +706,13 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty) {
       }
       entries.push_back(e);
     }
-    t["fastest_quadbench"] = fastest_q ? json{{"name", fastest_q->name},
-                                              {"setting", fastest_q->setting},
-                                              {"wall_s", fastest_q->wall_s}}
-                                       : json(nullptr);
-    t["fastest_peer"] = fastest_peer ? json{{"name", fastest_peer->name},
-                                            {"setting", fastest_peer->setting},
-                                            {"wall_s", fastest_peer->wall_s}}
-                                     : json(nullptr);
-    if (fastest_q && fastest_peer) {
-      t["peer_over_quadbench"] = fastest_peer->wall_s / fastest_q->wall_s;
-      t["quadbench_beats_every_peer"] = fastest_q->wall_s < fastest_peer->wall_s;
-    } else {
-      t["peer_over_quadbench"] = nullptr;
-      t["quadbench_beats_every_peer"] = fastest_q != nullptr;
-    }
+    auto summary = [&](const Row* r) {
+      return r ? json{{"name", r->name}, {"setting", r->setting}, {"wall_s", wall_final(r)}, {"rhs_evals", r->rhs_evals}}
+               : json(nullptr);
+    };
+    t["fastest_quadbench"] = summary(fastest_q);
+    t["fastest_peer"] = summary(fastest_peer);
+    t["head_to_head"] = h2h;
     t["methods"] = entries;
     out.push_back(t);
   }
@@ -599,11 +730,11 @@ json target_checks(const json& micro, const json& scenarios) {
   for (const auto& s : micro.at("step")) {
     const double pct = s.at("overhead_pct");
     worst = std::max(worst, pct);
-    if (pct > 15.0)
+    if (pct > kStepOverheadTargetPct)
       violations.push_back({{"integrator", s.at("integrator")}, {"scenario", s.at("scenario")}, {"overhead_pct", pct}});
   }
   checks["step_overhead_pct"] = {
-      {"max", worst}, {"target", 15.0}, {"met", violations.empty()}, {"violations", violations}};
+      {"max", worst}, {"target", kStepOverheadTargetPct}, {"met", violations.empty()}, {"violations", violations}};
   checks["no_heap_allocation"] = {{"checked_by", "quadbench_alloc_tests (ctest)"}};
   json beats = json::array();
   for (const auto& sc : scenarios) {
@@ -633,8 +764,10 @@ int main(int argc, char** argv) {
     doc["targets_m"] = kTargets;
     doc["timing"] =
         "wall time (std::chrono::steady_clock) of whole runs, Integrator::run or the peer's run, output rows "
-        "included; the median of repeats (7 below 50 ms, 5 below 0.3 s, 3 below 1.5 s, else 1); the SciPy "
-        "peer: time.perf_counter around solve_ivp only, median of 3";
+        "included; the sweep: the median of repeats (7 below 50 ms, 3 below 0.3 s, else 1); each "
+        "equal-accuracy cell: the 3 fastest methods of each side (each at its cheapest setting meeting the target) "
+        "timed again in 21 interleaved rounds (order rotated each round), medians over rounds, and the per-round "
+        "ratio's quartiles (head_to_head); the SciPy peer: time.perf_counter around solve_ivp only, median of 3";
     doc["sweep"] = {{"fixed_step_dt", dt_sweep(o.quick)},
                     {"adaptive_tol", tol_sweep(o.quick)},
                     {"max_run_seconds", o.max_run_seconds},
@@ -654,13 +787,11 @@ int main(int argc, char** argv) {
       const ReferenceInfo& spec_ref = reference(name, spec_spec);
       const double spec_ref_deviation =
           compare_to_reference(spec_ref.solution.samples, ref.solution.samples).pos_max;
+      std::vector<Method> methods = quadbench_methods();
+      for (Method& m : peer_methods()) methods.push_back(std::move(m));
       std::vector<Row> rows;
-      for (const Method& m : quadbench_methods()) {
-        auto r = sweep(m, p, ref, o);
-        rows.insert(rows.end(), r.begin(), r.end());
-      }
-      for (const Method& m : peer_methods()) {
-        auto r = sweep(m, p, ref, o);
+      for (std::size_t i = 0; i < methods.size(); ++i) {
+        auto r = sweep(methods[i], static_cast<int>(i), p, ref, o);
         rows.insert(rows.end(), r.begin(), r.end());
       }
       json scipy_info = {{"available", false}, {"reason", "the SciPy peer implements the helix only"}};
@@ -686,7 +817,8 @@ int main(int argc, char** argv) {
       json runs = json::array();
       for (const Row& r : rows) runs.push_back(row_json(r, ref.uncertainty_pos));
       sc["runs"] = runs;
-      sc["equal_accuracy"] = equal_accuracy(rows, ref.uncertainty_pos);
+      std::cerr << "scenario " << name << ": head-to-head of each cell's leaders\n";
+      sc["equal_accuracy"] = equal_accuracy(rows, ref.uncertainty_pos, methods, p, o);
       scenarios.push_back(sc);
     }
     doc["scenarios"] = scenarios;

@@ -130,11 +130,15 @@ def md_micro(doc):
             "|---|---:|---:|---:|---:|"]
     for f in micro["field"]:
         out.append(f"| {f['scenario']} | {f['t']:g} | {f['ns']:.0f} | {f['ns_wall']:.0f} | {f['ns_wall_min']:.0f} |")
-    out += ["", "| step | scenario | stages | ns | stages × field ns | overhead |", "|---|---|---:|---:|---:|---:|"]
+    target = checks["step_overhead_pct"]["target"]
+    out += ["", "| step | scenario | stages | ns | stages × field ns | overhead (median of batch pairs) | quartiles |",
+            "|---|---|---:|---:|---:|---:|---:|"]
     for s in micro["step"]:
-        flag = " **> 15 %**" if s["overhead_pct"] > 15.0 else ""
+        flag = f" **> {target:.0f} %**" if s["overhead_pct"] > target else ""
+        sp = s.get("overhead_pct_spread")
+        q = f"{sp['p25']:+.1f} … {sp['p75']:+.1f} %" if sp else ""
         out.append(f"| {s['integrator']} | {s['scenario']} | {s['stages']} | {s['ns']:.0f} | "
-                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} |")
+                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} |")
     out += ["", "| Lie op | ns (CPU, median) |", "|---|---:|"]
     for op in micro["lie"]:
         out.append(f"| {op['op']} | {op['ns']:.1f} |")
@@ -198,7 +202,7 @@ def md_findings(doc):
     if st["met"]:
         out.append(f"- Step overhead: at most {st['max']:.1f} % over the field evaluations — met.")
     else:
-        out.append(f"- Step overhead: {len(st['violations'])} (method, scenario) pairs exceed 15 % (worst "
+        out.append(f"- Step overhead: {len(st['violations'])} (method, scenario) pairs exceed {st['target']:.0f} % (worst "
                    f"{st['max']:.0f} %): " + ", ".join(f"{v['integrator']}/{v['scenario']} {v['overhead_pct']:.0f} %"
                                                       for v in st["violations"]) + ".")
     for sc in doc["scenarios"]:
@@ -216,6 +220,12 @@ def md_findings(doc):
                            f"no peer reaches it{note}.")
                 continue
             pm = next(m for m in t["methods"] if m["name"] == p["name"])
+            h2h = t.get("head_to_head") or {}
+            pr = h2h.get("peer_over_quadbench_per_round")
+            if pr:
+                note += (f"; head-to-head over {pr['n']} interleaved rounds, per-round ratio "
+                         f"{pr['p25']:.2f}–{pr['p75']:.2f} (quartiles), {pr['min']:.2f}–{pr['max']:.2f} (range); "
+                         f"the sweep's medians gave {h2h['peer_over_quadbench_sweep']:.2f}×")
             if t["quadbench_beats_every_peer"]:
                 out.append(f"- {tag}: met — fastest quadbench {q['name']} {q['setting']} ({fmt_ms(q['wall_s'])}, "
                            f"{qm['rhs_evals']} evaluations) beats the fastest peer {p['name']} {p['setting']} "
