@@ -23,6 +23,7 @@ add_library(quadbench_core
   analysis/main_job.cpp
   scenario/experiment.cpp
   scenario/prescan.cpp
+  scenario/toml_errors.cpp
   scenario/schema.cpp
   scenario/schema_markdown.cpp
   scenario/loader.cpp

@@ -4,9 +4,9 @@
 
 #include "io/format.hpp"
 #include "scenario/experiment_toml.hpp"
+#include "scenario/toml_errors.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 namespace quadbench {
 
@@ -16,20 +16,21 @@ class Reader {
  public:
   explicit Reader(const std::string& file) : file_(file) {}
 
+  // The loader's message forms (scenario/toml_errors.hpp).  A value from
+  // --set was parsed from another source and has no line in the file.
+  [[noreturn]] void fail_src(const toml::source_region* src, const std::string& key, const std::string& problem) const {
+    toml_errors::fail_at(file_, src, key, problem, toml_errors::from_other_source(src, file_));
+  }
   [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
-    const SourcePosition p = position(n);
-    // A value from --set has no line in the file.
-    const bool from_set = n && n->source().path && *n->source().path != file_;
-    throw ConfigError(file_, p.line, p.column, from_set ? key + " (from --set)" : key, problem);
+    fail_src(n ? &n->source() : nullptr, key, problem);
   }
 
   SourcePosition position(const toml::node* n) const {
-    if (!n || n->source().begin.line == 0 || (n->source().path && *n->source().path != file_)) return {};
-    return {static_cast<int>(n->source().begin.line), static_cast<int>(n->source().begin.column)};
+    return toml_errors::position_in(n ? &n->source() : nullptr, file_);
   }
 
   const toml::table& table(const toml::node& n, const std::string& key) const {
-    if (!n.is_table()) fail(&n, key, "expected a table, got " + type(n));
+    if (!n.is_table()) fail(&n, key, "expected a table, got " + toml_errors::type_name(n));
     return *n.as_table();
   }
 
@@ -37,21 +38,18 @@ class Reader {
     for (auto&& [k, v] : t) {
       (void)v;
       if (std::find(allowed.begin(), allowed.end(), k.str()) != allowed.end()) continue;
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw ConfigError(file_, static_cast<int>(k.source().begin.line), static_cast<int>(k.source().begin.column),
-                        path + "." + std::string(k.str()), "unknown key (allowed here: " + list + ")");
+      fail_src(&k.source(), path + "." + std::string(k.str()), toml_errors::unknown_key(k.str(), allowed));
     }
   }
 
   bool boolean(const toml::node& n, const std::string& key) const {
     if (auto b = n.as_boolean()) return b->get();
-    fail(&n, key, "must be true or false, got " + type(n));
+    fail(&n, key, "must be true or false, got " + toml_errors::type_name(n));
   }
 
   std::string string(const toml::node& n, const std::string& key) const {
     if (auto s = n.as_string()) return s->get();
-    fail(&n, key, "must be a string, got " + type(n));
+    fail(&n, key, "must be a string, got " + toml_errors::type_name(n));
   }
 
   std::string nonempty(const toml::node& n, const std::string& key) const {
@@ -61,15 +59,9 @@ class Reader {
   }
 
   double number(const toml::node& n, const std::string& key) const {
-    double v = 0.0;
-    if (auto i = n.as_integer())
-      v = static_cast<double>(i->get());
-    else if (auto f = n.as_floating_point())
-      v = f->get();
-    else
-      fail(&n, key, "expected a number, got " + type(n));
-    if (!std::isfinite(v)) fail(&n, key, "must be a finite number, got " + format_number(v));
-    return v;
+    const toml_errors::Number r = toml_errors::read_number(n);
+    if (!r.problem.empty()) fail(&n, key, r.problem);
+    return r.value;
   }
 
   double positive(const toml::node& n, const std::string& key) const {
@@ -80,7 +72,7 @@ class Reader {
 
   const toml::array& array(const toml::node& n, const std::string& key, const std::string& what) const {
     if (auto a = n.as_array()) return *a;
-    fail(&n, key, "expected " + what + ", got " + type(n));
+    fail(&n, key, "expected " + what + ", got " + toml_errors::type_name(n));
   }
 
   // A non-empty list of distinct positive numbers (steps or tolerances).
@@ -131,18 +123,6 @@ class Reader {
       out.push_back(std::move(ni));
     }
     return out;
-  }
-
-  static std::string type(const toml::node& n) {
-    switch (n.type()) {
-      case toml::node_type::table: return "a table";
-      case toml::node_type::array: return "an array";
-      case toml::node_type::string: return "a string";
-      case toml::node_type::integer: return "an integer";
-      case toml::node_type::floating_point: return "a float";
-      case toml::node_type::boolean: return "a boolean";
-      default: return "a date/time";
-    }
   }
 
  private:
@@ -294,10 +274,8 @@ ScenarioExperiment load_scenario_experiment(const std::string& path) {
 void check_integrator_names(const Experiment& e, const std::string& file, const std::vector<std::string>& known) {
   auto check = [&](const NamedIntegrator& n) {
     if (std::find(known.begin(), known.end(), n.name) != known.end()) return;
-    std::string list;
-    for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
     throw ConfigError(file, n.where.line, n.where.column, n.key,
-                      "unknown integrator \"" + n.name + "\" (known: " + list + ")");
+                      "unknown integrator \"" + n.name + "\" (known: " + toml_errors::join_list(known) + ")");
   };
   for (const auto& n : e.benchmark.quick_integrators) check(n);
   if (const auto& c = e.benchmark.compare)

@@ -19,6 +19,7 @@
 #include "io/format.hpp"
 #include "scenario/prescan.hpp"
 #include "scenario/schema.hpp"
+#include "scenario/toml_errors.hpp"
 
 #include <toml++/toml.h>
 
@@ -98,51 +99,12 @@ constexpr double kPi = 3.141592653589793;
 std::string fmt_num(double v) { return format_number(v); }
 
 
-std::string join_list(const std::vector<std::string>& items) {
-  std::string out;
-  for (std::size_t i = 0; i < items.size(); ++i) {
-    if (i) out += ", ";
-    out += items[i];
-  }
-  return out;
-}
-
-// Optimal-string-alignment distance, case-insensitive (for "did you mean").
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  auto lower = [](char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; };
-  const std::size_t n = a.size(), m = b.size();
-  std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
-  for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
-  for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
-  for (std::size_t i = 1; i <= n; ++i) {
-    for (std::size_t j = 1; j <= m; ++j) {
-      const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return d[n][m];
-}
-
-std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& candidates) {
-  if (word.size() > 64) return std::nullopt;
-  std::optional<std::string> best;
-  std::size_t best_d = 0;
-  for (const auto& c : candidates) {
-    std::size_t d = edit_distance(word, c);
-    // "euler" for "euler_deg", "angle" for "angle_deg": a prefix of length >= 3.
-    const std::size_t shorter = std::min(word.size(), c.size());
-    if (shorter >= 3 && std::string_view(c).substr(0, shorter) == word.substr(0, shorter)) d = std::min<std::size_t>(d, 1);
-    const std::size_t limit = std::max<std::size_t>(1, std::min<std::size_t>(2, c.size() / 3));
-    if (d <= limit && (!best || d < best_d)) {
-      best = c;
-      best_d = d;
-    }
-  }
-  return best;
-}
-
+// The did-you-mean, the type names and the list joining are shared with
+// scenario/experiment.cpp (scenario/toml_errors.hpp).
+using toml_errors::closest;
+using toml_errors::describe;
+using toml_errors::join_list;
+using toml_errors::type_name;
 
 // ============================================================ parsing ==
 
@@ -155,21 +117,6 @@ toml::table parse_toml(std::string_view text, const std::string& file, const std
     const auto& b = e.source().begin;
     throw ConfigError(shown_file, static_cast<int>(b.line), static_cast<int>(b.column), "",
                       "TOML syntax error: " + std::string(e.description()));
-  }
-}
-
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    default: return "nothing";
   }
 }
 
@@ -327,15 +274,10 @@ class Validator {
     return std::any_of(touched_.begin(), touched_.end(), [&](const std::string& p) { return prefix_of(p, key); });
   }
 
+  // A --set value is parsed from kSetSource, so it has no line in file_.
   [[noreturn]] void fail_src(const toml::source_region* src, const std::string& key,
                              const std::string& problem) const {
-    if (from_set(key)) throw ConfigError(file_, 0, 0, key + " (from --set)", problem);
-    int line = 0, col = 0;
-    if (src && src->begin.line > 0 && !(src->path && *src->path == kSetSource)) {
-      line = static_cast<int>(src->begin.line);
-      col = static_cast<int>(src->begin.column);
-    }
-    throw ConfigError(file_, line, col, key, problem);
+    toml_errors::fail_at(file_, src, key, problem, from_set(key));
   }
   [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
     fail_src(n ? &n->source() : nullptr, key, problem);
@@ -358,12 +300,7 @@ class Validator {
         const std::string why = refusal(name);
         if (!why.empty()) fail_src(&k.source(), dotted, why);
       }
-      std::string problem = "unknown key";
-      if (auto s = closest(name, allowed))
-        problem += " (did you mean \"" + *s + "\"?)";
-      else
-        problem += " (allowed here: " + join_list(allowed) + ")";
-      fail_src(&k.source(), dotted, problem);
+      fail_src(&k.source(), dotted, toml_errors::unknown_key(name, allowed));
     }
   }
 
@@ -533,31 +470,14 @@ class Validator {
 
   // ---------------------------------------------------------- values --
   double number(const toml::node& n, const std::string& key) const {
-    double v = 0.0;
-    if (auto i = n.as_integer())
-      v = static_cast<double>(i->get());
-    else if (auto f = n.as_floating_point())
-      v = f->get();
-    else
-      fail(&n, key, "expected a number, got " + type_name(n) + describe(n));
-    if (!std::isfinite(v)) fail(&n, key, "must be a finite number, got " + fmt_num(v));
-    return v + 0.0;  // -0.0 → +0.0 (a "must be > 0" check has already seen the sign)
-  }
-
-  std::string describe(const toml::node& n) const {
-    if (auto s = n.as_string()) return " " + show_text(s->get(), 40);
-    if (auto b = n.as_boolean()) return b->get() ? " (true)" : " (false)";
-    return "";
+    return raw_number_checked(n, key) + 0.0;  // -0.0 → +0.0 (a "must be > 0" check has already seen the sign)
   }
 
   // Like number() but keeps -0.0 so that "must be > 0" can refuse it.
   double raw_number_checked(const toml::node& n, const std::string& key) const {
-    if (auto f = n.as_floating_point()) {
-      const double v = f->get();
-      if (!std::isfinite(v)) fail(&n, key, "must be a finite number, got " + fmt_num(v));
-      return v;
-    }
-    return number(n, key);
+    const toml_errors::Number r = toml_errors::read_number(n);
+    if (!r.problem.empty()) fail(&n, key, r.problem);
+    return r.value;
   }
 
   long integer(const toml::node& n, const std::string& key) const {

@@ -18,6 +18,7 @@ set(QUADBENCH_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-saniti
 add_library(quadbench_fuzz_loader STATIC
   ${PROJECT_SOURCE_DIR}/src/scenario/loader.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/prescan.cpp
+  ${PROJECT_SOURCE_DIR}/src/scenario/toml_errors.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/schema.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/experiment.cpp)
 target_include_directories(quadbench_fuzz_loader PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -155,6 +155,36 @@ TEST(Experiment, BadInputNamesFileLineAndKey) {
   }
 }
 
+// An unknown key in [benchmark] or [expect] gets the loader's did-you-mean
+// (scenario/toml_errors.hpp) naming the key meant, at the key's
+// line:column; with nothing close, the keys allowed there.
+TEST(Experiment, UnknownKeyNamesTheKeyMeant) {
+  const std::string base = without_experiment();
+  struct Case {
+    std::string extra, needle, message;
+  };
+  const std::vector<Case> cases = {
+      {"[benchmark]\nquik = true\n", "quik", "benchmark.quik: unknown key (did you mean \"quick\"?)"},
+      {"[benchmark]\n  in_mainjob = false\n", "in_mainjob",
+       "benchmark.in_mainjob: unknown key (did you mean \"in_main_job\"?)"},
+      {"[benchmark.compare]\ndts = [0.1]\ntol = [1e-6]\n", "tol = [1e-6]",
+       "benchmark.compare.tol: unknown key (did you mean \"tols\"?)"},
+      {"[expect]\ntxet = \"t\"\n", "txet", "expect.txet: unknown key (did you mean \"text\"?)"},
+      {"[expect]\n[[expect.check]]\nquantity = \"q\"\nexpected = \"e\"\nmetric = \"m\"\nunits = \"m\"\n", "units",
+       "expect.check[0].units: unknown key (did you mean \"unit\"?)"},
+      {"[expect]\nzzzzzz = 1\n", "zzzzzz", "expect.zzzzzz: unknown key (allowed here: text, check)"},
+  };
+  for (const Case& c : cases) {
+    const std::string text = base + "\n" + c.extra;
+    SCOPED_TRACE(c.extra);
+    const auto pos = text.find(c.needle);
+    ASSERT_NE(pos, std::string::npos);
+    const int column = static_cast<int>(pos - text.rfind('\n', pos));
+    const std::string where = "x.toml:" + std::to_string(line_of(text, c.needle)) + ":" + std::to_string(column);
+    EXPECT_EQ(refusal(text), where + ": " + c.message);
+  }
+}
+
 // The lists cmd_reproduce.cpp spelled before the scenario files owned their
 // experiment (commit 224b0d1), written down once here.
 namespace {
