@@ -49,6 +49,35 @@ inline ScenarioRun run_scenario(const std::string& name, const std::vector<std::
   return r;
 }
 
+// A shipped scenario run with `integrator` at rtol = atol = `tol` (written
+// as in the file: "1e-8").
+inline RunResult run_at_tolerance(const std::string& name, const std::string& integrator, const std::string& tol) {
+  return run_scenario(name, {"simulation.integrator=\"" + integrator + "\"", "simulation.rtol=" + tol,
+                             "simulation.atol=" + tol})
+      .result;
+}
+
+// The times of a run's state events (the thrust_min / thrust_max clips), in
+// the order they were located.
+inline std::vector<double> state_event_times(const RunResult& r) {
+  std::vector<double> times;
+  for (const EventRecord& e : r.events)
+    if (e.kind == EventRecord::Kind::state) times.push_back(e.t);
+  return times;
+}
+
+// gtc_flip's thrust-clip times from CVODE BDF at rtol = atol = 1e-12: what
+// the integrators' event location (SPEC §12) is compared with.  Empty when
+// the reference run did not complete (`reason` then says why).
+inline std::vector<double> cvode_thrust_clip_times(std::string* reason = nullptr) {
+  const RunResult ref = run_at_tolerance("gtc_flip", "cvode-bdf", "1e-12");
+  if (!ref.completed()) {
+    if (reason) *reason = ref.reason;
+    return {};
+  }
+  return state_event_times(ref);
+}
+
 struct CommandOutput {
   int status = -1;
   std::string text;  // stdout and stderr

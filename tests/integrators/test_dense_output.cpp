@@ -7,6 +7,7 @@
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/dense.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -113,20 +114,15 @@ TEST(HermiteInterpolant, ExactOnTheRotationForAConstantBodyRate) {
 // Events on the interpolant: gtc_flip's thrust-clip times agree with CVODE
 // at 1e-12 within 1e-9 s (rk4, rkmk4, cf4 at dt 1e-3; rkmk45 at 1e-10).
 TEST(EventsOnTheInterpolant, ThrustClipTimesAgreeWithCvode) {
-  const RunResult ref = run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
-  ASSERT_TRUE(ref.completed()) << ref.reason;
-  std::vector<double> ref_times;
-  for (const auto& e : ref.events)
-    if (e.kind == EventRecord::Kind::state) ref_times.push_back(e.t);
-  ASSERT_GE(ref_times.size(), 2u);
+  std::string why;
+  const std::vector<double> ref_times = quadbench::testing::cvode_thrust_clip_times(&why);
+  ASSERT_GE(ref_times.size(), 2u) << why;
   for (const char* m : {"rk4", "rkmk4", "cf4", "rkmk45"}) {
     const RunResult r = run(scenario("gtc_flip", {"simulation.dt=0.001", "simulation.rtol=1e-10",
                                                   "simulation.atol=1e-10"}),
                             m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
-    std::vector<double> times;
-    for (const auto& e : r.events)
-      if (e.kind == EventRecord::Kind::state) times.push_back(e.t);
+    const std::vector<double> times = quadbench::testing::state_event_times(r);
     ASSERT_EQ(times.size(), ref_times.size()) << m;
     for (std::size_t i = 0; i < times.size(); ++i) EXPECT_NEAR(times[i], ref_times[i], 1e-9) << m << " event " << i;
   }
@@ -163,9 +159,7 @@ TEST(DormandPrince, ErrorFollowsTheToleranceAndStaysOnSO3) {
   for (const char* m : {"rkmk45", "dp45"}) {
     std::vector<double> errors;
     for (const char* tol : {"1e-6", "1e-8", "1e-10"}) {
-      const RunResult r = run(scenario("helix", {std::string("simulation.rtol=") + tol,
-                                                 std::string("simulation.atol=") + tol}),
-                              m);
+      const RunResult r = quadbench::testing::run_at_tolerance("helix", m, tol);
       ASSERT_TRUE(r.completed()) << r.reason;
       errors.push_back(max_position_error(r, helix_reference()));
       if (std::string(m) == "rkmk45") {

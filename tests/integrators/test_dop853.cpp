@@ -9,6 +9,7 @@
 #include "methods/registry.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -146,9 +147,7 @@ TEST(Dop853, ErrorFollowsTheToleranceAndRkmk853StaysOnSO3) {
   for (const char* m : kMethods) {
     std::vector<double> errors;
     for (const char* tol : {"1e-6", "1e-8", "1e-10"}) {
-      const RunResult r = run(scenario("helix", {std::string("simulation.rtol=") + tol,
-                                                 std::string("simulation.atol=") + tol}),
-                              m);
+      const RunResult r = quadbench::testing::run_at_tolerance("helix", m, tol);
       ASSERT_TRUE(r.completed()) << r.reason;
       errors.push_back(position_error(r));
       if (std::string(m) == "rkmk853") {
@@ -181,18 +180,13 @@ TEST(Dop853, HonoursTimeEventsOnHybridFlip) {
 // State events located on contd8: gtc_flip's thrust-clip times agree with
 // CVODE at 1e-12 within 1e-9 s.
 TEST(Dop853, ThrustClipTimesAgreeWithCvode) {
-  const RunResult ref = run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
-  ASSERT_TRUE(ref.completed()) << ref.reason;
-  std::vector<double> ref_times;
-  for (const auto& e : ref.events)
-    if (e.kind == EventRecord::Kind::state) ref_times.push_back(e.t);
-  ASSERT_GE(ref_times.size(), 2u);
+  std::string why;
+  const std::vector<double> ref_times = quadbench::testing::cvode_thrust_clip_times(&why);
+  ASSERT_GE(ref_times.size(), 2u) << why;
   for (const char* m : kMethods) {
-    const RunResult r = run(scenario("gtc_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), m);
+    const RunResult r = quadbench::testing::run_at_tolerance("gtc_flip", m, "1e-10");
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
-    std::vector<double> times;
-    for (const auto& e : r.events)
-      if (e.kind == EventRecord::Kind::state) times.push_back(e.t);
+    const std::vector<double> times = quadbench::testing::state_event_times(r);
     ASSERT_EQ(times.size(), ref_times.size()) << m;
     for (std::size_t i = 0; i < times.size(); ++i) EXPECT_NEAR(times[i], ref_times[i], 1e-9) << m << " event " << i;
     EXPECT_GT(r.counters.event_iterations, 0) << m;
