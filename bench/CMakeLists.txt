@@ -75,7 +75,8 @@ if(QUADBENCH_BUILD_TESTS)
   endif()
 
   add_executable(quadbench_peer_tests ${PROJECT_SOURCE_DIR}/tests/bench/peers_test.cpp)
-  target_link_libraries(quadbench_peer_tests PRIVATE quadbench_peers GTest::gtest_main quadbench_warnings)
+  # quadbench_bench_support: the tests run the peers with the benchmark's settings_for.
+  target_link_libraries(quadbench_peer_tests PRIVATE quadbench_bench_support GTest::gtest_main quadbench_warnings)
   target_compile_definitions(quadbench_peer_tests PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(quadbench_peer_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS peers)
 endif()

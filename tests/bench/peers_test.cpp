@@ -12,6 +12,7 @@
 #include "peers/scipy_peer.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -45,14 +46,13 @@ const Problem& problem(const std::string& name) {
   return *slot;
 }
 
+// The settings the benchmark and the perf driver run every method with
+// (bench/support.cpp), so that the peers are checked as they are timed;
+// but with the derived columns, whose thrust_cut the event test reads at
+// the breakpoints (the timed runs leave them out).
 RunSettings settings(const std::string& name, bool fixed_step, double value) {
-  RunSettings s = RunSettings::from(problem(name).scenario.simulation);
-  if (fixed_step) {
-    s.dt = value;
-  } else {
-    s.rtol = value;
-    s.atol = value;
-  }
+  RunSettings s = bench::settings_for(problem(name).scenario, fixed_step, value);
+  s.derived_columns = true;
   return s;
 }
 
