@@ -13,8 +13,8 @@
 // SciPy peer times itself around solve_ivp only); then, for each target max
 // position error (1e-4, 1e-6, 1e-8 m), the cheapest setting of each method
 // that meets it and its ratio to the fastest quadbench method there; and the
-// cell's verdict from a head-to-head of the three fastest of each side, run
-// again in interleaved rounds (see head_to_head()).
+// cell's verdict from a head-to-head of the leaders of each side, run again
+// in interleaved rounds (see head_to_head()).
 // A sweep stops when a run exceeds --max-run-seconds, when the error is
 // below a tenth of the smallest target, or when the error stops improving.
 // perf.json is written atomically (quadbench's atomic_write: temp file,
@@ -61,9 +61,12 @@ const std::vector<double> kTargets = {1e-4, 1e-6, 1e-8};
 // Issue 9: a fixed-step method's step costs at most 10 % more than stages ×
 // field.
 constexpr double kStepOverheadTargetPct = 10.0;
-// The head-to-head of each equal-accuracy cell: the fastest candidates of
-// each side by the sweep, timed again in interleaved rounds.
-constexpr int kHeadToHeadCandidates = 3;
+// The head-to-head of each equal-accuracy cell: each side's methods (at
+// their cheapest setting meeting the target) whose sweep median is within
+// kCandidateWindow of that side's fastest, at most kHeadToHeadCandidates of
+// them, timed again in interleaved rounds.
+constexpr int kHeadToHeadCandidates = 5;
+constexpr double kCandidateWindow = 2.5;
 constexpr int kHeadToHeadRounds = 21;
 // The perf reference: SPEC §7's definition (ReferenceSpec) with two numbers
 // tightened.  At 1e-12, CVODE Adams is off by ~7e-8 m on hybrid_flip (it
@@ -564,17 +567,23 @@ std::vector<Row> scipy_rows(const ReferenceInfo& ref, const Options& o, json& in
   return rows;
 }
 
-// The cheapest (median wall) setting of `name` meeting `target`, or null.
+// The cheapest setting of `name` meeting `target`, or null: the one with the
+// fewest field evaluations (within one method the cost follows them, and
+// unlike a wall time the count does not depend on the machine's load; the
+// loosest tolerance or largest step that meets the target, unless a tighter
+// one happens to cost less), ties broken by the sweep's median wall time.
 const Row* cheapest(const std::vector<Row>& rows, const std::string& name, double target) {
   const Row* best = nullptr;
   for (const Row& r : rows)
-    if (r.name == name && r.completed && r.err <= target && (!best || r.wall_s < best->wall_s)) best = &r;
+    if (r.name == name && r.completed && r.err <= target &&
+        (!best || r.rhs_evals < best->rhs_evals || (r.rhs_evals == best->rhs_evals && r.wall_s < best->wall_s)))
+      best = &r;
   return best;
 }
 
-// One cell's head-to-head: the kHeadToHeadCandidates fastest (method,
-// setting) pairs of each side by the sweep's medians (each method's cheapest
-// setting meeting the target), run again in kHeadToHeadRounds interleaved
+// One cell's head-to-head: the leading (method, setting) pairs of each side
+// by the sweep's medians (each method's cheapest setting meeting the target;
+// see kCandidateWindow), run again in kHeadToHeadRounds interleaved
 // rounds (each round runs every candidate once, the order rotated by one
 // each round), so that the ratio the cell reports compares runs taken
 // seconds apart under the same machine load rather than medians taken
@@ -631,7 +640,7 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std:
     for (const auto* side : {&best_q, &best_peer}) {
       int taken = 0;
       for (const Row* r : *side)
-        if (r->method >= 0 && taken < kHeadToHeadCandidates) {
+        if (r->method >= 0 && taken < kHeadToHeadCandidates && r->wall_s <= kCandidateWindow * side->front()->wall_s) {
           candidates.push_back(r);
           ++taken;
         }
@@ -765,8 +774,8 @@ int main(int argc, char** argv) {
     doc["timing"] =
         "wall time (std::chrono::steady_clock) of whole runs, Integrator::run or the peer's run, output rows "
         "included; the sweep: the median of repeats (7 below 50 ms, 3 below 0.3 s, else 1); each "
-        "equal-accuracy cell: the 3 fastest methods of each side (each at its cheapest setting meeting the target) "
-        "timed again in 21 interleaved rounds (order rotated each round), medians over rounds, and the per-round "
+        "equal-accuracy cell: each side's methods within 2.5x of its fastest by the sweep (at most 5, each at its "
+        "setting with the fewest field evaluations meeting the target) timed again in 21 interleaved rounds (order rotated each round), medians over rounds, and the per-round "
         "ratio's quartiles (head_to_head); the SciPy peer: time.perf_counter around solve_ivp only, median of 3";
     doc["sweep"] = {{"fixed_step_dt", dt_sweep(o.quick)},
                     {"adaptive_tol", tol_sweep(o.quick)},

@@ -9,8 +9,14 @@
 // driver times them (bench::settings_for):
 //   valgrind --tool=callgrind --toggle-collect='run_loop*'
 //       build/release/bench/quadbench_profile_field --run hybrid_flip rkmk45 1e-6 5
+// N steps of one fixed-step kernel at the scenario's mid-run state, as the
+// Step/ benchmarks take them (bench::StepProbe):
+//   valgrind --tool=callgrind --toggle-collect='step_loop*'
+//       build/release/bench/quadbench_profile_field --step hybrid_flip rk4 20000
 // then
 //   callgrind_annotate --inclusive=yes callgrind.out.<pid>
+// (instructions per step against stages × instructions per field
+// evaluation: the step overhead, free of the machine's load).
 #include "support.hpp"
 
 #include <benchmark/benchmark.h>
@@ -45,6 +51,35 @@ __attribute__((noinline)) long run_loop(const bench::Method& m, const bench::Pro
   return evals;
 }
 
+__attribute__((noinline)) long step_loop(bench::StepProbe& probe, long n) {
+  std::string reason;
+  long ok = 0;
+  for (long i = 0; i < n; ++i) {
+    benchmark::DoNotOptimize(probe.t);
+    benchmark::DoNotOptimize(probe.x);
+    ok += probe.take(reason) ? 1 : 0;
+    benchmark::DoNotOptimize(probe.next);
+    benchmark::DoNotOptimize(probe.end);
+  }
+  return ok;
+}
+
+int step_mode(int argc, char** argv) {
+  if (argc < 4) {
+    std::cerr << "usage: quadbench_profile_field --step <scenario> <fixed-step integrator> [steps]\n";
+    return 2;
+  }
+  const bench::Problem& p = bench::problem(argv[2]);
+  bench::StepProbe probe(p, argv[3]);
+  const long n = argc > 4 ? std::atol(argv[4]) : 100000;
+  const auto t0 = std::chrono::steady_clock::now();
+  const long ok = step_loop(probe, n);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << argv[2] << " " << argv[3] << ": " << ok << " steps, " << sec / double(n) * 1e9 << " ns each, "
+            << double(probe.counters.rhs_evals) / double(n) << " field evaluations each\n";
+  return ok == n ? 0 : 1;
+}
+
 int run_mode(int argc, char** argv) {
   if (argc < 5) {
     std::cerr << "usage: quadbench_profile_field --run <scenario> <method> <dt or tol> [runs]\n";
@@ -73,6 +108,7 @@ int run_mode(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "--run") return run_mode(argc, argv);
+  if (argc > 1 && std::string(argv[1]) == "--step") return step_mode(argc, argv);
   const std::string name = argc > 1 ? argv[1] : "helix";
   const long n = argc > 2 ? std::atol(argv[2]) : 1000000;
   const bench::Problem& p = bench::problem(name);

@@ -186,7 +186,7 @@ def md_scenario(sc):
             else:
                 cells.append(f"not reached (best {fmt_err(m.get('best_err_in_sweep'))})")
         out.append(f"| {name} | {lib} | " + " | ".join(cells) + " |")
-    out += ["", "Each cell: the cheapest setting meeting the target, its median wall time, and its ratio to the "
+    out += ["", "Each cell: the setting with the fewest field evaluations meeting the target, its median wall time in the sweep, and its ratio to the "
             "fastest quadbench method at that target (bold). \"not reached\": no setting of the sweep met it "
             "(best error shown)."]
     return out
