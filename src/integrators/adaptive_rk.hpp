@@ -163,4 +163,16 @@ class AdaptiveRkStepper : public Stepper {
   double h_ = 0.0, err_old_ = 1e-4;
 };
 
+// A pair's run: its stepper in the group or the flat form through the driver.
+template <template <bool> class PairStepper>
+RunResult run_pair(const ClosedLoop& loop, const RunSettings& settings, bool group, double fixed_step,
+                   const std::string& name) {
+  if (group) {
+    PairStepper<true> stepper(fixed_step);
+    return integrate(loop, settings, stepper, name);
+  }
+  PairStepper<false> stepper(fixed_step);
+  return integrate(loop, settings, stepper, name);
+}
+
 }  // namespace quadbench::rk

@@ -42,8 +42,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
 
 namespace quadbench {
 namespace {
@@ -190,25 +188,9 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
 
 }  // namespace
 
-RunResult Dop853Integrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0))
-    throw std::invalid_argument(name_ + ": rtol and atol must be > 0");
-  if (settings.project) throw std::invalid_argument(name_ + " has no projection option");
-  return run_with(loop, settings, 0.0);
-}
-
-RunResult Dop853Integrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
-  if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
-  return run_with(loop, settings, settings.dt);
-}
-
-RunResult Dop853Integrator::run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const {
-  if (geometry_ == Geometry::group) {
-    Dop853Stepper<true> stepper(fixed_step);
-    return integrate(loop, settings, stepper, name_);
-  }
-  Dop853Stepper<false> stepper(fixed_step);
-  return integrate(loop, settings, stepper, name_);
+RunResult Dop853Pair::run(const ClosedLoop& loop, const RunSettings& settings, bool group, double fixed_step,
+                     const std::string& name) {
+  return rk::run_pair<Dop853Stepper>(loop, settings, group, fixed_step, name);
 }
 
 }  // namespace quadbench

@@ -8,7 +8,8 @@
 // and p, v, Ω add (K_i = F_i).  y⁺ = y·exp(h Σ b_i K_i); the 7th stage is
 // at Y_7 = y⁺ (a_7j = b_j), so its field is the next step's first stage.
 // Flat form (dp45): the same tableau on the 18 numbers of pack(x).
-// The adaptive step loop is the shared one of adaptive_rk.hpp.
+// The adaptive step loop is the shared one of adaptive_rk.hpp; the
+// Integrator is adaptive_rk_integrator.hpp's.
 //
 // Error: e = h Σ (b_i − b̂_i) K_i, scaled per component by atol + rtol·|y|
 // (for the three algebra components |y| := 1, the size of R's columns),
@@ -22,8 +23,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
 
 namespace quadbench {
 namespace {
@@ -124,26 +123,9 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
 
 }  // namespace
 
-RunResult DormandPrinceIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0))
-    throw std::invalid_argument(name_ + ": rtol and atol must be > 0");
-  if (settings.project) throw std::invalid_argument(name_ + " has no projection option");
-  return run_with(loop, settings, 0.0);
-}
-
-RunResult DormandPrinceIntegrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
-  if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
-  return run_with(loop, settings, settings.dt);
-}
-
-RunResult DormandPrinceIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings,
-                                           double fixed_step) const {
-  if (geometry_ == Geometry::group) {
-    DormandPrinceStepper<true> stepper(fixed_step);
-    return integrate(loop, settings, stepper, name_);
-  }
-  DormandPrinceStepper<false> stepper(fixed_step);
-  return integrate(loop, settings, stepper, name_);
+RunResult DormandPrincePair::run(const ClosedLoop& loop, const RunSettings& settings, bool group, double fixed_step,
+                     const std::string& name) {
+  return rk::run_pair<DormandPrinceStepper>(loop, settings, group, fixed_step, name);
 }
 
 }  // namespace quadbench
