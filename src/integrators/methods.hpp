@@ -58,21 +58,28 @@ class ExplicitRungeKutta final : public StepKernel {
     std::array<FlatState, S> k;
     k[0] = flat_derivative(x, f0);
     for (int i = 1; i < S; ++i) {
-      FlatState yi = y;
-      for (int j = 0; j < i; ++j)
-        if (tab_.a[i][j] != 0.0) yi += (h * tab_.a[i][j]) * k[j];
-      const State xi = unpack(yi);
+      const State xi = unpack(combine(y, tab_.a[i], i, h, k));
       k[i] = flat_derivative(xi, f(t + tab_.c[i] * h, xi));
     }
-    FlatState y_next = y;
-    for (int i = 0; i < S; ++i) y_next += (h * tab_.b[i]) * k[i];
-    return unpack(y_next);
+    return unpack(combine(y, tab_.b, S, h, k));
   }
   int stages() const override { return S; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return false; }
 
  private:
+  // y + Σ_{j<n} (h·w_j)·k_j, zero weights skipped, summed in j order (the
+  // first term fused with the copy of y: one pass fewer per stage).
+  template <class Weights>
+  static FlatState combine(const FlatState& y, const Weights& w, int n, double h, const std::array<FlatState, S>& k) {
+    int j = 0;
+    while (j < n && w[j] == 0.0) ++j;
+    if (j == n) return y;
+    FlatState out = y + (h * w[j]) * k[j];
+    for (++j; j < n; ++j)
+      if (w[j] != 0.0) out += (h * w[j]) * k[j];
+    return out;
+  }
   Tableau<S> tab_;
 };
 
