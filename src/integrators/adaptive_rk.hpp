@@ -23,8 +23,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <new>
 #include <sstream>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace quadbench::rk {
 
@@ -42,7 +45,9 @@ struct StepControl {
 //   double trial(double h, double t_end);       // stages, x_try_; the scaled
 //                                               // error (0 at a fixed step,
 //                                               // HUGE_VAL when not finite)
-//   void on_accept(double t_end);               // e1_: the field at x_try_
+//   void on_accept(double t_end);               // *e1_: the field at x_try_
+//                                               // (evaluate_end), unless trial
+//                                               // made it
 //   void interpolate(double t, State& x);       // the Stepper's
 // and uses K_[0..kSlots) for its stage rates (K_[0] is set here).
 template <bool Group, int kSlots, class Derived>
@@ -52,6 +57,8 @@ class AdaptiveRkStepper : public Stepper {
   using Increment = typename C::Increment;
 
   explicit AdaptiveRkStepper(double fixed_step) : fixed_(fixed_step) {}
+  AdaptiveRkStepper(const AdaptiveRkStepper&) = delete;  // e0_, e1_ point into the object
+  AdaptiveRkStepper& operator=(const AdaptiveRkStepper&) = delete;
 
   void bind(const FieldContext& field, const RunSettings& settings) override {
     field_ = &field;
@@ -61,7 +68,7 @@ class AdaptiveRkStepper : public Stepper {
   void restart(double t, const State& x, const Evaluation& at_x) override {
     t1_ = t;
     x1_ = x;
-    e1_ = at_x;
+    *e1_ = at_x;
     err_old_ = 1e-4;
     origin_ = t;
     k_ = 0;
@@ -72,11 +79,14 @@ class AdaptiveRkStepper : public Stepper {
   bool step(double t_limit, std::string& reason) override {
     t0_ = t1_;
     x0_ = x1_;
-    e0_ = e1_;
-    K_[0] = C::rate(x0_, e0_.tangent, Increment::Zero());
+    // The last step's end evaluation is this step's first stage: swap the
+    // buffers instead of copying the ~480-byte Evaluation; the pair builds
+    // the new end evaluation in *e1_ (end_evaluation()).
+    std::swap(e0_, e1_);
+    K_[0] = C::rate(x0_, e0_->tangent, Increment::Zero());
     if (fixed_ > 0.0) h_ = origin_ + static_cast<double>(k_ + 1) * fixed_ - t0_;
     if (h_ == 0.0)
-      h_ = initial_step<Group>(*field_, t0_, x0_, e0_.tangent, K_[0], t_limit - t0_, atol_, rtol_,
+      h_ = initial_step<Group>(*field_, t0_, x0_, e0_->tangent, K_[0], t_limit - t0_, atol_, rtol_,
                                Derived::kOrder);
     constexpr StepControl ctl = Derived::kControl;
     bool rejected = false;
@@ -88,6 +98,7 @@ class AdaptiveRkStepper : public Stepper {
         std::ostringstream s;
         s << "step size underflow: h = " << h << " at t = " << t0_;
         reason = s.str();
+        *e1_ = *e0_;  // the run ends at the step's start
         return false;
       }
       const double t_end = to_limit ? t_limit : t0_ + h;
@@ -119,13 +130,14 @@ class AdaptiveRkStepper : public Stepper {
     std::ostringstream s;
     s << kMaxAttempts << " rejected steps in a row at t = " << t0_;
     reason = s.str();
+    *e1_ = *e0_;  // the run ends at the step's start
     return false;
   }
 
   double t_begin() const override { return t0_; }
   double t_end() const override { return t1_; }
   const State& x_end() const override { return x1_; }
-  const Evaluation* end_evaluation() const override { return &e1_; }
+  const Evaluation* end_evaluation() const override { return e1_; }
 
  protected:
   static constexpr int kMaxAttempts = 100;
@@ -148,8 +160,14 @@ class AdaptiveRkStepper : public Stepper {
   const FieldContext* field_ = nullptr;
   double rtol_ = 1e-6, atol_ = 1e-6;
   double t0_ = 0.0, t1_ = 0.0, h_last_ = 0.0;
+  // The field at y ⊕ U built in place in *e1_ (guaranteed elision into the
+  // placement new; an assignment would copy the Evaluation member by member).
+  void evaluate_end(double t, const State& y) {
+    static_assert(std::is_trivially_destructible_v<Evaluation>);
+    ::new (e1_) Evaluation(field_->evaluate(t, y));
+  }
+
   State x0_, x1_, x_try_;
-  Evaluation e0_, e1_;
   std::array<Increment, kSlots> K_;
   Increment U_ = Increment::Zero();  // the accepted step's increment: x1 = x0 ⊕ U_
   bool dense_ready_ = false;
@@ -157,6 +175,13 @@ class AdaptiveRkStepper : public Stepper {
  private:
   Derived& derived() { return static_cast<Derived&>(*this); }
 
+  Evaluation buffers_[2];
+
+ protected:
+  Evaluation* e0_ = &buffers_[0];  // the field at (t0_, x0_)
+  Evaluation* e1_ = &buffers_[1];  // the field at (t1_, x1_); the trial end during a step
+
+ private:
   double fixed_;  // > 0: fixed step t_origin + k·fixed (no error control)
   double origin_ = 0.0;
   long k_ = 0;

@@ -91,7 +91,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   using Base = rk::AdaptiveRkStepper<Group, kExtended, Dop853Stepper<Group>>;
   using typename Base::Increment;
   using Base::apply, Base::field_, Base::K_, Base::U_, Base::t0_, Base::t1_, Base::x0_, Base::x1_,
-      Base::x_try_, Base::e1_, Base::h_last_, Base::dense_ready_, Base::atol_, Base::rtol_;
+      Base::x_try_, Base::e1_, Base::h_last_, Base::dense_ready_, Base::atol_, Base::rtol_, Base::evaluate_end;
 
  public:
   static constexpr int kOrder = 8;
@@ -110,7 +110,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
     return this->at_fixed_step() ? 0.0 : error_norm(h);
   }
   // Accepted: the end evaluation, the next step's first stage.
-  void on_accept(double t_end) { e1_ = field_->evaluate(t_end, x_try_); }
+  void on_accept(double t_end) { evaluate_end(t_end, x_try_); }
 
   void interpolate(double t, State& x) override {
     if (t <= t0_) {
@@ -168,7 +168,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   // three extra stages (counted as dense-output evaluations), once per step.
   void prepare_dense() {
     const double h = h_last_;
-    K_[kFsal] = Base::C::rate(x1_, e1_.tangent, U_);
+    K_[kFsal] = Base::C::rate(x1_, e1_->tangent, U_);
     {
       const FieldContext::DenseOutputScope scope(*field_);
       for (int i = kFsal + 1; i < kExtended; ++i) stage(i, h, t0_ + c[i] * h);

@@ -52,7 +52,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   using Base = rk::AdaptiveRkStepper<Group, kStages, DormandPrinceStepper<Group>>;
   using typename Base::Increment;
   using Base::apply, Base::field_, Base::K_, Base::U_, Base::t0_, Base::t1_, Base::x0_, Base::x1_,
-      Base::x_try_, Base::e1_, Base::h_last_, Base::dense_ready_;
+      Base::x_try_, Base::e1_, Base::h_last_, Base::dense_ready_, Base::evaluate_end;
 
  public:
   static constexpr int kOrder = 5;
@@ -73,8 +73,8 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
       if (i == kStages - 1) {
         x_try_ = Yi;
         if (!rk::finite(Yi)) return HUGE_VAL;
-        e_try_ = field_->evaluate(t_end, Yi);
-        K_[i] = Base::C::rate(Yi, e_try_.tangent, U);
+        evaluate_end(t_end, Yi);  // the trial's end; kept if the step is accepted
+        K_[i] = Base::C::rate(Yi, e1_->tangent, U);
       } else {
         K_[i] = Base::C::rate(Yi, (*field_)(t0_ + c[i] * h, Yi), U);
       }
@@ -87,7 +87,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
       if (e[i] != 0.0) err += (h * e[i]) * K_[i];
     return this->rms_norm(err);
   }
-  void on_accept(double) { e1_ = e_try_; }
+  void on_accept(double) {}  // trial() built the end evaluation
 
   // u(θ) = θ(U + (1−θ)(r3 + θ(r4 + (1−θ) r5))) with r3 = hK1 − U,
   // r4 = U − hK7 − r3, r5 = h Σ d_i K_i (contd5 with y0 → 0 in the algebra);
@@ -117,7 +117,6 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   }
 
  private:
-  Evaluation e_try_;
   Increment r3_, r4_, r5_;
 };
 

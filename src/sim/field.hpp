@@ -26,7 +26,7 @@ class FieldContext {
     ++(purpose_ == Purpose::integration ? counters_.rhs_evals
        : purpose_ == Purpose::events    ? counters_.event_field_evals
                                         : counters_.dense_output_evals);
-    const Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);
+    Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);  // NRVO: no copy
     if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
     if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
     return e;
