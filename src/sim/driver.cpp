@@ -27,6 +27,9 @@ constexpr int kMaxLocalisationIterations = 200;
 constexpr int kMaxStateEvents = 16;
 using EventValues = std::array<double, kMaxStateEvents>;
 using EventSigns = std::array<int, kMaxStateEvents>;
+// At most this many rows are reserved ahead when a run keeps its rows in
+// memory (65,536 rows ≈ 25 MB); more grow the vector as usual.
+constexpr long kReservedRowsCap = 1L << 16;
 
 std::string seconds(double t) {
   std::ostringstream s;
@@ -43,9 +46,20 @@ class RowWriter {
         derived_(settings.sink ? settings.sink->wants_derived_columns() : settings.derived_columns) {}
 
   // A row at (t, x) in `mode`; `e` is the field there in that mode when the
-  // caller has it (no evaluation then).
+  // caller has it (no evaluation then).  Rows kept in memory are built in
+  // place at the end of RunResult::samples (no copy of the ~380-byte Sample).
   void write(double t, const State& x, const Mode& mode, const Evaluation* e) {
-    Sample s;
+    if (settings_.sink) {
+      Sample s;
+      fill(s, t, x, mode, e);
+      settings_.sink->write(s);
+    } else {
+      fill(result_.samples.emplace_back(), t, x, mode, e);
+    }
+  }
+
+ private:
+  void fill(Sample& s, double t, const State& x, const Mode& mode, const Evaluation* e) {
     if (!derived_) {
       s.t = t;
       s.x = x;
@@ -59,14 +73,8 @@ class RowWriter {
       ++result_.counters.output_evals;
       s = make_sample(t, x, mode, loop_.evaluate(t, x, mode));
     }
-    if (settings_.sink) {
-      settings_.sink->write(s);
-    } else {
-      result_.samples.push_back(s);
-    }
   }
 
- private:
   const ClosedLoop& loop_;
   const RunSettings& settings_;
   RunResult& result_;
@@ -102,6 +110,10 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   stepper.bind(field, settings);
 
   const OutputGrid grid(settings.t0, settings.t_final, settings.output_step);
+  // Rows kept in memory: one per output time plus one per event; reserved up
+  // to a cap (a long run's rows belong in a sink, RunSettings::sink).
+  if (!settings.sink)
+    result.samples.reserve(static_cast<std::size_t>(std::min<long>(grid.size() + 16, kReservedRowsCap)));
   const std::vector<double>& breakpoints = loop.schedule().times();
   long next_output = 1;
   std::size_t next_breakpoint = static_cast<std::size_t>(mode.segment);
