@@ -11,7 +11,10 @@ target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
 target_compile_definitions(quadbench_tests PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  QUADBENCH_BINARY="$<TARGET_FILE:quadbench>")
+  QUADBENCH_BINARY="$<TARGET_FILE:quadbench>"
+  # Tests that wait on a running process scale their patience in the
+  # Debug + ASan/UBSan build (tests/app/test_run_outputs.cpp).
+  $<$<BOOL:${QUADBENCH_SANITIZE}>:QUADBENCH_SANITIZED_BUILD=1>)
 add_dependencies(quadbench_tests quadbench)
 gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 

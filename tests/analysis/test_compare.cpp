@@ -230,6 +230,10 @@ TEST(Compare, CsvIsByteIdenticalOnRerunExceptWallTime) {
 }
 
 TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
+#ifdef QUADBENCH_SANITIZED_BUILD
+  GTEST_SKIP() << "reproduce --quick takes over 15 min under ASan/UBSan (a step costs ~1,000x its Release "
+                  "time); the Release suite runs it";
+#endif
   // Per process: the worktrees of a shared machine run this test at once.
   const fs::path out = fs::temp_directory_path() / ("quadbench_reproduce_quick_" + std::to_string(::getpid()));
   fs::remove_all(out);

@@ -67,7 +67,14 @@ pid_t spawn_quadbench(std::vector<std::string> args, const fs::path& log) {
 // Waits (up to a minute: a wait, not a timing assertion) for `ready`.
 template <class F>
 bool wait_for(F ready) {
-  for (int i = 0; i < 6000; ++i) {
+  // 60 s; 600 s in the Debug + ASan/UBSan build, where a step costs ~1,000×
+  // what it does in Release (helix rk4: 1.9 ms against ~2 µs, measured).
+#ifdef QUADBENCH_SANITIZED_BUILD
+  constexpr int kPolls = 60000;
+#else
+  constexpr int kPolls = 6000;
+#endif
+  for (int i = 0; i < kPolls; ++i) {
     if (ready()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -87,9 +94,12 @@ std::size_t data_rows(const std::string& csv) {
 
 // A run that would take minutes: helix at rk4 h = 1e-4 for 1000 s.
 std::vector<std::string> long_run(const fs::path& out) {
-  return {"run",   kScenarios + "helix.toml", "--integrator", "rk4", "--dt", "1e-4",
-          "--set", "simulation.t_final=1000.0", "--set", "simulation.max_wall_seconds=300.0",
-          "--out", out.string()};
+  // A row per step, so that the 1 MiB buffers of the CSV writer fill within
+  // seconds even in the sanitizer build; a few seconds long in Release
+  // (10^6 rows) unless killed, as the tests do.
+  return {"run",   kScenarios + "helix.toml", "--integrator", "rk4", "--dt", "1e-3",
+          "--set", "simulation.t_final=1000.0", "--set", "simulation.output_step=1e-3",
+          "--set", "simulation.max_wall_seconds=300.0", "--out", out.string()};
 }
 
 }  // namespace
