@@ -106,7 +106,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
     for (int i = 1; i < kStages; ++i) stage(i, h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
     combine(U_, kFsal, h);
     x_try_ = apply(x0_, U_);
-    if (!rk::finite(x_try_)) return HUGE_VAL;
+    if (!all_finite(x_try_)) return HUGE_VAL;
     return this->at_fixed_step() ? 0.0 : error_norm(h);
   }
   // Accepted: the end evaluation, the next step's first stage.

@@ -72,7 +72,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
       const State Yi = apply(x0_, U);
       if (i == kStages - 1) {
         x_try_ = Yi;
-        if (!rk::finite(Yi)) return HUGE_VAL;
+        if (!all_finite(Yi)) return HUGE_VAL;
         evaluate_end(t_end, Yi);  // the trial's end; kept if the step is accepted
         K_[i] = Base::C::rate(Yi, e1_->tangent, U);
       } else {

@@ -88,7 +88,7 @@ bool StepKernel::full_step(const FieldContext& f, double t, double t1, const Sta
                            State& x1, Evaluation& e1, std::string& reason) const {
   const Outcome outcome = advance(f, t, t1, x, e0, x1, e1, reason);
   if (outcome == Outcome::failed) return false;
-  if (outcome == Outcome::done && x1.p.allFinite() && x1.v.allFinite() && x1.R.allFinite() && x1.w.allFinite()) {
+  if (outcome == Outcome::done && all_finite(x1)) {
     // Built in place (guaranteed elision into the placement new): an
     // assignment would copy the ~480-byte Evaluation member by member, 120–210
     // instructions per step by callgrind, a tenth of a field evaluation.

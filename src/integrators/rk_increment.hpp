@@ -23,10 +23,6 @@
 
 namespace quadbench::rk {
 
-inline bool finite(const State& x) {
-  return x.p.allFinite() && x.v.allFinite() && x.R.allFinite() && x.w.allFinite();
-}
-
 template <bool Group>
 struct Chart;
 

@@ -51,22 +51,40 @@ inline State unpack(const Eigen::MatrixBase<Derived>& y) {
   return x;
 }
 
-// Flat derivative ẏ of a tangent at state x: Ṙ = R·hat(Ω), whose row i is
-// (row i of R) × Ω — the same products and differences as the matrix
-// product with hat(Ω)'s zeros left out (72 instructions instead of 97 per
-// call, callgrind; every flat method and peer calls it once per stage).
+// Ṙ = R·hat(Ω): row i is (row i of R) × Ω — the same products and
+// differences as the matrix product with hat(Ω)'s zeros left out (72
+// instructions instead of 97 per call, callgrind; every flat method and peer
+// calls it once per stage).
+inline Eigen::Matrix3d rotation_rate(const Eigen::Matrix3d& R, const Eigen::Vector3d& w) {
+  Eigen::Matrix3d dR;
+  for (int i = 0; i < 3; ++i) {
+    dR(i, 0) = R(i, 1) * w.z() - R(i, 2) * w.y();
+    dR(i, 1) = R(i, 2) * w.x() - R(i, 0) * w.z();
+    dR(i, 2) = R(i, 0) * w.y() - R(i, 1) * w.x();
+  }
+  return dR;
+}
+
+// Flat derivative ẏ of a tangent at state x (the packing of pack()).
 inline FlatState flat_derivative(const State& x, const Tangent& d) {
   FlatState dy;
   dy.segment<3>(0) = d.p_dot;
   dy.segment<3>(3) = d.v_dot;
-  const Eigen::Vector3d& w = d.omega;
-  for (int i = 0; i < 3; ++i) {
-    dy(6 + 3 * i + 0) = x.R(i, 1) * w.z() - x.R(i, 2) * w.y();
-    dy(6 + 3 * i + 1) = x.R(i, 2) * w.x() - x.R(i, 0) * w.z();
-    dy(6 + 3 * i + 2) = x.R(i, 0) * w.y() - x.R(i, 1) * w.x();
-  }
+  const Eigen::Matrix3d dR = rotation_rate(x.R, d.omega);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) dy(6 + 3 * i + j) = dR(i, j);
   dy.segment<3>(15) = d.w_dot;
   return dy;
+}
+
+// True when all 18 numbers are finite.  x·0 is ±0 for a finite x and NaN for
+// ±∞ or NaN, so the sum is 0 exactly when every entry is finite: one
+// branch-free pass (Eigen's allFinite() on the four blocks costs ~70
+// instructions with a branch per entry; this is checked after every step).
+inline bool all_finite(const State& x) {
+  const double z = (x.p.array() * 0.0).sum() + (x.v.array() * 0.0).sum() + (x.R.array() * 0.0).sum() +
+                   (x.w.array() * 0.0).sum();
+  return z == 0.0;
 }
 
 }  // namespace quadbench

@@ -14,10 +14,6 @@ namespace {
 
 int sign_of(double v) { return (v > 0.0) - (v < 0.0); }
 
-bool finite_state(const State& x) {
-  return x.p.allFinite() && x.v.allFinite() && x.R.allFinite() && x.w.allFinite();
-}
-
 // State events are located to this width in time.
 constexpr double kEventTimeTolerance = 1e-12;
 constexpr int kMaxLocalisationIterations = 200;
@@ -256,7 +252,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
     } else if (close_in_time(t_b, limit)) {
       t_b = limit;
     }
-    if (!finite_state(*x_b)) {
+    if (!all_finite(*x_b)) {
       std::ostringstream s;
       s << "nonfinite: the state became NaN/Inf in the step from t = " << t_a << " to " << t_b;
       fail(s.str(), t_a);
