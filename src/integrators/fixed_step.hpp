@@ -22,14 +22,17 @@
 
 namespace quadbench {
 
-// One step of a method: x(t) → x(t + h).  Kernels are stateless.  `f0` is
-// the field at (t, x) — every kernel's first stage (c1 = 0, Y1 = x) — which
-// the driver already has: the previous step's end evaluation (SPEC §12), so
-// a kernel evaluates stages 2..s only.
+// One step of a method: x(t) → x1 = x(t + h).  Kernels are stateless.  `f0`
+// is the field at (t, x) — every kernel's first stage (c1 = 0, Y1 = x) —
+// which the driver already has: the previous step's end evaluation (SPEC
+// §12), so a kernel evaluates stages 2..s only.  x1 is written in place (a
+// returned State is copied once more, ~20 instructions a step) and must not
+// be x.
 class StepKernel {
  public:
   virtual ~StepKernel() = default;
-  virtual State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const = 0;
+  virtual void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+                    State& x1) const = 0;
 
   // What the driver calls.  An explicit kernel just steps (the default).
   // An implicit one (lgvi) may fail to converge — `failed`, with the reason
@@ -41,7 +44,7 @@ class StepKernel {
   // The step is [t, t1] (h = t1 − t); the end evaluation is at t1 exactly.
   virtual Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
                           State& x1, Evaluation& /*e1*/, std::string& /*reason*/) const {
-    x1 = step(f, t, t1 - t, x, e0.tangent);
+    step(f, t, t1 - t, x, e0.tangent, x1);
     return Outcome::done;
   }
 

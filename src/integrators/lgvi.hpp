@@ -139,10 +139,10 @@ class LieGroupVariational final : public StepKernel {
   // The plain interface (benchmarks, allocation tests): a failed step
   // returns a NaN state, which the driver would report as non-finite; runs
   // go through advance(), which names the failure.
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
     Evaluation e0;
     e0.tangent = f0;
-    State x1;
     Evaluation e1;
     std::string reason;
     if (advance(f, t, t + h, x, e0, x1, e1, reason) == Outcome::failed) {
@@ -152,7 +152,6 @@ class LieGroupVariational final : public StepKernel {
       x1.R.setConstant(nan);
       x1.w.setConstant(nan);
     }
-    return x1;
   }
   int stages() const override { return kVariableCount; }
   int exponentials() const override { return 0; }

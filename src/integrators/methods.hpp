@@ -11,6 +11,8 @@
 #include "model/state.hpp"
 
 #include <array>
+#include <type_traits>
+#include <utility>
 
 namespace quadbench {
 
@@ -49,38 +51,88 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 //   rk4:   Tableau kRK4Tableau,   order 4, 4 field evaluations per step.
 // No projection: |RᵀR − I| grows like the method's local error.
 // Reference: Hairer, Nørsett & Wanner, Solving ODEs I, §II.1.
-template <int S>
+//
+// The arithmetic is that of the 18-number packing, entry by entry, but done
+// on the state's own blocks: a stage's rate is its tangent (ṗ, v̇, Ω̇) and
+// Ṙ = R·hat(Ω), so nothing is packed into 18 numbers and unpacked again
+// (pack, unpack and the tangent copies were ~100 instructions of an Euler
+// step, callgrind).  The tableau is a template argument, so the zero weights
+// are skipped at compile time and each stage sum is one expression per block
+// (x + c₁k₁ + c₂k₂ + …, left to right: the rounding of summing term by term,
+// hence the same bytes, in one pass instead of one per term).
+template <const auto& Tab>
 class ExplicitRungeKutta final : public StepKernel {
+  static constexpr int S = static_cast<int>(Tab.b.size());
+
  public:
-  explicit constexpr ExplicitRungeKutta(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
-    const FlatState y = pack(x);
-    std::array<FlatState, S> k;
-    k[0] = flat_derivative(x, f0);
-    for (int i = 1; i < S; ++i) {
-      const State xi = unpack(combine(y, tab_.a[i], i, h, k));
-      k[i] = flat_derivative(xi, f(t + tab_.c[i] * h, xi));
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
+    std::array<Rate, S> k;  // not zero-filled: every entry is written before it is read
+    k[0].set(x, f0);
+    if constexpr (S > 1) {
+      State Yi;
+      [&]<std::size_t... I>(std::index_sequence<I...>) {
+        ((combine<I + 1>(x, h, k, Yi), k[I + 1].set(Yi, f(t + Tab.c[I + 1] * h, Yi))), ...);
+      }(std::make_index_sequence<S - 1>{});
     }
-    return unpack(combine(y, tab_.b, S, h, k));
+    combine<S>(x, h, k, x1);
   }
   int stages() const override { return S; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return false; }
 
  private:
-  // y + Σ_{j<n} (h·w_j)·k_j, zero weights skipped, summed in j order (the
-  // first term fused with the copy of y: one pass fewer per stage).
-  template <class Weights>
-  static FlatState combine(const FlatState& y, const Weights& w, int n, double h, const std::array<FlatState, S>& k) {
-    int j = 0;
-    while (j < n && w[j] == 0.0) ++j;
-    if (j == n) return y;
-    FlatState out = y + (h * w[j]) * k[j];
-    for (++j; j < n; ++j)
-      if (w[j] != 0.0) out += (h * w[j]) * k[j];
-    return out;
+  // A stage's rate in the state's shape.  No default member initialisers
+  // (Tangent's and State's zero-fill 12 and 18 numbers each; a step's four
+  // were ~50 of rk4's instructions, callgrind).
+  struct Rate {
+    Vec3 p, v, w;
+    Mat3 R;
+    void set(const State& y, const Tangent& F) {
+      p = F.p_dot;
+      v = F.v_dot;
+      R = rotation_rate(y.R, F.omega);
+      w = F.w_dot;
+    }
+  };
+  // Row `Row` of the weights (a's rows for the stages, Row == S: b) and the
+  // indices j < Row of its nonzero entries.
+  template <int Row>
+  static constexpr double weight(int j) {
+    if constexpr (Row == S)
+      return Tab.b[j];
+    else
+      return Tab.a[Row][j];
   }
-  Tableau<S> tab_;
+  template <int Row>
+  static constexpr auto nonzero_terms() {
+    constexpr int n = Row == S ? S : Row;
+    constexpr int count = [] {
+      int c = 0;
+      for (int j = 0; j < n; ++j) c += weight<Row>(j) != 0.0;
+      return c;
+    }();
+    std::array<int, count> terms{};
+    int m = 0;
+    for (int j = 0; j < n; ++j)
+      if (weight<Row>(j) != 0.0) terms[m++] = j;
+    return terms;
+  }
+  // out = x + Σ_j (h·w_j)·k_j over the row's nonzero weights, in j order.
+  template <int Row>
+  static void combine(const State& x, double h, const std::array<Rate, S>& k, State& out) {
+    static constexpr auto terms = nonzero_terms<Row>();
+    if constexpr (terms.empty()) {
+      out = x;
+    } else {
+      [&]<std::size_t... Q>(std::index_sequence<Q...>) {
+        out.p = (x.p + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].p));
+        out.v = (x.v + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].v));
+        out.R = (x.R + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].R));
+        out.w = (x.w + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].w));
+      }(std::make_index_sequence<terms.size()>{});
+    }
+  }
 };
 
 // A kernel followed by the projection of R onto SO(3) (polar factor, SVD).
@@ -89,10 +141,10 @@ class ExplicitRungeKutta final : public StepKernel {
 class ProjectedKernel final : public StepKernel {
  public:
   explicit ProjectedKernel(std::unique_ptr<StepKernel> inner) : inner_(std::move(inner)) {}
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
-    State next = inner_->step(f, t, h, x, f0);
-    next.R = lie::project_to_so3(next.R);
-    return next;
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
+    inner_->step(f, t, h, x, f0, x1);
+    x1.R = lie::project_to_so3(x1.R);
   }
   int stages() const override { return inner_->stages(); }
   int exponentials() const override { return 0; }
@@ -105,8 +157,11 @@ class ProjectedKernel final : public StepKernel {
 // ------------------------------------------------------- group methods --
 
 // Body-frame increments on SO(3) × R^9: u acts as R·exp(hat(u)), the rest add.
+// No default member initialisers (rates are written whole; sums start from
+// zero()): zero-filling a step's K array was ~50 of rkmk4's instructions.
 struct GroupIncrement {
-  Vec3 p = Vec3::Zero(), v = Vec3::Zero(), u = Vec3::Zero(), w = Vec3::Zero();
+  Vec3 p, v, u, w;
+  static GroupIncrement zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}; }
   void add(double s, const GroupIncrement& o) {
     p += s * o.p;
     v += s * o.v;
@@ -115,13 +170,12 @@ struct GroupIncrement {
   }
 };
 
-inline State apply(const State& x, const GroupIncrement& d) {
-  State y;
+// y = x ⊕ d (y must not be x).
+inline void apply(const State& x, const GroupIncrement& d, State& y) {
   y.p = x.p + d.p;
   y.v = x.v + d.v;
-  y.R = x.R * lie::exp(d.u);
+  y.R.noalias() = x.R * lie::exp(d.u);
   y.w = x.w + d.w;
-  return y;
 }
 
 // Runge–Kutta–Munthe-Kaas (Munthe-Kaas 1998) on SO(3) × R^9:
@@ -136,22 +190,29 @@ template <int S>
 class RungeKuttaMuntheKaas final : public StepKernel {
  public:
   explicit constexpr RungeKuttaMuntheKaas(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
     std::array<GroupIncrement, S> K;
-    for (int i = 0; i < S; ++i) {
-      GroupIncrement U;
+    K[0].p = f0.p_dot;
+    K[0].v = f0.v_dot;
+    K[0].u = f0.omega;
+    K[0].w = f0.w_dot;
+    State Yi;
+    for (int i = 1; i < S; ++i) {
+      GroupIncrement U = GroupIncrement::zero();
       for (int j = 0; j < i; ++j)
         if (tab_.a[i][j] != 0.0) U.add(h * tab_.a[i][j], K[j]);
-      const Tangent F = i == 0 ? f0 : f(t + tab_.c[i] * h, apply(x, U));
+      apply(x, U, Yi);
+      const Tangent F = f(t + tab_.c[i] * h, Yi);
       K[i].p = F.p_dot;
       K[i].v = F.v_dot;
-      K[i].u = i == 0 ? F.omega : lie::dexpinv(U.u, F.omega);
+      K[i].u = lie::dexpinv(U.u, F.omega);
       K[i].w = F.w_dot;
     }
-    GroupIncrement U;
+    GroupIncrement U = GroupIncrement::zero();
     for (int i = 0; i < S; ++i) U.add(h * tab_.b[i], K[i]);
     f.count_exponentials(S);
-    return apply(x, U);
+    apply(x, U, x1);
   }
   int stages() const override { return S; }
   int exponentials() const override { return S; }
@@ -169,31 +230,30 @@ template <int S>
 class CrouchGrossman final : public StepKernel {
  public:
   explicit constexpr CrouchGrossman(const Tableau<S>& tableau) : tab_(tableau) {}
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
     std::array<Tangent, S> F;
     F[0] = f0;
     for (int i = 1; i < S; ++i) {
       State Yi = x;
-      for (int j = 0; j < i; ++j) Yi = advance(Yi, h * tab_.a[i][j], F[j]);
+      for (int j = 0; j < i; ++j) advance(Yi, h * tab_.a[i][j], F[j]);
       F[i] = f(t + tab_.c[i] * h, Yi);
     }
-    State next = x;
-    for (int i = 0; i < S; ++i) next = advance(next, h * tab_.b[i], F[i]);
+    x1 = x;
+    for (int i = 0; i < S; ++i) advance(x1, h * tab_.b[i], F[i]);
     f.count_exponentials(exponentials());
-    return next;
   }
   int stages() const override { return S; }
   int exponentials() const override { return S * (S - 1) / 2 + S; }
   bool keeps_rotation() const override { return true; }
 
  private:
-  static State advance(const State& x, double s, const Tangent& F) {
-    State y;
-    y.p = x.p + s * F.p_dot;
-    y.v = x.v + s * F.v_dot;
-    y.R = x.R * lie::exp(s * F.omega);
-    y.w = x.w + s * F.w_dot;
-    return y;
+  // y ← y·exp(s F) on SO(3), y + s F on the rest, in place.
+  static void advance(State& y, double s, const Tangent& F) {
+    y.p += s * F.p_dot;
+    y.v += s * F.v_dot;
+    y.R = y.R * lie::exp(s * F.omega);  // Eigen evaluates the product into a temporary first (aliasing)
+    y.w += s * F.w_dot;
   }
   Tableau<S> tab_;
 };
@@ -222,18 +282,20 @@ inline constexpr CommutatorFreeTableau4 kCommutatorFree4Tableau{
 //   cf4: order 4; 4 evaluations, 5 exponentials per step.
 class CommutatorFree4 final : public StepKernel {
  public:
-  State step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0) const override {
+  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+            State& x1) const override {
     constexpr const CommutatorFreeTableau4& tab = kCommutatorFree4Tableau;
     std::array<Tangent, 4> F;
     std::array<State, 4> Y;
     F[0] = f0;
     for (int i = 1; i < 4; ++i) {
-      Y[i] = advance(tab.base[i] < 0 ? x : Y[tab.base[i]], tab.a[i], F, i, h);
+      advance(tab.base[i] < 0 ? x : Y[tab.base[i]], tab.a[i], F, i, h, Y[i]);
       F[i] = f(t + tab.c[i] * h, Y[i]);
     }
-    const State half = advance(x, tab.b[0], F, 4, h);
+    State half;
+    advance(x, tab.b[0], F, 4, h, half);
     f.count_exponentials(5);
-    return advance(half, tab.b[1], F, 4, h);
+    advance(half, tab.b[1], F, 4, h, x1);
   }
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
@@ -242,9 +304,9 @@ class CommutatorFree4 final : public StepKernel {
  private:
   // y·exp(h Σ_{j<n} w_j F_j) on SO(3), additive on the rest; zero weights
   // are skipped, so the sums are exactly the written ones (same order).
-  static State advance(const State& x, const std::array<double, 4>& w, const std::array<Tangent, 4>& F, int n,
-                       double h) {
-    GroupIncrement d;
+  static void advance(const State& x, const std::array<double, 4>& w, const std::array<Tangent, 4>& F, int n,
+                      double h, State& y) {
+    GroupIncrement d = GroupIncrement::zero();
     for (int j = 0; j < n; ++j) {
       if (w[j] == 0.0) continue;
       d.p += h * w[j] * F[j].p_dot;
@@ -252,7 +314,7 @@ class CommutatorFree4 final : public StepKernel {
       d.u += h * w[j] * F[j].omega;
       d.w += h * w[j] * F[j].w_dot;
     }
-    return apply(x, d);
+    apply(x, d, y);
   }
 };
 
@@ -263,9 +325,9 @@ class CommutatorFree4 final : public StepKernel {
 // by the quaternion normalisation.
 class EulerPaper final : public StepKernel {
  public:
-  State step(const FieldContext&, double, double h, const State& x, const Tangent& f0) const override {
+  void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,
+            State& next) const override {
     const Tangent& F = f0;
-    State next;
     next.w = x.w + h * F.w_dot;
     const Eigen::Quaterniond q = lie::quat_from_matrix(x.R);
     const Eigen::Quaterniond omega(0.0, next.w.x(), next.w.y(), next.w.z());
@@ -274,7 +336,6 @@ class EulerPaper final : public StepKernel {
     next.R = q_next.toRotationMatrix();
     next.v = x.v + h * F.v_dot;
     next.p = x.p + h * next.v;
-    return next;
   }
   int stages() const override { return 1; }
   int exponentials() const override { return 0; }

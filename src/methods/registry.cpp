@@ -72,14 +72,14 @@ const std::vector<IntegratorInfo>& integrator_registry() {
     constexpr int kVar = kVariableCount;
     // clang-format off
     b.fixed("euler", "flat", 1, "explicit Euler on the 18 flat numbers; R drifts off SO(3)",
-            []() -> std::unique_ptr<StepKernel> { return std::make_unique<ExplicitRungeKutta<1>>(kEulerTableau); });
+            []() -> std::unique_ptr<StepKernel> { return std::make_unique<ExplicitRungeKutta<kEulerTableau>>(); });
     b.fixed("euler-paper", "quaternion", 1, "the seed's Algorithm 4: Omega, then q (normalised), then v, then p",
             []() -> std::unique_ptr<StepKernel> { return std::make_unique<EulerPaper>(); });
     b.fixed("rk4", "flat", 4, "classical RK4 in the embedding; no projection",
-            []() -> std::unique_ptr<StepKernel> { return std::make_unique<ExplicitRungeKutta<4>>(kRK4Tableau); });
+            []() -> std::unique_ptr<StepKernel> { return std::make_unique<ExplicitRungeKutta<kRK4Tableau>>(); });
     b.fixed("rk4-proj", "flat", 4, "RK4 + projection of R onto SO(3) (polar factor) after each step",
             []() -> std::unique_ptr<StepKernel> {
-              return std::make_unique<ProjectedKernel>(std::make_unique<ExplicitRungeKutta<4>>(kRK4Tableau)); });
+              return std::make_unique<ProjectedKernel>(std::make_unique<ExplicitRungeKutta<kRK4Tableau>>()); });
     b.fixed("lie-euler", "group", 1, "R <- R exp(h Omega), Euler on the R^n parts",
             []() -> std::unique_ptr<StepKernel> { return std::make_unique<RungeKuttaMuntheKaas<1>>(kEulerTableau); });
     b.fixed("rkmk4", "group", 4, "Runge-Kutta-Munthe-Kaas with the RK4 tableau and dexpinv",
