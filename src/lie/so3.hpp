@@ -132,14 +132,44 @@ inline Vec3 dexpinv(const Vec3& u, const Vec3& v) {
 // Geodesic angle between two rotations, |log(Aᵀ B)| ∈ [0, π].
 inline double geodesic_angle(const Mat3& A, const Mat3& B) { return log(A.transpose() * B).norm(); }
 
-// Nearest rotation (polar factor) to a 3×3 matrix, by SVD; used for the
-// projections in rk4-proj and CVODE's projection option.
-inline Mat3 project_to_so3(const Mat3& M) {
+namespace detail {
+// The nearest rotation to M by SVD (M = UΣVᵀ → UVᵀ, the last column of U
+// flipped when det(UVᵀ) < 0): valid for every M, ~870 instructions
+// (callgrind: rk4-proj's step less rk4's).
+inline Mat3 project_to_so3_svd(const Mat3& M) {
   Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 U = svd.matrixU();
   const Mat3 V = svd.matrixV();
   if ((U * V.transpose()).determinant() < 0.0) U.col(2) = -U.col(2);
   return U * V.transpose();
+}
+}  // namespace detail
+
+// Nearest rotation (the orthogonal polar factor, SPEC §5 "polar/SVD") to a
+// 3×3 matrix; the projections of rk4-proj, CVODE's projection option and the
+// attitude error of flat methods.  What a step leaves is close to SO(3)
+// (|MᵀM − I| ~ 1e-10 after an rk4 step), where Björck & Bowie's iteration
+// (SIAM J. Numer. Anal. 8, 1971) X ← X(I + ½N), N = I − XᵀX, converges
+// quadratically to the same polar factor (|N| → ¾|N|²): one or two
+// iterations, 293 instructions (callgrind) where the SVD took ~870 — nearly
+// than half of rk4-proj's step overhead.  det(M) ≤ 0, |N| ≥ 0.1 or a
+// non-finite entry go to the SVD, which is exact for every M; the two agree
+// to round-off (test Lie.ProjectionByIterationAgreesWithTheSvd).
+inline Mat3 project_to_so3(const Mat3& M) {
+  constexpr double kIterateBelow = 0.1;   // |N|max at which the iteration is used (4 iterations at most from there)
+  constexpr double kLastIterationBelow = 1e-8;  // then the next |N| ≈ ¾·1e-16: round-off
+  if (M.determinant() > 0.0) {
+    Mat3 X = M;
+    for (int k = 0; k < 6; ++k) {
+      Mat3 N = -(X.transpose() * X);
+      N.diagonal().array() += 1.0;
+      const double residual = N.cwiseAbs().maxCoeff();
+      if (!(residual < kIterateBelow)) break;
+      X += 0.5 * (X * N);
+      if (residual < kLastIterationBelow) return X;
+    }
+  }
+  return detail::project_to_so3_svd(M);
 }
 
 // Frobenius distance from orthonormality, |RᵀR − I|_F (SPEC §7 drift metric).

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 using namespace quadbench;
@@ -120,6 +122,46 @@ TEST(Lie, ProjectionRecoversRotation) {
   EXPECT_LT(lie::orthonormality_error(P), 1e-14);
   EXPECT_LT((P - R).norm(), 3e-6);
   EXPECT_NEAR(lie::project_to_so3(R * 1.001).determinant(), 1.0, 1e-14);
+}
+
+TEST(Lie, ProjectionByIterationAgreesWithTheSvd) {
+  // Rotations perturbed by 1e-14 … 5e-2 (each path: the iteration below
+  // |MᵀM − I| = 0.1, the SVD above it), and reflections (det < 0: the SVD's
+  // nearest rotation, det +1): the result is a rotation to round-off and the
+  // SVD's polar factor to round-off.
+  std::uint64_t seed = 12345;
+  const auto uniform = [&seed]() {  // deterministic, in [−1, 1)
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(seed >> 11) / static_cast<double>(1ULL << 52) - 1.0;
+  };
+  double worst = 0.0, worst_orth = 0.0, worst_orth_svd = 0.0, worst_det = 0.0;
+  int cases = 0;
+  for (double scale : {1e-14, 1e-10, 1e-6, 1e-3, 1e-2, 5e-2, 0.5}) {
+    for (int trial = 0; trial < 50; ++trial) {
+      const Mat3 R = lie::exp(Vec3(3.0 * uniform(), 3.0 * uniform(), 3.0 * uniform()));
+      Mat3 noise;
+      for (int k = 0; k < 9; ++k) noise(k) = scale * uniform();
+      for (const double sign : {1.0, -1.0}) {
+        const Mat3 M = sign * (R + noise);
+        const Mat3 P = lie::project_to_so3(M);
+        const Mat3 S = lie::detail::project_to_so3_svd(M);
+        worst_orth = std::max(worst_orth, lie::orthonormality_error(P));
+        worst_orth_svd = std::max(worst_orth_svd, lie::orthonormality_error(S));
+        worst_det = std::max(worst_det, std::abs(P.determinant() - 1.0));
+        worst = std::max(worst, (P - S).cwiseAbs().maxCoeff());
+        ++cases;
+      }
+    }
+  }
+  // Measured over the 700 matrices: |P − S| ≤ 1.1e-15, |PᵀP − I| ≤ 4.0e-15
+  // (the SVD's own: 4.0e-15), |det P − 1| ≤ 3.6e-15.
+  EXPECT_LT(worst, 2e-15) << "over " << cases << " matrices";
+  EXPECT_LT(worst_orth, 6e-15);
+  EXPECT_LT(worst_orth, 1.5 * worst_orth_svd);
+  EXPECT_LT(worst_det, 6e-15);
+  // A rotation is its own projection, to round-off.
+  const Mat3 R = lie::exp(Vec3(0.4, -0.9, 1.3));
+  EXPECT_LT((lie::project_to_so3(R) - R).cwiseAbs().maxCoeff(), 4e-16);
 }
 
 TEST(Lie, OrthonormalityErrorOfAKnownMatrix) {
