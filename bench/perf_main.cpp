@@ -646,6 +646,9 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std:
         }
     }
     std::map<const Row*, double> final_wall;  // the head-to-head medians
+    // A row's wall time: its head-to-head median, or (rows outside the
+    // head-to-head: SciPy) its sweep median.
+    auto wall_of = [&](const Row* r) { return final_wall.count(r) ? final_wall[r] : r->wall_s; };
     const Row* fastest_q = sweep_q;
     const Row* fastest_peer = sweep_peer;
     json h2h = nullptr;
@@ -660,8 +663,6 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std:
                          {"wall_median_s", final_wall[h.candidates[i]]},
                          {"wall_all", h.walls[i]}});
       }
-      // Rows outside the head-to-head (SciPy) keep their sweep medians.
-      auto wall_of = [&](const Row* r) { return final_wall.count(r) ? final_wall[r] : r->wall_s; };
       auto fastest = [&](const std::vector<const Row*>& side) {
         const Row* f = nullptr;
         for (const Row* r : side)
@@ -689,7 +690,6 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std:
       t["peer_over_quadbench"] = nullptr;
       t["quadbench_beats_every_peer"] = fastest_q != nullptr;
     }
-    auto wall_final = [&](const Row* r) { return final_wall.count(r) ? final_wall[r] : r->wall_s; };
     json entries = json::array();
     for (const std::string& n : names) {
       const Row* c = cheapest(rows, n, target);
@@ -716,7 +716,7 @@ json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std:
       entries.push_back(e);
     }
     auto summary = [&](const Row* r) {
-      return r ? json{{"name", r->name}, {"setting", r->setting}, {"wall_s", wall_final(r)}, {"rhs_evals", r->rhs_evals}}
+      return r ? json{{"name", r->name}, {"setting", r->setting}, {"wall_s", wall_of(r)}, {"rhs_evals", r->rhs_evals}}
                : json(nullptr);
     };
     t["fastest_quadbench"] = summary(fastest_q);

@@ -13,6 +13,9 @@
 // Step/ benchmarks take them (bench::StepProbe):
 //   valgrind --tool=callgrind --toggle-collect='step_loop*'
 //       build/release/bench/quadbench_profile_field --step hybrid_flip rk4 20000
+// The algebra a group method adds per stage and rk4-proj per step:
+//   valgrind --tool=callgrind --toggle-collect='exp_loop*' … --exp 10000
+//   valgrind --tool=callgrind --toggle-collect='projection_loop*' … --projection 10000
 // then
 //   callgrind_annotate --inclusive=yes callgrind.out.<pid>
 // (instructions per step against stages × instructions per field
@@ -64,6 +67,33 @@ __attribute__((noinline)) long step_loop(bench::StepProbe& probe, long n) {
   return ok;
 }
 
+// N right products R·exp(hat(u)) at a stage-sized increment (|u| = 0.01
+// rad): what a group method's stage pays on top of the field for moving R.
+__attribute__((noinline)) double exp_loop(long n) {
+  Mat3 R = Mat3::Identity();
+  Vec3 u(0.006, -0.007, 0.0041);
+  for (long i = 0; i < n; ++i) {
+    benchmark::DoNotOptimize(u);
+    R = R * lie::exp(u);
+    benchmark::DoNotOptimize(R);
+  }
+  return R(0, 0);
+}
+
+// N projections onto SO(3) of what an rk4 step leaves (|MᵀM − I| ~ 1e-10).
+__attribute__((noinline)) double projection_loop(long n) {
+  Mat3 M = lie::exp(Vec3(0.4, -0.9, 1.3));
+  M(0, 1) += 1e-10;
+  M(2, 2) -= 2e-10;
+  double acc = 0.0;
+  for (long i = 0; i < n; ++i) {
+    benchmark::DoNotOptimize(M);
+    const Mat3 P = lie::project_to_so3(M);
+    acc += P(0, 0);
+  }
+  return acc;
+}
+
 int step_mode(int argc, char** argv) {
   if (argc < 4) {
     std::cerr << "usage: quadbench_profile_field --step <scenario> <fixed-step integrator> [steps]\n";
@@ -107,6 +137,13 @@ int run_mode(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  if (argc > 1 && (std::string(argv[1]) == "--exp" || std::string(argv[1]) == "--projection")) {
+    // valgrind --tool=callgrind --toggle-collect='exp_loop*' (or 'projection_loop*') … --exp N
+    const long n = argc > 2 ? std::atol(argv[2]) : 100000;
+    const double r = std::string(argv[1]) == "--exp" ? exp_loop(n) : projection_loop(n);
+    std::cout << argv[1] << ": " << n << " calls (checksum " << r << ")\n";
+    return 0;
+  }
   if (argc > 1 && std::string(argv[1]) == "--run") return run_mode(argc, argv);
   if (argc > 1 && std::string(argv[1]) == "--step") return step_mode(argc, argv);
   const std::string name = argc > 1 ? argv[1] : "helix";
