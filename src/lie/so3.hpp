@@ -152,7 +152,7 @@ inline Mat3 project_to_so3_svd(const Mat3& M) {
 // (SIAM J. Numer. Anal. 8, 1971) X ← X(I + ½N), N = I − XᵀX, converges
 // quadratically to the same polar factor (|N| → ¾|N|²): one or two
 // iterations, 293 instructions (callgrind) where the SVD took ~870 — nearly
-// than half of rk4-proj's step overhead.  det(M) ≤ 0, |N| ≥ 0.1 or a
+// half of rk4-proj's step overhead.  det(M) ≤ 0, |N| ≥ 0.1 or a
 // non-finite entry go to the SVD, which is exact for every M; the two agree
 // to round-off (test Lie.ProjectionByIterationAgreesWithTheSvd).
 inline Mat3 project_to_so3(const Mat3& M) {
