@@ -23,10 +23,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <new>
 #include <sstream>
 #include <string>
-#include <type_traits>
 #include <utility>
 
 namespace quadbench::rk {
@@ -51,14 +49,12 @@ struct StepControl {
 //   void interpolate(double t, State& x);       // the Stepper's
 // and uses K_[0..kSlots) for its stage rates (K_[0] is set here).
 template <bool Group, int kSlots, class Derived>
-class AdaptiveRkStepper : public Stepper {
+class AdaptiveRkStepper : public OneStepMethod {
  public:
   using C = Chart<Group>;
   using Increment = typename C::Increment;
 
   explicit AdaptiveRkStepper(double fixed_step) : fixed_(fixed_step) {}
-  AdaptiveRkStepper(const AdaptiveRkStepper&) = delete;  // e0_, e1_ point into the object
-  AdaptiveRkStepper& operator=(const AdaptiveRkStepper&) = delete;
 
   void bind(const FieldContext& field, const RunSettings& settings) override {
     field_ = &field;
@@ -66,9 +62,7 @@ class AdaptiveRkStepper : public Stepper {
     atol_ = settings.atol;
   }
   void restart(double t, const State& x, const Evaluation& at_x) override {
-    t1_ = t;
-    x1_ = x;
-    *e1_ = at_x;
+    restart_at(t, x, at_x);
     err_old_ = 1e-4;
     origin_ = t;
     k_ = 0;
@@ -77,12 +71,9 @@ class AdaptiveRkStepper : public Stepper {
   }
 
   bool step(double t_limit, std::string& reason) override {
-    t0_ = t1_;
-    x0_ = x1_;
-    // The last step's end evaluation is this step's first stage: swap the
-    // buffers instead of copying the ~480-byte Evaluation; the pair builds
-    // the new end evaluation in *e1_ (end_evaluation()).
-    std::swap(e0_, e1_);
+    // The last step's end evaluation is this step's first stage; the pair
+    // builds the new end evaluation in *e1_ (end_evaluation()).
+    begin_step();
     K_[0] = C::rate(x0_, e0_->tangent, Increment::Zero());
     if (fixed_ > 0.0) h_ = origin_ + static_cast<double>(k_ + 1) * fixed_ - t0_;
     if (h_ == 0.0)
@@ -98,7 +89,7 @@ class AdaptiveRkStepper : public Stepper {
         std::ostringstream s;
         s << "step size underflow: h = " << h << " at t = " << t0_;
         reason = s.str();
-        *e1_ = *e0_;  // the run ends at the step's start
+        end_at_start();
         return false;
       }
       const double t_end = to_limit ? t_limit : t0_ + h;
@@ -130,14 +121,9 @@ class AdaptiveRkStepper : public Stepper {
     std::ostringstream s;
     s << kMaxAttempts << " rejected steps in a row at t = " << t0_;
     reason = s.str();
-    *e1_ = *e0_;  // the run ends at the step's start
+    end_at_start();
     return false;
   }
-
-  double t_begin() const override { return t0_; }
-  double t_end() const override { return t1_; }
-  const State& x_end() const override { return x1_; }
-  const Evaluation* end_evaluation() const override { return e1_; }
 
  protected:
   static constexpr int kMaxAttempts = 100;
@@ -159,15 +145,11 @@ class AdaptiveRkStepper : public Stepper {
 
   const FieldContext* field_ = nullptr;
   double rtol_ = 1e-6, atol_ = 1e-6;
-  double t0_ = 0.0, t1_ = 0.0, h_last_ = 0.0;
-  // The field at y ⊕ U built in place in *e1_ (guaranteed elision into the
-  // placement new; an assignment would copy the Evaluation member by member).
-  void evaluate_end(double t, const State& y) {
-    static_assert(std::is_trivially_destructible_v<Evaluation>);
-    ::new (e1_) Evaluation(field_->evaluate(t, y));
-  }
+  double h_last_ = 0.0;
+  // The field at the trial end, built in place in *e1_.
+  void evaluate_end(double t, const State& y) { emplace_end(*field_, t, y); }
 
-  State x0_, x1_, x_try_;
+  State x_try_;
   std::array<Increment, kSlots> K_;
   Increment U_ = Increment::Zero();  // the accepted step's increment: x1 = x0 ⊕ U_
   bool dense_ready_ = false;
@@ -175,13 +157,6 @@ class AdaptiveRkStepper : public Stepper {
  private:
   Derived& derived() { return static_cast<Derived&>(*this); }
 
-  Evaluation buffers_[2];
-
- protected:
-  Evaluation* e0_ = &buffers_[0];  // the field at (t0_, x0_)
-  Evaluation* e1_ = &buffers_[1];  // the field at (t1_, x1_); the trial end during a step
-
- private:
   double fixed_;  // > 0: fixed step t_origin + k·fixed (no error control)
   double origin_ = 0.0;
   long k_ = 0;

@@ -7,6 +7,9 @@
 #include "sim/closed_loop.hpp"
 #include "sim/run.hpp"
 
+#include <new>
+#include <type_traits>
+
 namespace quadbench {
 
 class FieldContext {
@@ -32,6 +35,14 @@ class FieldContext {
     return e;
   }
   Tangent operator()(double t, const State& x) const { return evaluate(t, x).tangent; }
+  // evaluate(), built in place in `slot` (guaranteed elision into the
+  // placement new): an assignment would copy the ~480-byte Evaluation member
+  // by member, 120–210 instructions per step by callgrind, a tenth of a
+  // field evaluation.  How a step's end evaluation is made.
+  void evaluate_into(double t, const State& x, Evaluation& slot) const {
+    static_assert(std::is_trivially_destructible_v<Evaluation>);
+    ::new (&slot) Evaluation(evaluate(t, x));
+  }
 
   void count_exponentials(long n) const { counters_.exponentials += n; }
   // Evaluations made while a scope lives are counted under its purpose:

@@ -16,6 +16,7 @@
 #include "sim/run.hpp"
 
 #include <string>
+#include <utility>
 
 namespace quadbench {
 
@@ -68,6 +69,53 @@ class Stepper {
   // Folds the solver's own counters (SUNDIALS' steps, Newton iterations…)
   // into `counters` at the end of the run.
   virtual void finish(Counters& /*counters*/) {}
+};
+
+// What every one-step method keeps between steps (fixed-step kernels and
+// the adaptive pairs): the step's ends t0/t1, x0/x1 and the field at each.
+// The end evaluation of one step is the first stage of the next (SPEC §12):
+// begin_step() swaps the two buffers instead of copying the ~480-byte
+// Evaluation, and the new end is built in place (emplace_end).
+class OneStepMethod : public Stepper {
+ public:
+  OneStepMethod() = default;
+  OneStepMethod(const OneStepMethod&) = delete;  // e0_, e1_ point into the object
+  OneStepMethod& operator=(const OneStepMethod&) = delete;
+
+  double t_begin() const final { return t0_; }
+  double t_end() const final { return t1_; }
+  const State& x_end() const final { return x1_; }
+  const Evaluation* end_evaluation() const final { return e1_; }
+
+ protected:
+  void restart_at(double t, const State& x, const Evaluation& at_x) {
+    t1_ = t;
+    x1_ = x;
+    *e1_ = at_x;
+  }
+  // The last step's end becomes this step's start.
+  void begin_step() {
+    t0_ = t1_;
+    x0_ = x1_;
+    std::swap(e0_, e1_);
+  }
+  // A failed step: the run ends at the step's start, whose row is written.
+  void end_at_start() {
+    t1_ = t0_;
+    x1_ = x0_;
+    *e1_ = *e0_;
+  }
+  void emplace_end(const FieldContext& field, double t, const State& x) { field.evaluate_into(t, x, *e1_); }
+
+  double t0_ = 0.0, t1_ = 0.0;
+  State x0_, x1_;
+
+ private:
+  Evaluation buffers_[2];
+
+ protected:
+  Evaluation* e0_ = &buffers_[0];  // the field at (t0_, x0_)
+  Evaluation* e1_ = &buffers_[1];  // the field at (t1_, x1_); the trial end during an adaptive step
 };
 
 }  // namespace quadbench
