@@ -70,12 +70,21 @@ class LieGroupVariational final : public StepKernel {
                   Evaluation& e1, std::string& reason) const override {
     const double h = t1 - t;
     const Mat3& J = f.loop().scenario().vehicle.inertia;
+    // Newton's start from J⁻¹ of the closed loop (computed once per run) and
+    // its 3×3 solves by the cofactor inverse: the LU factorisations of 2J
+    // and of each Newton Jacobian were a third of lgvi's step overhead
+    // (callgrind, hybrid_flip).  J and the Jacobian (≈ 2J) are well
+    // conditioned, and the iteration stops on the residual of (1), not on a
+    // solve.  Ω = J⁻¹Π stays an LU solve: the product with a rounded J⁻¹
+    // biases JΩ against Π by the same sign every step (spatial momentum
+    // drifted 1.6e-12 in 1e5 free-body steps, against 1e-13 with the solve).
+    const Mat3& J_inv = f.loop().inertia_inverse();
     const Vec3 Pi = J * x.w;
     const Vec3 M0 = torque(J, x, e0.tangent);
     const Vec3 g = h * Pi + (0.5 * h * h) * M0;
 
     // (1) by Newton in Cayley coordinates.
-    Vec3 c = (2.0 * J).partialPivLu().solve(g);
+    Vec3 c = 0.5 * (J_inv * g);
     const double g_norm = g.norm();
     double residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
     int it = 0;
@@ -91,7 +100,7 @@ class LieGroupVariational final : public StepKernel {
       }
       const Vec3 Jc = J * c;
       const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(Jc)) - 2.0 * g * c.transpose();
-      c -= jacobian.partialPivLu().solve(cayley_residual(J, c, g));
+      c -= jacobian.inverse() * cayley_residual(J, c, g);
       residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
       ++it;
     }

@@ -89,6 +89,8 @@ class ClosedLoop {
   const Controller* custom_controller() const { return custom_.get(); }
 
   const Scenario& scenario() const { return scenario_; }
+  // J⁻¹ of the plant, computed once (the field's Ω̇ = J⁻¹(M − Ω × JΩ)).
+  const Mat3& inertia_inverse() const { return inertia_inverse_; }
   const Schedule& schedule() const { return schedule_; }
   State initial_state() const;
 
