@@ -841,9 +841,9 @@ int main(int argc, char** argv) {
       std::string cmd = "'" + peers::python_executable() + "' '" + std::string(QUADBENCH_SOURCE_DIR) +
                         "/bench/peers/perf_figure.py' --perf '" + o.perf_out + "'";
       if (!o.md_out.empty()) cmd += " --md-out '" + o.md_out + "'";
-      // The before/after section compares with the issue-6 measurement kept
-      // in results/before/ (when present).
-      cmd += " --before '" + std::string(QUADBENCH_SOURCE_DIR) + "/results/before/perf_issue6.json'";
+      // The before/after section: the same-machine measurement of
+      // bench/before_after.sh kept in results/before/ (when present).
+      cmd += " --before '" + std::string(QUADBENCH_SOURCE_DIR) + "/results/before/before_after.json'";
       if (!o.figures_dir.empty()) cmd += " --figures-dir '" + o.figures_dir + "'";
       const int rc = std::system(cmd.c_str());
       if (rc != 0) {

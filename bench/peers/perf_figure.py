@@ -324,41 +324,50 @@ def md_same_tableau(doc):
     return out
 
 
-def md_before_after(doc, before):
-    """The field and SUNDIALS' per-evaluation overhead against an earlier
-    perf.json.  Different days: the machine's speed differed (the field ran
-    2–4× slower on the day of this run), so only the ratios in units of each
-    run's own field time are comparable, and only roughly."""
-    out = ["### Before and after (this run against `results/before/perf_issue6.json`)", "",
-           "The two runs are from different days on a shared machine whose speed differed; "
-           "`bench/FIELD_SPEEDUP.md` has the same-machine before/after of the field "
-           "(callgrind instructions, deterministic).", ""]
-    out += ["| scenario | field ns before | field ns now | ratio |", "|---|---|---|---|"]
-    for f in doc["micro"]["field"]:
-        b = field_ns(before, f["scenario"])
-        if b:
-            out.append(f"| {f['scenario']} | {b:.0f} | {f['ns']:.0f} | {f['ns'] / b:.2f} |")
-    out += ["", "SUNDIALS run time per field evaluation (all of a run's wall time divided by its evaluations, "
-            "state-event calls included before, when each cost a field evaluation), in µs and in units of the "
-            "field time of the same run, median over the settings both runs share:", "",
-            "| scenario | method | before µs (× field) | now µs (× field) |", "|---|---|---|---|"]
-    for sc in doc["scenarios"]:
-        bsc = next((x for x in before["scenarios"] if x["name"] == sc["name"]), None)
-        if not bsc:
+def md_before_after(doc, ba):
+    """The same-machine before/after written by bench/before_after.sh: two
+    builds' Google Benchmarks timed in interleaved rounds (a before/after
+    across days compares two machines: this shared one ran the same helix
+    field at 257 ns one day and 881 ns another)."""
+    rows = {r["name"]: r for r in ba["rows"]}
+    load = ", ".join(f"{x:.1f}" for x in ba.get("load_average", []))
+    out = [f"### Before and after (same machine, interleaved: `bash bench/before_after.sh`)", "",
+           f"Build {ba['before_commit']} (before issue 9) against {ba['after_commit']}, {ba['rounds']} rounds, "
+           f"order alternating, each benchmark ≥ {ba['min_time_s']:g} s per round; {ba['generated']}, load "
+           f"average {load}. Ratios are before/after per round: median [min–max]. "
+           "`results/before/before_after.json` holds every number.", "",
+           "| benchmark | before | after | before/after |", "|---|---|---|---|"]
+    def ratio(r):
+        q = r["before_over_after_per_round"]
+        return f"{q['median']:.2f} [{q['min']:.2f}–{q['max']:.2f}]"
+    for n, r in rows.items():
+        if n.startswith("VectorField/"):
+            out.append(f"| {n} (field) | {r['before_ns']['median']:.0f} ns | {r['after_ns']['median']:.0f} ns | "
+                       f"{ratio(r)} |")
+    out += ["", "SUNDIALS: whole runs, run time per field evaluation and the solver's overhead per evaluation "
+            "(per-evaluation time less the field time of the same round). The earlier build's `rhs_evals` "
+            "left out the evaluations its event functions made, so its per-evaluation figures are divided by "
+            "fewer evaluations than it made (they favour it).", "",
+            "| run | evaluations before → after | run before → after | before/after | µs per evaluation "
+            "before → after | overhead µs per evaluation before → after |", "|---|---|---|---|---|---|"]
+    for n, r in rows.items():
+        if n.startswith("Scenario/") and any(m in n for m in SUNDIALS):
+            pe, oh = r["per_eval_ns"], r["overhead_per_eval_ns"]
+            out.append(f"| {n[len('Scenario/'):]} | {r['evals_before']:.0f} → {r['evals_after']:.0f} | "
+                       f"{r['before_ns']['median'] / 1e6:.2f} → {r['after_ns']['median'] / 1e6:.2f} ms | {ratio(r)} | "
+                       f"{pe['before']['median'] / 1e3:.2f} → {pe['after']['median'] / 1e3:.2f} | "
+                       f"{oh['before']['median'] / 1e3:.2f} → {oh['after']['median'] / 1e3:.2f} |")
+    out += ["", "Fixed-step methods: one step (Step/, the kernel and its end-of-step evaluation) and whole runs "
+            "(Scenario/, the driver included):", "",
+            "| method | scenario | step before → after | before/after | run dt=0.01 before/after | "
+            "run dt=0.001 before/after |", "|---|---|---|---|---|---|"]
+    for n, r in rows.items():
+        if not n.startswith("Step/"):
             continue
-        fb, fn = field_ns(before, sc["name"]), field_ns(doc, sc["name"])
-        for name in SUNDIALS:
-            now = {r["setting"]: r for r in sc["runs"] if r["name"] == name and r["completed"]}
-            old = {r["setting"]: r for r in bsc["runs"] if r["name"] == name and r["completed"]}
-            common = sorted(set(now) & set(old))
-            if not common:
-                continue
-            def per(r, with_events):
-                ev = r["rhs_evals"] + (r.get("event_evals", 0) if with_events else 0)
-                return 1e6 * r["wall_s"] / max(1, ev)
-            b = sorted(per(old[k], True) for k in common)[len(common) // 2]
-            n = sorted(per(now[k], False) for k in common)[len(common) // 2]
-            out.append(f"| {sc['name']} | {name} | {b:.2f} ({1e3 * b / fb:.1f}×) | {n:.2f} ({1e3 * n / fn:.1f}×) |")
+        _, method, scenario = n.split("/")
+        runs = [rows.get(f"Scenario/{scenario}/{method}/dt={dt}") for dt in ("0.01", "0.001")]
+        out.append(f"| {method} | {scenario} | {r['before_ns']['median']:.0f} → {r['after_ns']['median']:.0f} ns | "
+                   f"{ratio(r)} | " + " | ".join(ratio(x) if x else "—" for x in runs) + " |")
     out.append("")
     return out
 
@@ -382,7 +391,7 @@ def markdown(doc, figures, before=None):
             "the state only on the grid (no derived output columns) while timed. "
             "The SciPy peer is an independent NumPy re-implementation of the helix loop "
             "(`bench/peers/helix_scipy.py`), timed inside Python around `solve_ivp` only. Regenerate with "
-            "`build/bench/bench/quadbench_perf --perf-out results/perf.json --md-out results/PERF.md "
+            "`build/release/bench/quadbench_perf --perf-out results/perf.json --md-out results/PERF.md "
             "--figures-dir results/figures`.", ""]
     return "\n".join(out)
 
@@ -392,7 +401,7 @@ def main(argv=None):
     ap.add_argument("--perf", required=True, help="perf.json written by quadbench_perf")
     ap.add_argument("--figures-dir", help="write perf_work_precision_<scenario>.png here")
     ap.add_argument("--md-out", help="write the PERF.md fragment here")
-    ap.add_argument("--before", help="an earlier perf.json for the before/after section")
+    ap.add_argument("--before", help="before_after.json (bench/before_after.sh) for the before/after section")
     args = ap.parse_args(argv)
     doc = load_json(args.perf)
     figures = {}
