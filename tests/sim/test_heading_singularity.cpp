@@ -32,6 +32,11 @@ RunResult run(const Scenario& s, const std::string& integrator) {
 
 Scenario fast_start(std::vector<std::string> overrides, const std::string& integrator) {
   overrides.push_back("simulation.integrator=\"" + integrator + "\"");
+#ifdef QUADBENCH_SANITIZED_BUILD
+  // The scenario's 30 s budget is for Release; a Debug + ASan/UBSan step
+  // costs ~1,000× more (rk4 ran out of it there).
+  overrides.push_back("simulation.max_wall_seconds=900.0");
+#endif
   return load_scenario(kFastStart, overrides);
 }
 
