@@ -59,7 +59,13 @@ if(QUADBENCH_BUILD_TESTS)
   add_test(NAME bench_smoke
     COMMAND quadbench_bench --benchmark_min_time=0.01
             "--benchmark_filter=^(VectorField/|Step/rk4/|Step/cf4/|Lie/|Scenario/helix/(rk4|cf4|cvode-adams)/(dt=0.01|tol=1e-06)$|Peer/[^/]+/helix/(dt=0.01|tol=1e-06)(/|$))")
-  set_tests_properties(bench_smoke PROPERTIES TIMEOUT 120 LABELS bench)
+  # A Debug + ASan/UBSan benchmark iteration costs ~1,000× a Release one:
+  # the smoke run took longer than 120 s there.
+  if(QUADBENCH_SANITIZE)
+    set_tests_properties(bench_smoke PROPERTIES TIMEOUT 900 LABELS bench)
+  else()
+    set_tests_properties(bench_smoke PROPERTIES TIMEOUT 120 LABELS bench)
+  endif()
 
   find_package(GTest REQUIRED)
   include(GoogleTest)

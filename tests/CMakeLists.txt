@@ -27,8 +27,16 @@ if(TARGET quadbench_mpi)
                    -DMPIEXEC=${MPIEXEC_EXECUTABLE}
                    -DSWEEP=${PROJECT_SOURCE_DIR}/scenarios/sweeps/region_of_attraction_gtc.toml
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep_mpi -P ${CMAKE_CURRENT_SOURCE_DIR}/sweep/sweep_mpi_test.cmake)
-  set_tests_properties(SweepMpi.TwoRanksMatchThreads PROPERTIES TIMEOUT 300
-                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  set(mpi_test_environment "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  if(QUADBENCH_SANITIZE)
+    # LeakSanitizer reports Open MPI's own allocations at MPI_Init/Finalize
+    # (libopen-pal, libmpi and the MCA components it loads and unloads; no
+    # frame of quadbench in any of them, measured).  Leak checking is off
+    # for this test only; ASan and UBSan stay on, and the sweep code it runs
+    # is leak-checked in-process by the Sweep* tests.
+    list(APPEND mpi_test_environment "LSAN_OPTIONS=detect_leaks=0")
+  endif()
+  set_tests_properties(SweepMpi.TwoRanksMatchThreads PROPERTIES TIMEOUT 300 ENVIRONMENT "${mpi_test_environment}")
 endif()
 
 # quadbench as a library (issue 10 item 6): `cmake --install` of this build
