@@ -135,8 +135,9 @@ class ExplicitRungeKutta final : public StepKernel {
   }
 };
 
-// A kernel followed by the projection of R onto SO(3) (polar factor, SVD).
-//   rk4-proj: RK4 + projection; order 4, 4 field evaluations, 1 SVD per step.
+// A kernel followed by the projection of R onto SO(3) (the polar factor,
+// lie::project_to_so3).
+//   rk4-proj: RK4 + projection; order 4, 4 field evaluations, 1 projection per step.
 // Reference: Hairer, Lubich & Wanner, Geometric Numerical Integration, §IV.4.
 class ProjectedKernel final : public StepKernel {
  public:
@@ -162,6 +163,8 @@ class ProjectedKernel final : public StepKernel {
 struct GroupIncrement {
   Vec3 p, v, u, w;
   static GroupIncrement zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}; }
+  // A stage's rate: the field's ṗ, v̇, Ω̇ and u̇ for the algebra part.
+  static GroupIncrement rate(const Tangent& F, const Vec3& u_dot) { return {F.p_dot, F.v_dot, u_dot, F.w_dot}; }
   void add(double s, const GroupIncrement& o) {
     p += s * o.p;
     v += s * o.v;
@@ -193,10 +196,7 @@ class RungeKuttaMuntheKaas final : public StepKernel {
   void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
     std::array<GroupIncrement, S> K;
-    K[0].p = f0.p_dot;
-    K[0].v = f0.v_dot;
-    K[0].u = f0.omega;
-    K[0].w = f0.w_dot;
+    K[0] = GroupIncrement::rate(f0, f0.omega);
     State Yi;
     for (int i = 1; i < S; ++i) {
       GroupIncrement U = GroupIncrement::zero();
@@ -204,10 +204,7 @@ class RungeKuttaMuntheKaas final : public StepKernel {
         if (tab_.a[i][j] != 0.0) U.add(h * tab_.a[i][j], K[j]);
       apply(x, U, Yi);
       const Tangent F = f(t + tab_.c[i] * h, Yi);
-      K[i].p = F.p_dot;
-      K[i].v = F.v_dot;
-      K[i].u = lie::dexpinv(U.u, F.omega);
-      K[i].w = F.w_dot;
+      K[i] = GroupIncrement::rate(F, lie::dexpinv(U.u, F.omega));
     }
     GroupIncrement U = GroupIncrement::zero();
     for (int i = 0; i < S; ++i) U.add(h * tab_.b[i], K[i]);
