@@ -63,7 +63,7 @@ class FixedStepper final : public OneStepMethod {
 
 }  // namespace
 
-bool StepKernel::full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
+[[gnu::flatten]] bool StepKernel::full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
                            State& x1, Evaluation& e1, std::string& reason) const {
   const Outcome outcome = advance(f, t, t1, x, e0, x1, e1, reason);
   if (outcome == Outcome::failed) return false;

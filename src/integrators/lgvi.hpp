@@ -75,7 +75,8 @@ class LieGroupVariational final : public StepKernel {
     // and of each Newton Jacobian were a third of lgvi's step overhead
     // (callgrind, hybrid_flip).  J and the Jacobian (≈ 2J) are well
     // conditioned, and the iteration stops on the residual of (1), not on a
-    // solve.  Ω = J⁻¹Π stays an LU solve: the product with a rounded J⁻¹
+    // solve.  Ω = J⁻¹Π stays an LU solve (of the closed loop's factorisation
+    // of J, also computed once per run): the product with a rounded J⁻¹
     // biases JΩ against Π by the same sign every step (spatial momentum
     // drifted 1.6e-12 in 1e5 free-body steps, against 1e-13 with the solve).
     const Mat3& J_inv = f.loop().inertia_inverse();
@@ -105,20 +106,20 @@ class LieGroupVariational final : public StepKernel {
       ++it;
     }
     f.counters().newton_iterations += it;
-    const Mat3 C = lie::hat(c);
     // F = I + D with D = O(h): R_k + R_k D and Π + DᵀΠ round only the
     // small increment, which keeps R on SO(3) and RΠ to round-off over
     // long runs (the product R_k F rounds O(1) terms every step: 2.8e-12
     // off SO(3) after 1e5 free-body steps against 1e-13 this way, measured).
-    const Mat3 D = (2.0 / (1.0 + c.squaredNorm())) * (C + C * C);
+    const Mat3 D = lie::cayley_increment(c);
 
     // The explicit parts of (2)–(3).
-    x1.R = x.R + x.R * D;
+    x1.R.noalias() = x.R * D;
+    x1.R += x.R;
     x1.p = x.p + h * e0.tangent.p_dot + (0.5 * h * h) * e0.tangent.v_dot;
     const Vec3 Pi_half = Pi + (0.5 * h) * M0;
     const Vec3 Pi_base = Pi_half + D.transpose() * Pi_half;
     const Vec3 v_base = x.v + (0.5 * h) * e0.tangent.v_dot;
-    const Eigen::PartialPivLU<Mat3> J_lu(J);
+    const Eigen::PartialPivLU<Mat3>& J_lu = f.loop().inertia_lu();
 
     // (2)–(3) under feedback: fixed-point sweeps from the predictor.
     x1.w = J_lu.solve(Vec3(Pi_base + (0.5 * h) * M0));
@@ -127,7 +128,7 @@ class LieGroupVariational final : public StepKernel {
     int sweep = 1;
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
-      e1 = f.evaluate(t1, x1);
+      f.evaluate_into(t1, x1, e1);  // built in place: a copy of the Evaluation is ~150 instructions
       const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * torque(J, x1, e1.tangent)));
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());

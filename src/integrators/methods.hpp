@@ -44,6 +44,23 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
     {0.0, 3.0 / 4.0, 17.0 / 24.0},
     3};
 
+// The kernels' step() functions are [[gnu::flatten]]: everything they call
+// but the field is inlined into them.  GCC's inliner otherwise leaves small
+// pieces out of line as a kernel grows (GroupIncrement::add, Eigen's
+// 3-vector assignments: 48 calls and ~960 instructions per cf4 step,
+// callgrind), and the calls cost more than the arithmetic they wrap.
+//
+// f(integral_constant<I>) for I = 0..N−1 in order: loops over a
+// compile-time tableau's entries, so `if constexpr` drops the zero weights
+// and every coefficient is a constant (the runtime loops over a copied
+// tableau were ~90 of rkmk4's step instructions, callgrind).
+template <std::size_t N, class F>
+constexpr void static_for(F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    (f(std::integral_constant<std::size_t, I>{}), ...);
+  }(std::make_index_sequence<N>{});
+}
+
 // ------------------------------------------------------------ flat RK --
 
 // Explicit Runge–Kutta in the flat embedding (R as 9 numbers).
@@ -65,7 +82,7 @@ class ExplicitRungeKutta final : public StepKernel {
   static constexpr int S = static_cast<int>(Tab.b.size());
 
  public:
-  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
     std::array<Rate, S> k;  // not zero-filled: every entry is written before it is read
     k[0].set(x, f0);
@@ -189,55 +206,57 @@ inline void apply(const State& x, const GroupIncrement& d, State& y) {
 // action Ṙ = RΩ^; truncation O(h⁴) keeps order 4).
 //   lie-euler: Euler tableau — R⁺ = R·exp(hΩ); order 1; 1 evaluation, 1 exponential.
 //   rkmk4:     RK4 tableau; order 4; 4 evaluations, 4 exponentials per step.
-template <int S>
+template <const auto& Tab>
 class RungeKuttaMuntheKaas final : public StepKernel {
+  static constexpr int S = static_cast<int>(Tab.b.size());
+
  public:
-  explicit constexpr RungeKuttaMuntheKaas(const Tableau<S>& tableau) : tab_(tableau) {}
-  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
     std::array<GroupIncrement, S> K;
     K[0] = GroupIncrement::rate(f0, f0.omega);
     State Yi;
-    for (int i = 1; i < S; ++i) {
+    static_for<S - 1>([&](auto stage) {
+      constexpr std::size_t i = stage + 1;
       GroupIncrement U = GroupIncrement::zero();
-      for (int j = 0; j < i; ++j)
-        if (tab_.a[i][j] != 0.0) U.add(h * tab_.a[i][j], K[j]);
+      static_for<i>([&](auto j) {
+        if constexpr (Tab.a[i][j] != 0.0) U.add(h * Tab.a[i][j], K[j]);
+      });
       apply(x, U, Yi);
-      const Tangent F = f(t + tab_.c[i] * h, Yi);
+      const Tangent F = f(t + Tab.c[i] * h, Yi);
       K[i] = GroupIncrement::rate(F, lie::dexpinv(U.u, F.omega));
-    }
+    });
     GroupIncrement U = GroupIncrement::zero();
-    for (int i = 0; i < S; ++i) U.add(h * tab_.b[i], K[i]);
+    static_for<S>([&](auto i) { U.add(h * Tab.b[i], K[i]); });
     f.count_exponentials(S);
     apply(x, U, x1);
   }
   int stages() const override { return S; }
   int exponentials() const override { return S; }
   bool keeps_rotation() const override { return true; }
-
- private:
-  Tableau<S> tab_;
 };
 
 // Crouch–Grossman (Crouch & Grossman 1993; Owren & Marthinsen 1999): frozen
 // vector fields composed by exponentials in stage order on the right:
 //   Y_i = y·exp(h a_i1 F_1)···exp(h a_i,i−1 F_i−1),  y⁺ = y·exp(h b_1 F_1)···exp(h b_S F_S).
 //   cg3: 3 stages, order 3; 3 evaluations, 6 exponentials per step.
-template <int S>
+template <const auto& Tab>
 class CrouchGrossman final : public StepKernel {
+  static constexpr int S = static_cast<int>(Tab.b.size());
+
  public:
-  explicit constexpr CrouchGrossman(const Tableau<S>& tableau) : tab_(tableau) {}
-  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
     std::array<Tangent, S> F;
     F[0] = f0;
-    for (int i = 1; i < S; ++i) {
+    static_for<S - 1>([&](auto stage) {
+      constexpr std::size_t i = stage + 1;
       State Yi = x;
-      for (int j = 0; j < i; ++j) advance(Yi, h * tab_.a[i][j], F[j]);
-      F[i] = f(t + tab_.c[i] * h, Yi);
-    }
+      static_for<i>([&](auto j) { advance(Yi, h * Tab.a[i][j], F[j]); });
+      F[i] = f(t + Tab.c[i] * h, Yi);
+    });
     x1 = x;
-    for (int i = 0; i < S; ++i) advance(x1, h * tab_.b[i], F[i]);
+    static_for<S>([&](auto i) { advance(x1, h * Tab.b[i], F[i]); });
     f.count_exponentials(exponentials());
   }
   int stages() const override { return S; }
@@ -252,7 +271,6 @@ class CrouchGrossman final : public StepKernel {
     y.R = y.R * lie::exp(s * F.omega);  // Eigen evaluates the product into a temporary first (aliasing)
     y.w += s * F.w_dot;
   }
-  Tableau<S> tab_;
 };
 
 // Commutator-free Lie group method of order 4 (Celledoni, Marthinsen &
@@ -278,39 +296,55 @@ inline constexpr CommutatorFreeTableau4 kCommutatorFree4Tableau{
 
 //   cf4: order 4; 4 evaluations, 5 exponentials per step.
 class CommutatorFree4 final : public StepKernel {
+  static constexpr const CommutatorFreeTableau4& tab = kCommutatorFree4Tableau;
+
  public:
-  void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
-    constexpr const CommutatorFreeTableau4& tab = kCommutatorFree4Tableau;
     std::array<Tangent, 4> F;
     std::array<State, 4> Y;
     F[0] = f0;
-    for (int i = 1; i < 4; ++i) {
-      advance(tab.base[i] < 0 ? x : Y[tab.base[i]], tab.a[i], F, i, h, Y[i]);
+    static_for<3>([&](auto stage) {
+      constexpr int i = stage + 1;
+      if constexpr (tab.base[i] < 0)
+        advance<i, i>(x, F, h, Y[i]);
+      else
+        advance<i, i>(Y[tab.base[i]], F, h, Y[i]);
       F[i] = f(t + tab.c[i] * h, Y[i]);
-    }
+    });
     State half;
-    advance(x, tab.b[0], F, 4, h, half);
+    advance<4, 4>(x, F, h, half);
     f.count_exponentials(5);
-    advance(half, tab.b[1], F, 4, h, x1);
+    advance<5, 4>(half, F, h, x1);
   }
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
   bool keeps_rotation() const override { return true; }
 
  private:
-  // y·exp(h Σ_{j<n} w_j F_j) on SO(3), additive on the rest; zero weights
-  // are skipped, so the sums are exactly the written ones (same order).
-  static void advance(const State& x, const std::array<double, 4>& w, const std::array<Tangent, 4>& F, int n,
-                      double h, State& y) {
+  // Row 1..3: the stages' a[Row]; 4 and 5: the update's b[0] and b[1].
+  template <int Row>
+  static constexpr double weight(int j) {
+    if constexpr (Row < 4)
+      return tab.a[Row][j];
+    else
+      return tab.b[Row - 4][j];
+  }
+  // y·exp(h Σ_{j<N} w_j F_j) on SO(3), additive on the rest; zero weights
+  // are skipped at compile time, so the sums are exactly the written ones
+  // (same order).
+  template <int Row, int N>
+  static void advance(const State& x, const std::array<Tangent, 4>& F, double h, State& y) {
     GroupIncrement d = GroupIncrement::zero();
-    for (int j = 0; j < n; ++j) {
-      if (w[j] == 0.0) continue;
-      d.p += h * w[j] * F[j].p_dot;
-      d.v += h * w[j] * F[j].v_dot;
-      d.u += h * w[j] * F[j].omega;
-      d.w += h * w[j] * F[j].w_dot;
-    }
+    static_for<N>([&](auto j) {
+      if constexpr (weight<Row>(j) != 0.0) {
+        const double s = h * weight<Row>(j);
+        d.p += s * F[j].p_dot;
+        d.v += s * F[j].v_dot;
+        d.u += s * F[j].omega;
+        d.w += s * F[j].w_dot;
+      }
+    });
     apply(x, d, y);
   }
 };
@@ -318,19 +352,23 @@ class CommutatorFree4 final : public StepKernel {
 // The seed paper's Algorithm 4 update, verbatim in its order: forces from the
 // current state, then Ω ← Ω + hΩ̇, then q ← normalise(q + h·½ q⊗(0, Ω_new))
 // (SPEC §9.2 sign), then v ← v + h v̇, then p ← p + h v_new.  Order 1 (a
-// symplectic-Euler-like splitting); 1 evaluation per step, R kept on SO(3)
-// by the quaternion normalisation.
+// symplectic-Euler-like splitting); 1 evaluation per step, R kept on SO(3).
+//
+// The quaternion update is computed on R without the round trip
+// R → q → R: q + (h/2)·q⊗(0, Ω) = q⊗(1, hΩ/2), and |q⊗p| = |p| for a unit
+// q, so normalise(·) = q⊗p̂ with p̂ = (1, hΩ/2)/|(1, hΩ/2)|, whose rotation is
+// the Cayley map cay(hΩ/2); hence R⁺ = R·cay(hΩ/2) = R + R·(cay − I).  The
+// same number in exact arithmetic; the round trip (Shepperd's conversion,
+// two normalisations, the quaternion product, the matrix of q) was 110
+// instructions a step, a twentieth of hybrid_flip's field (callgrind).
 class EulerPaper final : public StepKernel {
  public:
-  void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,
             State& next) const override {
     const Tangent& F = f0;
     next.w = x.w + h * F.w_dot;
-    const Eigen::Quaterniond q = lie::quat_from_matrix(x.R);
-    const Eigen::Quaterniond omega(0.0, next.w.x(), next.w.y(), next.w.z());
-    Eigen::Quaterniond q_next(q.coeffs() + (0.5 * h) * (q * omega).coeffs());
-    q_next.normalize();
-    next.R = q_next.toRotationMatrix();
+    next.R.noalias() = x.R * lie::cayley_increment((0.5 * h) * next.w);
+    next.R += x.R;
     next.v = x.v + h * F.v_dot;
     next.p = x.p + h * next.v;
   }

@@ -40,16 +40,26 @@ inline Vec3 vee(const Mat3& m) {
 
 // Rodrigues: exp(hat(w)) = I + a·W + b·W², a = sin θ/θ, b = (1 − cos θ)/θ²,
 // and W² = w·wᵀ − θ²·I.  Below θ = 1 both coefficients come from their
-// Taylor series in θ² (Horner, k = 0..8; the first omitted terms, 1/19! and
-// 1/20!, are below 1e-17 relative), which also avoids 0/0 at θ = 0 and
-// needs neither the square root nor sin/cos: the group integrators take one
-// exponential per stage and per interpolated row, and libm's sincos was a
-// third of rkmk45's cost per exponential (callgrind).  Above θ = 1 the closed
-// forms lose at most a few ulp.
+// Taylor series in t = θ², which also avoids 0/0 at θ = 0 and needs neither
+// the square root nor sin/cos (libm's sincos was a third of rkmk45's cost
+// per exponential, callgrind): the group integrators take one exponential
+// per stage and per interpolated row.  A stage's increment is small, so
+// below θ = 0.1 five terms suffice (k = 0..4; the first omitted ones,
+// t⁵/11! ≤ 2.5e-18 and t⁵/12! ≤ 2.1e-19, are below a fiftieth of an ulp),
+// summed by Estrin's scheme — three dependent multiply-adds instead of
+// Horner's eight: the exponential sits on the critical path between a stage
+// and its field evaluation, and its latency fell from ~68 to ~48 ns with
+// the product R·exp (measured, R = R·exp(u) chained, this machine).  Up to
+// θ = 1, nine terms by Horner (1/19!, 1/20! omitted: below 1e-17
+// relative); above, the closed forms, which lose at most a few ulp.
 inline Mat3 exp(const Vec3& w) {
   const double theta2 = w.squaredNorm();
   double a, b;
-  if (theta2 < 1.0) {
+  if (theta2 < 1e-2) {
+    const double t = theta2, t2 = t * t;
+    a = (1.0 - t * (1.0 / 6.0)) + t2 * ((1.0 / 120.0 - t * (1.0 / 5040.0)) + t2 * (1.0 / 362880.0));
+    b = (0.5 - t * (1.0 / 24.0)) + t2 * ((1.0 / 720.0 - t * (1.0 / 40320.0)) + t2 * (1.0 / 3628800.0));
+  } else if (theta2 < 1.0) {
     constexpr double ka[9] = {1.0,
                               -1.0 / 6.0,
                               1.0 / 120.0,
@@ -92,6 +102,23 @@ inline Mat3 exp(const Vec3& w) {
   E(1, 2) -= aw.x();
   E(2, 1) += aw.x();
   return E;
+}
+
+// The Cayley map less the identity: cay(c) − I = (I + ĉ)(I − ĉ)⁻¹ − I
+// = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,
+// with one division and no square root or trigonometry.  Returned without
+// the identity so that a caller updates R + R·D, which rounds only the small
+// increment (lgvi, SPEC §11: off SO(3) by 1e-13 after 1e5 free-body steps
+// where R·F gave 2.8e-12).  cay(c) is also the rotation of the unit
+// quaternion (1, c)/|(1, c)|, the seed's Algorithm 4 update (euler-paper).
+inline Mat3 cayley_increment(const Vec3& c) {
+  const double x = c.x(), y = c.y(), z = c.z();
+  const double k = 2.0 / (1.0 + (x * x + y * y + z * z));
+  Mat3 D;
+  D << -k * (y * y + z * z), k * (x * y - z), k * (x * z + y),  //
+      k * (x * y + z), -k * (x * x + z * z), k * (y * z - x),   //
+      k * (x * z - y), k * (y * z + x), -k * (x * x + y * y);
+  return D;
 }
 
 // log: SO(3) → so(3) as a vector with |w| ∈ [0, π].

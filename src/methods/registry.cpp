@@ -81,11 +81,11 @@ const std::vector<IntegratorInfo>& integrator_registry() {
             []() -> std::unique_ptr<StepKernel> {
               return std::make_unique<ProjectedKernel>(std::make_unique<ExplicitRungeKutta<kRK4Tableau>>()); });
     b.fixed("lie-euler", "group", 1, "R <- R exp(h Omega), Euler on the R^n parts",
-            []() -> std::unique_ptr<StepKernel> { return std::make_unique<RungeKuttaMuntheKaas<1>>(kEulerTableau); });
+            []() -> std::unique_ptr<StepKernel> { return std::make_unique<RungeKuttaMuntheKaas<kEulerTableau>>(); });
     b.fixed("rkmk4", "group", 4, "Runge-Kutta-Munthe-Kaas with the RK4 tableau and dexpinv",
-            []() -> std::unique_ptr<StepKernel> { return std::make_unique<RungeKuttaMuntheKaas<4>>(kRK4Tableau); });
+            []() -> std::unique_ptr<StepKernel> { return std::make_unique<RungeKuttaMuntheKaas<kRK4Tableau>>(); });
     b.fixed("cg3", "group", 3, "Crouch-Grossman, 3 stages, exponentials composed on the right",
-            []() -> std::unique_ptr<StepKernel> { return std::make_unique<CrouchGrossman<3>>(kCrouchGrossman3Tableau); });
+            []() -> std::unique_ptr<StepKernel> { return std::make_unique<CrouchGrossman<kCrouchGrossman3Tableau>>(); });
     b.fixed(kCrossCheckIntegrator /* cf4 */, "group", 4, "commutator-free order 4 (Celledoni, Marthinsen & Owren 2003)",
             []() -> std::unique_ptr<StepKernel> { return std::make_unique<CommutatorFree4>(); });
     b.fixed("lgvi", "group", 2,

@@ -14,6 +14,8 @@
 #include "model/state.hpp"
 #include "reference/profile.hpp"
 
+#include <Eigen/LU>
+
 #include <array>
 #include <memory>
 #include <string>
@@ -91,6 +93,9 @@ class ClosedLoop {
   const Scenario& scenario() const { return scenario_; }
   // J⁻¹ of the plant, computed once (the field's Ω̇ = J⁻¹(M − Ω × JΩ)).
   const Mat3& inertia_inverse() const { return inertia_inverse_; }
+  // J's LU factorisation, computed once, for solves that must not round
+  // through J⁻¹ (lgvi's Ω = J⁻¹Π, integrators/lgvi.hpp).
+  const Eigen::PartialPivLU<Mat3>& inertia_lu() const { return inertia_lu_; }
   const Schedule& schedule() const { return schedule_; }
   State initial_state() const;
 
@@ -194,6 +199,7 @@ class ClosedLoop {
   int cutoff_start_ = -1, cutoff_end_ = -1;
   int override_start_ = -1, override_end_ = -1;
   Mat3 inertia_inverse_ = Mat3::Identity();
+  Eigen::PartialPivLU<Mat3> inertia_lu_;
   Vehicle controller_vehicle_;  // what the controller believes (SPEC §14 (c))
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;

@@ -26,9 +26,7 @@ class FieldContext {
   // The whole evaluation (inputs and controller outputs as well as the
   // tangent), counted under the current purpose.
   Evaluation evaluate(double t, const State& x) const {
-    ++(purpose_ == Purpose::integration ? counters_.rhs_evals
-       : purpose_ == Purpose::events    ? counters_.event_field_evals
-                                        : counters_.dense_output_evals);
+    ++*active_counter_;
     Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);  // NRVO: no copy
     if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
     if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
@@ -51,14 +49,16 @@ class FieldContext {
   template <Purpose P>
   class Scope {
    public:
-    explicit Scope(const FieldContext& f) : f_(f), saved_(f.purpose_) { f_.purpose_ = P; }
-    ~Scope() { f_.purpose_ = saved_; }
+    explicit Scope(const FieldContext& f) : f_(f), saved_(f.active_counter_) {
+      f_.active_counter_ = &f_.counter_of(P);
+    }
+    ~Scope() { f_.active_counter_ = saved_; }
     Scope(const Scope&) = delete;
     Scope& operator=(const Scope&) = delete;
 
    private:
     const FieldContext& f_;
-    Purpose saved_;
+    long* saved_;
   };
   using EventScope = Scope<Purpose::events>;
   using DenseOutputScope = Scope<Purpose::dense_output>;
@@ -73,7 +73,14 @@ class FieldContext {
   const Mode& mode_;  // the driver's: a switch is seen by the next evaluation
   bool naive_;
   Counters& counters_;
-  mutable Purpose purpose_ = Purpose::integration;
+  long& counter_of(Purpose p) const {
+    return p == Purpose::integration ? counters_.rhs_evals
+           : p == Purpose::events    ? counters_.event_field_evals
+                                     : counters_.dense_output_evals;
+  }
+  // The counter of the current purpose (a pointer, not the purpose: the
+  // three-way choice per evaluation was a tenth of the counting wrapper).
+  mutable long* active_counter_ = &counters_.rhs_evals;
 };
 
 }  // namespace quadbench

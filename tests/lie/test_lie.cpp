@@ -45,12 +45,13 @@ TEST(Lie, ExpIsRotationAndMatchesEigenAngleAxis) {
   }
 }
 
-// exp's coefficients come from their Taylor series below θ = 1 and from
-// sin/cos above (lie/so3.hpp); both sides of the switch, and angles down to
-// round-off, agree with Eigen's closed form to a few ulp.
+// exp's coefficients come from a five-term series below θ = 0.1, a nine-term
+// one below θ = 1 and sin/cos above (lie/so3.hpp); both sides of each switch,
+// and angles down to round-off, agree with Eigen's closed form to a few ulp.
 TEST(Lie, ExpSeriesAndClosedFormAgreeAcrossTheSwitch) {
   const Vec3 axes[] = {Vec3::UnitX(), Vec3(1.0, -2.0, 0.5).normalized(), Vec3(-0.3, 0.1, 0.9).normalized()};
-  for (const double th : {1e-12, 1e-8, 1e-4, 0.01, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 1.0 - 1e-9, 1.0 - 1e-15,
+  for (const double th : {1e-12, 1e-8, 1e-4, 0.01, 0.05, 0.1 - 1e-9, 0.1 - 1e-15, 0.1,
+                          0.1 + 1e-15, 0.1 + 1e-9, 0.3, 0.5, 0.7, 0.9, 0.99, 1.0 - 1e-9, 1.0 - 1e-15,
                           1.0, 1.0 + 1e-15, 1.0 + 1e-9, 1.2, 2.0}) {
     for (const Vec3& n : axes) {
       const Mat3 R = lie::exp(th * n);
