@@ -175,20 +175,40 @@ class ProjectedKernel final : public StepKernel {
 // ------------------------------------------------------- group methods --
 
 // Body-frame increments on SO(3) × R^9: u acts as R·exp(hat(u)), the rest add.
-// No default member initialisers (rates are written whole; sums start from
-// zero()): zero-filling a step's K array was ~50 of rkmk4's instructions.
+// No default member initialisers: every sum writes its first term whole.
 struct GroupIncrement {
   Vec3 p, v, u, w;
   static GroupIncrement zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}; }
-  // A stage's rate: the field's ṗ, v̇, Ω̇ and u̇ for the algebra part.
-  static GroupIncrement rate(const Tangent& F, const Vec3& u_dot) { return {F.p_dot, F.v_dot, u_dot, F.w_dot}; }
-  void add(double s, const GroupIncrement& o) {
-    p += s * o.p;
-    v += s * o.v;
-    u += s * o.u;
-    w += s * o.w;
-  }
 };
+
+// d = Σ_{j<N} (h·w(j))·rate(j) over the nonzero weights w(j) (constexpr), in
+// j order; a rate is a Tangent whose `omega` is the algebra part's rate.  The
+// first term is assigned rather than added to zero (the zero-fill and its 12
+// additions were ~40 instructions a sum; the values are the same but for the
+// sign of an exact zero).
+template <int N, class Weight, class RateOf>
+inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& d) {
+  bool first = true;
+  static_for<N>([&](auto j) {
+    if constexpr (w(j) != 0.0) {
+      const double s = h * w(j);
+      const Tangent& r = rate(j);
+      if (first) {
+        d.p = s * r.p_dot;
+        d.v = s * r.v_dot;
+        d.u = s * r.omega;
+        d.w = s * r.w_dot;
+        first = false;
+      } else {
+        d.p += s * r.p_dot;
+        d.v += s * r.v_dot;
+        d.u += s * r.omega;
+        d.w += s * r.w_dot;
+      }
+    }
+  });
+  if (first) d = GroupIncrement::zero();
+}
 
 // y = x ⊕ d (y must not be x).
 inline void apply(const State& x, const GroupIncrement& d, State& y) {
@@ -213,21 +233,25 @@ class RungeKuttaMuntheKaas final : public StepKernel {
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
-    std::array<GroupIncrement, S> K;
-    K[0] = GroupIncrement::rate(f0, f0.omega);
+    // Stage rates K_i as Tangents with u̇ = dexpinv(U_i, F_i) in `omega`; K_1
+    // is f0 itself (u̇ = Ω at U = 0), not a copy.
+    std::array<Tangent, S> K;
+    const auto rate = [&](auto j) -> const Tangent& {
+      if constexpr (j == 0)
+        return f0;
+      else
+        return K[j];
+    };
     State Yi;
+    GroupIncrement U;
     static_for<S - 1>([&](auto stage) {
       constexpr std::size_t i = stage + 1;
-      GroupIncrement U = GroupIncrement::zero();
-      static_for<i>([&](auto j) {
-        if constexpr (Tab.a[i][j] != 0.0) U.add(h * Tab.a[i][j], K[j]);
-      });
+      weighted_increment<i>(h, [](auto j) { return Tab.a[i][j]; }, rate, U);
       apply(x, U, Yi);
-      const Tangent F = f(t + Tab.c[i] * h, Yi);
-      K[i] = GroupIncrement::rate(F, lie::dexpinv(U.u, F.omega));
+      K[i] = f(t + Tab.c[i] * h, Yi);
+      K[i].omega = lie::dexpinv(U.u, K[i].omega);
     });
-    GroupIncrement U = GroupIncrement::zero();
-    static_for<S>([&](auto i) { U.add(h * Tab.b[i], K[i]); });
+    weighted_increment<S>(h, [](auto j) { return Tab.b[j]; }, rate, U);
     f.count_exponentials(S);
     apply(x, U, x1);
   }
@@ -331,20 +355,11 @@ class CommutatorFree4 final : public StepKernel {
       return tab.b[Row - 4][j];
   }
   // y·exp(h Σ_{j<N} w_j F_j) on SO(3), additive on the rest; zero weights
-  // are skipped at compile time, so the sums are exactly the written ones
-  // (same order).
+  // are skipped at compile time.
   template <int Row, int N>
   static void advance(const State& x, const std::array<Tangent, 4>& F, double h, State& y) {
-    GroupIncrement d = GroupIncrement::zero();
-    static_for<N>([&](auto j) {
-      if constexpr (weight<Row>(j) != 0.0) {
-        const double s = h * weight<Row>(j);
-        d.p += s * F[j].p_dot;
-        d.v += s * F[j].v_dot;
-        d.u += s * F[j].omega;
-        d.w += s * F[j].w_dot;
-      }
-    });
+    GroupIncrement d;
+    weighted_increment<N>(h, [](auto j) { return weight<Row>(j); }, [&](auto j) -> const Tangent& { return F[j]; }, d);
     apply(x, d, y);
   }
 };
