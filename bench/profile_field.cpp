@@ -106,7 +106,8 @@ int step_mode(int argc, char** argv) {
   const long ok = step_loop(probe, n);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << argv[2] << " " << argv[3] << ": " << ok << " steps, " << sec / double(n) * 1e9 << " ns each, "
-            << double(probe.counters.rhs_evals) / double(n) << " field evaluations each\n";
+            << double(probe.counters.rhs_evals) / double(n) << " field evaluations each, "
+            << double(probe.counters.exponentials) / double(n) << " exponentials each\n";
   return ok == n ? 0 : 1;
 }
 

@@ -3,19 +3,26 @@
 # fixed-step kernel on helix and hybrid_flip, callgrind's instructions per
 # step (quadbench_profile_field --step, bench::StepProbe as the Step/
 # benchmarks take it) against stages × instructions per field evaluation
-# (quadbench_profile_field, the VectorField/ state).  Needs valgrind.
+# (quadbench_profile_field, the VectorField/ state).  The last column takes
+# out the method's own SO(3) exponentials (each R·exp(û) at the instructions
+# of quadbench_profile_field --exp): what is left is the step's plumbing and
+# the rest of the method's algebra (dexpinv, projection, Newton, quaternion
+# update).  Needs valgrind.
 #   bash bench/step_overhead_callgrind.sh            # ~1 min
 #   PF=path/to/quadbench_profile_field N=2000 bash bench/step_overhead_callgrind.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PF=${PF:-build/release/bench/quadbench_profile_field}
 N=${N:-500}
+e=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='exp_loop*' $PF --exp $N 2>&1 | awk '/Collected/{print $4}')
+echo "R·exp(û): $((e / N)) instructions"
 for sc in helix hybrid_flip; do
   f=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='hot_loop*' $PF $sc $N 2>&1 | awk '/Collected/{print $4}')
   for m in $(build/release/src/quadbench list 2>/dev/null | sed -n 's/^  \([a-z0-9-]*\)  \[.*fixed step.*/\1/p'); do
     out=$(valgrind --tool=callgrind --callgrind-out-file=/dev/null --toggle-collect='step_loop*' $PF --step $sc $m $N 2>&1)
     s=$(echo "$out" | awk '/Collected/{print $4}')
-    st=$(echo "$out" | sed -n 's/.* \([0-9.]*\) field evaluations each/\1/p')
-    python3 -c "f=$f/$N; s=$s/$N; st=$st; print(f'$sc $m: field {f:.0f} instr, step {s:.0f} instr, stages {st:g}, overhead {100*(s/(st*f)-1):+.1f} %')"
+    st=$(echo "$out" | sed -n 's/.* \([0-9.]*\) field evaluations each.*/\1/p')
+    ex=$(echo "$out" | sed -n 's/.* \([0-9.]*\) exponentials each/\1/p')
+    python3 -c "f=$f/$N; s=$s/$N; st=$st; ex=$ex; e=$e/$N; print(f'$sc $m: field {f:.0f} instr, step {s:.0f} instr, stages {st:g}, overhead {100*(s/(st*f)-1):+.1f} %, {ex:g} exponentials, without them {100*((s-ex*e)/(st*f)-1):+.1f} %')"
   done
 done
