@@ -260,6 +260,19 @@ json micro_timings(const Options& o) {
     std::cerr << "  field " << name << ": " << tm.ns << " ns (wall median " << tm.ns_wall << ", min " << tm.ns_min
               << ")\n";
   }
+  // One R·exp(û) of a stage-sized increment, chained (each product feeds
+  // the next, as a group method's stages feed its field evaluations): what
+  // one of a method's own exponentials costs, so a step's overhead can also
+  // be given without them (without_exponentials_pct).
+  Mat3 R_chain = Mat3::Identity();
+  Vec3 u_stage(0.006, -0.007, 0.0041);
+  const Timing right_exp = time_per_call(
+      [&] {
+        benchmark::DoNotOptimize(u_stage);
+        R_chain = R_chain * lie::exp(u_stage);
+        benchmark::DoNotOptimize(R_chain);
+      },
+      batches);
   for (const std::string name : {"helix", "hybrid_flip"}) {
     const Problem& p = problem(name);
     for (const std::string& integrator : fixed_step_names()) {
@@ -284,24 +297,26 @@ json micro_timings(const Options& o) {
             benchmark::DoNotOptimize(probe.end);
           },
           batches, ratios);
-      const auto& kernel = probe.kernel;
       const Counters& counters = probe.counters;
       // Evaluations per step as counted (an implicit kernel's vary with
       // its iteration; the field timings above evaluate outside ctx).
       const double stages = static_cast<double>(counters.rhs_evals) / static_cast<double>(std::max(1L, steps_timed));
+      const double exponentials =
+          static_cast<double>(counters.exponentials) / static_cast<double>(std::max(1L, steps_timed));
       const double fe = stages * f_tm.ns;
       // Overhead per pair of adjacent batches: step / (stages × field) − 1.
       std::vector<double> overhead;
       for (double r : ratios) overhead.push_back(100.0 * (r / stages - 1.0));
       const double pct = quantile(overhead, 0.5);
       json j = {{"integrator", integrator}, {"scenario", name}, {"stages", stages},
-                {"exponentials", kernel->exponentials()}};
+                {"exponentials", exponentials}};
       j.update(timing_json(s_tm));
       j["field_ns"] = f_tm.ns;
       j["stages_x_field_ns"] = fe;
       j["overhead_pct"] = pct;
       j["overhead_pct_spread"] = spread_json(overhead);
       j["overhead_pct_of_medians"] = 100.0 * (s_tm.ns / fe - 1.0);
+      j["without_exponentials_pct"] = pct - 100.0 * exponentials * right_exp.ns / fe;
       steps.push_back(j);
       std::cerr << "  step " << integrator << "/" << name << ": " << s_tm.ns << " ns (" << pct << " % over " << stages
                 << " x " << f_tm.ns << " ns; per batch pair " << quantile(overhead, 0.25) << " … "
@@ -318,6 +333,7 @@ json micro_timings(const Options& o) {
       j.update(timing_json(tm));
       lie_ops.push_back(j);
     };
+    add("R*exp (chained)", right_exp);
     add("exp", time_per_call(
                    [&] {
                      benchmark::DoNotOptimize(w);

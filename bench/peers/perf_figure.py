@@ -131,15 +131,20 @@ def md_micro(doc):
     for f in micro["field"]:
         out.append(f"| {f['scenario']} | {f['t']:g} | {f['ns']:.0f} | {f['ns_wall']:.0f} | {f['ns_wall_min']:.0f} |")
     target = checks["step_overhead_pct"]["target"]
-    out += ["", "| step | scenario | stages | ns | stages × field ns | overhead (median of batch pairs) | quartiles |",
-            "|---|---|---:|---:|---:|---:|---:|"]
+    out += ["", "| step | scenario | stages | ns | stages × field ns | overhead (median of batch pairs) | quartiles "
+            "| exponentials | without them |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for s in micro["step"]:
         flag = f" **> {target:.0f} %**" if s["overhead_pct"] > target else ""
         sp = s.get("overhead_pct_spread")
         q = f"{sp['p25']:+.1f} … {sp['p75']:+.1f} %" if sp else ""
+        wo = f"{s['without_exponentials_pct']:+.1f} %" if "without_exponentials_pct" in s else ""
         out.append(f"| {s['integrator']} | {s['scenario']} | {s['stages']} | {s['ns']:.0f} | "
-                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} |")
-    out += ["", "| Lie op | ns (CPU, median) |", "|---|---:|"]
+                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} | "
+                   f"{s.get('exponentials', 0):g} | {wo} |")
+    out += ["", "\"without them\": the overhead less the method's own exponentials, each at the chained R·exp(û) "
+            "time below, as a share of stages × field — what is left is the plumbing and the rest of the method's "
+            "algebra (dexpinv, projection, Newton, quaternion update).", "", "| Lie op | ns (CPU, median) |", "|---|---:|"]
     for op in micro["lie"]:
         out.append(f"| {op['op']} | {op['ns']:.1f} |")
     f = checks["field_helix_ns"]
