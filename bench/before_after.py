@@ -31,9 +31,6 @@ import sys
 import tempfile
 import time
 
-SCENARIOS = ["helix", "hybrid_flip"]
-
-
 def run_bench(binary, regex, min_time):
     with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
         path = f.name
@@ -70,11 +67,17 @@ def main():
     a = ap.parse_args()
 
     # Every VectorField/, Step/ and Scenario/ benchmark both builds have on
-    # these scenarios (the earlier build has no lgvi, rkmk45, dp45, …).
+    # the run scenarios (those with Step/ benchmarks in the later build:
+    # bench/support.cpp's run_scenarios()); the earlier build has no lgvi,
+    # rkmk45, dp45, ….
+    def names_of(binary):
+        return subprocess.run([binary, "--benchmark_list_tests"], check=True, capture_output=True,
+                              text=True).stdout.split()
+    run_scenarios = {n.split("/")[2] for n in names_of(a.after_bench) if n.startswith("Step/")}
+
     def listed(binary):
-        text = subprocess.run([binary, "--benchmark_list_tests"], check=True, capture_output=True, text=True).stdout
-        return [n for n in text.split() if n.split("/")[0] in ("VectorField", "Step", "Scenario")
-                and any(s in n.split("/") for s in SCENARIOS)]
+        return [n for n in names_of(binary) if n.split("/")[0] in ("VectorField", "Step", "Scenario")
+                and any(s in n.split("/") for s in run_scenarios)]
     later = set(listed(a.after_bench))
     names = [n for n in listed(a.before_bench) if n in later]
     regex = "^(" + "|".join(n.replace("+", "\\+").replace(".", "\\.") for n in names) + ")$"

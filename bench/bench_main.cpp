@@ -31,8 +31,6 @@ using namespace quadbench::bench;
 
 namespace {
 
-const std::vector<std::string> kFieldScenarios = {"helix", "hybrid_flip", "attitude_step", "gtc_flip"};
-const std::vector<std::string> kRunScenarios = {"helix", "hybrid_flip"};
 const std::vector<double> kDts = {0.01, 0.001};
 const std::vector<double> kTols = {1e-6, 1e-10};
 
@@ -162,12 +160,12 @@ void lie_benchmarks() {
 }
 
 void register_all() {
-  for (const auto& s : kFieldScenarios)
+  for (const auto& s : field_scenarios())
     benchmark::RegisterBenchmark(("VectorField/" + s).c_str(), field_benchmark, s);
   for (const auto& integrator : fixed_step_names())
-    for (const auto& s : kRunScenarios)
+    for (const auto& s : run_scenarios())
       benchmark::RegisterBenchmark(("Step/" + integrator + "/" + s).c_str(), step_benchmark, integrator, s);
-  for (const auto& s : kRunScenarios) {
+  for (const auto& s : run_scenarios()) {
     for (const Method& m : quadbench_methods()) {
       for (double v : m.fixed_step ? kDts : kTols) {
         benchmark::RegisterBenchmark(("Scenario/" + s + "/" + m.name + "/" + setting_label(m.fixed_step, v)).c_str(),
@@ -177,7 +175,7 @@ void register_all() {
     }
   }
   lie_benchmarks();
-  for (const auto& s : kRunScenarios) {
+  for (const auto& s : run_scenarios()) {
     for (const Method& m : peer_methods()) {
       for (double v : m.fixed_step ? kDts : kTols) {
         benchmark::RegisterBenchmark(("Peer/" + m.name + "/" + s + "/" + setting_label(m.fixed_step, v)).c_str(),
@@ -206,7 +204,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  for (const auto& s : kRunScenarios) {
+  for (const auto& s : run_scenarios()) {
     std::error_code ec;
     std::filesystem::remove(std::filesystem::temp_directory_path() /
                                 ("quadbench_bench_ref_" + s + "_" + std::to_string(::getpid()) + ".csv"),

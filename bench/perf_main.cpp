@@ -90,7 +90,7 @@ struct Options {
   bool quick = false;
   bool scipy = true;
   double max_run_seconds = 2.0;
-  std::vector<std::string> scenarios = {"helix", "hybrid_flip"};
+  std::vector<std::string> scenarios = run_scenarios();
 };
 
 // Exit 2 with CLI11's message for a bad command line (as quadbench does).
@@ -241,7 +241,7 @@ json micro_timings(const Options& o) {
       "median over adjacent pairs of alternating field and step batches of step / (stages x field) - 1, "
       "overhead_pct_spread its quartiles";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
-  for (const std::string name : {"helix", "hybrid_flip", "attitude_step", "gtc_flip"}) {
+  for (const std::string& name : field_scenarios()) {
     const Problem& p = problem(name);
     double t = p.t_mid;
     State x = p.x_mid;
@@ -273,7 +273,7 @@ json micro_timings(const Options& o) {
         benchmark::DoNotOptimize(R_chain);
       },
       batches);
-  for (const std::string name : {"helix", "hybrid_flip"}) {
+  for (const std::string& name : run_scenarios()) {
     const Problem& p = problem(name);
     for (const std::string& integrator : fixed_step_names()) {
       StepProbe probe(p, integrator);

@@ -156,6 +156,16 @@ StepProbe::StepProbe(const Problem& p, const std::string& integrator)
   counters.rhs_evals = 0;
 }
 
+const std::vector<std::string>& field_scenarios() {
+  static const std::vector<std::string> names = {"helix", "hybrid_flip", "attitude_step", "gtc_flip"};
+  return names;
+}
+
+const std::vector<std::string>& run_scenarios() {
+  static const std::vector<std::string> names = {"helix", "hybrid_flip"};
+  return names;
+}
+
 std::vector<std::string> fixed_step_names() {
   std::vector<std::string> out;
   for (const IntegratorInfo& info : integrator_registry())

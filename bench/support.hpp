@@ -86,4 +86,11 @@ struct StepProbe {
 // Fixed-step kernels of the registry (fixed_step entries), by name.
 std::vector<std::string> fixed_step_names();
 
+// The scenarios of the micro timings, for quadbench_bench and quadbench_perf
+// alike (bench/before_after.py reads them off the benchmark list): a field
+// evaluation is timed on each of field_scenarios(); steps, whole runs and
+// the equal-accuracy sweep use run_scenarios().
+const std::vector<std::string>& field_scenarios();
+const std::vector<std::string>& run_scenarios();
+
 }  // namespace quadbench::bench
