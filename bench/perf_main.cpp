@@ -630,6 +630,38 @@ HeadToHead head_to_head(const std::vector<const Row*>& candidates, const std::ve
   return h;
 }
 
+// quadbench's rk4 against odeint's runge_kutta4 through the same driver at
+// the same step (identical steps and field evaluations): what the kernel and
+// its stepper cost against odeint's, head-to-head (kHeadToHeadRounds
+// interleaved rounds) — the sweep's medians of the two were taken minutes
+// apart and said 1.19–1.58× where callgrind counts fewer instructions for
+// quadbench (24.6M vs 27.9M for two helix runs at dt = 0.01).
+json same_steps(const std::vector<Row>& rows, const std::vector<Method>& methods, const Problem& p,
+                const Options& o) {
+  for (const char* setting : {"dt=0.01", "dt=0.005", "dt=0.0025"}) {
+    const Row *a = nullptr, *b = nullptr;
+    for (const Row& r : rows) {
+      if (r.setting != setting || !r.completed) continue;
+      if (r.name == "rk4") a = &r;
+      if (r.name == "odeint-rk4") b = &r;
+    }
+    if (!a || !b) continue;
+    const HeadToHead h = head_to_head({a, b}, methods, p, o);
+    std::vector<double> ratio;
+    for (std::size_t k = 0; k < h.walls[0].size(); ++k) ratio.push_back(h.walls[0][k] / h.walls[1][k]);
+    return {{"quadbench", a->name},
+            {"peer", b->name},
+            {"setting", setting},
+            {"rounds", h.walls[0].size()},
+            {"quadbench_wall_median_s", median(h.walls[0])},
+            {"peer_wall_median_s", median(h.walls[1])},
+            {"quadbench_rhs_evals", a->rhs_evals},
+            {"peer_rhs_evals", b->rhs_evals},
+            {"quadbench_over_peer_per_round", spread_json(ratio)}};
+  }
+  return nullptr;
+}
+
 json equal_accuracy(const std::vector<Row>& rows, double uncertainty, const std::vector<Method>& methods,
                     const Problem& p, const Options& o) {
   std::vector<std::string> names;
@@ -844,6 +876,7 @@ int main(int argc, char** argv) {
       sc["runs"] = runs;
       std::cerr << "scenario " << name << ": head-to-head of each cell's leaders\n";
       sc["equal_accuracy"] = equal_accuracy(rows, ref.uncertainty_pos, methods, p, o);
+      sc["same_steps"] = same_steps(rows, methods, p, o);
       scenarios.push_back(sc);
     }
     doc["scenarios"] = scenarios;

@@ -276,16 +276,17 @@ def md_findings(doc):
                                f"(quadbench {best['quadbench']['name']} {fmt_ms(best['quadbench']['cpu_s'])} vs "
                                f"{best['peer']['name']} {fmt_ms(best['peer']['cpu_s'])}): the margin is within "
                                "the noise of this shared machine.")
-    # Same method, same step: driver overhead (quadbench rk4 vs odeint rk4).
+    # Same method, same step: the kernel and stepper against odeint's, head-to-head.
     for sc in doc["scenarios"]:
-        rows = {(r["name"], r["setting"]): r for r in sc["runs"]}
-        for setting in ("dt=0.01", "dt=0.005", "dt=0.0025"):
-            a, b = rows.get(("rk4", setting)), rows.get(("odeint-rk4", setting))
-            if a and b and a["completed"] and b["completed"]:
-                out.append(f"- {sc['name']}, rk4 vs odeint-rk4 at {setting} (identical steps, same driver): {fmt_ms(a['wall_s'])} vs "
-                           f"{fmt_ms(b['wall_s'])} ({a['wall_s'] / b['wall_s']:.2f}×), {a['rhs_evals']} vs "
-                           f"{b['rhs_evals']} field evaluations.")
-                break
+        h = sc.get("same_steps")
+        if not h:
+            continue
+        r = h["quadbench_over_peer_per_round"]
+        out.append(f"- {sc['name']}, {h['quadbench']} vs {h['peer']} at {h['setting']} (identical steps, same driver), "
+                   f"head-to-head over {h['rounds']} interleaved rounds: {fmt_ms(h['quadbench_wall_median_s'])} vs "
+                   f"{fmt_ms(h['peer_wall_median_s'])}, per-round ratio {r['median']:.2f}× "
+                   f"({r['p25']:.2f}–{r['p75']:.2f} quartiles), {h['quadbench_rhs_evals']} vs {h['peer_rhs_evals']} "
+                   "field evaluations.")
     return out
 
 
