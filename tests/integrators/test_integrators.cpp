@@ -245,6 +245,45 @@ TEST(Integrators, TableauRowsSumToTheirNodes) {
   EXPECT_EQ(kRK4Tableau.c[3], 1.0);  // the c4 = 0 trap (STYLE)
 }
 
+// euler-paper computes Algorithm 4's quaternion update on R (R·cay(hΩ/2),
+// methods.hpp); the paper's own arithmetic, q ← normalise(q + ½h q⊗(0, Ω)),
+// through R → q → R, gives the same step to round-off (from states on SO(3)).
+TEST(Integrators, EulerPaperStepIsAlgorithm4QuaternionUpdate) {
+  const Scenario s = scenario("hybrid_flip");
+  const ClosedLoop loop(s);
+  const RunResult r = run(s, "rk4");
+  ASSERT_TRUE(r.completed()) << r.reason;
+  const auto kernel = make_step_kernel("euler-paper");
+  ASSERT_NE(kernel, nullptr);
+  int checked = 0;
+  for (std::size_t k = 0; k < r.samples.size(); k += 50) {
+    Sample smp = r.samples[k];
+    // euler-paper's states are on SO(3); rk4's drift off it (~1e-14 here),
+    // which the round trip through q would silently project away.
+    smp.x.R = lie::project_to_so3(smp.x.R);
+    Counters counters;
+    const Mode mode = smp.mode;
+    const FieldContext field(loop, mode, false, counters);
+    const Tangent f0 = field(smp.t, smp.x);
+    for (const double h : {1e-3, 1e-2, 0.1}) {
+      State next;
+      kernel->step(field, smp.t, h, smp.x, f0, next);
+      const Vec3 w = smp.x.w + h * f0.w_dot;
+      const Eigen::Quaterniond q = lie::quat_from_matrix(smp.x.R);
+      const Eigen::Quaterniond omega(0.0, w.x(), w.y(), w.z());
+      const Eigen::Quaterniond q_next =
+          Eigen::Quaterniond(q.coeffs() + (0.5 * h) * (q * omega).coeffs()).normalized();
+      const Vec3 v = smp.x.v + h * f0.v_dot;
+      EXPECT_LT((next.R - q_next.toRotationMatrix()).norm(), 2e-15) << "t " << smp.t << " h " << h;
+      EXPECT_EQ(next.w, w);
+      EXPECT_EQ(next.v, v);
+      EXPECT_EQ(next.p, smp.x.p + h * v);
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 30);
+}
+
 TEST(Integrators, CommutatorFree4TableauAddsUpToRk4OnRn) {
   // cf4's exponentials commute on R^n: stage i's total weights (its own row
   // plus its base stage's) and the two update rows' sum must be RK4's

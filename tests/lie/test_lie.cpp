@@ -62,6 +62,26 @@ TEST(Lie, ExpSeriesAndClosedFormAgreeAcrossTheSwitch) {
   }
 }
 
+// cayley_increment(c) + I is the Cayley map (I + ĉ)(I − ĉ)⁻¹ and the rotation
+// of the unit quaternion (1, c)/|(1, c)| (what euler-paper and lgvi rely
+// on), a rotation for every c.
+TEST(Lie, CayleyIncrementIsTheCayleyMapAndTheQuaternionRotation) {
+  const Vec3 axes[] = {Vec3::UnitZ(), Vec3(1.0, -2.0, 0.5).normalized(), Vec3(-0.3, 0.1, 0.9).normalized()};
+  for (const double r : {0.0, 1e-12, 1e-6, 1e-3, 0.05, 0.3, 1.0, 3.0, 30.0}) {
+    for (const Vec3& n : axes) {
+      const Vec3 c = r * n;
+      const Mat3 F = Mat3::Identity() + lie::cayley_increment(c);
+      const Mat3 C = lie::hat(c);
+      const Mat3 cayley = (Mat3::Identity() + C) * (Mat3::Identity() - C).inverse();
+      const Mat3 of_quaternion = Eigen::Quaterniond(1.0, c.x(), c.y(), c.z()).normalized().toRotationMatrix();
+      EXPECT_LT((F - cayley).norm(), 4e-15) << "|c| " << r;
+      EXPECT_LT((F - of_quaternion).norm(), 4e-15) << "|c| " << r;
+      EXPECT_LT(lie::orthonormality_error(F), 4e-15) << "|c| " << r;
+      EXPECT_NEAR(F.determinant(), 1.0, 4e-15) << "|c| " << r;
+    }
+  }
+}
+
 TEST(Lie, LogInvertsExpAtHardPoints) {
   for (const Vec3& w : hard_rotation_vectors()) {
     const Vec3 back = lie::log(lie::exp(w));
