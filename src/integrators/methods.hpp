@@ -46,9 +46,10 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 
 // The kernels' step() functions are [[gnu::flatten]]: everything they call
 // but the field is inlined into them.  GCC's inliner otherwise leaves small
-// pieces out of line as a kernel grows (GroupIncrement::add, Eigen's
-// 3-vector assignments: 48 calls and ~960 instructions per cf4 step,
-// callgrind), and the calls cost more than the arithmetic they wrap.
+// pieces out of line as a kernel grows (the group increments' sums,
+// all_finite, Eigen's 3-vector assignments: 48 calls and ~960 instructions
+// per cf4 step, callgrind), and the calls cost more than the arithmetic they
+// wrap.
 //
 // f(integral_constant<I>) for I = 0..N−1 in order: loops over a
 // compile-time tableau's entries, so `if constexpr` drops the zero weights
@@ -233,8 +234,8 @@ class RungeKuttaMuntheKaas final : public StepKernel {
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
-    // Stage rates K_i as Tangents with u̇ = dexpinv(U_i, F_i) in `omega`; K_1
-    // is f0 itself (u̇ = Ω at U = 0), not a copy.
+    // Stage rates K_i as Tangents with u̇ = dexpinv(U_i, F_i) in `omega`; the
+    // first is f0 itself (u̇ = Ω at U = 0), not a copy (K[0] stays unused).
     std::array<Tangent, S> K;
     const auto rate = [&](auto j) -> const Tangent& {
       if constexpr (j == 0)
