@@ -78,8 +78,9 @@ class FieldContext {
            : p == Purpose::events    ? counters_.event_field_evals
                                      : counters_.dense_output_evals;
   }
-  // The counter of the current purpose (a pointer, not the purpose: the
-  // three-way choice per evaluation was a tenth of the counting wrapper).
+  // The counter of the current purpose: a pointer, so an evaluation
+  // increments it without choosing among the three (the choice moves to
+  // the Scope, made once per event or dense-output episode).
   mutable long* active_counter_ = &counters_.rhs_evals;
 };
 
