@@ -281,9 +281,7 @@ def fig_quaternion_rates(F, traj, figs, group):
 def torque_limits(traj):
     doc = qb.scenario_toml(traj.summary, REPO) or {}
     tm = ((doc.get("vehicle") or {}).get("saturation") or {}).get("torque_max")
-    if tm is None and traj.name in qb.ATTITUDE_SCENARIOS[:3] and not doc:
-        tm = [1.5e-3] * 3  # SPEC §6 S3, when the TOML cannot be read
-    return tm
+    return tm  # None (no limits drawn) when unsaturated or the TOML cannot be read
 
 
 def fig_torques(F, traj, figs, group):
@@ -308,44 +306,56 @@ def fig_torques(F, traj, figs, group):
                                        if limits else "", figs))
 
 
-HELIX = [(fig_position, "Figs. 2–4"), (fig_euler, "Figs. 5–6"), (fig_errors, "Fig. 8"), (fig_path3d, "Fig. 7")]
-QOATC = [(fig_quaternion_error, "Fig. 9"), (fig_euler, "Fig. 10"), (fig_quaternion_rates, "Fig. 11"),
-         (fig_torques, "Fig. 12")]
-HYBRID = [(fig_position, "Fig. 14"), (fig_quaternion_rates, "Fig. 15"), (fig_euler, "Fig. 16"),
-          (fig_torques, "Fig. 17")]
-PAPER_SETS = {
-    # scenario: [(figure function, the paper figure it reproduces, or None)]
-    "helix": HELIX,
-    "helix_recovery": [(fn, None) for fn, _ in HELIX[:3]],
-    "gtc_flip": [(fn, None) for fn, _ in HELIX[:3]],
-    "attitude_step": QOATC,
-    "attitude_flip": QOATC,
-    "attitude_circular": QOATC,
-    "attitude_regulation": [(fig_quaternion_error, None), (fig_quaternion_rates, None)],
-    "hybrid_flip": HYBRID,
-    "hybrid_flip_geometric": [(fn, None) for fn, _ in HYBRID],
-    "hybrid_flip_geometric_tuned": [(fn, None) for fn, _ in HYBRID],
+# The figures a scenario's [report] table can ask for (`kind`), each drawn
+# from the default run's trajectory; the scenario files name them
+# (scenarios/SCHEMA.md "Experiment"), check_layout() refuses others.
+FIGURES = {
+    "position": fig_position,
+    "euler": fig_euler,
+    "errors": fig_errors,
+    "path3d": fig_path3d,
+    "quaternion_error": fig_quaternion_error,
+    "quaternion_rates": fig_quaternion_rates,
+    "torques": fig_torques,
 }
+
+
+def check_layout():
+    """Every figure kind of the scenarios' [report] tables (qb.LAYOUT) is one of FIGURES; exit 2 otherwise."""
+    for name in qb.SCENARIOS:
+        for i, f in enumerate(qb.LAYOUT[name].get("figures", [])):
+            if f["kind"] not in FIGURES:
+                sys.stderr.write("figures.py: scenarios/%s.toml: report.figures[%d].kind: %r is not a figure "
+                                 "figures.py draws (known: %s)\n" % (name, i, f["kind"], ", ".join(FIGURES)))
+                sys.exit(2)
 
 
 def paper_figures(F, results):
     runs = {}
-    for scenario in sorted(PAPER_SETS, key=qb.SCENARIOS.index):
+    for scenario in qb.SCENARIOS:
+        figures = qb.LAYOUT[scenario].get("figures", [])
+        if not figures and not qb.LAYOUT[scenario].get("z_comparison"):
+            continue
         traj = qb.load_trajectory(results, scenario)
         if traj is None:
             qb.skip("paper figures of %s" % scenario, "no runs/%s/trajectory.csv" % scenario)
             continue
         runs[scenario] = traj
-        for fn, paper in PAPER_SETS[scenario]:
-            fn(F, traj, " (paper %s)" % paper if paper else "", "paper")
-    hybrid_comparison(F, runs)
+        for f in figures:
+            FIGURES[f["kind"]](F, traj, " (paper %s)" % f["paper"] if "paper" in f else "", "paper")
+    groups = {}
+    for scenario in qb.SCENARIOS:
+        if qb.LAYOUT[scenario].get("z_comparison"):
+            groups.setdefault(qb.LAYOUT[scenario]["z_comparison"], []).append(scenario)
+    for name, members in groups.items():
+        z_comparison(F, name, [s for s in members if s in runs], runs)
     return runs
 
 
-def hybrid_comparison(F, runs):
-    present = [s for s in qb.HYBRID_SCENARIOS if s in runs]
+def z_comparison(F, name, present, runs):
+    """Height and position error of the scenarios whose [report] names the comparison `name`."""
     if len(present) < 2:
-        qb.skip("hybrid z comparison", "fewer than two hybrid runs")
+        qb.skip("%s z comparison" % name, "fewer than two of its runs")
         return
     fig, axes = plt.subplots(2, 1, figsize=(7, 4.6), sharex=True)
     for k, s in enumerate(present):
@@ -361,10 +371,9 @@ def hybrid_comparison(F, runs):
     axes[0].set_xlim(0, max(runs[s].t[-1] for s in present))
     axes[1].set_xlim(0, max(runs[s].t[-1] for s in present))
     axes[0].legend(loc="lower left", fontsize=7)
-    fig.suptitle("Hybrid flip: paper's controller vs the project's correction (shaded: thrust cut off)",
-                 fontsize=9)
+    fig.suptitle("%s: altitude and position error (shaded: thrust cut off)" % ", ".join(present), fontsize=9)
     fig.tight_layout()
-    F.save(fig, "hybrid_flip_z_comparison", "paper", "hybrid_flip",
+    F.save(fig, "%s_z_comparison" % name, "paper", present[0],
            "Altitude z(t) and position error |p − xd| (log) of %s; thrust cut-off shaded."
            % ", ".join(present))
 
@@ -813,14 +822,28 @@ def hysteresis_figures(F, results):
 def main(argv):
     global plt
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--results", required=True, help="results directory (runs/, compare/, lyapunov/)")
+    ap.add_argument("--results", help="results directory (runs/, compare/, lyapunov/, list.json)")
     ap.add_argument("--quick", action="store_true", help="smoke run: same figures, from whatever exists")
+    ap.add_argument("--kinds", action="store_true", help="print the figure kinds a [report] table may name, then exit")
+    ap.add_argument("--check", action="store_true",
+                    help="check RESULTS/list.json's [report] tables against the figure kinds, then exit")
     args = ap.parse_args(argv)
-    _, plt = qb.require_matplotlib("figures.py")
+    if args.kinds:
+        print("\n".join(FIGURES))
+        return 0
+    if not args.results:
+        ap.error("--results is required")
     if not os.path.isdir(args.results):
         sys.stderr.write("figures.py: %s is not a directory\n" % args.results)
         return 2
+    if args.check and not os.path.exists(os.path.join(args.results, "list.json")):
+        sys.stderr.write("figures.py: no %s to check\n" % os.path.join(args.results, "list.json"))
+        return 2
     qb.load_registry(args.results)
+    check_layout()
+    if args.check:
+        return 0
+    _, plt = qb.require_matplotlib("figures.py")
     F = Figures(args.results)
     paper_figures(F, args.results)
     integrator_figures(F, args.results)

@@ -2,8 +2,8 @@
 
 CSV/JSON loading of the `quadbench` outputs, quaternion/rotation -> Euler
 angles (SPEC §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
-integrators with their nominal orders (from list.json), the stable figure names and the
-matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
+integrators with their nominal orders and the scenarios' report layout (from
+list.json), the stable figure names and the matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
 by `require_matplotlib`).
 """
 
@@ -25,7 +25,7 @@ FAMILY = {}
 
 
 def load_registry(results):
-    """Fill INTEGRATORS and NOMINAL_ORDER (fixed-step methods) from RESULTS/list.json."""
+    """Fill INTEGRATORS, NOMINAL_ORDER, FAMILY, SCENARIOS and LAYOUT from RESULTS/list.json."""
     path = os.path.join(results, "list.json")
     if not os.path.exists(path):
         skip("integrator order and nominal orders", "no %s; run quadbench list --json > %s" % (path, path))
@@ -36,6 +36,10 @@ def load_registry(results):
     NOMINAL_ORDER.update({e["name"]: e["order"] for e in entries if not e["adaptive"]})
     FAMILY.clear()
     FAMILY.update({e["name"]: e["family"] for e in entries})
+    laid_out = [e for e in read_json(path)["scenarios"] if e.get("report")]
+    LAYOUT.clear()
+    LAYOUT.update({e["name"]: e["report"] for e in laid_out})
+    SCENARIOS[:] = sorted(LAYOUT, key=lambda n: (LAYOUT[n]["order"], n))
 
 
 def fixed_step(family, order):
@@ -45,11 +49,17 @@ def fixed_step(family, order):
 
 MARKERS = "osD^v<>ph*"
 
-SCENARIOS = ["helix", "helix_recovery", "gtc_flip", "attitude_step", "attitude_flip",
-             "attitude_circular", "attitude_regulation", "hybrid_flip", "hybrid_flip_geometric",
-             "hybrid_flip_geometric_tuned"]
-ATTITUDE_SCENARIOS = ["attitude_step", "attitude_flip", "attitude_circular", "attitude_regulation"]
-HYBRID_SCENARIOS = ["hybrid_flip", "hybrid_flip_geometric", "hybrid_flip_geometric_tuned"]
+# The scenarios with a [report] table, in its `order` (ties by name), and
+# each one's table ({"order", "figures": [{"kind", "paper"?}], "z_comparison"?}),
+# from RESULTS/list.json by load_registry(): the scenario files say which
+# figures their runs get, so no script names a scenario for it.
+SCENARIOS = []
+LAYOUT = {}
+
+
+def scenario_key(name):
+    """Sort key: the scenarios of SCENARIOS in its order, then the others by name."""
+    return (SCENARIOS.index(name) if name in SCENARIOS else len(SCENARIOS), name)
 
 DPI = 90
 CLIP_FLOOR = 1e-17  # exact zeros on a log axis are drawn here (said in captions)

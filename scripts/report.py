@@ -125,7 +125,7 @@ def machine():
 def collect_versions(results, runs):
     """versions of the first run summary (scenario order), and whether all agree."""
     seen = []
-    for s in sorted(runs, key=scenario_key):
+    for s in sorted(runs, key=qb.scenario_key):
         v = runs[s].summary.get("versions")
         if v:
             seen.append(v)
@@ -182,10 +182,6 @@ def header(R, args, runs, mpl):
 
 # ---------------------------------------------------------------------------
 # Scenarios reproduced
-
-def scenario_key(s):
-    return (qb.SCENARIOS.index(s) if s in qb.SCENARIOS else len(qb.SCENARIOS), s)
-
 
 class Ctx:
     """Gains and vehicle of a run, from its scenario TOML (SPEC values when unreadable)."""
@@ -426,7 +422,7 @@ def scenarios_section(R, runs, compares):
           "(runs/<scenario>/) shows. \"agrees\" is computed: ✓ within the stated value, ✗ outside it, — when "
           "SPEC states no number.")
     R.add()
-    for scenario in sorted(set(list(runs) + list(EXPECT)), key=scenario_key):
+    for scenario in sorted(set(list(runs) + list(EXPECT)), key=qb.scenario_key):
         if scenario not in runs:
             R.skip("scenario %s" % scenario, "no runs/%s/trajectory.csv" % scenario)
             continue
@@ -672,7 +668,7 @@ def integrators_section(R, compares, runs):
         R.add("No comparison was run.")
         R.add()
         return
-    for name in sorted(compares, key=scenario_key):
+    for name in sorted(compares, key=qb.scenario_key):
         C = compares[name]
         R.add("### %s" % name)
         R.add()
@@ -725,7 +721,7 @@ def lyapunov_section(R, results):
           "where V rises; FD mismatch: max |V̇ − D V| / scale, D a five-point difference of the sampled V (a check "
           "of the model's V̇; large where V changes faster than the output grid resolves).")
     R.add()
-    for scenario in sorted(dirs, key=scenario_key):
+    for scenario in sorted(dirs, key=qb.scenario_key):
         base, variants = dirs[scenario]
         if base is None:
             continue
@@ -1158,7 +1154,7 @@ def main(argv):
     R = Report(args.results, args.quick)
     runs = {}
     for s in sorted(os.listdir(os.path.join(args.results, "runs")) if os.path.isdir(
-            os.path.join(args.results, "runs")) else [], key=scenario_key):
+            os.path.join(args.results, "runs")) else [], key=qb.scenario_key):
         T = qb.load_trajectory(args.results, s)
         if T is not None:
             runs[s] = T

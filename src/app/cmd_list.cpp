@@ -43,6 +43,18 @@ nlohmann::ordered_json expect_json(const Expectations& x) {
   return j;
 }
 
+// [report] as scripts/figures.py and scripts/report.py read it.
+nlohmann::ordered_json report_json(const ReportLayout& r) {
+  nlohmann::ordered_json j = {{"order", r.order}, {"figures", nlohmann::ordered_json::array()}};
+  for (const ReportFigure& f : r.figures) {
+    nlohmann::ordered_json e = {{"kind", f.kind}};
+    if (!f.paper.empty()) e["paper"] = f.paper;
+    j["figures"].push_back(e);
+  }
+  if (!r.z_comparison.empty()) j["z_comparison"] = r.z_comparison;
+  return j;
+}
+
 nlohmann::ordered_json list_json() {
   nlohmann::ordered_json j;
   j["scenarios"] = nlohmann::ordered_json::array();
@@ -53,6 +65,7 @@ nlohmann::ordered_json list_json() {
       s["valid"] = true;
       s["description"] = se.scenario.description.substr(0, se.scenario.description.find('\n'));
       if (se.experiment.expect) s["expect"] = expect_json(*se.experiment.expect);
+      if (se.experiment.report) s["report"] = report_json(*se.experiment.report);
     } catch (const ConfigError& e) {
       s["valid"] = false;
       s["error"] = e.what();

@@ -113,14 +113,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   void on_accept(double t_end) { evaluate_end(t_end, x_try_); }
 
   void interpolate(double t, State& x) override {
-    if (t <= t0_) {
-      x = x0_;
-      return;
-    }
-    if (t >= t1_) {
-      x = x1_;
-      return;
-    }
+    if (!Stepper::inside_step(t, t0_, x0_, t1_, x1_, x)) return;
     if (!dense_ready_) prepare_dense();
     const double th = (t - t0_) / (t1_ - t0_);
     const double th1 = 1.0 - th;

@@ -93,14 +93,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   // r4 = U − hK7 − r3, r5 = h Σ d_i K_i (contd5 with y0 → 0 in the algebra);
   // then y(θ) = y_n ⊕ u(θ).
   void interpolate(double t, State& x) override {
-    if (t <= t0_) {
-      x = x0_;
-      return;
-    }
-    if (t >= t1_) {
-      x = x1_;
-      return;
-    }
+    if (!Stepper::inside_step(t, t0_, x0_, t1_, x1_, x)) return;
     const double h = h_last_;
     if (!dense_ready_) {
       r3_ = h * K_[0] - U_;

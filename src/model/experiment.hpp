@@ -1,8 +1,9 @@
 // What a scenario file says about its own experiment (issue 10 item 4):
 // the optional [benchmark] table (what the main job, `quadbench reproduce`,
 // runs with the scenario: its default run, the integrator comparison, the
-// Lyapunov analysis and its overlays) and the optional [expect] table (what
-// SPEC expects of the default run, which scripts/report.py checks).
+// Lyapunov analysis and its overlays), the optional [expect] table (what
+// SPEC expects of the default run, which scripts/report.py checks) and the
+// optional [report] table (the run's figures and its place in the report).
 // Parsed by scenario/experiment.cpp; keys in scenarios/SCHEMA.md.
 #pragma once
 
@@ -25,7 +26,7 @@ struct SourcePosition {
 
 struct NamedIntegrator {
   std::string name;
-  std::string key;  // dotted, e.g. "benchmark.compare.integrators[2]"
+  std::string key;  // dotted, as messages show it: "benchmark.compare.integrators[2]", "… (from --set)"
   SourcePosition where;
 };
 
@@ -89,9 +90,25 @@ struct Expectations {
   std::vector<Expectation> checks;
 };
 
+// [report]: how scripts/figures.py and scripts/report.py show the default
+// run, so that neither script names a scenario.
+struct ReportFigure {
+  std::string kind;   // a figure scripts/figures.py draws (its FIGURES; an unknown one stops it, exit 2)
+  std::string paper;  // the seed paper's figure(s) it reproduces, shown in the caption ("": none)
+};
+struct ReportLayout {
+  int order = 0;  // the scenario's place in REPORT.md and among the paper figures (ties: by name)
+  std::vector<ReportFigure> figures;
+  // "" or a name: the scenarios giving the same name share one figure,
+  // <name>_z_comparison (height and position error; the first in order
+  // gives the desired height).
+  std::string z_comparison;
+};
+
 struct Experiment {
   Benchmark benchmark;  // [benchmark] absent: the defaults (in the main job, no comparison)
   std::optional<Expectations> expect;
+  std::optional<ReportLayout> report;  // absent: no paper figures; listed after the others
 };
 
 // A scenario with its experiment, as `quadbench reproduce` reads each file.

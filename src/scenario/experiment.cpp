@@ -1,5 +1,6 @@
-// [benchmark] and [expect] (scenarios/SCHEMA.md "Experiment"): what the main
-// job runs with a scenario and what SPEC expects of its default run.
+// [benchmark], [expect] and [report] (scenarios/SCHEMA.md "Experiment"): what
+// the main job runs with a scenario, what SPEC expects of its default run
+// and how the report shows it.
 #include "scenario/experiment.hpp"
 
 #include "io/format.hpp"
@@ -7,6 +8,7 @@
 #include "scenario/toml_errors.hpp"
 
 #include <algorithm>
+#include <cstdint>
 
 namespace quadbench {
 
@@ -14,12 +16,13 @@ namespace {
 
 class Reader {
  public:
-  explicit Reader(const std::string& file) : file_(file) {}
+  Reader(const std::string& file, const std::set<std::string>& touched) : file_(file), touched_(touched) {}
 
   // The loader's message forms (scenario/toml_errors.hpp).  A value from
-  // --set was parsed from another source and has no line in the file.
+  // --set has no line in the file and is named "key (from --set)".
   [[noreturn]] void fail_src(const toml::source_region* src, const std::string& key, const std::string& problem) const {
-    toml_errors::fail_at(file_, src, key, problem, toml_errors::from_other_source(src, file_));
+    toml_errors::fail_at(file_, src, key, problem,
+                         toml_errors::set_by_override(touched_, key) || toml_errors::from_other_source(src, file_));
   }
   [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
     fail_src(n ? &n->source() : nullptr, key, problem);
@@ -89,6 +92,16 @@ class Reader {
     return out;
   }
 
+  // A TOML integer in [lo, hi] (a float, even 3.0, is refused).
+  int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
+    const auto* i = n.as_integer();
+    if (!i) fail(&n, key, "must be an integer, got " + toml_errors::type_name(n));
+    const std::int64_t v = i->get();
+    if (v < lo || v > hi)
+      fail(&n, key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+    return static_cast<int>(v);
+  }
+
   std::vector<std::string> strings(const toml::node& n, const std::string& key) const {
     const toml::array& a = array(n, key, "an array of strings");
     std::vector<std::string> out;
@@ -106,8 +119,10 @@ class Reader {
     return out;
   }
 
+  // The key is kept as messages show it (check_integrator_names fails later).
   NamedIntegrator integrator(const toml::node& n, const std::string& key) const {
-    return {nonempty(n, key), key, position(&n)};
+    const bool from_set = toml_errors::set_by_override(touched_, key);
+    return {nonempty(n, key), from_set ? key + " (from --set)" : key, from_set ? SourcePosition{} : position(&n)};
   }
 
   // Distinct names; empty means "every registered integrator", so an empty
@@ -119,7 +134,7 @@ class Reader {
     for (std::size_t i = 0; i < a.size(); ++i) {
       NamedIntegrator ni = integrator(*a.get(i), key + "[" + std::to_string(i) + "]");
       for (const auto& o : out)
-        if (o.name == ni.name) fail(a.get(i), ni.key, "repeats \"" + ni.name + "\"");
+        if (o.name == ni.name) fail(a.get(i), key + "[" + std::to_string(i) + "]", "repeats \"" + ni.name + "\"");
       out.push_back(std::move(ni));
     }
     return out;
@@ -127,6 +142,7 @@ class Reader {
 
  private:
   const std::string& file_;
+  const std::set<std::string>& touched_;
 };
 
 CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
@@ -251,13 +267,41 @@ Expectations read_expect(const Reader& r, const toml::table& t) {
   return x;
 }
 
+ReportLayout read_report(const Reader& r, const toml::table& t) {
+  const std::string path = kReportTable;
+  r.keys(t, path, {"order", "figures", "z_comparison"});
+  ReportLayout layout;
+  const toml::node* order = t.get("order");
+  if (!order) r.fail(&t, path + ".order", "missing required key");
+  layout.order = r.integer(*order, path + ".order", 0, 1000);
+  if (auto n = t.get("figures")) {
+    const std::string key = path + ".figures";
+    const toml::array& a = r.array(*n, key, "an array of tables { kind = \"…\", paper = \"…\" }");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const toml::table& f = r.table(*a.get(i), k);
+      r.keys(f, k, {"kind", "paper"});
+      const toml::node* kind = f.get("kind");
+      if (!kind) r.fail(&f, k + ".kind", "missing required key");
+      ReportFigure figure{r.nonempty(*kind, k + ".kind"), ""};
+      for (const ReportFigure& o : layout.figures)
+        if (o.kind == figure.kind) r.fail(kind, k + ".kind", "repeats \"" + figure.kind + "\"");
+      if (auto p = f.get("paper")) figure.paper = r.nonempty(*p, k + ".paper");
+      layout.figures.push_back(std::move(figure));
+    }
+  }
+  if (auto n = t.get("z_comparison")) layout.z_comparison = r.nonempty(*n, path + ".z_comparison");
+  return layout;
+}
+
 }  // namespace
 
-Experiment parse_experiment(const toml::table& doc, const std::string& file) {
-  const Reader r(file);
+Experiment parse_experiment(const toml::table& doc, const std::string& file, const std::set<std::string>& touched) {
+  const Reader r(file, touched);
   Experiment e;
   if (auto n = doc.get(kBenchmarkTable)) e.benchmark = read_benchmark(r, r.table(*n, kBenchmarkTable));
   if (auto n = doc.get(kExpectTable)) e.expect = read_expect(r, r.table(*n, kExpectTable));
+  if (auto n = doc.get(kReportTable)) e.report = read_report(r, r.table(*n, kReportTable));
   return e;
 }
 

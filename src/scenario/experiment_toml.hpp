@@ -6,6 +6,7 @@
 
 #include <toml++/toml.h>
 
+#include <set>
 #include <string>
 
 namespace quadbench {
@@ -14,9 +15,12 @@ namespace quadbench {
 // hands the document over).
 inline constexpr const char* kBenchmarkTable = "benchmark";
 inline constexpr const char* kExpectTable = "expect";
+inline constexpr const char* kReportTable = "report";
 
-// Reads [benchmark] and [expect] of a parsed document (either may be
-// absent: the defaults of model/experiment.hpp).  Throws ConfigError.
-Experiment parse_experiment(const toml::table& doc, const std::string& file);
+// Reads [benchmark], [expect] and [report] of a parsed document (each may be
+// absent: the defaults of model/experiment.hpp).  `touched`: the dotted
+// paths --set overrides wrote, whose errors are marked "(from --set)".
+// Throws ConfigError.
+Experiment parse_experiment(const toml::table& doc, const std::string& file, const std::set<std::string>& touched);
 
 }  // namespace quadbench

@@ -120,11 +120,6 @@ toml::table parse_toml(std::string_view text, const std::string& file, const std
   }
 }
 
-bool prefix_of(const std::string& p, const std::string& key) {
-  if (key.size() < p.size() || key.compare(0, p.size(), p) != 0) return false;
-  return key.size() == p.size() || key[p.size()] == '.' || key[p.size()] == '[';
-}
-
 // Applies one --set override to the document; records the dotted paths it
 // touched (including tables it had to create) in `touched`.
 void apply_override(toml::table& doc, const std::string& spec, const std::string& file,
@@ -237,7 +232,7 @@ class Validator {
   Scenario run(const toml::table& root) {
     Scenario sc;
     const Tbl doc{&root, ""};
-    // [benchmark] and [expect] are read by scenario/experiment.cpp.
+    // [benchmark], [expect] and [report] are read by scenario/experiment.cpp.
     check_keys(doc, sk::children(""));
 
     // [scenario]
@@ -271,7 +266,7 @@ class Validator {
  private:
   // ---------------------------------------------------------- failing --
   bool from_set(const std::string& key) const {
-    return std::any_of(touched_.begin(), touched_.end(), [&](const std::string& p) { return prefix_of(p, key); });
+    return toml_errors::set_by_override(touched_, key);
   }
 
   // A --set value is parsed from kSetSource, so it has no line in file_.
@@ -961,7 +956,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source_name,
   for (const auto& o : overrides) apply_override(doc, o, source_name, touched);
   Scenario sc = Validator(source_name, touched).run(doc);
   sc.source_path = source_name;
-  Experiment e = parse_experiment(doc, source_name);
+  Experiment e = parse_experiment(doc, source_name, touched);
   if (experiment) *experiment = std::move(e);
   return sc;
 }

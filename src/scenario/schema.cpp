@@ -287,13 +287,15 @@ std::vector<Key> make_table() {
           "`src/random/counter.hpp`, draws 0–5 by Box–Muller): same seed, same bytes",
    .store = in<&S::sensor, &Sensor::seed>()},
 
-  // ------------------------------------------------- [benchmark], [expect]
+  // ------------------------------------------- [benchmark], [expect], [report]
   // The scenario's own experiment: read and validated by
   // scenario/experiment.cpp (SCHEMA.md's "Experiment" section).
   {.name = kBenchmarkTable, .type = Type::table,
    .doc = "what `quadbench reproduce` runs for this scenario: comparisons, Lyapunov overlays (see Experiment)"},
   {.name = kExpectTable, .type = Type::table,
    .doc = "SPEC's expectations the report checks, with the text it shows (see Experiment)"},
+  {.name = kReportTable, .type = Type::table,
+   .doc = "the default run's figures and its place in the report (see Experiment)"},
   };
   // clang-format on
 }

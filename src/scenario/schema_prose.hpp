@@ -122,10 +122,11 @@ applies from t = 0. Ω, p and v are measured exactly.
 
 // [benchmark] and [expect]: read by scenario/experiment.cpp, not the
 // key table (their values are lists and tables of plans and checks).
-inline constexpr const char* kExperiment = R"md(## Experiment: `[benchmark]` and `[expect]` — optional
+inline constexpr const char* kExperiment = R"md(## Experiment: `[benchmark]`, `[expect]` and `[report]` — optional
 
-What the main job (`quadbench reproduce`) runs with the scenario and what
-SPEC expects of its default run (`src/scenario/experiment.cpp`;
+What the main job (`quadbench reproduce`) runs with the scenario, what
+SPEC expects of its default run and how the report shows it
+(`src/scenario/experiment.cpp`;
 `src/analysis/main_job.cpp` builds the plans). Adding a scenario to the main
 job is its file alone: a file without these tables has its default run in
 `results/runs/` and nothing else. Integrator names are checked against the
@@ -200,6 +201,19 @@ Metrics: `ex_norm_initial`, `ex_norm_final`, `ex_decay_rate`, `roll_initial`,
 `vq_initial`, `vq_final`, `vq_max_rise`, `vq_energy_residual`,
 `hysteresis_jumps`, `hysteresis_jump_time`, `completed` (1 when the run
 completed); each is defined next to its name in `scripts/report.py`.
+
+### `[report]` — the default run's figures and place in the report
+
+`quadbench list --json` carries it to `results/list.json`, which
+`scripts/figures.py` and `scripts/report.py` read: neither names a
+scenario. A scenario without it gets no paper figures and is listed after
+the others.
+
+| key | type | required | meaning |
+|---|---|---|---|
+| `order` | integer, 0–1000 | yes | the scenario's place in REPORT.md's scenario sections and among the paper figures (the seed paper's order: S1 first); ties by name |
+| `figures` | array of tables `{ kind, paper }` | no | the figures of the default run, in this order: `kind` (string, required, no repeats) is one `scripts/figures.py` draws (its `FIGURES`, which `python3 scripts/figures.py --kinds` prints; `--check --results DIR` checks DIR/list.json against them; an unknown kind stops the script, exit 2); `paper` (string) names the seed paper's figure(s) it reproduces, shown in the caption |
+| `z_comparison` | string | no | the scenarios giving the same name share one figure, `<name>_z_comparison` (height and position error over time; the first by `order` gives the desired height) |
 
 )md";
 

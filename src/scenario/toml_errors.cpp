@@ -25,6 +25,13 @@ bool from_other_source(const toml::source_region* src, const std::string& file) 
   return src && src->path && *src->path != file;
 }
 
+bool set_by_override(const std::set<std::string>& touched, const std::string& key) {
+  return std::any_of(touched.begin(), touched.end(), [&](const std::string& p) {
+    if (key.size() < p.size() || key.compare(0, p.size(), p) != 0) return false;
+    return key.size() == p.size() || key[p.size()] == '.' || key[p.size()] == '[';
+  });
+}
+
 void fail_at(const std::string& file, const toml::source_region* src, const std::string& key,
              const std::string& problem, bool from_set) {
   if (from_set) throw ConfigError(file, 0, 0, key + " (from --set)", problem);

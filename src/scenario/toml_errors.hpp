@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,6 +26,12 @@ SourcePosition position_in(const toml::source_region* src, const std::string& fi
 
 // True for a region read from a source other than `file` (a --set value).
 bool from_other_source(const toml::source_region* src, const std::string& file);
+
+// True when a --set override wrote `key` or a table above it: `touched`
+// holds the dotted paths the overrides wrote (loader.cpp's apply_override),
+// and "a.b" covers "a.b", "a.b.c" and "a.b[2]".  Both readers mark such a
+// key "(from --set)": toml++ does not keep a copied value's source.
+bool set_by_override(const std::set<std::string>& touched, const std::string& key);
 
 // Throws ConfigError "file:line:col: key: problem" at `src`; a value that
 // came from --set has no line in the file and is named "key (from --set)".

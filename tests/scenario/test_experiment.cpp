@@ -12,9 +12,11 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <tuple>
+#include <unistd.h>
 #include <vector>
 
 using namespace quadbench;
@@ -301,4 +303,140 @@ TEST(Experiment, ListJsonCarriesTheExpectations) {
   ASSERT_EQ(out.status, 0) << out.text;
   EXPECT_NE(out.text.find("\"metric\": \"ex_norm_final\""), std::string::npos);
   EXPECT_NE(out.text.find("\"quantity\": \"|ex(10 s)|\""), std::string::npos);
+}
+
+// [report]: the shipped files lay out the paper figures (what
+// scripts/figures.py drew from its own table before the files said it).
+TEST(Experiment, ReportTablesOfTheShippedFiles) {
+  const Experiment helix = load_scenario_experiment((kScenarioDir / "helix.toml").string()).experiment;
+  ASSERT_TRUE(helix.report);
+  EXPECT_EQ(helix.report->order, 10);
+  std::vector<std::string> kinds, papers;
+  for (const ReportFigure& f : helix.report->figures) {
+    kinds.push_back(f.kind);
+    papers.push_back(f.paper);
+  }
+  EXPECT_EQ(kinds, (std::vector<std::string>{"position", "euler", "errors", "path3d"}));
+  EXPECT_EQ(papers, (std::vector<std::string>{"Figs. 2–4", "Figs. 5–6", "Fig. 8", "Fig. 7"}));
+  EXPECT_TRUE(helix.report->z_comparison.empty());
+  // The hybrid flips share one comparison; the orders are distinct.
+  std::vector<std::string> hybrid;
+  std::vector<int> orders;
+  for (const NamedExperiment& s : shipped()) {
+    if (!s.experiment.report) continue;
+    orders.push_back(s.experiment.report->order);
+    if (s.experiment.report->z_comparison == "hybrid_flip") hybrid.push_back(s.scenario);
+  }
+  EXPECT_EQ(hybrid, (std::vector<std::string>{"hybrid_flip", "hybrid_flip_geometric", "hybrid_flip_geometric_tuned"}));
+  EXPECT_EQ(orders.size(), 10u);
+  std::sort(orders.begin(), orders.end());
+  EXPECT_EQ(std::adjacent_find(orders.begin(), orders.end()), orders.end());
+}
+
+TEST(Experiment, BadReportTableNamesFileLineAndKey) {
+  const std::string base = without_experiment();
+  struct Case {
+    std::string extra, needle, key, problem;
+  };
+  const std::vector<Case> cases = {
+      {"[report]\nfigures = []\n", "[report]", "report.order", "missing required key"},
+      {"[report]\norder = 3.0\n", "order = 3.0", "report.order", "must be an integer"},
+      {"[report]\norder = -1\n", "order = -1", "report.order", "must be in [0, 1000]"},
+      {"[report]\norder = 1\nfigures = [ { paper = \"Fig. 1\" } ]\n", "figures", "report.figures[0].kind",
+       "missing required key"},
+      {"[report]\norder = 1\nfigures = [ { kind = \"euler\" }, { kind = \"euler\" } ]\n", "figures",
+       "report.figures[1].kind", "repeats \"euler\""},
+      {"[report]\norder = 1\nfigures = [ { kind = \"euler\", papr = \"Fig. 1\" } ]\n", "figures",
+       "report.figures[0].papr", "unknown key (did you mean \"paper\"?)"},
+      {"[report]\norder = 1\nfigures = \"euler\"\n", "figures", "report.figures", "expected an array of tables"},
+      {"[report]\norder = 1\nz_comparison = \"\"\n", "z_comparison", "report.z_comparison", "must not be empty"},
+      {"[report]\norder = 1\nfigure = []\n", "figure = []", "report.figure", "did you mean \"figures\""},
+  };
+  for (const Case& c : cases) {
+    const std::string text = base + "\n" + c.extra;
+    const std::string msg = refusal(text);
+    SCOPED_TRACE(c.extra);
+    ASSERT_FALSE(msg.empty());
+    const std::string where = "x.toml:" + std::to_string(line_of(text, c.needle)) + ":";
+    EXPECT_EQ(msg.rfind(where, 0), 0u) << msg << " (expected it to start with " << where << ")";
+    EXPECT_NE(msg.find(": " + c.key + ": "), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.problem), std::string::npos) << msg;
+  }
+}
+
+// A bad value that --set wrote into [benchmark], [expect] or [report] is
+// named "(from --set)" without a line, as in the rest of the file (the
+// loader's tables); an unknown integrator too, found after loading.
+TEST(Experiment, OverriddenValuesAreNamedFromSet) {
+  const std::string path = (kScenarioDir / "helix.toml").string();
+  const std::string text = quadbench::testing::slurp(path);
+  struct Case {
+    std::string set, message;
+  };
+  const std::vector<Case> cases = {
+      {"benchmark.compare.dts=[-1.0]", ": benchmark.compare.dts[0] (from --set): must be > 0, got -1"},
+      {"benchmark.quick=1", ": benchmark.quick (from --set): must be true or false"},
+      {"expect.text=3", ": expect.text (from --set): must be a string"},
+      {"report.order=2.5", ": report.order (from --set): must be an integer"},
+      {"benchmark.compare.integrators=[\"rk5\"]",
+       ": benchmark.compare.integrators[0] (from --set): unknown integrator \"rk5\""},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.set);
+    std::string msg;
+    try {
+      Experiment e;
+      parse_scenario(text, path, {c.set}, &e);
+      check_integrator_names(e, path, registry_names());
+    } catch (const ConfigError& e) {
+      msg = e.what();
+      EXPECT_EQ(e.line(), 0);
+    }
+    EXPECT_EQ(msg.rfind(path + c.message, 0), 0u) << msg;
+  }
+  // A bad value the file wrote keeps its line and is not marked when
+  // another key of the same table was overridden.
+  const std::string own = without_experiment() + "\n[benchmark]\nquick = 1\n";
+  try {
+    Experiment e;
+    parse_scenario(own, "x.toml", {"benchmark.in_main_job=true"}, &e);
+    ADD_FAILURE() << "benchmark.quick = 1 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.line(), line_of(own, "quick = 1"));
+    EXPECT_EQ(e.key(), "benchmark.quick");
+  }
+}
+
+// Every figure kind the shipped files name is one scripts/figures.py draws
+// (figures.py --check reads `quadbench list --json`, as the main job's
+// results/list.json), and a kind it does not draw stops it with exit 2.
+TEST(Experiment, FiguresPyDrawsEveryKindTheFilesName) {
+  const fs::path dir = fs::temp_directory_path() / ("qb_report_layout_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto list = quadbench::testing::run_quadbench("list --json > " + (dir / "list.json").string());
+  ASSERT_EQ(list.status, 0) << list.text;
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string figures = python + " " + (fs::path(QUADBENCH_SOURCE_DIR) / "scripts" / "figures.py").string();
+  const auto kinds = quadbench::testing::run_command(figures + " --kinds");
+  if (kinds.status != 0 && kinds.text.find("matplotlib") != std::string::npos) {
+    fs::remove_all(dir);
+    GTEST_SKIP() << "no python3-matplotlib: " << kinds.text;
+  }
+  ASSERT_EQ(kinds.status, 0) << kinds.text;
+  EXPECT_NE(kinds.text.find("quaternion_rates\n"), std::string::npos) << kinds.text;
+  const auto ok = quadbench::testing::run_command(figures + " --check --results " + dir.string());
+  EXPECT_EQ(ok.status, 0) << ok.text;
+  // The same list with one kind misspelt.
+  std::string text = quadbench::testing::slurp(dir / "list.json");
+  const auto at = text.find("\"kind\": \"torques\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("\"kind\": \"torques\"").size(), "\"kind\": \"torque\"");
+  {
+    std::ofstream(dir / "list.json") << text;
+  }
+  const auto bad = quadbench::testing::run_command(figures + " --check --results " + dir.string());
+  EXPECT_EQ(bad.status, 2) << bad.text;
+  EXPECT_NE(bad.text.find(".toml: report.figures["), std::string::npos) << bad.text;
+  EXPECT_NE(bad.text.find("'torque' is not a figure figures.py draws"), std::string::npos) << bad.text;
+  fs::remove_all(dir);
 }

@@ -82,7 +82,7 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
 TEST(Schema, AllowedListsComeFromTheTable) {
   EXPECT_EQ(sk::children(""), (std::vector<std::string>{"scenario", "vehicle", "controller", "reference", "initial",
                                                          "cutoff", "simulation", "sensor", "benchmark",
-                                                         "expect"}));
+                                                         "expect", "report"}));
   // Which keys a controller type has: the "not applicable" refusal lists them.
   const std::vector<std::string> gtc = sk::children("controller", sk::kGtc);
   EXPECT_NE(std::find(gtc.begin(), gtc.end(), "kR"), gtc.end());
