@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace quadbench::peers {
 namespace odeint = boost::numeric::odeint;
@@ -55,6 +56,11 @@ template <class Controlled>
 class OdeintControlled final : public PeerStepper {
  public:
   explicit OdeintControlled(Controlled stepper) : stepper_(std::move(stepper)) {}
+  // Built in place from the stepper's own arguments: moving a fresh
+  // bulirsch_stoer copies members Boost leaves unset until the first step,
+  // which GCC 12 reports as -Wmaybe-uninitialized.
+  template <class... Args>
+  explicit OdeintControlled(std::in_place_t, Args&&... args) : stepper_(std::forward<Args>(args)...) {}
   bool has_dense_output() const override { return false; }
 
  protected:
@@ -139,7 +145,7 @@ RunResult run_odeint_dopri5_dense(const ClosedLoop& loop, const RunSettings& set
 
 RunResult run_odeint_bulirsch_stoer(const ClosedLoop& loop, const RunSettings& settings) {
   return run_with("odeint-bs", loop, settings,
-                  OdeintControlled<odeint::bulirsch_stoer<Flat>>(odeint::bulirsch_stoer<Flat>(settings.atol, settings.rtol)));
+                  OdeintControlled<odeint::bulirsch_stoer<Flat>>(std::in_place, settings.atol, settings.rtol));
 }
 
 RunResult run_odeint_bulirsch_stoer_dense(const ClosedLoop& loop, const RunSettings& settings) {

@@ -91,7 +91,7 @@ CompiledProfile::CompiledProfile(const ScalarProfile& profile, const Schedule& s
   }
 }
 
-Jet CompiledProfile::evaluate(double t, int segment) const {
+Jet CompiledProfile::evaluate(double t, int segment, TrigMemo& trig) const {
   using K = ProfileTerm::Kind;
   // Each term adds only its non-zero derivatives into `out` (adding the
   // zeros would not change a sum that starts from +0).
@@ -139,7 +139,8 @@ Jet CompiledProfile::evaluate(double t, int segment) const {
       case K::cosine: {
         const double w = term.omega;
         const double arg = w * t + term.phase;
-        const double s = std::sin(arg), c = std::cos(arg);
+        double s, c;
+        trig.sin_cos(arg, s, c);
         const double A = term.amplitude;
         // sin: s, wc, -w²s, -w³c, w⁴s ; cos: c, -ws, -w²c, w³s, w⁴c.  The
         // amplitude-power products, associated from the left as A·w·w…

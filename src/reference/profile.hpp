@@ -13,6 +13,10 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace quadbench {
@@ -44,12 +48,39 @@ class Schedule {
   std::vector<double> times_;
 };
 
+// sin and cos of the last angle asked for, so that the sine and cosine terms
+// of one evaluation of a reference share them when their arguments are the
+// same number (the helix's y = 0.4 sin πt and z = 0.6 cos πt: one libm
+// sincos, ~125 instructions, instead of two — callgrind).  Compared bit for
+// bit: ±0 are different angles here (sin(−0) = −0).
+class TrigMemo {
+ public:
+  void sin_cos(double a, double& s, double& c) {
+    if (std::bit_cast<std::uint64_t>(a) != arg_bits_) {
+      arg_bits_ = std::bit_cast<std::uint64_t>(a);
+      s_ = std::sin(a);
+      c_ = std::cos(a);
+    }
+    s = s_;
+    c = c_;
+  }
+
+ private:
+  std::uint64_t arg_bits_ = std::bit_cast<std::uint64_t>(std::numeric_limits<double>::quiet_NaN());
+  double s_ = 0.0, c_ = 0.0;
+};
+
 // A profile compiled against a schedule: terms with their breakpoint indices.
 class CompiledProfile {
  public:
   CompiledProfile() = default;
   CompiledProfile(const ScalarProfile& profile, const Schedule& schedule);
-  Jet evaluate(double t, int segment) const;
+  // `trig` may be shared by the profiles of one reference evaluated at t.
+  Jet evaluate(double t, int segment, TrigMemo& trig) const;
+  Jet evaluate(double t, int segment) const {
+    TrigMemo trig;
+    return evaluate(t, segment, trig);
+  }
   bool is_constant() const { return terms_.empty(); }
 
  private:

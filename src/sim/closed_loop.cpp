@@ -251,17 +251,20 @@ bool ClosedLoop::override_active(int segment) const {
 
 PositionTarget ClosedLoop::position_target(double t, int segment) const {
   PositionTarget ref;
+  TrigMemo trig;  // the axes' sine and cosine terms at one t
   for (int i = 0; i < 3; ++i) {
-    const Jet j = position_[i].evaluate(t, segment);
+    const Jet j = position_[i].evaluate(t, segment, trig);
     for (int k = 0; k < 5; ++k) ref.x[k][i] = j.d[k];
   }
-  ref.heading = heading_.evaluate(t, segment);
+  ref.heading = heading_.evaluate(t, segment, trig);
   return ref;
 }
 
 AttitudeTarget ClosedLoop::attitude_target(double t, int segment) const {
-  return attitude_from_euler(attitude_[0].evaluate(t, segment), attitude_[1].evaluate(t, segment),
-                             attitude_[2].evaluate(t, segment));
+  TrigMemo trig;  // the angles' sine and cosine terms at one t
+  const Jet roll = attitude_[0].evaluate(t, segment, trig);
+  const Jet pitch = attitude_[1].evaluate(t, segment, trig);
+  return attitude_from_euler(roll, pitch, attitude_[2].evaluate(t, segment, trig));
 }
 
 ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bool attitude_override,

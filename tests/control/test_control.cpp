@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 using namespace quadbench;
 using quadbench::testing::kPi;
@@ -220,6 +222,44 @@ TEST(Reference, ProfileDerivativesMatchFiniteDifferences) {
   EXPECT_NEAR(cp.evaluate(0.9, sched.naive_segment(0.9)).d[0], 0.2 + 0.4 * std::sin(kPi * 0.9 + 0.3) + 0.4 * 0.4, 1e-15);
   EXPECT_NEAR(cp.evaluate(3.5, sched.naive_segment(3.5)).d[0],
               0.2 + 2 * kPi + 0.4 * std::sin(kPi * 3.5 + 0.3) + 0.4 * 3.0, 1e-13);
+}
+
+// The memo shares a sine and cosine between the terms of one evaluation
+// only when the angle is the same number: a sine and a cosine profile at
+// the same ωt (the helix's y and z) evaluated with one memo give the bits
+// each gives alone, and ±0 are kept apart (sin(−0) = −0).
+TEST(Reference, SharedTrigMemoGivesTheBitsOfSeparateEvaluations) {
+  auto profile = [](ProfileTerm::Kind kind, double amplitude, double phase) {
+    ScalarProfile p;
+    ProfileTerm t = quadbench::testing::term(kind);
+    t.amplitude = amplitude;
+    t.omega = kPi;
+    t.phase = phase;
+    p.terms = {t};
+    return CompiledProfile(p, Schedule(std::vector<double>{}));
+  };
+  const CompiledProfile y = profile(ProfileTerm::Kind::sine, 0.4, 0.0);
+  const CompiledProfile z = profile(ProfileTerm::Kind::cosine, 0.6, 0.0);
+  const CompiledProfile w = profile(ProfileTerm::Kind::sine, 0.5, 0.25);  // another angle
+  for (double t : {0.0, 0.37, 1.0, 2.5, 9.99}) {
+    TrigMemo trig;
+    const Jet ys = y.evaluate(t, 0, trig), zs = z.evaluate(t, 0, trig), ws = w.evaluate(t, 0, trig);
+    const Jet yz = y.evaluate(t, 0), zz = z.evaluate(t, 0), wz = w.evaluate(t, 0);
+    for (int k = 0; k < 5; ++k) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(ys.d[k]), std::bit_cast<std::uint64_t>(yz.d[k])) << t << " " << k;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(zs.d[k]), std::bit_cast<std::uint64_t>(zz.d[k])) << t << " " << k;
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(ws.d[k]), std::bit_cast<std::uint64_t>(wz.d[k])) << t << " " << k;
+    }
+    EXPECT_EQ(ys.d[0], 0.4 * std::sin(kPi * t));
+    EXPECT_EQ(zs.d[0], 0.6 * std::cos(kPi * t));
+  }
+  TrigMemo trig;
+  double s = 1.0, c = 0.0;
+  trig.sin_cos(0.0, s, c);
+  EXPECT_FALSE(std::signbit(s));
+  trig.sin_cos(-0.0, s, c);
+  EXPECT_TRUE(std::signbit(s));
+  EXPECT_EQ(c, 1.0);
 }
 
 TEST(Reference, EulerRatesGiveBodyAngularVelocity) {
