@@ -54,7 +54,13 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 // f(integral_constant<I>) for I = 0..N−1 in order: loops over a
 // compile-time tableau's entries, so `if constexpr` drops the zero weights
 // and every coefficient is a constant (the runtime loops over a copied
-// tableau were ~90 of rkmk4's step instructions, callgrind).
+// tableau were ~90 of rkmk4's step instructions, callgrind).  The group
+// methods accumulate term by term with it (weighted_increment);
+// ExplicitRungeKutta instead needs its nonzero indices as a pack
+// (nonzero_terms), to write x + Σ as one Eigen expression per block (one
+// pass); summing into the stage term by term would make a pass per term,
+// and summing the terms before adding x, as the group sums do, rounds
+// differently (the flat methods' bytes would move).
 template <std::size_t N, class F>
 constexpr void static_for(F&& f) {
   [&]<std::size_t... I>(std::index_sequence<I...>) {
