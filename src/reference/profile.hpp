@@ -52,7 +52,10 @@ class Schedule {
 // of one evaluation of a reference share them when their arguments are the
 // same number (the helix's y = 0.4 sin πt and z = 0.6 cos πt: one libm
 // sincos, ~125 instructions, instead of two — callgrind).  Compared bit for
-// bit: ±0 are different angles here (sin(−0) = −0).
+// bit: ±0 are different angles here (sin(−0) = −0).  A reference without
+// such a pair pays ~10 instructions an evaluation for the memo (hybrid_flip
+// 2,000 → 2,008, gtc_flip 2,171 → 2,180; helix 2,664 → 2,536); choosing at
+// construction whether to use one measured worse (GCC's inlining moved).
 class TrigMemo {
  public:
   void sin_cos(double a, double& s, double& c) {
@@ -66,8 +69,10 @@ class TrigMemo {
   }
 
  private:
+  // No angle yet: NaN's bits are no angle's.  s_ and c_ are written before
+  // they are read, so not zero-filled (two stores an evaluation).
   std::uint64_t arg_bits_ = std::bit_cast<std::uint64_t>(std::numeric_limits<double>::quiet_NaN());
-  double s_ = 0.0, c_ = 0.0;
+  double s_, c_;
 };
 
 // A profile compiled against a schedule: terms with their breakpoint indices.
