@@ -139,7 +139,7 @@ def md_micro(doc):
         sp = s.get("overhead_pct_spread")
         q = f"{sp['p25']:+.1f} … {sp['p75']:+.1f} %" if sp else ""
         wo = f"{s['without_exponentials_pct']:+.1f} %" if "without_exponentials_pct" in s else ""
-        out.append(f"| {s['integrator']} | {s['scenario']} | {s['stages']} | {s['ns']:.0f} | "
+        out.append(f"| {s['integrator']} | {s['scenario']} | {s['stages']:.3g} | {s['ns']:.0f} | "
                    f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} | "
                    f"{s.get('exponentials', 0):g} | {wo} |")
     out += ["", "\"without them\": the overhead less the method's own exponentials, each at the chained R·exp(û) "
