@@ -70,6 +70,24 @@ int line_of(const std::string& text, const std::string& needle) {
   return pos == std::string::npos ? 0 : 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n'));
 }
 
+// A bad table appended to `base`: the message starts at the line of
+// `needle` and names the dotted key and the problem.
+struct RefusalCase {
+  std::string extra, needle, key, problem;
+};
+void expect_refusals(const std::string& base, const std::vector<RefusalCase>& cases) {
+  for (const RefusalCase& c : cases) {
+    const std::string text = base + "\n" + c.extra;
+    const std::string msg = refusal(text);
+    SCOPED_TRACE(c.extra);
+    ASSERT_FALSE(msg.empty());
+    const std::string where = "x.toml:" + std::to_string(line_of(text, c.needle)) + ":";
+    EXPECT_EQ(msg.rfind(where, 0), 0u) << msg << " (expected it to start with " << where << ")";
+    EXPECT_NE(msg.find(": " + c.key + ": "), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.problem), std::string::npos) << msg;
+  }
+}
+
 }  // namespace
 
 TEST(Experiment, EveryShippedScenarioParses) {
@@ -119,10 +137,7 @@ TEST(Experiment, CompareDefaultsAreSpecsTolerances) {
 // Bad input: the file, the line of the offending value or key, the dotted key.
 TEST(Experiment, BadInputNamesFileLineAndKey) {
   const std::string base = without_experiment();
-  struct Case {
-    std::string extra, needle, key, problem;
-  };
-  const std::vector<Case> cases = {
+  const std::vector<RefusalCase> cases = {
       {"[benchmark]\nquik = true\n", "quik", "benchmark.quik", "unknown key"},
       {"[benchmark]\nquick = 1\n", "quick = 1", "benchmark.quick", "must be true or false"},
       {"[benchmark.compare]\ndts = [0.1, -0.01]\n", "dts", "benchmark.compare.dts[1]", "must be > 0"},
@@ -145,16 +160,7 @@ TEST(Experiment, BadInputNamesFileLineAndKey) {
       {"[expect]\n[[expect.check]]\nquantity = \"q\"\nexpected = \"e\"\nmetric = \"m\"\nunits = \"m\"\n", "units",
        "expect.check[0].units", "unknown key"},
   };
-  for (const Case& c : cases) {
-    const std::string text = base + "\n" + c.extra;
-    const std::string msg = refusal(text);
-    SCOPED_TRACE(c.extra);
-    ASSERT_FALSE(msg.empty());
-    const std::string where = "x.toml:" + std::to_string(line_of(text, c.needle)) + ":";
-    EXPECT_EQ(msg.rfind(where, 0), 0u) << msg << " (expected it to start with " << where << ")";
-    EXPECT_NE(msg.find(": " + c.key + ": "), std::string::npos) << msg;
-    EXPECT_NE(msg.find(c.problem), std::string::npos) << msg;
-  }
+  expect_refusals(base, cases);
 }
 
 // An unknown key in [benchmark] or [expect] gets the loader's did-you-mean
@@ -335,10 +341,7 @@ TEST(Experiment, ReportTablesOfTheShippedFiles) {
 
 TEST(Experiment, BadReportTableNamesFileLineAndKey) {
   const std::string base = without_experiment();
-  struct Case {
-    std::string extra, needle, key, problem;
-  };
-  const std::vector<Case> cases = {
+  const std::vector<RefusalCase> cases = {
       {"[report]\nfigures = []\n", "[report]", "report.order", "missing required key"},
       {"[report]\norder = 3.0\n", "order = 3.0", "report.order", "must be an integer"},
       {"[report]\norder = -1\n", "order = -1", "report.order", "must be in [0, 1000]"},
@@ -352,16 +355,7 @@ TEST(Experiment, BadReportTableNamesFileLineAndKey) {
       {"[report]\norder = 1\nz_comparison = \"\"\n", "z_comparison", "report.z_comparison", "must not be empty"},
       {"[report]\norder = 1\nfigure = []\n", "figure = []", "report.figure", "did you mean \"figures\""},
   };
-  for (const Case& c : cases) {
-    const std::string text = base + "\n" + c.extra;
-    const std::string msg = refusal(text);
-    SCOPED_TRACE(c.extra);
-    ASSERT_FALSE(msg.empty());
-    const std::string where = "x.toml:" + std::to_string(line_of(text, c.needle)) + ":";
-    EXPECT_EQ(msg.rfind(where, 0), 0u) << msg << " (expected it to start with " << where << ")";
-    EXPECT_NE(msg.find(": " + c.key + ": "), std::string::npos) << msg;
-    EXPECT_NE(msg.find(c.problem), std::string::npos) << msg;
-  }
+  expect_refusals(base, cases);
 }
 
 // A bad value that --set wrote into [benchmark], [expect] or [report] is
