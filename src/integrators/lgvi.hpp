@@ -10,9 +10,12 @@
 //   v_{k+1} = v_k + (h/2m)(F^x_k + F^x_{k+1})                          (3)
 //
 // (F^x = −mg e3 + f R e3, z up.)  The forcing is read off the closed-loop
-// field, so the method integrates exactly what every other one does:
-// M = JΩ̇ + Ω × JΩ and F^x/m = v̇ from the tangent (attitude-only
-// scenarios have ṗ = v̇ = 0 and keep p, v).
+// field's evaluation, so the method integrates exactly what every other one
+// does: M is the applied torque the tangent's Ω̇ = J⁻¹(M − Ω × JΩ) was made
+// from (Evaluation::torque, SPEC §2), F^x/m = v̇ (attitude-only scenarios
+// have ṗ = v̇ = 0 and keep p, v).  Reading M there rather than rebuilding it
+// as JΩ̇ + Ω × JΩ saves two products with J and a cross product per sweep
+// (~110 instructions, callgrind) and the rounding of J·J⁻¹.
 //
 // (1) is implicit in F_k; it is solved by Newton in Cayley coordinates,
 // F = cay(f) = (I + f^)(I − f^)⁻¹ = I + 2(f^ + f^²)/(1 + |f|²), for which
@@ -81,13 +84,14 @@ class LieGroupVariational final : public StepKernel {
     // drifted 1.6e-12 in 1e5 free-body steps, against 1e-13 with the solve).
     const Mat3& J_inv = f.loop().inertia_inverse();
     const Vec3 Pi = J * x.w;
-    const Vec3 M0 = torque(J, x, e0.tangent);
+    const Vec3& M0 = e0.torque;
     const Vec3 g = h * Pi + (0.5 * h * h) * M0;
 
     // (1) by Newton in Cayley coordinates.
     Vec3 c = 0.5 * (J_inv * g);
     const double g_norm = g.norm();
-    double residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
+    Vec3 phi = cayley_residual(J, c, g);  // Φ(c), kept for the next update
+    double residual = phi.norm() / (1.0 + c.squaredNorm());
     int it = 0;
     while (!(residual <= kNewtonTolerance * g_norm)) {
       if (it == kNewtonMaxIterations || !std::isfinite(residual)) {
@@ -101,8 +105,9 @@ class LieGroupVariational final : public StepKernel {
       }
       const Vec3 Jc = J * c;
       const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(Jc)) - 2.0 * g * c.transpose();
-      c -= jacobian.inverse() * cayley_residual(J, c, g);
-      residual = cayley_residual(J, c, g).norm() / (1.0 + c.squaredNorm());
+      c -= jacobian.inverse() * phi;
+      phi = cayley_residual(J, c, g);
+      residual = phi.norm() / (1.0 + c.squaredNorm());
       ++it;
     }
     f.counters().newton_iterations += it;
@@ -129,7 +134,7 @@ class LieGroupVariational final : public StepKernel {
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
       f.evaluate_into(t1, x1, e1);  // built in place: a copy of the Evaluation is ~150 instructions
-      const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * torque(J, x1, e1.tangent)));
+      const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * e1.torque));
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
       const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
@@ -146,13 +151,16 @@ class LieGroupVariational final : public StepKernel {
     return Outcome::failed;
   }
 
-  // The plain interface (benchmarks, allocation tests): a failed step
-  // returns a NaN state, which the driver would report as non-finite; runs
-  // go through advance(), which names the failure.
+  // The plain interface (tests of the kernel alone): a failed step returns a
+  // NaN state, which the driver would report as non-finite; runs go through
+  // advance(), which names the failure.  Only the tangent is given, so the
+  // torque is rebuilt from it (JΩ̇ + Ω × JΩ, SPEC §2).
   void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
+    const Mat3& J = f.loop().scenario().vehicle.inertia;
     Evaluation e0;
     e0.tangent = f0;
+    e0.torque = J * f0.w_dot + x.w.cross(J * x.w);
     Evaluation e1;
     std::string reason;
     if (advance(f, t, t + h, x, e0, x1, e1, reason) == Outcome::failed) {
@@ -168,10 +176,6 @@ class LieGroupVariational final : public StepKernel {
   bool keeps_rotation() const override { return true; }
 
  private:
-  // The body torque the field applies: JΩ̇ = M − Ω × JΩ (SPEC §2).
-  static Vec3 torque(const Mat3& J, const State& x, const Tangent& d) {
-    return J * d.w_dot + x.w.cross(J * x.w);
-  }
   // Φ(f) above.
   static Vec3 cayley_residual(const Mat3& J, const Vec3& c, const Vec3& g) {
     const Vec3 Jc = J * c;
