@@ -7,7 +7,10 @@
 # out the method's own SO(3) exponentials (each R·exp(û) at the instructions
 # of quadbench_profile_field --exp): what is left is the step's plumbing and
 # the rest of the method's algebra (dexpinv, projection, Newton, quaternion
-# update).  Needs valgrind.
+# update).  cg3 and cf4 apply their products of exponentials through unit
+# quaternions (lie::right_multiply), which costs less than R·exp(û) per
+# factor, so for them the last column takes out too much: it is a lower
+# bound on what is left.  Needs valgrind.
 #   bash bench/step_overhead_callgrind.sh            # ~1 min
 #   PF=path/to/quadbench_profile_field N=2000 bash bench/step_overhead_callgrind.sh
 set -euo pipefail

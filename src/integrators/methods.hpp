@@ -7,6 +7,7 @@
 #pragma once
 
 #include "integrators/fixed_step.hpp"
+#include "integrators/static_sums.hpp"
 #include "lie/so3.hpp"
 #include "model/state.hpp"
 
@@ -51,8 +52,8 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 // per cf4 step, callgrind), and the calls cost more than the arithmetic they
 // wrap.
 //
-// f(integral_constant<I>) for I = 0..N−1 in order: loops over a
-// compile-time tableau's entries, so `if constexpr` drops the zero weights
+// static_for (static_sums.hpp) loops over a compile-time tableau's
+// entries, so `if constexpr` drops the zero weights
 // and every coefficient is a constant (the runtime loops over a copied
 // tableau were ~90 of rkmk4's step instructions, callgrind).  The group
 // methods accumulate term by term with it (weighted_increment);
@@ -61,12 +62,6 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 // pass); summing into the stage term by term would make a pass per term,
 // and summing the terms before adding x, as the group sums do, rounds
 // differently (the flat methods' bytes would move).
-template <std::size_t N, class F>
-constexpr void static_for(F&& f) {
-  [&]<std::size_t... I>(std::index_sequence<I...>) {
-    (f(std::integral_constant<std::size_t, I>{}), ...);
-  }(std::make_index_sequence<N>{});
-}
 
 // ------------------------------------------------------------ flat RK --
 
@@ -129,18 +124,12 @@ class ExplicitRungeKutta final : public StepKernel {
       return Tab.a[Row][j];
   }
   template <int Row>
+  struct RowWeights {
+    constexpr double operator()(int j) const { return weight<Row>(j); }
+  };
+  template <int Row>
   static constexpr auto nonzero_terms() {
-    constexpr int n = Row == S ? S : Row;
-    constexpr int count = [] {
-      int c = 0;
-      for (int j = 0; j < n; ++j) c += weight<Row>(j) != 0.0;
-      return c;
-    }();
-    std::array<int, count> terms{};
-    int m = 0;
-    for (int j = 0; j < n; ++j)
-      if (weight<Row>(j) != 0.0) terms[m++] = j;
-    return terms;
+    return nonzero_indices<Row == S ? S : Row, RowWeights<Row>>();
   }
   // out = x + Σ_j (h·w_j)·k_j over the row's nonzero weights, in j order.
   template <int Row>
@@ -271,6 +260,9 @@ class RungeKuttaMuntheKaas final : public StepKernel {
 // vector fields composed by exponentials in stage order on the right:
 //   Y_i = y·exp(h a_i1 F_1)···exp(h a_i,i−1 F_i−1),  y⁺ = y·exp(h b_1 F_1)···exp(h b_S F_S).
 //   cg3: 3 stages, order 3; 3 evaluations, 6 exponentials per step.
+// A product of two or more exponentials is formed as the product of their
+// unit quaternions and applied by one matrix product (lie::right_multiply):
+// cg3's six R·exp(·) were 15 % of its step on hybrid_flip (callgrind).
 template <const auto& Tab>
 class CrouchGrossman final : public StepKernel {
   static constexpr int S = static_cast<int>(Tab.b.size());
@@ -280,14 +272,13 @@ class CrouchGrossman final : public StepKernel {
             State& x1) const override {
     std::array<Tangent, S> F;
     F[0] = f0;
+    State Yi;
     static_for<S - 1>([&](auto stage) {
       constexpr std::size_t i = stage + 1;
-      State Yi = x;
-      static_for<i>([&](auto j) { advance(Yi, h * Tab.a[i][j], F[j]); });
+      compose<i>(x, h, [](auto j) { return Tab.a[i][j]; }, F, Yi);
       F[i] = f(t + Tab.c[i] * h, Yi);
     });
-    x1 = x;
-    static_for<S>([&](auto i) { advance(x1, h * Tab.b[i], F[i]); });
+    compose<S>(x, h, [](auto j) { return Tab.b[j]; }, F, x1);
     f.count_exponentials(exponentials());
   }
   int stages() const override { return S; }
@@ -295,12 +286,27 @@ class CrouchGrossman final : public StepKernel {
   bool keeps_rotation() const override { return true; }
 
  private:
-  // y ← y·exp(s F) on SO(3), y + s F on the rest, in place.
-  static void advance(State& y, double s, const Tangent& F) {
-    y.p += s * F.p_dot;
-    y.v += s * F.v_dot;
-    y.R = y.R * lie::exp(s * F.omega);  // Eigen evaluates the product into a temporary first (aliasing)
-    y.w += s * F.w_dot;
+  // y = x·exp(h w_0 F_0)···exp(h w_{N−1} F_{N−1}) on SO(3), x + Σ_j h w_j F_j
+  // on the rest (summed in j order).
+  template <std::size_t N, class Weight>
+  static void compose(const State& x, double h, Weight w, const std::array<Tangent, S>& F, State& y) {
+    y.p = x.p;
+    y.v = x.v;
+    y.w = x.w;
+    static_for<N>([&](auto j) {
+      const double s = h * w(j);
+      y.p += s * F[j].p_dot;
+      y.v += s * F[j].v_dot;
+      y.w += s * F[j].w_dot;
+    });
+    if constexpr (N == 1) {
+      y.R.noalias() = x.R * lie::exp((h * w(0)) * F[0].omega);
+    } else {
+      lie::Quat q = lie::quat_exp((h * w(0)) * F[0].omega);
+      static_for<N - 1>([&](auto k) { q = q * lie::quat_exp((h * w(k + 1)) * F[k + 1].omega); });
+      y.R = x.R;
+      lie::right_multiply(y.R, q);
+    }
   }
 };
 
@@ -343,10 +349,17 @@ class CommutatorFree4 final : public StepKernel {
         advance<i, i>(Y[tab.base[i]], F, h, Y[i]);
       F[i] = f(t + tab.c[i] * h, Y[i]);
     });
-    State half;
-    advance<4, 4>(x, F, h, half);
+    // y⁺ = y·exp(A)·exp(B): the two exponentials' quaternions multiplied,
+    // one matrix product (lie::right_multiply); p, v, Ω add A's then B's part.
+    GroupIncrement A, B;
+    increment<4, 4>(F, h, A);
+    increment<5, 4>(F, h, B);
+    x1.p = (x.p + A.p) + B.p;
+    x1.v = (x.v + A.v) + B.v;
+    x1.w = (x.w + A.w) + B.w;
+    x1.R = x.R;
+    lie::right_multiply(x1.R, lie::quat_exp(A.u) * lie::quat_exp(B.u));
     f.count_exponentials(5);
-    advance<5, 4>(half, F, h, x1);
   }
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
@@ -364,9 +377,13 @@ class CommutatorFree4 final : public StepKernel {
   // y·exp(h Σ_{j<N} w_j F_j) on SO(3), additive on the rest; zero weights
   // are skipped at compile time.
   template <int Row, int N>
+  static void increment(const std::array<Tangent, 4>& F, double h, GroupIncrement& d) {
+    weighted_increment<N>(h, [](auto j) { return weight<Row>(j); }, [&](auto j) -> const Tangent& { return F[j]; }, d);
+  }
+  template <int Row, int N>
   static void advance(const State& x, const std::array<Tangent, 4>& F, double h, State& y) {
     GroupIncrement d;
-    weighted_increment<N>(h, [](auto j) { return weight<Row>(j); }, [&](auto j) -> const Tangent& { return F[j]; }, d);
+    increment<Row, N>(F, h, d);
     apply(x, d, y);
   }
 };

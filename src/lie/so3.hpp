@@ -121,6 +121,66 @@ inline Mat3 cayley_increment(const Vec3& c) {
   return D;
 }
 
+// The unit quaternion of exp(hat(w)): (cos(θ/2), (sin(θ/2)/θ)·w), θ = |w|
+// (Hamilton, scalar first; its rotation matrix is exp above).  Both
+// coefficients are series in t = θ²/4 below θ = 1, as exp's are:
+// cos(θ/2) = Σ (−t)^k/(2k)!, sin(θ/2)/θ = ½ Σ (−t)^k/(2k+1)!.  Below θ = 0.1
+// (t < 2.5e-3) five terms (the first omitted, t⁵/10! ≤ 2.7e-20), by
+// Estrin's scheme like exp's; up to θ = 1 (t < ¼) eight by Horner
+// (t⁸/16! ≤ 7e-19); above, libm's sin and cos of θ/2.
+inline Quat quat_exp(const Vec3& w) {
+  const double theta2 = w.squaredNorm();
+  const double t = 0.25 * theta2;
+  double c, s;  // cos(θ/2), sin(θ/2)/θ
+  if (theta2 < 1e-2) {
+    const double t2 = t * t;
+    c = (1.0 - t * (1.0 / 2.0)) + t2 * ((1.0 / 24.0 - t * (1.0 / 720.0)) + t2 * (1.0 / 40320.0));
+    s = 0.5 * ((1.0 - t * (1.0 / 6.0)) + t2 * ((1.0 / 120.0 - t * (1.0 / 5040.0)) + t2 * (1.0 / 362880.0)));
+  } else if (theta2 < 1.0) {
+    constexpr double kc[8] = {1.0,           -1.0 / 2.0,        1.0 / 24.0,          -1.0 / 720.0,
+                              1.0 / 40320.0, -1.0 / 3628800.0,  1.0 / 479001600.0,   -1.0 / 87178291200.0};
+    constexpr double ks[8] = {1.0,            -1.0 / 6.0,          1.0 / 120.0,           -1.0 / 5040.0,
+                              1.0 / 362880.0, -1.0 / 39916800.0,   1.0 / 6227020800.0,    -1.0 / 1307674368000.0};
+    c = kc[7];
+    s = ks[7];
+    for (int k = 6; k >= 0; --k) {
+      c = c * t + kc[k];
+      s = s * t + ks[k];
+    }
+    s *= 0.5;
+  } else {
+    const double theta = std::sqrt(theta2);
+    c = std::cos(0.5 * theta);
+    s = std::sin(0.5 * theta) / theta;
+  }
+  return Quat(c, s * w.x(), s * w.y(), s * w.z());
+}
+
+// The rotation of a unit quaternion less the identity, R(q) − I = 2w·v^ +
+// 2v^², written out; like cayley_increment, for updates R + R·D that round
+// only the small increment.
+inline Mat3 rotation_increment(const Quat& q) {
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  const double xx = x * x, yy = y * y, zz = z * z;
+  const double xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+  Mat3 D;
+  D << -2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),  //
+      2.0 * (xy + wz), -2.0 * (xx + zz), 2.0 * (yz - wx),    //
+      2.0 * (xz - wy), 2.0 * (yz + wx), -2.0 * (xx + yy);
+  return D;
+}
+
+// R ← R·R(q) for a unit quaternion q, as R + R·(R(q) − I): the product
+// of exponentials of Crouch–Grossman and commutator-free methods,
+// R·exp(û₁)···exp(ûₙ), is applied as the product of the factors'
+// quaternions (quat_exp; 16 multiplications each), then one matrix product,
+// where R·exp(·) per factor costs a 3×3 exponential and a matrix product
+// (~150 instructions, callgrind).
+inline void right_multiply(Mat3& R, const Quat& q) {
+  const Mat3 D = rotation_increment(q);
+  R += R * D;  // Eigen evaluates the product into a temporary first (aliasing)
+}
+
 // log: SO(3) → so(3) as a vector with |w| ∈ [0, π].
 // Near 0 uses θ/sin θ ≈ 1 + θ²/6; near π (where the skew part vanishes and
 // carries no direction) the axis is read from the symmetric part R + I.

@@ -82,6 +82,33 @@ TEST(Lie, CayleyIncrementIsTheCayleyMapAndTheQuaternionRotation) {
   }
 }
 
+// quat_exp is exp's quaternion: the same rotation on both sides of its
+// series switches (θ = 0.1, 1) and through π; a product of exponentials
+// applied by right_multiply (cg3, cf4) is the matrices' product and stays on
+// SO(3).
+TEST(Lie, QuaternionExponentialIsExpAndComposesProducts) {
+  const Vec3 axes[] = {Vec3::UnitX(), Vec3(1.0, -2.0, 0.5).normalized(), Vec3(-0.3, 0.1, 0.9).normalized()};
+  for (const double th : {0.0, 1e-12, 1e-8, 1e-4, 0.01, 0.05, 0.1 - 1e-15, 0.1, 0.1 + 1e-15, 0.3, 0.7,
+                          1.0 - 1e-15, 1.0, 1.0 + 1e-15, 2.0, kPi - 1e-6, kPi}) {
+    for (const Vec3& n : axes) {
+      const lie::Quat q = lie::quat_exp(th * n);
+      EXPECT_NEAR(q.norm(), 1.0, 2e-16 * 4) << "theta " << th;
+      EXPECT_LT((q.toRotationMatrix() - lie::exp(th * n)).norm(), 2e-15) << "theta " << th << " axis " << n.transpose();
+      EXPECT_LT((Mat3::Identity() + lie::rotation_increment(q) - q.toRotationMatrix()).norm(), 1e-15) << th;
+    }
+  }
+  const Mat3 R0 = lie::exp(Vec3(0.4, -1.1, 2.3));
+  const Vec3 u1(0.01, -0.02, 0.005), u2(-0.003, 0.04, 0.02), u3(0.3, 0.2, -0.6);
+  Mat3 R = R0;
+  lie::right_multiply(R, lie::quat_exp(u1) * lie::quat_exp(u2) * lie::quat_exp(u3));
+  EXPECT_LT((R - R0 * lie::exp(u1) * lie::exp(u2) * lie::exp(u3)).norm(), 4e-15);
+  // 1e5 small products: R + R·D rounds only the increment, so R drifts off
+  // SO(3) by round-off accumulated as a random walk, not by O(1) terms.
+  R = R0;
+  for (int k = 0; k < 100000; ++k) lie::right_multiply(R, lie::quat_exp(u1) * lie::quat_exp(u2));
+  EXPECT_LT(lie::orthonormality_error(R), 1e-12);
+}
+
 TEST(Lie, LogInvertsExpAtHardPoints) {
   for (const Vec3& w : hard_rotation_vectors()) {
     const Vec3 back = lie::log(lie::exp(w));
