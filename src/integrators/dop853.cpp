@@ -38,6 +38,7 @@
 #include "integrators/dop853.hpp"
 
 #include "integrators/adaptive_rk.hpp"
+#include "integrators/static_sums.hpp"
 
 #include <algorithm>
 #include <array>
@@ -103,8 +104,11 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   // Stages 2–12 and y⁺ = y ⊕ h Σ b_i K_i; the end evaluation waits for
   // acceptance (on_accept).
   double trial(double h, double t_end) {
-    for (int i = 1; i < kStages; ++i) stage(i, h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
-    combine(U_, kFsal, h);
+    static_for<kStages - 1>([&](auto s) {
+      constexpr int i = s + 1;
+      stage<i>(h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
+    });
+    weighted_sum<kFsal, RowA<kFsal>>(h, K_, U_);
     x_try_ = apply(x0_, U_);
     if (!all_finite(x_try_)) return HUGE_VAL;
     return this->at_fixed_step() ? 0.0 : error_norm(h);
@@ -123,27 +127,37 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   }
 
  private:
-  // out = h Σ_{j<i} a_ij K_j.
-  void combine(Increment& out, int i, double h) const {
-    out.setZero();
-    for (int j = 0; j < i; ++j)
-      if (a[i][j] != 0.0) out += (h * a[i][j]) * K_[j];
-  }
+  // The tableau's rows as compile-time weights: each stage sum is one
+  // expression over the row's nonzero entries (static_sums.hpp), as in the
+  // fixed-step kernels and dormand_prince.cpp.
+  template <int i>
+  struct RowA {
+    constexpr double operator()(int j) const { return a[i][j]; }
+  };
+  template <int k>
+  struct RowD {
+    constexpr double operator()(int j) const { return d[k][j]; }
+  };
+  struct Error5 {
+    constexpr double operator()(int j) const { return er[j]; }
+  };
+  struct Error3 {
+    constexpr double operator()(int j) const { return b(j) - bhh[j]; }
+  };
   // Stage i at time t: K_i from the field at y ⊕ h Σ a_ij K_j.
-  void stage(int i, double h, double t) {
+  template <int i>
+  void stage(double h, double t) {
     Increment U;
-    combine(U, i, h);
+    weighted_sum<i, RowA<i>>(h, K_, U);
     const State Y = apply(x0_, U);
     K_[i] = Base::C::rate(Y, (*field_)(t, Y), U);
   }
 
   // dop853.f's error: the 5th-order estimate weighted by the 3rd-order one.
   double error_norm(double h) const {
-    Increment e5 = Increment::Zero(), e3 = Increment::Zero();
-    for (int j = 0; j < kStages; ++j) {
-      if (er[j] != 0.0) e5 += er[j] * K_[j];
-      if (b(j) - bhh[j] != 0.0) e3 += (b(j) - bhh[j]) * K_[j];
-    }
+    Increment e5, e3;
+    weighted_sum<kStages, Error5>(1.0, K_, e5);
+    weighted_sum<kStages, Error3>(1.0, K_, e3);
     Increment scale;
     Base::C::error_scales(x0_, x_try_, atol_, rtol_, scale);
     constexpr int n = Base::C::kDim;
@@ -164,15 +178,14 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
     K_[kFsal] = Base::C::rate(x1_, e1_->tangent, U_);
     {
       const FieldContext::DenseOutputScope scope(*field_);
-      for (int i = kFsal + 1; i < kExtended; ++i) stage(i, h, t0_ + c[i] * h);
+      static_for<kExtended - kFsal - 1>([&](auto s) {
+        constexpr int i = kFsal + 1 + s;
+        stage<i>(h, t0_ + c[i] * h);
+      });
     }
     r_[0] = h * K_[0] - U_;
     r_[1] = U_ - h * K_[kFsal] - r_[0];
-    for (int k = 0; k < 4; ++k) {
-      r_[2 + k].setZero();
-      for (int j = 0; j < kExtended; ++j)
-        if (d[k][j] != 0.0) r_[2 + k] += (h * d[k][j]) * K_[j];
-    }
+    static_for<4>([&](auto k) { weighted_sum<kExtended, RowD<k>>(h, K_, r_[2 + k]); });
     dense_ready_ = true;
   }
 

@@ -19,6 +19,7 @@
 #include "integrators/dormand_prince.hpp"
 
 #include "integrators/adaptive_rk.hpp"
+#include "integrators/static_sums.hpp"
 
 #include <algorithm>
 #include <array>
@@ -62,29 +63,29 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   explicit DormandPrinceStepper(double fixed_step) : Base(fixed_step) {}
 
   // Stages 2–7; the 7th is at y⁺ = y ⊕ U (a_7j = b_j), so its field is the
-  // next step's first stage (FSAL).
+  // next step's first stage (FSAL).  Each stage sum is one expression over
+  // the row's nonzero a_ij (static_sums.hpp), as in the fixed-step kernels:
+  // a hybrid_flip run at tol 3e-7 took 2.7 % fewer instructions for dp45
+  // than with runtime loops over the rows, 0.2 % for rkmk45 (callgrind).
   double trial(double h, double t_end) {
     Increment U;
-    for (int i = 1; i < kStages; ++i) {
-      U.setZero();
-      for (int j = 0; j < i; ++j)
-        if (a[i][j] != 0.0) U += (h * a[i][j]) * K_[j];
+    static_for<kStages - 2>([&](auto s) {
+      constexpr int i = s + 1;
+      weighted_sum<i, RowA<i>>(h, K_, U);
       const State Yi = apply(x0_, U);
-      if (i == kStages - 1) {
-        x_try_ = Yi;
-        if (!all_finite(Yi)) return HUGE_VAL;
-        evaluate_end(t_end, Yi);  // the trial's end; kept if the step is accepted
-        K_[i] = Base::C::rate(Yi, e1_->tangent, U);
-      } else {
-        K_[i] = Base::C::rate(Yi, (*field_)(t0_ + c[i] * h, Yi), U);
-      }
-    }
+      K_[i] = Base::C::rate(Yi, (*field_)(t0_ + c[i] * h, Yi), U);
+    });
+    constexpr int last = kStages - 1;
+    weighted_sum<last, RowA<last>>(h, K_, U);
+    x_try_ = apply(x0_, U);
+    if (!all_finite(x_try_)) return HUGE_VAL;
+    evaluate_end(t_end, x_try_);  // the trial's end; kept if the step is accepted
+    K_[last] = Base::C::rate(x_try_, e1_->tangent, U);
     U_ = U;
     if (this->at_fixed_step()) return 0.0;
     // e = h Σ (b_i − b̂_i) K_i, scaled RMS norm.
-    Increment err = Increment::Zero();
-    for (int i = 0; i < kStages; ++i)
-      if (e[i] != 0.0) err += (h * e[i]) * K_[i];
+    Increment err;
+    weighted_sum<kStages, ErrorWeights>(h, K_, err);
     return this->rms_norm(err);
   }
   void on_accept(double) {}  // trial() built the end evaluation
@@ -98,9 +99,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
     if (!dense_ready_) {
       r3_ = h * K_[0] - U_;
       r4_ = U_ - h * K_[kStages - 1] - r3_;
-      r5_.setZero();
-      for (int i = 0; i < kStages; ++i)
-        if (d[i] != 0.0) r5_ += (h * d[i]) * K_[i];
+      weighted_sum<kStages, DenseWeights>(h, K_, r5_);
       dense_ready_ = true;
     }
     const double th = (t - t0_) / (t1_ - t0_);
@@ -110,6 +109,18 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   }
 
  private:
+  // The tableau's rows as compile-time weights (static_sums.hpp).
+  template <int i>
+  struct RowA {
+    constexpr double operator()(int j) const { return a[i][j]; }
+  };
+  struct ErrorWeights {
+    constexpr double operator()(int j) const { return e[j]; }
+  };
+  struct DenseWeights {
+    constexpr double operator()(int j) const { return d[j]; }
+  };
+
   Increment r3_, r4_, r5_;
 };
 
