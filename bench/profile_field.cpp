@@ -5,6 +5,9 @@
 // N field evaluations at a scenario's mid-run state:
 //   valgrind --tool=callgrind --toggle-collect='hot_loop*'
 //       build/release/bench/quadbench_profile_field helix 20000
+// The same as a method's inner stages make them (the tangent only):
+//   valgrind --tool=callgrind --toggle-collect='stage_loop*'
+//       build/release/bench/quadbench_profile_field --stage helix 20000
 // N whole timed runs of one method (quadbench's or a peer's), as the perf
 // driver times them (bench::settings_for):
 //   valgrind --tool=callgrind --toggle-collect='run_loop*'
@@ -40,6 +43,22 @@ __attribute__((noinline)) double hot_loop(const bench::Problem& p, long n) {
     benchmark::DoNotOptimize(x);
     const Evaluation e = p.loop->evaluate(t, x, p.mode_mid);
     acc += e.tangent.w_dot.x();
+  }
+  return acc;
+}
+
+// The same evaluations as a method's inner stages make them
+// (FieldContext::operator(): the tangent only, without the output columns).
+__attribute__((noinline)) double stage_loop(const bench::Problem& p, long n) {
+  double acc = 0.0;
+  State x = p.x_mid;
+  double t = p.t_mid;
+  Counters counters;
+  const FieldContext field(*p.loop, p.mode_mid, /*naive=*/false, counters);
+  for (long i = 0; i < n; ++i) {
+    benchmark::DoNotOptimize(t);
+    benchmark::DoNotOptimize(x);
+    acc += field(t, x).w_dot.x();
   }
   return acc;
 }
@@ -105,8 +124,13 @@ int step_mode(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   const long ok = step_loop(probe, n);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double evals = double(probe.counters.rhs_evals) / double(n);
+  // The step's end evaluation is a whole one (outputs and events read it);
+  // an explicit kernel's other stages are FieldContext::operator()'s, the
+  // tangent only.  lgvi's sweeps each build the end evaluation in place.
+  const double whole = probe.kernel->stages() == kVariableCount ? evals : 1.0;
   std::cout << argv[2] << " " << argv[3] << ": " << ok << " steps, " << sec / double(n) * 1e9 << " ns each, "
-            << double(probe.counters.rhs_evals) / double(n) << " field evaluations each, "
+            << evals << " field evaluations each, " << whole << " of them whole, "
             << double(probe.counters.exponentials) / double(n) << " exponentials each\n";
   return ok == n ? 0 : 1;
 }
@@ -147,11 +171,13 @@ int main(int argc, char** argv) {
   }
   if (argc > 1 && std::string(argv[1]) == "--run") return run_mode(argc, argv);
   if (argc > 1 && std::string(argv[1]) == "--step") return step_mode(argc, argv);
-  const std::string name = argc > 1 ? argv[1] : "helix";
-  const long n = argc > 2 ? std::atol(argv[2]) : 1000000;
+  const bool stage = argc > 1 && std::string(argv[1]) == "--stage";
+  const int first = stage ? 2 : 1;
+  const std::string name = argc > first ? argv[first] : "helix";
+  const long n = argc > first + 1 ? std::atol(argv[first + 1]) : 1000000;
   const bench::Problem& p = bench::problem(name);
   const auto t0 = std::chrono::steady_clock::now();
-  const double acc = hot_loop(p, n);
+  const double acc = stage ? stage_loop(p, n) : hot_loop(p, n);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << name << ": " << n << " evaluations, " << s / static_cast<double>(n) * 1e9 << " ns each (checksum "
             << acc << ")\n";

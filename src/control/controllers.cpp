@@ -91,10 +91,12 @@ void take_position_loop(const PositionLoop& p, const State& x, const PositionTar
 // straight into `desired` (a ControlOutput's, so the big struct is not
 // copied on the way).  With `need_target` false only A, |A|, f and the
 // conditions are computed: GTC inside an attitude-override window discards
-// Rd, so building it (and its quaternion) would be wasted.
+// Rd, so building it (and its quaternion) would be wasted.  With
+// `need_quaternion` false qd = quat(Rd) is left at identity: GTC's law does
+// not read it, only its output columns do (Evaluation::control).
 PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, const PositionTarget& ref,
                            const State& x, const ThrustMode& applied, bool exact, bool need_target,
-                           AttitudeTarget& desired) {
+                           AttitudeTarget& desired, bool need_quaternion = true) {
   const double m = vehicle.mass;
   const double g = vehicle.gravity;
   const Vec3 ex = x.p - ref.x[0];
@@ -178,7 +180,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   desired.R.col(0) = b1;
   desired.R.col(1) = b2.u;
   desired.R.col(2) = b3.u;
-  desired.q = state_quaternion(desired.R);
+  if (need_quaternion) desired.q = state_quaternion(desired.R);
   if (exact) {
     const Vec3 db1 = b2.du.cross(b3.u) + b2.u.cross(b3.du);
     const Vec3 ddb1 = b2.ddu.cross(b3.u) + 2.0 * b2.du.cross(b3.du) + b2.u.cross(b3.ddu);
@@ -206,7 +208,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
     const Vec3 b1L = desired.R.col(0), b2L = desired.R.col(1);
     desired.R.col(0) = c * b1L + s * b2L;
     desired.R.col(1) = -s * b1L + c * b2L;
-    desired.q = state_quaternion(desired.R);
+    if (need_quaternion) desired.q = state_quaternion(desired.R);
     if (exact) {
       auto Zt = [c, s](const Vec3& v) { return Vec3(c * v.x() + s * v.y(), -s * v.x() + c * v.y(), v.z()); };
       const Vec3 w = Zt(desired.omega);
@@ -218,9 +220,11 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
 }
 
 // QOATC (SPEC §3.2, §10) toward `target`, which may be out.desired itself.
+// With `with_outputs` false (a stage evaluation) eR, and eΩ where the law
+// damps Ω itself, are left at zero: only the output columns read them.
 void attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
                   bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target, const State& x,
-                  bool use_omega_feedforward, ControlOutput& out) {
+                  bool use_omega_feedforward, ControlOutput& out, bool with_outputs) {
   // qe = qd* ⊗ q and the sign s of the rule (signed_error).
   const SignedError se = signed_error(sign_mode, sign, target.q, x.R);
   out.qe = se.qe;
@@ -228,9 +232,11 @@ void attitude_law(double kq, double kOmega, SignMode sign_mode, const Quaternion
   out.lift_alignment = se.alignment;
   // Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd.  Q = Rᵀ Rd once serves
   // this and eR (attitude_error).
-  const Mat3 Q = x.R.transpose() * target.R;
-  out.eOmega = x.w - Q * target.omega;
-  out.eR = attitude_error(Q);
+  if (with_outputs || use_omega_feedforward) {
+    const Mat3 Q = x.R.transpose() * target.R;
+    out.eOmega = x.w - Q * target.omega;
+    if (with_outputs) out.eR = attitude_error(Q);
+  }
   const Vec3 damping = use_omega_feedforward ? out.eOmega : x.w;
   out.torque = -kq * out.qe_sign * out.qe.vec() - kOmega * damping;
   if (gyro_compensation) out.torque += x.w.cross(inertia * x.w);
@@ -290,12 +296,13 @@ GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& v
 
 ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
                           const PositionTarget& ref, const State& x,
-                          const ThrustMode& applied, const AttitudeTarget* attitude_override) {
+                          const ThrustMode& applied, const AttitudeTarget* attitude_override, bool with_outputs) {
   const bool exact = c.feedforward == Feedforward::exact && attitude_override == nullptr;
   ControlOutput out;
   // Without feed-forward the target carries Ωd = Ω̇d = 0 (Eq. 19 as printed).
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, exact,
-                                       /*need_target=*/attitude_override == nullptr, out.desired);
+                                       /*need_target=*/attitude_override == nullptr, out.desired,
+                                       /*need_quaternion=*/with_outputs);
   if (attitude_override) out.desired = *attitude_override;
   take_position_loop(p, x, ref, out);
   const AttitudeTarget& d = out.desired;
@@ -310,30 +317,34 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   // differently, which the adaptive runs amplify (FIELD_SPEEDUP.md).
   out.torque = -c.kR * out.eR - c.kOmega * out.eOmega + x.w.cross(J * x.w) -
                J * (hat(x.w) * Q * d.omega - Q * d.omega_dot);
-  out.qe = d.q.conjugate() * state_quaternion(x.R);
+  // qe only for the output columns (GTC's law is on SO(3)): two Shepperd
+  // conversions and a product, ~140 of helix's ~2,540 instructions per
+  // evaluation (callgrind), which a stage evaluation skips.
+  if (with_outputs) out.qe = d.q.conjugate() * state_quaternion(x.R);
   return out;
 }
 
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
                              bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,
-                             const State& x, bool use_omega_feedforward, ControlOutput& out) {
+                             const State& x, bool use_omega_feedforward, ControlOutput& out, bool with_outputs) {
   out.desired = target;
   attitude_law(kq, kOmega, sign_mode, sign, gyro_compensation, inertia, out.desired, x, use_omega_feedforward,
-               out);
+               out, with_outputs);
 }
 
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
-                            const AttitudeTarget& attitude_ref, const State& x, const QuaternionSign& sign) {
+                            const AttitudeTarget& attitude_ref, const State& x, const QuaternionSign& sign,
+                            bool with_outputs) {
   ControlOutput out;
   // SPEC §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/true, out);
+                          attitude_ref, x, /*use_omega_feedforward=*/true, out, with_outputs);
   return out;
 }
 
 ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& vehicle,
                                    const PositionTarget& ref, const AttitudeTarget& attitude_ref,
-                                   const State& x, const QuaternionSign& sign) {
+                                   const State& x, const QuaternionSign& sign, bool with_outputs) {
   ControlOutput out;
   out.ex = x.p - ref.x[0];
   out.ev = x.v - ref.x[1];
@@ -343,7 +354,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
                c.kv.z() * out.ev.z();
   // Eq. 43 as printed: damping on Ω itself, no Ωd, no gyro compensation.
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, /*gyro_compensation=*/false, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/false, out);
+                          attitude_ref, x, /*use_omega_feedforward=*/false, out, with_outputs);
   return out;
 }
 
@@ -351,7 +362,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
                                        const AttitudeTarget* attitude_override,
-                                       const QuaternionSign& sign) {
+                                       const QuaternionSign& sign, bool with_outputs) {
   ControlOutput out;
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, /*exact=*/attitude_override == nullptr,
                                        /*need_target=*/attitude_override == nullptr, out.desired);
@@ -359,7 +370,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   take_position_loop(p, x, ref, out);
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
-               c.omega_feedforward, out);
+               c.omega_feedforward, out, with_outputs);
   return out;
 }
 

@@ -136,27 +136,36 @@ GeometricAttitude geometric_attitude(const ControllerParams& c, const Vehicle& v
 
 // The four laws.  `attitude_ref` is the Euler-angle attitude reference at t
 // (used by QOATC, the hybrids and by GTC inside its attitude-override window).
+// With `with_outputs` false (a stage evaluation, FieldContext::operator())
+// the members of ControlOutput that only output columns read and the law
+// itself does not — GTC's qe and qd, the hybrids' eR (and eΩ where Ω itself
+// is damped) — are left at their defaults; thrust, torque, the conditions
+// and everything an event function reads are the same numbers.
 ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
                           const PositionTarget& ref, const State& x,
-                          const ThrustMode& applied, const AttitudeTarget* attitude_override);
+                          const ThrustMode& applied, const AttitudeTarget* attitude_override,
+                          bool with_outputs = true);
 // `sign` is the mode's memory and lift (SPEC §10; read only by the sign
 // rules that use them).
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
                             const AttitudeTarget& attitude_ref, const State& x,
-                            const QuaternionSign& sign = QuaternionSign{});
+                            const QuaternionSign& sign = QuaternionSign{}, bool with_outputs = true);
 ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& vehicle,
                                    const PositionTarget& ref, const AttitudeTarget& attitude_ref,
-                                   const State& x, const QuaternionSign& sign = QuaternionSign{});
+                                   const State& x, const QuaternionSign& sign = QuaternionSign{},
+                                   bool with_outputs = true);
 ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle& vehicle,
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
                                        const AttitudeTarget* attitude_override,
-                                       const QuaternionSign& sign = QuaternionSign{});
+                                       const QuaternionSign& sign = QuaternionSign{},
+                                       bool with_outputs = true);
 
 // QOATC torque toward a target (SPEC §3.2), shared by QOATC and the hybrids.
 // damping_reference: Ωd expressed in the body frame (R(qe)ᵀ Ωd), or zero.
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
                              bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,
-                             const State& x, bool use_omega_feedforward, ControlOutput& out);
+                             const State& x, bool use_omega_feedforward, ControlOutput& out,
+                             bool with_outputs = true);
 
 }  // namespace quadbench

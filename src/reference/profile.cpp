@@ -161,7 +161,7 @@ Jet CompiledProfile::evaluate(double t, int segment, TrigMemo& trig) const {
   return out;
 }
 
-AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet& yaw) {
+AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet& yaw, bool need_matrix) {
   const double phi = roll.d[0], theta = pitch.d[0], psi = yaw.d[0];
   const double dphi = roll.d[1], dtheta = pitch.d[1], dpsi = yaw.d[1];
   const double ddphi = roll.d[2], ddtheta = pitch.d[2], ddpsi = yaw.d[2];
@@ -177,8 +177,9 @@ AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet&
   // Eigen's AngleAxis build them, bit for bit (signs of zeros included: the
   // sweep metrics take atan2 of quaternion parts), with the sines and
   // cosines above instead of each factor calling libm again.
-  out.R = axis_rotation(sp, cp, Vec3::UnitZ()) * axis_rotation(st, ct, Vec3::UnitY()) *
-          axis_rotation(sf, cf, Vec3::UnitX());
+  if (need_matrix)
+    out.R = axis_rotation(sp, cp, Vec3::UnitZ()) * axis_rotation(st, ct, Vec3::UnitY()) *
+            axis_rotation(sf, cf, Vec3::UnitX());
   double sfh, cfh, sth, cth, sph, cph;
   sin_cos(0.5 * phi, sfh, cfh);
   sin_cos(0.5 * theta, sth, cth);

@@ -113,7 +113,9 @@ struct AttitudeTarget {
 };
 
 // Euler Z-Y-X angles (with first and second derivatives) to (Rd, Ωd, Ω̇d).
-// Ω = W(η) η̇ with W the matrix of paper Eq. 6 for Z-Y-X angles.
-AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet& yaw);
+// Ω = W(η) η̇ with W the matrix of paper Eq. 6 for Z-Y-X angles.  With
+// `need_matrix` false Rd is left at identity (the hybrid paper law's stage
+// evaluations: it steers by qd, and Rd feeds only its output columns).
+AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet& yaw, bool need_matrix = true);
 
 }  // namespace quadbench

@@ -260,15 +260,16 @@ PositionTarget ClosedLoop::position_target(double t, int segment) const {
   return ref;
 }
 
-AttitudeTarget ClosedLoop::attitude_target(double t, int segment) const {
+AttitudeTarget ClosedLoop::attitude_target(double t, int segment, bool need_matrix) const {
   TrigMemo trig;  // the angles' sine and cosine terms at one t
   const Jet roll = attitude_[0].evaluate(t, segment, trig);
   const Jet pitch = attitude_[1].evaluate(t, segment, trig);
-  return attitude_from_euler(roll, pitch, attitude_[2].evaluate(t, segment, trig));
+  return attitude_from_euler(roll, pitch, attitude_[2].evaluate(t, segment, trig), need_matrix);
 }
 
 ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bool attitude_override,
-                                  const ThrustMode& applied, const QuaternionSign& sign) const {
+                                  const ThrustMode& applied, const QuaternionSign& sign,
+                                  bool with_outputs) const {
   const ControllerParams& c = scenario_.controller;
   State buffer;
   const State& x = sensed(x_true, segment, buffer);
@@ -291,21 +292,24 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
     case ControllerType::gtc: {
       if (attitude_override) {
         const AttitudeTarget att = attitude_target(t, segment);
-        return control_gtc(c, vehicle, position_target(t, segment), x, applied, &att);
+        return control_gtc(c, vehicle, position_target(t, segment), x, applied, &att, with_outputs);
       }
-      return control_gtc(c, vehicle, position_target(t, segment), x, applied, nullptr);
+      return control_gtc(c, vehicle, position_target(t, segment), x, applied, nullptr, with_outputs);
     }
     case ControllerType::qoatc:
-      return control_qoatc(c, vehicle, attitude_target(t, segment), x, sign);
+      return control_qoatc(c, vehicle, attitude_target(t, segment), x, sign, with_outputs);
     case ControllerType::hybrid_paper:
+      // Eq. 43 damps Ω itself, so Rd feeds only eR and eΩ (output columns).
       return control_hybrid_paper(c, vehicle, position_target(t, segment),
-                                  attitude_target(t, segment), x, sign);
+                                  attitude_target(t, segment, /*need_matrix=*/with_outputs), x, sign, with_outputs);
     case ControllerType::hybrid_geometric: {
       if (attitude_override) {
         const AttitudeTarget att = attitude_target(t, segment);
-        return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, &att, sign);
+        return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, &att, sign,
+                                        with_outputs);
       }
-      return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, nullptr, sign);
+      return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, nullptr, sign,
+                                      with_outputs);
     }
   }
   throw std::logic_error("unknown controller type");
@@ -335,7 +339,7 @@ void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, boo
   e.tangent.w_dot = inertia_inverse_ * (torque - x.w.cross(vehicle.inertia * x.w));
 }
 
-Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) const {
+Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool with_outputs) const {
   const Saturation& sat = scenario_.vehicle.saturation;
   const bool cut = thrust_cut(mode.segment);
   ThrustMode applied;
@@ -355,7 +359,8 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode) cons
                .thrust = 0.0,
                .torque = Vec3::Zero(),
                .thrust_cut = false,
-               .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign)};
+               .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign,
+                                  with_outputs)};
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
   Vec3 torque = e.control.torque;
   if (sat.torque_max) {
@@ -383,10 +388,10 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   // (h = 1, lift = identity); hysteresis needs located events (the driver
   // refuses it with naive events).
   const QuaternionSign sign;
-  ControlOutput ctl = control(t, x, segment, attitude_override, applied, sign);
+  ControlOutput ctl = control(t, x, segment, attitude_override, applied, sign, true);
   if (uses_geometric_thrust_axis() && ctl.force_norm < singular_force()) {
     applied.direction_fallback = true;
-    ctl = control(t, x, segment, attitude_override, applied, sign);
+    ctl = control(t, x, segment, attitude_override, applied, sign, true);
   }
   double thrust = applied.follows_command ? ctl.thrust : applied.value;
   if (!cut) {
@@ -396,7 +401,7 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
       // GTC's feed-forward differentiates the applied thrust: recompute.
       applied.follows_command = false;
       applied.value = clipped;
-      ctl = control(t, x, segment, attitude_override, applied, sign);
+      ctl = control(t, x, segment, attitude_override, applied, sign, true);
       thrust = clipped;
     }
   }
@@ -416,7 +421,7 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x_tr
   const ControllerParams& k = scenario_.controller;
   const Vehicle& vehicle = scenario_.vehicle;
   if (custom_) {  // the raw command of the whole law (callers count it)
-    c.thrust = control(t, x_true, segment, override_active(segment), ThrustMode{}, mode.sign).thrust;
+    c.thrust = control(t, x_true, segment, override_active(segment), ThrustMode{}, mode.sign, true).thrust;
     return c;
   }
   if (scenario_.model != Model::full || k.type == ControllerType::qoatc) return c;

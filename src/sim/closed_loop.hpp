@@ -99,7 +99,10 @@ class ClosedLoop {
   const Schedule& schedule() const { return schedule_; }
   State initial_state() const;
 
-  Evaluation evaluate(double t, const State& x, const Mode& mode) const;
+  // With `with_outputs` false (a stage evaluation: FieldContext::operator())
+  // the controller skips what only output columns read (control_gtc…); the
+  // tangent, thrust, torque and conditions are the same numbers.
+  Evaluation evaluate(double t, const State& x, const Mode& mode, bool with_outputs = true) const;
   Evaluation evaluate_naive(double t, const State& x) const;
 
   // Breakpoints after t0 are the time events; names say what happens there.
@@ -150,13 +153,13 @@ class ClosedLoop {
   // The references and windows at (t, segment), for analyses that need the
   // same targets the controller saw (the Lyapunov functions).
   PositionTarget position_target(double t, int segment) const;
-  AttitudeTarget attitude_target(double t, int segment) const;
+  AttitudeTarget attitude_target(double t, int segment, bool need_matrix = true) const;
   bool thrust_cut(int segment) const;
   bool override_active(int segment) const;
 
  private:
   ControlOutput control(double t, const State& x, int segment, bool attitude_override,
-                        const ThrustMode& applied, const QuaternionSign& sign) const;
+                        const ThrustMode& applied, const QuaternionSign& sign, bool with_outputs) const;
   // The attitude law's qd at (t, sensed x) (SignedError needs it).
   Eigen::Quaterniond law_target(double t, const State& sensed_x, const Mode& mode, long* field_evals) const;
   void sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const;

@@ -25,14 +25,13 @@ class FieldContext {
 
   // The whole evaluation (inputs and controller outputs as well as the
   // tangent), counted under the current purpose.
-  Evaluation evaluate(double t, const State& x) const {
-    ++*active_counter_;
-    Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_);  // NRVO: no copy
-    if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
-    if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
-    return e;
-  }
-  Tangent operator()(double t, const State& x) const { return evaluate(t, x).tangent; }
+  Evaluation evaluate(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/true); }
+  // A stage's evaluation: only the tangent is returned, so the controller
+  // skips what only output columns read (ClosedLoop::evaluate; GTC's qe and
+  // qd were ~140 of helix's ~2,540 instructions, the paper hybrid's Rd, eR
+  // and eΩ ~230 of hybrid_flip's ~2,010, callgrind).  The same numbers;
+  // counted like any other evaluation.
+  Tangent operator()(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/false).tangent; }
   // evaluate(), built in place in `slot` (guaranteed elision into the
   // placement new): an assignment would copy the ~480-byte Evaluation member
   // by member, 120–210 instructions per step by callgrind, a tenth of a
@@ -69,6 +68,14 @@ class FieldContext {
   Counters& counters() const { return counters_; }
 
  private:
+  Evaluation counted_evaluation(double t, const State& x, bool with_outputs) const {
+    ++*active_counter_;
+    Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_, with_outputs);  // NRVO: no copy
+    if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
+    if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
+    return e;
+  }
+
   const ClosedLoop& loop_;
   const Mode& mode_;  // the driver's: a switch is seen by the next evaluation
   bool naive_;

@@ -14,7 +14,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 using namespace quadbench;
 
@@ -280,4 +283,44 @@ TEST(Simulation, CountersAreFilled) {
   EXPECT_GT(c.newton_iterations, 0);
   EXPECT_GT(c.rhs_evals_jacobian, 0);
   EXPECT_EQ(c.rhs_evals_jacobian % kStateSize, 0);  // DQ Jacobian: one column per evaluation
+}
+
+// A stage evaluation (with_outputs = false, what FieldContext::operator()
+// asks for) skips only what output columns read: along every shipped
+// scenario's run, at every row and in its mode, the tangent, the applied
+// thrust and torque, the conditions and what event functions read are the
+// same bits as the whole evaluation's.  A law that read a skipped member
+// would differ here.
+TEST(Simulation, StageEvaluationsGiveTheWholeEvaluationsTangentBitForBit) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(kScenarios))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  ASSERT_GE(names.size(), 10u);
+  const auto same_bits = [](const auto& a, const auto& b) { return std::memcmp(&a, &b, sizeof(a)) == 0; };
+  for (const std::string& name : names) {
+    const ScenarioRun r = run_scenario(name);
+    const ClosedLoop loop(r.scenario);
+    ASSERT_GT(r.result.samples.size(), 10u) << name;
+    long compared = 0;
+    for (const Sample& s : r.result.samples) {
+      const Evaluation whole = loop.evaluate(s.t, s.x, s.mode, /*with_outputs=*/true);
+      const Evaluation stage = loop.evaluate(s.t, s.x, s.mode, /*with_outputs=*/false);
+      const auto where = [&] { return name + " at t = " + std::to_string(s.t); };
+      ASSERT_TRUE(same_bits(whole.tangent.p_dot, stage.tangent.p_dot)) << where();
+      ASSERT_TRUE(same_bits(whole.tangent.v_dot, stage.tangent.v_dot)) << where();
+      ASSERT_TRUE(same_bits(whole.tangent.omega, stage.tangent.omega)) << where();
+      ASSERT_TRUE(same_bits(whole.tangent.w_dot, stage.tangent.w_dot)) << where();
+      ASSERT_TRUE(same_bits(whole.thrust, stage.thrust)) << where();
+      ASSERT_TRUE(same_bits(whole.torque, stage.torque)) << where();
+      ASSERT_EQ(whole.thrust_cut, stage.thrust_cut) << where();
+      ASSERT_EQ(whole.control.conditions, stage.control.conditions) << where();
+      ASSERT_TRUE(same_bits(whole.control.thrust, stage.control.thrust)) << where();
+      ASSERT_TRUE(same_bits(whole.control.torque, stage.control.torque)) << where();
+      ASSERT_TRUE(same_bits(whole.control.force_norm, stage.control.force_norm)) << where();
+      ASSERT_TRUE(same_bits(whole.control.heading_margin, stage.control.heading_margin)) << where();
+      ++compared;
+    }
+    EXPECT_EQ(compared, static_cast<long>(r.result.samples.size()));
+  }
 }
