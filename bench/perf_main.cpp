@@ -239,7 +239,9 @@ json micro_timings(const Options& o) {
       "do not inflate it; ns_wall / ns_wall_min: wall-clock median / fastest batch); field and steps at the "
       "output row nearest T/2 of an rk4 run, in its mode, h = the scenario's dt; a step's overhead_pct is the "
       "median over adjacent pairs of alternating field and step batches of step / (stages x field) - 1, "
-      "overhead_pct_spread its quartiles";
+      "overhead_pct_spread its quartiles; overhead_made_pct: the same pairs against the evaluations the step "
+      "makes, ((stages - w) rho + w) whole evaluations, w of them whole (the end one; lgvi: all), rho "
+      "(stage_over_whole) the median tangent-only / whole ratio of interleaved batches at the same state";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
   for (const std::string& name : field_scenarios()) {
     const Problem& p = problem(name);
@@ -275,6 +277,29 @@ json micro_timings(const Options& o) {
       batches);
   for (const std::string& name : run_scenarios()) {
     const Problem& p = problem(name);
+    // A stage evaluation at the same state (FieldContext::operator(): the
+    // tangent without the output columns) against the whole one, in
+    // interleaved batches: ρ = stage / whole, for the steps' second ratio.
+    Counters stage_counters;
+    const FieldContext stage_field(*p.loop, p.mode_mid, /*naive=*/false, stage_counters);
+    double t_stage = p.t_mid;
+    State x_stage = p.x_mid;
+    std::vector<double> stage_ratios;
+    [[maybe_unused]] const auto [whole_tm, stage_tm] = time_interleaved(
+        [&] {
+          benchmark::DoNotOptimize(t_stage);
+          benchmark::DoNotOptimize(x_stage);
+          Evaluation e = p.loop->evaluate(t_stage, x_stage, p.mode_mid);
+          benchmark::DoNotOptimize(e);
+        },
+        [&] {
+          benchmark::DoNotOptimize(t_stage);
+          benchmark::DoNotOptimize(x_stage);
+          Tangent d = stage_field(t_stage, x_stage);
+          benchmark::DoNotOptimize(d);
+        },
+        batches, stage_ratios);
+    const double rho = quantile(stage_ratios, 0.5);
     for (const std::string& integrator : fixed_step_names()) {
       StepProbe probe(p, integrator);
       const Mode mode = probe.mode;
@@ -317,6 +342,18 @@ json micro_timings(const Options& o) {
       j["overhead_pct_spread"] = spread_json(overhead);
       j["overhead_pct_of_medians"] = 100.0 * (s_tm.ns / fe - 1.0);
       j["without_exponentials_pct"] = pct - 100.0 * exponentials * right_exp.ns / fe;
+      // Against the evaluations the step makes: the whole end evaluation and
+      // tangent-only stages, per batch pair step / (((s − w)ρ + w) × whole)
+      // − 1 (the plumbing's and the method's own share).
+      const double whole = probe.whole_evaluations(stages);
+      const double made_per_whole = (stages - whole) * rho + whole;
+      std::vector<double> overhead_made;
+      for (double r : ratios) overhead_made.push_back(100.0 * (r / made_per_whole - 1.0));
+      j["stage_ns"] = stage_tm.ns;
+      j["stage_over_whole"] = rho;
+      j["evaluations_made_ns"] = made_per_whole * f_tm.ns;
+      j["overhead_made_pct"] = quantile(overhead_made, 0.5);
+      j["overhead_made_pct_spread"] = spread_json(overhead_made);
       steps.push_back(j);
       std::cerr << "  step " << integrator << "/" << name << ": " << s_tm.ns << " ns (" << pct << " % over " << stages
                 << " x " << f_tm.ns << " ns; per batch pair " << quantile(overhead, 0.25) << " … "

@@ -125,10 +125,7 @@ int step_mode(int argc, char** argv) {
   const long ok = step_loop(probe, n);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double evals = double(probe.counters.rhs_evals) / double(n);
-  // The step's end evaluation is a whole one (outputs and events read it);
-  // an explicit kernel's other stages are FieldContext::operator()'s, the
-  // tangent only.  lgvi's sweeps each build the end evaluation in place.
-  const double whole = probe.kernel->stages() == kVariableCount ? evals : 1.0;
+  const double whole = probe.whole_evaluations(evals);
   std::cout << argv[2] << " " << argv[3] << ": " << ok << " steps, " << sec / double(n) * 1e9 << " ns each, "
             << evals << " field evaluations each, " << whole << " of them whole, "
             << double(probe.counters.exponentials) / double(n) << " exponentials each\n";

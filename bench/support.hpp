@@ -73,6 +73,14 @@ struct StepProbe {
   bool take(std::string& reason) {
     return kernel->full_step(field, t, t + h, x, e0, next, end, reason);
   }
+  // Of a step's `evaluations`, how many are whole (ClosedLoop::evaluate with
+  // the output columns): the end evaluation, which outputs and event
+  // functions read; an explicit kernel's other stages are
+  // FieldContext::operator()'s, the tangent only.  lgvi (a variable count)
+  // builds each sweep's evaluation in place as the end one.
+  double whole_evaluations(double evaluations) const {
+    return kernel->stages() == kVariableCount ? evaluations : 1.0;
+  }
   std::unique_ptr<StepKernel> kernel;
   Counters counters;
   Mode mode;

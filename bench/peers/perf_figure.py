@@ -132,19 +132,31 @@ def md_micro(doc):
         out.append(f"| {f['scenario']} | {f['t']:g} | {f['ns']:.0f} | {f['ns_wall']:.0f} | {f['ns_wall_min']:.0f} |")
     target = checks["step_overhead_pct"]["target"]
     out += ["", "| step | scenario | stages | ns | stages × field ns | overhead (median of batch pairs) | quartiles "
-            "| exponentials | without them |",
-            "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+            "| over the evaluations made | exponentials | without them |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for s in micro["step"]:
         flag = f" **> {target:.0f} %**" if s["overhead_pct"] > target else ""
         sp = s.get("overhead_pct_spread")
         q = f"{sp['p25']:+.1f} … {sp['p75']:+.1f} %" if sp else ""
         wo = f"{s['without_exponentials_pct']:+.1f} %" if "without_exponentials_pct" in s else ""
+        made = f"{s['overhead_made_pct']:+.1f} %" if "overhead_made_pct" in s else ""
         out.append(f"| {s['integrator']} | {s['scenario']} | {s['stages']:.3g} | {s['ns']:.0f} | "
-                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} | "
+                   f"{s['stages_x_field_ns']:.0f} | {s['overhead_pct']:+.1f} %{flag} | {q} | {made} | "
                    f"{s.get('exponentials', 0):g} | {wo} |")
+    stage = {s["scenario"]: s["stage_ns"] for s in micro["step"] if "stage_ns" in s}
+    if stage:
+        out += ["", "\"stages × field\" counts every evaluation at the whole field's time (VectorField/, the column "
+                "above: issue 9's definition).  A step's end evaluation is whole (outputs and event functions read "
+                "it); its other stages are tangent-only (FieldContext::operator(): the controller skips what only "
+                "output columns read), " + ", ".join(f"{k} {v:.0f} ns" for k, v in stage.items()) + " in this run. "
+                "\"Over the evaluations made\" divides the step by what those evaluations cost (per batch pair, "
+                "with the stage/whole ratio of interleaved batches at the same state): the plumbing's and the "
+                "method's own share, which a cheaper stage does not shrink."]
     out += ["", "\"without them\": the overhead less the method's own exponentials, each at the chained R·exp(û) "
             "time below, as a share of stages × field — what is left is the plumbing and the rest of the method's "
-            "algebra (dexpinv, projection, Newton, quaternion update).", "", "| Lie op | ns (CPU, median) |", "|---|---:|"]
+            "algebra (dexpinv, projection, Newton, quaternion update); cg3 and cf4 compose their products of "
+            "exponentials through quaternions, cheaper per factor, so for them it takes out too much.", "",
+            "| Lie op | ns (CPU, median) |", "|---|---:|"]
     for op in micro["lie"]:
         out.append(f"| {op['op']} | {op['ns']:.1f} |")
     f = checks["field_helix_ns"]

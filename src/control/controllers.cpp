@@ -317,9 +317,8 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   // differently, which the adaptive runs amplify (FIELD_SPEEDUP.md).
   out.torque = -c.kR * out.eR - c.kOmega * out.eOmega + x.w.cross(J * x.w) -
                J * (hat(x.w) * Q * d.omega - Q * d.omega_dot);
-  // qe only for the output columns (GTC's law is on SO(3)): two Shepperd
-  // conversions and a product, ~140 of helix's ~2,540 instructions per
-  // evaluation (callgrind), which a stage evaluation skips.
+  // qe only for the output columns (GTC's law is on SO(3)): with qd, two
+  // Shepperd conversions and a product, which a stage evaluation skips.
   if (with_outputs) out.qe = d.q.conjugate() * state_quaternion(x.R);
   return out;
 }

@@ -27,10 +27,10 @@ class FieldContext {
   // tangent), counted under the current purpose.
   Evaluation evaluate(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/true); }
   // A stage's evaluation: only the tangent is returned, so the controller
-  // skips what only output columns read (ClosedLoop::evaluate; GTC's qe and
-  // qd were ~140 of helix's ~2,540 instructions, the paper hybrid's Rd, eR
-  // and eΩ ~230 of hybrid_flip's ~2,010, callgrind).  The same numbers;
-  // counted like any other evaluation.
+  // skips what only output columns read (ClosedLoop::evaluate: GTC's qe and
+  // qd, the paper hybrid's Rd, eR and eΩ; helix 2,343 instructions against
+  // 2,556 for the whole evaluation, hybrid_flip 1,610 against 2,035,
+  // callgrind).  The same numbers; counted like any other evaluation.
   Tangent operator()(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/false).tangent; }
   // evaluate(), built in place in `slot` (guaranteed elision into the
   // placement new): an assignment would copy the ~480-byte Evaluation member
