@@ -108,7 +108,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
       constexpr int i = s + 1;
       stage<i>(h, i == kStages - 1 ? t_end : t0_ + c[i] * h);
     });
-    weighted_sum<kFsal, RowA<kFsal>>(h, K_, U_);
+    weighted_sum<kFsal, TableRow<a, kFsal>>(h, K_, U_);
     x_try_ = apply(x0_, U_);
     if (!all_finite(x_try_)) return HUGE_VAL;
     return this->at_fixed_step() ? 0.0 : error_norm(h);
@@ -127,20 +127,9 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   }
 
  private:
-  // The tableau's rows as compile-time weights: each stage sum is one
-  // expression over the row's nonzero entries (static_sums.hpp), as in the
-  // fixed-step kernels and dormand_prince.cpp.
-  template <int i>
-  struct RowA {
-    constexpr double operator()(int j) const { return a[i][j]; }
-  };
-  template <int k>
-  struct RowD {
-    constexpr double operator()(int j) const { return d[k][j]; }
-  };
-  struct Error5 {
-    constexpr double operator()(int j) const { return er[j]; }
-  };
+  // Each stage sum is one expression over its row's nonzero entries
+  // (static_sums.hpp), as in the fixed-step kernels and dormand_prince.cpp;
+  // the 3rd-order error weights b_i − bhh_i as a weight type of their own.
   struct Error3 {
     constexpr double operator()(int j) const { return b(j) - bhh[j]; }
   };
@@ -148,7 +137,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   template <int i>
   void stage(double h, double t) {
     Increment U;
-    weighted_sum<i, RowA<i>>(h, K_, U);
+    weighted_sum<i, TableRow<a, i>>(h, K_, U);
     const State Y = apply(x0_, U);
     K_[i] = Base::C::rate(Y, (*field_)(t, Y), U);
   }
@@ -156,7 +145,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
   // dop853.f's error: the 5th-order estimate weighted by the 3rd-order one.
   double error_norm(double h) const {
     Increment e5, e3;
-    weighted_sum<kStages, Error5>(1.0, K_, e5);
+    weighted_sum<kStages, TableEntries<er>>(1.0, K_, e5);
     weighted_sum<kStages, Error3>(1.0, K_, e3);
     Increment scale;
     Base::C::error_scales(x0_, x_try_, atol_, rtol_, scale);
@@ -185,7 +174,7 @@ class Dop853Stepper final : public rk::AdaptiveRkStepper<Group, kExtended, Dop85
     }
     r_[0] = h * K_[0] - U_;
     r_[1] = U_ - h * K_[kFsal] - r_[0];
-    static_for<4>([&](auto k) { weighted_sum<kExtended, RowD<k>>(h, K_, r_[2 + k]); });
+    static_for<4>([&](auto k) { weighted_sum<kExtended, TableRow<d, k>>(h, K_, r_[2 + k]); });
     dense_ready_ = true;
   }
 

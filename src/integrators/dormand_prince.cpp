@@ -71,12 +71,12 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
     Increment U;
     static_for<kStages - 2>([&](auto s) {
       constexpr int i = s + 1;
-      weighted_sum<i, RowA<i>>(h, K_, U);
+      weighted_sum<i, TableRow<a, i>>(h, K_, U);
       const State Yi = apply(x0_, U);
       K_[i] = Base::C::rate(Yi, (*field_)(t0_ + c[i] * h, Yi), U);
     });
     constexpr int last = kStages - 1;
-    weighted_sum<last, RowA<last>>(h, K_, U);
+    weighted_sum<last, TableRow<a, last>>(h, K_, U);
     x_try_ = apply(x0_, U);
     if (!all_finite(x_try_)) return HUGE_VAL;
     evaluate_end(t_end, x_try_);  // the trial's end; kept if the step is accepted
@@ -85,7 +85,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
     if (this->at_fixed_step()) return 0.0;
     // e = h Σ (b_i − b̂_i) K_i, scaled RMS norm.
     Increment err;
-    weighted_sum<kStages, ErrorWeights>(h, K_, err);
+    weighted_sum<kStages, TableEntries<e>>(h, K_, err);
     return this->rms_norm(err);
   }
   void on_accept(double) {}  // trial() built the end evaluation
@@ -99,7 +99,7 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
     if (!dense_ready_) {
       r3_ = h * K_[0] - U_;
       r4_ = U_ - h * K_[kStages - 1] - r3_;
-      weighted_sum<kStages, DenseWeights>(h, K_, r5_);
+      weighted_sum<kStages, TableEntries<d>>(h, K_, r5_);
       dense_ready_ = true;
     }
     const double th = (t - t0_) / (t1_ - t0_);
@@ -109,18 +109,6 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
   }
 
  private:
-  // The tableau's rows as compile-time weights (static_sums.hpp).
-  template <int i>
-  struct RowA {
-    constexpr double operator()(int j) const { return a[i][j]; }
-  };
-  struct ErrorWeights {
-    constexpr double operator()(int j) const { return e[j]; }
-  };
-  struct DenseWeights {
-    constexpr double operator()(int j) const { return d[j]; }
-  };
-
   Increment r3_, r4_, r5_;
 };
 

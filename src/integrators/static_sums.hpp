@@ -39,6 +39,18 @@ constexpr auto nonzero_indices() {
   return terms;
 }
 
+// Weight types for weighted_sum over constexpr tables: row i of a 2-D
+// array (a tableau's a_ij, a dense-output row), and a 1-D array's entries
+// (b, error weights).
+template <const auto& Table, int i>
+struct TableRow {
+  constexpr double operator()(int j) const { return Table[i][j]; }
+};
+template <const auto& Entries>
+struct TableEntries {
+  constexpr double operator()(int j) const { return Entries[j]; }
+};
+
 // out = Σ_j (h·w_j)·K_j over the nonzero weights of the row W among j < N,
 // left to right in j (the rounding of summing term by term from the first
 // term), as one expression.  At least one weight must be nonzero.
