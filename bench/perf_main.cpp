@@ -271,7 +271,7 @@ json micro_timings(const Options& o) {
   const Timing right_exp = time_per_call(
       [&] {
         benchmark::DoNotOptimize(u_stage);
-        R_chain = R_chain * lie::exp(u_stage);
+        lie::right_exp(R_chain, u_stage, R_chain);  // as the group methods apply it
         benchmark::DoNotOptimize(R_chain);
       },
       batches);
@@ -345,7 +345,8 @@ json micro_timings(const Options& o) {
       // Against the evaluations the step makes: the whole end evaluation and
       // tangent-only stages, per batch pair step / (((s − w)ρ + w) × whole)
       // − 1 (the plumbing's and the method's own share).
-      const double whole = probe.whole_evaluations(stages);
+      const double whole =
+          static_cast<double>(probe.whole_evaluations()) / static_cast<double>(std::max(1L, steps_timed));
       const double made_per_whole = (stages - whole) * rho + whole;
       std::vector<double> overhead_made;
       for (double r : ratios) overhead_made.push_back(100.0 * (r / made_per_whole - 1.0));

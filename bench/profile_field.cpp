@@ -93,7 +93,7 @@ __attribute__((noinline)) double exp_loop(long n) {
   Vec3 u(0.006, -0.007, 0.0041);
   for (long i = 0; i < n; ++i) {
     benchmark::DoNotOptimize(u);
-    R = R * lie::exp(u);
+    lie::right_exp(R, u, R);  // as the group methods apply it
     benchmark::DoNotOptimize(R);
   }
   return R(0, 0);
@@ -125,7 +125,7 @@ int step_mode(int argc, char** argv) {
   const long ok = step_loop(probe, n);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double evals = double(probe.counters.rhs_evals) / double(n);
-  const double whole = probe.whole_evaluations(evals);
+  const double whole = double(probe.whole_evaluations()) / double(n);
   std::cout << argv[2] << " " << argv[3] << ": " << ok << " steps, " << sec / double(n) * 1e9 << " ns each, "
             << evals << " field evaluations each, " << whole << " of them whole, "
             << double(probe.counters.exponentials) / double(n) << " exponentials each\n";

@@ -153,7 +153,10 @@ StepProbe::StepProbe(const Problem& p, const std::string& integrator)
       h(p.scenario.simulation.dt),
       x(p.x_mid),
       e0(field.evaluate(t, x)) {
-  counters.rhs_evals = 0;
+  std::string reason;
+  take(reason);  // the step a run took before this one (a failure shows again in the timed steps)
+  counters = Counters{};
+  whole_before_steps = field.whole_evaluations();
 }
 
 const std::vector<std::string>& field_scenarios() {

@@ -67,20 +67,21 @@ nlohmann::ordered_json machine_json();
 // driver takes it (SPEC §12): stages 2..s from the kernel, then the
 // end-of-step evaluation that is the next first stage.  What the Step/
 // benchmarks and the perf driver's step timings call; `counters` counts the
-// evaluations the steps made (reset after the first-stage evaluation).
+// evaluations the steps made (reset after the first-stage evaluation and one
+// untimed step, from which a kernel's StepMemory learns what a run's would
+// have by mid-run).
 struct StepProbe {
   StepProbe(const Problem& p, const std::string& integrator);
   bool take(std::string& reason) {
-    return kernel->full_step(field, t, t + h, x, e0, next, end, reason);
+    return kernel->full_step(field, t, t + h, x, e0, next, end, reason, memory);
   }
-  // Of a step's `evaluations`, how many are whole (ClosedLoop::evaluate with
-  // the output columns): the end evaluation, which outputs and event
-  // functions read; an explicit kernel's other stages are
-  // FieldContext::operator()'s, the tangent only.  lgvi (a variable count)
-  // builds each sweep's evaluation in place as the end one.
-  double whole_evaluations(double evaluations) const {
-    return kernel->stages() == kVariableCount ? evaluations : 1.0;
-  }
+  // Of the evaluations the steps taken since construction made, how many
+  // were whole (with the output columns), as the FieldContext counted them:
+  // the end evaluation, which outputs and event functions read, one a step;
+  // an explicit kernel's other stages are FieldContext::operator()'s, the
+  // tangent only; lgvi's sweeps are whole only where predicted last (and
+  // where a stage-evaluated sweep converged after all, evaluated again).
+  long whole_evaluations() const { return field.whole_evaluations() - whole_before_steps; }
   std::unique_ptr<StepKernel> kernel;
   Counters counters;
   Mode mode;
@@ -89,6 +90,8 @@ struct StepProbe {
   State x;
   Evaluation e0, end;
   State next;
+  StepMemory memory;  // carried from take() to take(), as a run's stepper carries it
+  long whole_before_steps = 0;
 };
 
 // Fixed-step kernels of the registry (fixed_step entries), by name.

@@ -38,7 +38,8 @@
 // step returns that sweep's state x^(j), at which the field was just
 // evaluated: that evaluation is the next step's first stage, the
 // interpolant's end slope and the event functions' input (SPEC §12), so a
-// step costs as many evaluations as sweeps (1 for a torque-free body).  The
+// step costs as many evaluations as sweeps (1 for a torque-free body), and
+// one more when the sweep that converges was not predicted to (below).  The
 // iteration contracts by about (h/2)|∂M/∂Ω|/J (the attitude gain); no
 // convergence in kVelocityMaxIterations sweeps is a run failure.
 //
@@ -68,9 +69,18 @@ class LieGroupVariational final : public StepKernel {
   static constexpr int kNewtonMaxIterations = 20;
   static constexpr double kVelocityTolerance = 1e-12;  // per sweep, relative to 1 + |Ω|, 1 + |v|
   static constexpr int kVelocityMaxIterations = 50;
+  // A sweep is predicted to be the last (and evaluated whole) when the
+  // predicted change is within this factor of kVelocityTolerance: a sweep
+  // wrongly predicted last costs its output columns (~20 % of an
+  // evaluation), one wrongly predicted not last a second evaluation.  The
+  // contraction ratio is steady from sweep to sweep (hybrid_flip 6.27e-4
+  // then 6.40e-4, helix 1.0961e-2 then 1.0958e-2 at the probe state), so the
+  // predicted change is within a few per cent of the next; a factor 10 took
+  // hybrid_flip's second sweep (predicted 8.0e-12, 7.8e-12 after) as last.
+  static constexpr double kLastSweepMargin = 2.0;
 
   Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
-                  Evaluation& e1, std::string& reason) const override {
+                  Evaluation& e1, std::string& reason, StepMemory& memory) const override {
     const double h = t1 - t;
     const Mat3& J = f.loop().scenario().vehicle.inertia;
     // Newton's start from J⁻¹ of the closed loop (computed once per run) and
@@ -118,8 +128,7 @@ class LieGroupVariational final : public StepKernel {
     const Mat3 D = lie::cayley_increment(c);
 
     // The explicit parts of (2)–(3).
-    x1.R.noalias() = x.R * D;
-    x1.R += x.R;
+    lie::add_right_product(x.R, D, x1.R);
     x1.p = x.p + h * e0.tangent.p_dot + (0.5 * h * h) * e0.tangent.v_dot;
     const Vec3 Pi_half = Pi + (0.5 * h) * M0;
     const Vec3 Pi_base = Pi_half + D.transpose() * Pi_half;
@@ -127,22 +136,47 @@ class LieGroupVariational final : public StepKernel {
     const Eigen::PartialPivLU<Mat3>& J_lu = f.loop().inertia_lu();
 
     // (2)–(3) under feedback: fixed-point sweeps from the predictor.
+    //
+    // Only the last sweep's evaluation is read beyond the sweeps (it is the
+    // step's end evaluation: outputs, events, the next step's M_k), so the
+    // others are stage evaluations, without the output columns (hybrid_flip
+    // 1,610 instructions against 2,035 whole, callgrind).  Which sweep is the
+    // last is known only after its evaluation, so it is predicted: sweep 1
+    // when the last step converged in one (a torque-free body; the first
+    // step of a run, or after a restart, is taken whole), and sweep j + 1
+    // when the change of sweep j times the contraction ratio (this step's
+    // last, or the last step's for j = 1) is within kLastSweepMargin of the
+    // tolerance.  A stage-evaluated sweep that converges after all is
+    // evaluated again, whole, at the same state (counted; its tangent and
+    // torque are the same bits, Simulation.StageEvaluationsGiveTheWhole…),
+    // so the iterates and the result do not depend on the prediction, only
+    // the evaluation count does.
     x1.w = J_lu.solve(Vec3(Pi_base + (0.5 * h) * M0));
     x1.v = v_base + (0.5 * h) * e0.tangent.v_dot;
-    double change = 0.0;
+    double change = 0.0, previous_change = 0.0;
+    double contraction = memory.contraction;
+    bool whole = memory.sweeps <= 1;
     int sweep = 1;
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
-      f.evaluate_into(t1, x1, e1);  // built in place: a copy of the Evaluation is ~150 instructions
+      f.evaluate_into(t1, x1, e1, whole);  // built in place: a copy of the Evaluation is ~150 instructions
       const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * e1.torque));
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
       const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
       change = std::max(dw, dv);
-      if (change <= kVelocityTolerance) return Outcome::done_with_end_field;  // e1 is at x1
+      if (sweep > 1 && previous_change > 0.0) contraction = change / previous_change;
+      if (change <= kVelocityTolerance) {
+        if (!whole) f.evaluate_into(t1, x1, e1);  // mispredicted: the end evaluation is whole (e1 is at x1)
+        memory = StepMemory{sweep, contraction};
+        return Outcome::done_with_end_field;
+      }
+      previous_change = change;
+      whole = contraction * change <= kLastSweepMargin * kVelocityTolerance;
       x1.w = w_next;
       x1.v = v_next;
     }
+    memory = StepMemory{};
     std::ostringstream s;
     s << "lgvi: the velocity update under feedback (SPEC §11 (2)-(3)) did not converge in "
       << std::min(sweep, kVelocityMaxIterations) << " sweeps at t = " << t << " (h = " << h << "): residual "
@@ -163,7 +197,8 @@ class LieGroupVariational final : public StepKernel {
     e0.torque = J * f0.w_dot + x.w.cross(J * x.w);
     Evaluation e1;
     std::string reason;
-    if (advance(f, t, t + h, x, e0, x1, e1, reason) == Outcome::failed) {
+    StepMemory memory;
+    if (advance(f, t, t + h, x, e0, x1, e1, reason, memory) == Outcome::failed) {
       const double nan = std::nan("");
       x1.p.setConstant(nan);
       x1.v.setConstant(nan);

@@ -104,6 +104,41 @@ inline Mat3 exp(const Vec3& w) {
   return E;
 }
 
+// out = R·D, and out = R + R·D (an update by a small increment D, which
+// rounds only the increment): the right action of every group method's
+// stage, update and interpolated row.  Each column of the product is formed
+// as R's columns scaled by D's entries, rows 0–1 of it as one SSE2 pair;
+// Eigen's fixed-size 3×3 product goes entry by entry.  The same bits as
+// Eigen's `R * D` (then `+ R`): rows 0–1 of each entry summed left to right
+// and row 2 as R(2,0)D(0,j) + (R(2,1)D(1,j) + R(2,2)D(2,j)), the order
+// Eigen's product takes (Lie.RightProductsAreEigensBitForBit checks it), so
+// no result moves.  R·exp(û) cost ~173 instructions through Eigen's product,
+// ~149 this way; R + R·cay(c) ~124 against ~113 (callgrind).  R is read
+// whole before out is written, so out may be R (not D).
+template <bool kAddR>
+inline void right_product_into(const Mat3& R, const Mat3& D, Mat3& out) {
+  using Pair = Eigen::Array2d;
+  const Pair c0 = R.col(0).head<2>().array(), c1 = R.col(1).head<2>().array(), c2 = R.col(2).head<2>().array();
+  const double r0 = R(2, 0), r1 = R(2, 1), r2 = R(2, 2);
+  const Pair top_of_R[3] = {c0, c1, c2};
+  const double bottom_of_R[3] = {r0, r1, r2};
+  for (int j = 0; j < 3; ++j) {
+    Pair top = c0 * D(0, j) + c1 * D(1, j) + c2 * D(2, j);
+    double bottom = r0 * D(0, j) + (r1 * D(1, j) + r2 * D(2, j));
+    if constexpr (kAddR) {
+      top += top_of_R[j];
+      bottom += bottom_of_R[j];
+    }
+    out.col(j).head<2>() = top.matrix();
+    out(2, j) = bottom;
+  }
+}
+inline void right_product(const Mat3& R, const Mat3& D, Mat3& out) { right_product_into<false>(R, D, out); }
+inline void add_right_product(const Mat3& R, const Mat3& D, Mat3& out) { right_product_into<true>(R, D, out); }
+
+// out = R·exp(hat(w)); out may be R.
+inline void right_exp(const Mat3& R, const Vec3& w, Mat3& out) { right_product(R, exp(w), out); }
+
 // The Cayley map less the identity: cay(c) − I = (I + ĉ)(I − ĉ)⁻¹ − I
 // = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,
 // with one division and no square root or trigonometry.  Returned without
@@ -176,10 +211,7 @@ inline Mat3 rotation_increment(const Quat& q) {
 // quaternions (quat_exp; 16 multiplications each), then one matrix product,
 // where R·exp(·) per factor costs a 3×3 exponential and a matrix product
 // (~150 instructions, callgrind).
-inline void right_multiply(Mat3& R, const Quat& q) {
-  const Mat3 D = rotation_increment(q);
-  R += R * D;  // Eigen evaluates the product into a temporary first (aliasing)
-}
+inline void right_multiply(Mat3& R, const Quat& q) { add_right_product(R, rotation_increment(q), R); }
 
 // log: SO(3) → so(3) as a vector with |w| ∈ [0, π].
 // Near 0 uses θ/sin θ ≈ 1 + θ²/6; near π (where the skew part vanishes and

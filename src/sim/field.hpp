@@ -35,10 +35,13 @@ class FieldContext {
   // evaluate(), built in place in `slot` (guaranteed elision into the
   // placement new): an assignment would copy the ~480-byte Evaluation member
   // by member, 120–210 instructions per step by callgrind, a tenth of a
-  // field evaluation.  How a step's end evaluation is made.
-  void evaluate_into(double t, const State& x, Evaluation& slot) const {
+  // field evaluation.  How a step's end evaluation is made.  With
+  // `with_outputs` false, an operator() evaluation (the output columns
+  // skipped) kept whole in its other members — the applied torque and
+  // thrust, the conditions — for lgvi's sweeps that are not its last.
+  void evaluate_into(double t, const State& x, Evaluation& slot, bool with_outputs = true) const {
     static_assert(std::is_trivially_destructible_v<Evaluation>);
-    ::new (&slot) Evaluation(evaluate(t, x));
+    ::new (&slot) Evaluation(counted_evaluation(t, x, with_outputs));
   }
 
   void count_exponentials(long n) const { counters_.exponentials += n; }
@@ -66,10 +69,16 @@ class FieldContext {
   const Mode& mode() const { return mode_; }
   bool naive() const { return naive_; }
   Counters& counters() const { return counters_; }
+  // How many of the evaluations asked for the output columns (whole ones):
+  // a statistic for the step probes (bench/support.hpp), which divide a
+  // step's cost by what its evaluations cost; not a Counters field, since
+  // the results count evaluations, whole or not, alike.
+  long whole_evaluations() const { return whole_evaluations_; }
 
  private:
   Evaluation counted_evaluation(double t, const State& x, bool with_outputs) const {
     ++*active_counter_;
+    whole_evaluations_ += with_outputs;
     Evaluation e = naive_ ? loop_.evaluate_naive(t, x) : loop_.evaluate(t, x, mode_, with_outputs);  // NRVO: no copy
     if (e.control.conditions & condition_thrust_singular) ++counters_.thrust_singular;
     if (e.control.conditions & condition_heading_hold) ++counters_.heading_hold;
@@ -89,6 +98,7 @@ class FieldContext {
   // increments it without choosing among the three (the choice moves to
   // the Scope, made once per event or dense-output episode).
   mutable long* active_counter_ = &counters_.rhs_evals;
+  mutable long whole_evaluations_ = 0;
 };
 
 }  // namespace quadbench

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 using namespace quadbench;
@@ -107,6 +108,53 @@ TEST(Lie, QuaternionExponentialIsExpAndComposesProducts) {
   R = R0;
   for (int k = 0; k < 100000; ++k) lie::right_multiply(R, lie::quat_exp(u1) * lie::quat_exp(u2));
   EXPECT_LT(lie::orthonormality_error(R), 1e-12);
+}
+
+// The column-pair products keep the bits of the Eigen expressions they
+// replaced (R * exp(w), R * D + R, R += R * D), so a change of how they are
+// computed moves no result; w across the three branches of exp's
+// coefficients, out distinct from R and out = R.
+TEST(Lie, RightProductsAreEigensBitForBit) {
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  const auto uniform = [&state] {  // splitmix64 → [−1, 1)
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return 2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0;
+  };
+  const auto same = [](const Mat3& a, const Mat3& b) { return std::memcmp(a.data(), b.data(), sizeof(Mat3)) == 0; };
+  long compared = 0;
+  for (const double scale : {0.0, 1e-9, 1e-4, 0.03, 0.057, 0.3, 0.57, 0.99, 1.5, 3.0}) {
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 w = scale * Vec3(uniform(), uniform(), uniform());
+      const Mat3 R = lie::exp(3.0 * Vec3(uniform(), uniform(), uniform()));
+      Mat3 product;
+      product.noalias() = R * lie::exp(w);
+      Mat3 out;
+      lie::right_exp(R, w, out);
+      ASSERT_TRUE(same(out, product)) << "R·exp(w), w = " << w.transpose();
+      Mat3 in_place = R;
+      lie::right_exp(in_place, w, in_place);
+      ASSERT_TRUE(same(in_place, product)) << "R ← R·exp(w), w = " << w.transpose();
+
+      const Mat3 D = lie::cayley_increment(w);
+      Mat3 updated;
+      updated.noalias() = R * D;
+      updated += R;
+      lie::add_right_product(R, D, out);
+      ASSERT_TRUE(same(out, updated)) << "R + R·cay(w) − R, w = " << w.transpose();
+
+      const lie::Quat q = lie::quat_exp(w);
+      Mat3 eigen_multiplied = R;
+      eigen_multiplied += eigen_multiplied * lie::rotation_increment(q);
+      Mat3 multiplied = R;
+      lie::right_multiply(multiplied, q);
+      ASSERT_TRUE(same(multiplied, eigen_multiplied)) << "R ← R·R(q), w = " << w.transpose();
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 20000);
 }
 
 TEST(Lie, LogInvertsExpAtHardPoints) {

@@ -276,10 +276,15 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
       State next;
       Evaluation end;
       std::string reason;
-      bool ok = false;
+      // What the run's stepper would have learned by now (lgvi: the sweep
+      // count, so the measured step also takes sweeps that are not whole).
+      StepMemory memory;
+      bool ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason, memory);
+      ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
+      counters.rhs_evals = 0;
       // A whole step as the driver takes it: stages 2..s, then the end one.
       const Allocations a = count_allocations([&] {
-        ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason);
+        ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason, memory);
         benchmark_sink = end.thrust;
       });
       ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
