@@ -240,7 +240,7 @@ json micro_timings(const Options& o) {
       "output row nearest T/2 of an rk4 run, in its mode, h = the scenario's dt; a step's overhead_pct is the "
       "median over adjacent pairs of alternating field and step batches of step / (stages x field) - 1, "
       "overhead_pct_spread its quartiles; overhead_made_pct: the same pairs against the evaluations the step "
-      "makes, ((stages - w) rho + w) whole evaluations, w of them whole (the end one; lgvi: all), rho "
+      "makes, ((stages - w) rho + w) whole evaluations, w of them whole (the end one; lgvi: the sweeps it predicted last, as counted), rho "
       "(stage_over_whole) the median tangent-only / whole ratio of interleaved batches at the same state";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
   for (const std::string& name : field_scenarios()) {
@@ -271,7 +271,7 @@ json micro_timings(const Options& o) {
   const Timing right_exp = time_per_call(
       [&] {
         benchmark::DoNotOptimize(u_stage);
-        lie::right_exp(R_chain, u_stage, R_chain);  // as the group methods apply it
+        R_chain = R_chain * lie::exp(u_stage);
         benchmark::DoNotOptimize(R_chain);
       },
       batches);

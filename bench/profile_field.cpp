@@ -93,7 +93,7 @@ __attribute__((noinline)) double exp_loop(long n) {
   Vec3 u(0.006, -0.007, 0.0041);
   for (long i = 0; i < n; ++i) {
     benchmark::DoNotOptimize(u);
-    lie::right_exp(R, u, R);  // as the group methods apply it
+    R = R * lie::exp(u);
     benchmark::DoNotOptimize(R);
   }
   return R(0, 0);

@@ -7,7 +7,9 @@
 # definition), and against the evaluations the step makes: its end
 # evaluation is whole (outputs and event functions read it), its other
 # stages are tangent-only (FieldContext::operator(): the controller skips
-# what only output columns read; quadbench_profile_field --stage), so a
+# what only output columns read; quadbench_profile_field --stage; lgvi's
+# sweeps are tangent-only but for the one it predicts last, and the probe
+# counts which were whole), so a
 # cheaper stage shows as a smaller first ratio, not as less plumbing — the
 # second ratio is the plumbing's.  The last column takes (from the second)
 # the method's own SO(3) exponentials (each R·exp(û) at the instructions

@@ -210,7 +210,7 @@ inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& 
 inline void apply(const State& x, const GroupIncrement& d, State& y) {
   y.p = x.p + d.p;
   y.v = x.v + d.v;
-  lie::right_exp(x.R, d.u, y.R);
+  y.R.noalias() = x.R * lie::exp(d.u);
   y.w = x.w + d.w;
 }
 
@@ -300,7 +300,7 @@ class CrouchGrossman final : public StepKernel {
       y.w += s * F[j].w_dot;
     });
     if constexpr (N == 1) {
-      lie::right_exp(x.R, (h * w(0)) * F[0].omega, y.R);
+      y.R.noalias() = x.R * lie::exp((h * w(0)) * F[0].omega);
     } else {
       lie::Quat q = lie::quat_exp((h * w(0)) * F[0].omega);
       static_for<N - 1>([&](auto k) { q = q * lie::quat_exp((h * w(k + 1)) * F[k + 1].omega); });

@@ -37,7 +37,7 @@ struct Chart<true> {
     State y;
     y.p = x.p + U.segment<3>(0);
     y.v = x.v + U.segment<3>(3);
-    lie::right_exp(x.R, U.segment<3>(6), y.R);
+    y.R = x.R * lie::exp(U.segment<3>(6));
     y.w = x.w + U.segment<3>(9);
     return y;
   }

@@ -104,40 +104,31 @@ inline Mat3 exp(const Vec3& w) {
   return E;
 }
 
-// out = R·D, and out = R + R·D (an update by a small increment D, which
-// rounds only the increment): the right action of every group method's
-// stage, update and interpolated row.  Each column of the product is formed
-// as R's columns scaled by D's entries, rows 0–1 of it as one SSE2 pair;
-// Eigen's fixed-size 3×3 product goes entry by entry.  The same bits as
-// Eigen's `R * D` (then `+ R`): rows 0–1 of each entry summed left to right
-// and row 2 as R(2,0)D(0,j) + (R(2,1)D(1,j) + R(2,2)D(2,j)), the order
-// Eigen's product takes (Lie.RightProductsAreEigensBitForBit checks it), so
-// no result moves.  R·exp(û) cost ~173 instructions through Eigen's product,
-// ~149 this way; R + R·cay(c) ~124 against ~113 (callgrind).  R is read
-// whole before out is written, so out may be R (not D).
-template <bool kAddR>
-inline void right_product_into(const Mat3& R, const Mat3& D, Mat3& out) {
+// out = R + R·D, an update of R by a small increment D (D = cay(c) − I,
+// R(q) − I) that rounds only the increment.  Each column of R·D is formed as
+// R's columns scaled by D's entries, rows 0–1 as one SSE2 pair; Eigen's
+// fixed-size `R * D` goes entry by entry (and `R += R * D` through a
+// temporary).  The same bits as Eigen's `R * D + R`: rows 0–1 of each entry
+// summed left to right and row 2 as R(2,0)D(0,j) + (R(2,1)D(1,j) +
+// R(2,2)D(2,j)), the order Eigen's product takes
+// (Lie.AddRightProductIsEigensBitForBit), so no result moved.  Steps,
+// callgrind: cg3 (right_multiply) hybrid_flip 6,351 → 6,342 instructions,
+// euler-paper 2,239 → 2,232; lgvi's step took 6 more with it than with
+// Eigen's product and keeps Eigen's, and the same for R·exp(û) gained
+// nothing in the group kernels (GCC had already interleaved Eigen's product
+// there), so it is not used there.  R is read whole before out is written,
+// so out may be R (not D).
+inline void add_right_product(const Mat3& R, const Mat3& D, Mat3& out) {
   using Pair = Eigen::Array2d;
-  const Pair c0 = R.col(0).head<2>().array(), c1 = R.col(1).head<2>().array(), c2 = R.col(2).head<2>().array();
-  const double r0 = R(2, 0), r1 = R(2, 1), r2 = R(2, 2);
-  const Pair top_of_R[3] = {c0, c1, c2};
-  const double bottom_of_R[3] = {r0, r1, r2};
+  const Pair top_of_R[3] = {R.col(0).head<2>().array(), R.col(1).head<2>().array(), R.col(2).head<2>().array()};
+  const double bottom_of_R[3] = {R(2, 0), R(2, 1), R(2, 2)};
   for (int j = 0; j < 3; ++j) {
-    Pair top = c0 * D(0, j) + c1 * D(1, j) + c2 * D(2, j);
-    double bottom = r0 * D(0, j) + (r1 * D(1, j) + r2 * D(2, j));
-    if constexpr (kAddR) {
-      top += top_of_R[j];
-      bottom += bottom_of_R[j];
-    }
+    const Pair top = top_of_R[0] * D(0, j) + top_of_R[1] * D(1, j) + top_of_R[2] * D(2, j) + top_of_R[j];
+    const double bottom = bottom_of_R[0] * D(0, j) + (bottom_of_R[1] * D(1, j) + bottom_of_R[2] * D(2, j)) + bottom_of_R[j];
     out.col(j).head<2>() = top.matrix();
     out(2, j) = bottom;
   }
 }
-inline void right_product(const Mat3& R, const Mat3& D, Mat3& out) { right_product_into<false>(R, D, out); }
-inline void add_right_product(const Mat3& R, const Mat3& D, Mat3& out) { right_product_into<true>(R, D, out); }
-
-// out = R·exp(hat(w)); out may be R.
-inline void right_exp(const Mat3& R, const Vec3& w, Mat3& out) { right_product(R, exp(w), out); }
 
 // The Cayley map less the identity: cay(c) − I = (I + ĉ)(I − ĉ)⁻¹ − I
 // = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,

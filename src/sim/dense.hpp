@@ -63,7 +63,7 @@ class HermiteInterpolant {
     out.w = b(x0.w, Vec3(h * f0_->w_dot), x1.w, Vec3(h * f1_->w_dot));
     if (geometry_ == Geometry::group) {
       const Vec3 xi = b.h10 * slope0_ + b.h01 * log_ + b.h11 * slope1_;
-      lie::right_exp(x0.R, xi, out.R);  // out is the caller's, never the step's x0
+      out.R = x0.R * lie::exp(xi);
     } else {
       out.R = b(x0.R, R_slope0_, x1.R, R_slope1_);
     }

@@ -110,11 +110,11 @@ TEST(Lie, QuaternionExponentialIsExpAndComposesProducts) {
   EXPECT_LT(lie::orthonormality_error(R), 1e-12);
 }
 
-// The column-pair products keep the bits of the Eigen expressions they
-// replaced (R * exp(w), R * D + R, R += R * D), so a change of how they are
-// computed moves no result; w across the three branches of exp's
-// coefficients, out distinct from R and out = R.
-TEST(Lie, RightProductsAreEigensBitForBit) {
+// add_right_product keeps the bits of the Eigen expressions it replaced
+// (R * D + R, R += R * D), so a change of how it is computed moves no
+// result; increments from exp's three coefficient branches' range, out
+// distinct from R and out = R.
+TEST(Lie, AddRightProductIsEigensBitForBit) {
   std::uint64_t state = 0x9E3779B97F4A7C15ull;
   const auto uniform = [&state] {  // splitmix64 → [−1, 1)
     std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
@@ -125,36 +125,31 @@ TEST(Lie, RightProductsAreEigensBitForBit) {
   };
   const auto same = [](const Mat3& a, const Mat3& b) { return std::memcmp(a.data(), b.data(), sizeof(Mat3)) == 0; };
   long compared = 0;
-  for (const double scale : {0.0, 1e-9, 1e-4, 0.03, 0.057, 0.3, 0.57, 0.99, 1.5, 3.0}) {
+  for (const double scale : {0.0, 1e-9, 1e-4, 0.03, 0.3, 0.99, 1.5, 3.0}) {
     for (int i = 0; i < 2000; ++i) {
-      const Vec3 w = scale * Vec3(uniform(), uniform(), uniform());
+      const Vec3 c = scale * Vec3(uniform(), uniform(), uniform());
       const Mat3 R = lie::exp(3.0 * Vec3(uniform(), uniform(), uniform()));
-      Mat3 product;
-      product.noalias() = R * lie::exp(w);
-      Mat3 out;
-      lie::right_exp(R, w, out);
-      ASSERT_TRUE(same(out, product)) << "R·exp(w), w = " << w.transpose();
-      Mat3 in_place = R;
-      lie::right_exp(in_place, w, in_place);
-      ASSERT_TRUE(same(in_place, product)) << "R ← R·exp(w), w = " << w.transpose();
-
-      const Mat3 D = lie::cayley_increment(w);
+      const Mat3 D = lie::cayley_increment(c);
       Mat3 updated;
       updated.noalias() = R * D;
       updated += R;
+      Mat3 out;
       lie::add_right_product(R, D, out);
-      ASSERT_TRUE(same(out, updated)) << "R + R·cay(w) − R, w = " << w.transpose();
+      ASSERT_TRUE(same(out, updated)) << "R + R·(cay(c) − I), c = " << c.transpose();
+      Mat3 in_place = R;
+      lie::add_right_product(in_place, D, in_place);
+      ASSERT_TRUE(same(in_place, updated)) << "in place, c = " << c.transpose();
 
-      const lie::Quat q = lie::quat_exp(w);
+      const lie::Quat q = lie::quat_exp(c);
       Mat3 eigen_multiplied = R;
       eigen_multiplied += eigen_multiplied * lie::rotation_increment(q);
       Mat3 multiplied = R;
       lie::right_multiply(multiplied, q);
-      ASSERT_TRUE(same(multiplied, eigen_multiplied)) << "R ← R·R(q), w = " << w.transpose();
+      ASSERT_TRUE(same(multiplied, eigen_multiplied)) << "R ← R·R(q), c = " << c.transpose();
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 20000);
+  EXPECT_EQ(compared, 16000);
 }
 
 TEST(Lie, LogInvertsExpAtHardPoints) {
