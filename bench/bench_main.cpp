@@ -41,7 +41,7 @@ void field_benchmark(benchmark::State& state, const std::string& name) {
   State x = p.x_mid;
   const Mode mode = p.mode_mid;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(t);
+    opaque(t);
     benchmark::DoNotOptimize(x);
     Evaluation e = loop.evaluate(t, x, mode);
     benchmark::DoNotOptimize(e);
@@ -53,7 +53,7 @@ void step_benchmark(benchmark::State& state, const std::string& integrator, cons
   StepProbe probe(problem(name), integrator);
   std::string reason;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(probe.t);
+    opaque(probe.t);
     benchmark::DoNotOptimize(probe.x);
     if (!probe.take(reason)) {
       state.SkipWithError(reason.c_str());

@@ -250,7 +250,7 @@ json micro_timings(const Options& o) {
     const Mode mode = p.mode_mid;
     const Timing tm = time_per_call(
         [&] {
-          benchmark::DoNotOptimize(t);
+          opaque(t);
           benchmark::DoNotOptimize(x);
           Evaluation e = p.loop->evaluate(t, x, mode);
           benchmark::DoNotOptimize(e);
@@ -287,13 +287,13 @@ json micro_timings(const Options& o) {
     std::vector<double> stage_ratios;
     [[maybe_unused]] const auto [whole_tm, stage_tm] = time_interleaved(
         [&] {
-          benchmark::DoNotOptimize(t_stage);
+          opaque(t_stage);
           benchmark::DoNotOptimize(x_stage);
           Evaluation e = p.loop->evaluate(t_stage, x_stage, p.mode_mid);
           benchmark::DoNotOptimize(e);
         },
         [&] {
-          benchmark::DoNotOptimize(t_stage);
+          opaque(t_stage);
           benchmark::DoNotOptimize(x_stage);
           Tangent d = stage_field(t_stage, x_stage);
           benchmark::DoNotOptimize(d);
@@ -308,13 +308,13 @@ json micro_timings(const Options& o) {
       std::vector<double> ratios;
       const auto [f_tm, s_tm] = time_interleaved(
           [&] {
-            benchmark::DoNotOptimize(probe.t);
+            opaque(probe.t);
             benchmark::DoNotOptimize(probe.x);
             Evaluation e = p.loop->evaluate(probe.t, probe.x, mode);
             benchmark::DoNotOptimize(e);
           },
           [&] {
-            benchmark::DoNotOptimize(probe.t);
+            opaque(probe.t);
             benchmark::DoNotOptimize(probe.x);
             if (!probe.take(reason)) throw std::runtime_error(integrator + " step failed: " + reason);
             ++steps_timed;
@@ -662,7 +662,7 @@ HeadToHead head_to_head(const std::vector<const Row*>& candidates, const std::ve
       const auto t0 = std::chrono::steady_clock::now();
       const RunResult run = methods[static_cast<std::size_t>(candidates[c]->method)].run(*p.loop, settings[c]);
       h.walls[c].push_back(seconds_since(t0));
-      benchmark::DoNotOptimize(run.counters.steps);
+      benchmark::DoNotOptimize(run.counters.steps);  // const: an input operand, nothing written back
     }
   }
   return h;

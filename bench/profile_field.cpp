@@ -39,7 +39,7 @@ __attribute__((noinline)) double hot_loop(const bench::Problem& p, long n) {
   State x = p.x_mid;
   double t = p.t_mid;
   for (long i = 0; i < n; ++i) {
-    benchmark::DoNotOptimize(t);
+    bench::opaque(t);
     benchmark::DoNotOptimize(x);
     const Evaluation e = p.loop->evaluate(t, x, p.mode_mid);
     acc += e.tangent.w_dot.x();
@@ -56,7 +56,7 @@ __attribute__((noinline)) double stage_loop(const bench::Problem& p, long n) {
   Counters counters;
   const FieldContext field(*p.loop, p.mode_mid, /*naive=*/false, counters);
   for (long i = 0; i < n; ++i) {
-    benchmark::DoNotOptimize(t);
+    bench::opaque(t);
     benchmark::DoNotOptimize(x);
     acc += field(t, x).w_dot.x();
   }
@@ -77,7 +77,7 @@ __attribute__((noinline)) long step_loop(bench::StepProbe& probe, long n) {
   std::string reason;
   long ok = 0;
   for (long i = 0; i < n; ++i) {
-    benchmark::DoNotOptimize(probe.t);
+    bench::opaque(probe.t);
     benchmark::DoNotOptimize(probe.x);
     ok += probe.take(reason) ? 1 : 0;
     benchmark::DoNotOptimize(probe.next);

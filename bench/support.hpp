@@ -63,6 +63,21 @@ double err_pos_max(const RunResult& run, const RunResult& ref);
 // versions.
 nlohmann::ordered_json machine_json();
 
+// Hides a scalar's value from the optimiser, as benchmark::DoNotOptimize
+// does, but through memory only.  Google Benchmark 1.7's GCC path gives a
+// scalar lvalue the asm alternatives "+m,r", and GCC 12 handed back another
+// value through them: the perf driver's step probe's t, 5.0 when built,
+// read 4.7e-310 (a pointer's bits) after its first field-timing batch, so
+// its steps and field timings ran at a garbage time (lgvi took 6.9 sweeps
+// a step on helix where it takes 5 at t = 5).  Multi-alternative in-out
+// operands are a known GCC trap (google/benchmark#903, GCC PR 92597); "+m"
+// alone keeps the value.  Eigen objects (larger than a pointer) already
+// take the "+m" path and may use DoNotOptimize.
+template <class T>
+inline void opaque(T& value) {
+  asm volatile("" : "+m"(value) : : "memory");
+}
+
 // One fixed-step kernel's whole step at a problem's mid-run state, as the
 // driver takes it (SPEC §12): stages 2..s from the kernel, then the
 // end-of-step evaluation that is the next first stage.  What the Step/
