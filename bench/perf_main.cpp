@@ -322,6 +322,10 @@ json micro_timings(const Options& o) {
             benchmark::DoNotOptimize(probe.end);
           },
           batches, ratios);
+      // The probe's state must be where it was built (opaque() above: a
+      // value hidden from the optimiser must come back unchanged).
+      if (probe.t != p.t_mid || probe.x.R != p.x_mid.R || probe.x.w != p.x_mid.w)
+        throw std::logic_error("step probe of " + integrator + "/" + name + ": its state moved during the timing");
       const Counters& counters = probe.counters;
       // Evaluations per step as counted (an implicit kernel's vary with
       // its iteration; the field timings above evaluate outside ctx).
