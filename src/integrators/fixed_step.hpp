@@ -23,8 +23,9 @@
 namespace quadbench {
 
 // What a kernel carries from one step of a run to the next.  Kernels are
-// stateless (one is shared by every run of a sweep's threads); the run's
-// stepper owns this and hands it to each step, and resets it at a restart.
+// stateless (a kernel's steps are pure functions of their arguments, so one
+// kernel could serve several runs at once); the run's stepper owns this,
+// hands it to each step and resets it at a restart.
 // lgvi keeps its last step's sweep count and contraction ratio, from which
 // it predicts which fixed-point sweep will be its last: only that one needs
 // the whole evaluation (the others are stage evaluations).

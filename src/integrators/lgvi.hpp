@@ -143,8 +143,9 @@ class LieGroupVariational final : public StepKernel {
     // others are stage evaluations, without the output columns (hybrid_flip
     // 1,610 instructions against 2,035 whole, callgrind).  Which sweep is the
     // last is known only after its evaluation, so it is predicted: sweep 1
-    // when the last step converged in one (a torque-free body; the first
-    // step of a run, or after a restart, is taken whole), and sweep j + 1
+    // when the last step converged in one (a torque-free body; a run's first
+    // step, and the first after a restart, is whole until its contraction is
+    // known, sweeps 1 and 2), and sweep j + 1
     // when the change of sweep j times the contraction ratio (this step's
     // last, or the last step's for j = 1) is within kLastSweepMargin of the
     // tolerance.  A stage-evaluated sweep that converges after all is
