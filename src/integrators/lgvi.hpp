@@ -54,8 +54,6 @@
 #include "lie/so3.hpp"
 #include "model/state.hpp"
 
-#include <Eigen/LU>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -84,14 +82,11 @@ class LieGroupVariational final : public StepKernel {
     const double h = t1 - t;
     const Mat3& J = f.loop().scenario().vehicle.inertia;
     // Newton's start from J⁻¹ of the closed loop (computed once per run) and
-    // its 3×3 solves by the cofactor inverse: the LU factorisations of 2J
-    // and of each Newton Jacobian were a third of lgvi's step overhead
-    // (callgrind, hybrid_flip).  J and the Jacobian (≈ 2J) are well
-    // conditioned, and the iteration stops on the residual of (1), not on a
-    // solve.  Ω = J⁻¹Π stays an LU solve (of the closed loop's factorisation
-    // of J, also computed once per run): the product with a rounded J⁻¹
-    // biases JΩ against Π by the same sign every step (spatial momentum
-    // drifted 1.6e-12 in 1e5 free-body steps, against 1e-13 with the solve).
+    // its 3×3 solves by Cramer's rule (newton_increment): the LU
+    // factorisations of 2J and of each Newton Jacobian were a third of
+    // lgvi's step overhead (callgrind, hybrid_flip).  J and the Jacobian
+    // (≈ 2J) are well conditioned, and the iteration stops on the residual
+    // of (1), not on a solve.
     const Mat3& J_inv = f.loop().inertia_inverse();
     const Vec3 Pi = J * x.w;
     const Vec3& M0 = e0.torque;
@@ -99,25 +94,25 @@ class LieGroupVariational final : public StepKernel {
 
     // (1) by Newton in Cayley coordinates.
     Vec3 c = 0.5 * (J_inv * g);
-    const double g_norm = g.norm();
+    // The test |Φ|/(1 + |c|²) ≤ tol·|g|, squared: no square root or division
+    // between an iterate and the decision whether to take another.
+    const double tolerance_squared = kNewtonTolerance * kNewtonTolerance * g.squaredNorm();
     Vec3 phi = cayley_residual(J, c, g);  // Φ(c), kept for the next update
-    double residual = phi.norm() / (1.0 + c.squaredNorm());
+    double scale = 1.0 + c.squaredNorm();
     int it = 0;
-    while (!(residual <= kNewtonTolerance * g_norm)) {
-      if (it == kNewtonMaxIterations || !std::isfinite(residual)) {
+    while (!(phi.squaredNorm() <= tolerance_squared * (scale * scale))) {
+      if (it == kNewtonMaxIterations || !std::isfinite(phi.squaredNorm())) {
         std::ostringstream s;
         s << "lgvi: Newton for F_k (SPEC §11 (1)) did not converge in " << it << " iterations at t = " << t
-          << " (h = " << h << "): residual " << residual << " > " << kNewtonTolerance << " * |g| = "
-          << kNewtonTolerance * g_norm;
+          << " (h = " << h << "): residual " << phi.norm() / scale << " > " << kNewtonTolerance << " * |g| = "
+          << kNewtonTolerance * g.norm();
         reason = s.str();
         f.counters().newton_iterations += it;
         return Outcome::failed;
       }
-      const Vec3 Jc = J * c;
-      const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(Jc)) - 2.0 * g * c.transpose();
-      c -= jacobian.inverse() * phi;
+      c -= newton_increment(J, c, g, phi);
       phi = cayley_residual(J, c, g);
-      residual = phi.norm() / (1.0 + c.squaredNorm());
+      scale = 1.0 + c.squaredNorm();
       ++it;
     }
     f.counters().newton_iterations += it;
@@ -134,7 +129,6 @@ class LieGroupVariational final : public StepKernel {
     const Vec3 Pi_half = Pi + (0.5 * h) * M0;
     const Vec3 Pi_base = Pi_half + D.transpose() * Pi_half;
     const Vec3 v_base = x.v + (0.5 * h) * e0.tangent.v_dot;
-    const Eigen::PartialPivLU<Mat3>& J_lu = f.loop().inertia_lu();
 
     // (2)–(3) under feedback: fixed-point sweeps from the predictor.
     //
@@ -153,7 +147,22 @@ class LieGroupVariational final : public StepKernel {
     // torque are the same bits, Simulation.StageEvaluationsGiveTheWhole…),
     // so the iterates and the result do not depend on the prediction, only
     // the evaluation count does.
-    x1.w = J_lu.solve(Vec3(Pi_base + (0.5 * h) * M0));
+    //
+    // Ω_{k+1} = J⁻¹Π_base + (h/2)J⁻¹M_{k+1} (Π_base = F_kᵀ(Π_k + (h/2)M_k)):
+    // the first term is one solve a step, by J's LU factorisation
+    // (ClosedLoop::inertia_solve), because a product with the rounded J⁻¹
+    // biases JΩ against Π by the same sign every step (the torque-free
+    // body's spatial momentum drifted 1.6e-12 in 1e5 steps that way, 1e-13
+    // with the solve; one step of iterative refinement of the product left
+    // 8.5e-13).  The torque's O(h) term is a product with J⁻¹ (zero for the
+    // torque-free body, so its momentum is untouched): solving
+    // J⁻¹(Π_base + (h/2)M) in every sweep put a chain of dependent divisions
+    // between each field evaluation and the next, ~6 % of a hybrid_flip
+    // step in wall time (lgvi/hybrid_flip +20 % over stages × field before,
+    // +14 % after, same run).
+    const Vec3 w_base = f.loop().inertia_solve(Pi_base);
+    const Mat3 half_h_J_inv = (0.5 * h) * J_inv;
+    x1.w = w_base + half_h_J_inv * M0;
     x1.v = v_base + (0.5 * h) * e0.tangent.v_dot;
     double change = 0.0, previous_change = 0.0;
     double contraction = memory.contraction;
@@ -162,7 +171,7 @@ class LieGroupVariational final : public StepKernel {
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
       f.evaluate_into(t1, x1, e1, whole);  // built in place: a copy of the Evaluation is ~150 instructions
-      const Vec3 w_next = J_lu.solve(Vec3(Pi_base + (0.5 * h) * e1.torque));
+      const Vec3 w_next = w_base + half_h_J_inv * e1.torque;
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
       const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
@@ -211,6 +220,25 @@ class LieGroupVariational final : public StepKernel {
   int stages() const override { return kVariableCount; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return true; }
+
+  // The Newton increment (∂Φ/∂c)⁻¹Φ by Cramer's rule on the columns
+  // a_k = J e_k + c × J e_k − Jc × e_k − c_k g of ½∂Φ/∂c (above): for a
+  // 3×3 matrix with columns a0, a1, a2, A⁻¹ has the rows a1 × a2, a2 × a0,
+  // a0 × a1 over det A = a0 · (a1 × a2).  Written out rather than Eigen's
+  // `jacobian.inverse() * phi` (the Jacobian built as a product of matrices,
+  // then its cofactor inverse and a product with Φ): 58 instructions fewer a
+  // Newton iteration (callgrind, hybrid_flip, where every step makes one;
+  // what is left, ~200, is SSE2 scalar arithmetic, the same count with
+  // GCC's SLP vectoriser off).
+  static Vec3 newton_increment(const Mat3& J, const Vec3& c, const Vec3& g, const Vec3& phi) {
+    const Vec3 Jc = J * c;
+    const Vec3 a0 = J.col(0) + c.cross(J.col(0)) - Vec3(0.0, Jc.z(), -Jc.y()) - c.x() * g;
+    const Vec3 a1 = J.col(1) + c.cross(J.col(1)) - Vec3(-Jc.z(), 0.0, Jc.x()) - c.y() * g;
+    const Vec3 a2 = J.col(2) + c.cross(J.col(2)) - Vec3(Jc.y(), -Jc.x(), 0.0) - c.z() * g;
+    const Vec3 r0 = a1.cross(a2), r1 = a2.cross(a0), r2 = a0.cross(a1);
+    const double half_over_det = 0.5 / a0.dot(r0);
+    return half_over_det * Vec3(r0.dot(phi), r1.dot(phi), r2.dot(phi));
+  }
 
  private:
   // Φ(f) above.

@@ -123,6 +123,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
 
   inertia_inverse_ = scenario_.vehicle.inertia.inverse();
   inertia_lu_.compute(scenario_.vehicle.inertia);
+  inertia_diagonal_ = scenario_.vehicle.inertia.isDiagonal(0.0);
   controller_vehicle_ = scenario_.vehicle;
   if (scenario_.controller.nominal_mass) controller_vehicle_.mass = *scenario_.controller.nominal_mass;
   if (scenario_.controller.nominal_inertia) controller_vehicle_.inertia = *scenario_.controller.nominal_inertia;

@@ -93,9 +93,15 @@ class ClosedLoop {
   const Scenario& scenario() const { return scenario_; }
   // J⁻¹ of the plant, computed once (the field's Ω̇ = J⁻¹(M − Ω × JΩ)).
   const Mat3& inertia_inverse() const { return inertia_inverse_; }
-  // J's LU factorisation, computed once, for solves that must not round
-  // through J⁻¹ (lgvi's Ω = J⁻¹Π, integrators/lgvi.hpp).
-  const Eigen::PartialPivLU<Mat3>& inertia_lu() const { return inertia_lu_; }
+  // J⁻¹b by J's LU factorisation (computed once), for solves that must not
+  // round through J⁻¹ (lgvi's Ω = J⁻¹Π, integrators/lgvi.hpp).  For a
+  // diagonal J (principal axes, as in every scenario shipped) that solve is
+  // b_i / J_ii — the same bits (L = I, U = J) — as three independent
+  // divisions rather than back substitution's chain of dependent ones, which
+  // sits between an lgvi step's start and its first field evaluation.
+  Vec3 inertia_solve(const Vec3& b) const {
+    return inertia_diagonal_ ? Vec3(b.cwiseQuotient(scenario_.vehicle.inertia.diagonal())) : Vec3(inertia_lu_.solve(b));
+  }
   const Schedule& schedule() const { return schedule_; }
   State initial_state() const;
 
@@ -203,6 +209,7 @@ class ClosedLoop {
   int override_start_ = -1, override_end_ = -1;
   Mat3 inertia_inverse_ = Mat3::Identity();
   Eigen::PartialPivLU<Mat3> inertia_lu_;
+  bool inertia_diagonal_ = false;
   Vehicle controller_vehicle_;  // what the controller believes (SPEC §14 (c))
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;

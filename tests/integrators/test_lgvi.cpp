@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -124,7 +125,7 @@ TEST(Lgvi, FreeRigidBodyKeepsSpatialMomentumAndEnergyOver1e5Steps) {
   EXPECT_LT(w_min, -1.5);  // the body does tumble: Ωx swings through ±1.9 rad/s
   EXPECT_GT(w_max, 1.5);
 
-  // Measured: momentum 9.8e-14, |RᵀR − I| 4.9e-14, energy 2.0e-13.
+  // Measured: momentum 8.3e-14, |RᵀR − I| 4.0e-14, energy 1.7e-13.
   // Energy: for the free rigid body (1)–(2) are the Moser–Veselov
   // discretisation, which keeps ½ΠᵀJ⁻¹Π exactly; what is left is round-off,
   // bounded far below any O(h²) oscillation, and no larger in the last
@@ -184,6 +185,31 @@ TEST(Lgvi, HonoursTimeEvents) {
   // crossings against CVODE): the typed suite's
   // FixedStepMethod.LocatesThrustSaturationEventsLikeCvode/lgvi, which every
   // fixed-step registry entry runs.
+}
+
+// The written-out Newton increment is the solve with the Jacobian of (1),
+// ∂Φ/∂c = 2J + 2(ĉJ − (Jc)^) − 2gcᵀ, built and factorised by Eigen: for
+// diagonal and full inertias and Cayley coordinates from 1e-6 to 0.5.
+TEST(Lgvi, NewtonIncrementIsTheJacobianSolve) {
+  std::mt19937_64 rng(20261217);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto random_vector = [&] { return Vec3(u(rng), u(rng), u(rng)); };
+  const Mat3 diagonal = Vec3(0.558e-2, 0.557e-2, 1.05e-2).asDiagonal();
+  const Mat3 rotate = lie::exp(Vec3(0.4, -0.7, 0.2));
+  const Mat3 full = rotate * Vec3(1.0e-2, 2.0e-2, 3.0e-2).asDiagonal() * rotate.transpose();
+  double worst = 0.0;
+  for (const Mat3& J : {diagonal, full}) {
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 c = std::pow(10.0, -6.0 + 5.7 * (0.5 + 0.5 * u(rng))) * random_vector().normalized();
+      const Vec3 g = 2.0 * J * c + 1e-3 * J.norm() * c.norm() * random_vector();
+      const Vec3 phi = 1e-2 * J.norm() * c.norm() * random_vector();
+      const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(J * c)) - 2.0 * g * c.transpose();
+      const Vec3 expected = jacobian.partialPivLu().solve(phi);
+      const Vec3 got = LieGroupVariational::newton_increment(J, c, g, phi);
+      worst = std::max(worst, (got - expected).norm() / expected.norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-13);
 }
 
 TEST(Lgvi, NewtonFailureIsANamedRunFailure) {
