@@ -5,9 +5,19 @@
 
 #include <Eigen/Geometry>
 
+#include <cstring>
+
 namespace quadbench::testing {
 
 inline constexpr double kPi = 3.141592653589793;
+
+// The same bits, not merely equal values (−0 against +0, NaN payloads):
+// what the tests of "the same result, whichever path computed it" compare.
+// For fixed-size Eigen objects and plain structs of doubles.
+template <class T>
+bool same_bits(const T& a, const T& b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
 
 inline Vehicle nominal_vehicle() {
   Vehicle v;

@@ -16,12 +16,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
 
 using namespace quadbench;
+using quadbench::testing::same_bits;
 
 namespace {
 
@@ -274,7 +274,6 @@ Taken take_step(const StepKernel& kernel, const ClosedLoop& loop, const Sample& 
 // The same state and end evaluation, bit for bit (tangent, applied torque
 // and thrust, and the output columns, which only a whole evaluation has).
 ::testing::AssertionResult same_step(const Taken& a, const Taken& b) {
-  const auto same_bits = [](const auto& u, const auto& v) { return std::memcmp(&u, &v, sizeof(u)) == 0; };
   if (!(same_bits(a.x1.p, b.x1.p) && same_bits(a.x1.v, b.x1.v) && same_bits(a.x1.R, b.x1.R) &&
         same_bits(a.x1.w, b.x1.w)))
     return ::testing::AssertionFailure() << "the states differ";

@@ -1,4 +1,5 @@
 // SO(3) and quaternion utilities at the hard points: 0, 1e-8, 1 rad, near π.
+#include "fixtures.hpp"
 #include "lie/so3.hpp"
 
 #include <gtest/gtest.h>
@@ -6,10 +7,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <vector>
 
 using namespace quadbench;
+using quadbench::testing::same_bits;
 using lie::Mat3;
 using lie::Vec3;
 
@@ -123,7 +124,6 @@ TEST(Lie, AddRightProductIsEigensBitForBit) {
     z ^= z >> 31;
     return 2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0;
   };
-  const auto same = [](const Mat3& a, const Mat3& b) { return std::memcmp(a.data(), b.data(), sizeof(Mat3)) == 0; };
   long compared = 0;
   for (const double scale : {0.0, 1e-9, 1e-4, 0.03, 0.3, 0.99, 1.5, 3.0}) {
     for (int i = 0; i < 2000; ++i) {
@@ -135,17 +135,17 @@ TEST(Lie, AddRightProductIsEigensBitForBit) {
       updated += R;
       Mat3 out;
       lie::add_right_product(R, D, out);
-      ASSERT_TRUE(same(out, updated)) << "R + R·(cay(c) − I), c = " << c.transpose();
+      ASSERT_TRUE(same_bits(out, updated)) << "R + R·(cay(c) − I), c = " << c.transpose();
       Mat3 in_place = R;
       lie::add_right_product(in_place, D, in_place);
-      ASSERT_TRUE(same(in_place, updated)) << "in place, c = " << c.transpose();
+      ASSERT_TRUE(same_bits(in_place, updated)) << "in place, c = " << c.transpose();
 
       const lie::Quat q = lie::quat_exp(c);
       Mat3 eigen_multiplied = R;
       eigen_multiplied += eigen_multiplied * lie::rotation_increment(q);
       Mat3 multiplied = R;
       lie::right_multiply(multiplied, q);
-      ASSERT_TRUE(same(multiplied, eigen_multiplied)) << "R ← R·R(q), c = " << c.transpose();
+      ASSERT_TRUE(same_bits(multiplied, eigen_multiplied)) << "R ← R·R(q), c = " << c.transpose();
       ++compared;
     }
   }

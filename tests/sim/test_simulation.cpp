@@ -3,6 +3,7 @@
 #include "methods/registry.hpp"
 #include "sim/trajectory_csv.hpp"
 #include "sundials/cvode_integrator.hpp"
+#include "fixtures.hpp"
 #include "integrators/integrator.hpp"
 #include "lie/so3.hpp"
 #include "scenario/loader.hpp"
@@ -14,12 +15,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 using namespace quadbench;
+using quadbench::testing::same_bits;
 
 namespace {
 
@@ -297,7 +298,6 @@ TEST(Simulation, StageEvaluationsGiveTheWholeEvaluationsTangentBitForBit) {
     if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
   std::sort(names.begin(), names.end());
   ASSERT_GE(names.size(), 10u);
-  const auto same_bits = [](const auto& a, const auto& b) { return std::memcmp(&a, &b, sizeof(a)) == 0; };
   for (const std::string& name : names) {
     const ScenarioRun r = run_scenario(name);
     const ClosedLoop loop(r.scenario);
