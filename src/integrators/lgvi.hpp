@@ -97,7 +97,8 @@ class LieGroupVariational final : public StepKernel {
     // The test |Φ|/(1 + |c|²) ≤ tol·|g|, squared: no square root or division
     // between an iterate and the decision whether to take another.
     const double tolerance_squared = kNewtonTolerance * kNewtonTolerance * g.squaredNorm();
-    Vec3 phi = cayley_residual(J, c, g);  // Φ(c), kept for the next update
+    Vec3 Jc;                              // J·c, shared by Φ(c) and the Newton increment at c
+    Vec3 phi = cayley_residual(J, c, g, Jc);  // Φ(c), kept for the next update
     double scale = 1.0 + c.squaredNorm();
     int it = 0;
     while (!(phi.squaredNorm() <= tolerance_squared * (scale * scale))) {
@@ -110,8 +111,8 @@ class LieGroupVariational final : public StepKernel {
         f.counters().newton_iterations += it;
         return Outcome::failed;
       }
-      c -= newton_increment(J, c, g, phi);
-      phi = cayley_residual(J, c, g);
+      c -= newton_increment(J, c, Jc, g, phi);
+      phi = cayley_residual(J, c, g, Jc);
       scale = 1.0 + c.squaredNorm();
       ++it;
     }
@@ -157,9 +158,9 @@ class LieGroupVariational final : public StepKernel {
     // 8.5e-13).  The torque's O(h) term is a product with J⁻¹ (zero for the
     // torque-free body, so its momentum is untouched): solving
     // J⁻¹(Π_base + (h/2)M) in every sweep put a chain of dependent divisions
-    // between each field evaluation and the next, ~6 % of a hybrid_flip
-    // step in wall time (lgvi/hybrid_flip +20 % over stages × field before,
-    // +14 % after, same run).
+    // between each field evaluation and the next (this change, with
+    // Newton's below: lgvi/hybrid_flip +24 % over stages × field before, +7 %
+    // after, the two builds timed alternately).
     const Vec3 w_base = f.loop().inertia_solve(Pi_base);
     const Mat3 half_h_J_inv = (0.5 * h) * J_inv;
     x1.w = w_base + half_h_J_inv * M0;
@@ -230,8 +231,8 @@ class LieGroupVariational final : public StepKernel {
   // Newton iteration (callgrind, hybrid_flip, where every step makes one;
   // what is left, ~200, is SSE2 scalar arithmetic, the same count with
   // GCC's SLP vectoriser off).
-  static Vec3 newton_increment(const Mat3& J, const Vec3& c, const Vec3& g, const Vec3& phi) {
-    const Vec3 Jc = J * c;
+  // Jc = J·c (cayley_residual has it).
+  static Vec3 newton_increment(const Mat3& J, const Vec3& c, const Vec3& Jc, const Vec3& g, const Vec3& phi) {
     const Vec3 a0 = J.col(0) + c.cross(J.col(0)) - Vec3(0.0, Jc.z(), -Jc.y()) - c.x() * g;
     const Vec3 a1 = J.col(1) + c.cross(J.col(1)) - Vec3(-Jc.z(), 0.0, Jc.x()) - c.y() * g;
     const Vec3 a2 = J.col(2) + c.cross(J.col(2)) - Vec3(Jc.y(), -Jc.x(), 0.0) - c.z() * g;
@@ -241,9 +242,9 @@ class LieGroupVariational final : public StepKernel {
   }
 
  private:
-  // Φ(f) above.
-  static Vec3 cayley_residual(const Mat3& J, const Vec3& c, const Vec3& g) {
-    const Vec3 Jc = J * c;
+  // Φ(f) above; leaves J·c in Jc.
+  static Vec3 cayley_residual(const Mat3& J, const Vec3& c, const Vec3& g, Vec3& Jc) {
+    Jc = J * c;
     return 2.0 * Jc + 2.0 * c.cross(Jc) - (1.0 + c.squaredNorm()) * g;
   }
 };

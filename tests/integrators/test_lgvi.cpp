@@ -205,11 +205,30 @@ TEST(Lgvi, NewtonIncrementIsTheJacobianSolve) {
       const Vec3 phi = 1e-2 * J.norm() * c.norm() * random_vector();
       const Mat3 jacobian = 2.0 * J + 2.0 * (lie::hat(c) * J - lie::hat(J * c)) - 2.0 * g * c.transpose();
       const Vec3 expected = jacobian.partialPivLu().solve(phi);
-      const Vec3 got = LieGroupVariational::newton_increment(J, c, g, phi);
+      const Vec3 got = LieGroupVariational::newton_increment(J, c, J * c, g, phi);
       worst = std::max(worst, (got - expected).norm() / expected.norm());
     }
   }
   EXPECT_LT(worst, 1e-13);
+}
+
+// Ω = J⁻¹Π through ClosedLoop::inertia_solve: the LU solve's bits, by the
+// division for a diagonal J and by the factorisation for a full one.
+TEST(Lgvi, InertiaSolveIsTheLuSolveBitForBit) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Mat3 rotate = lie::exp(Vec3(0.4, -0.7, 0.2));
+  Scenario s = free_body(1.0, 0.01);
+  const Mat3 diagonal = s.vehicle.inertia;
+  for (const Mat3& J : {diagonal, Mat3(rotate * diagonal * rotate.transpose())}) {
+    s.vehicle.inertia = J;
+    const ClosedLoop loop(s);
+    for (int i = 0; i < 1000; ++i) {
+      const Vec3 b(u(rng), u(rng), u(rng));
+      const Vec3 expected = J.partialPivLu().solve(b);
+      ASSERT_TRUE(same_bits(loop.inertia_solve(b), expected)) << "J =\n" << J << "\nb = " << b.transpose();
+    }
+  }
 }
 
 TEST(Lgvi, NewtonFailureIsANamedRunFailure) {
