@@ -240,7 +240,9 @@ json micro_timings(const Options& o) {
       "output row nearest T/2 of an rk4 run, in its mode, h = the scenario's dt; a step's overhead_pct is the "
       "median over adjacent pairs of alternating field and step batches of step / (stages x field) - 1, "
       "overhead_pct_spread its quartiles; overhead_made_pct: the same pairs against the evaluations the step "
-      "makes, ((stages - w) rho + w) whole evaluations, w of them whole (the end one; lgvi: the sweeps it predicted last, as counted), rho "
+      "makes, ((stages - w) rho + w) whole evaluations, w of them whole as the field counted them (0: every "
+      "stage, the end one included, is a stage evaluation; the driver completes the end one's output columns "
+      "only where it writes a row there), rho "
       "(stage_over_whole) the median tangent-only / whole ratio of interleaved batches at the same state";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
   for (const std::string& name : field_scenarios()) {
@@ -346,8 +348,9 @@ json micro_timings(const Options& o) {
       j["overhead_pct_spread"] = spread_json(overhead);
       j["overhead_pct_of_medians"] = 100.0 * (s_tm.ns / fe - 1.0);
       j["without_exponentials_pct"] = pct - 100.0 * exponentials * right_exp.ns / fe;
-      // Against the evaluations the step makes: the whole end evaluation and
-      // tangent-only stages, per batch pair step / (((s − w)ρ + w) × whole)
+      // Against the evaluations the step makes: tangent-only stages (and
+      // whole ones, w a step, as counted: none since the end evaluation is a
+      // stage evaluation too), per batch pair step / (((s − w)ρ + w) × whole)
       // − 1 (the plumbing's and the method's own share).
       const double whole =
           static_cast<double>(probe.whole_evaluations()) / static_cast<double>(std::max(1L, steps_timed));

@@ -4,12 +4,12 @@
 # step (quadbench_profile_field --step, bench::StepProbe as the Step/
 # benchmarks take it) against stages × instructions per whole field
 # evaluation (quadbench_profile_field, the VectorField/ state: issue 9's
-# definition), and against the evaluations the step makes: its end
-# evaluation is whole (outputs and event functions read it), its other
-# stages are tangent-only (FieldContext::operator(): the controller skips
-# what only output columns read; quadbench_profile_field --stage; lgvi's
-# sweeps are tangent-only but for the one it predicts last, and the probe
-# counts which were whole), so a
+# definition), and against the evaluations the step makes: every stage,
+# the end evaluation included, is tangent-only (FieldContext::operator() and
+# evaluate_into: the controller skips what only output columns read, which
+# the driver completes at the end of a step only where it writes a row with
+# derived columns there; quadbench_profile_field --stage; the probe counts
+# any whole ones), so a
 # cheaper stage shows as a smaller first ratio, not as less plumbing — the
 # second ratio is the plumbing's.  The last column takes (from the second)
 # the method's own SO(3) exponentials (each R·exp(û) at the instructions

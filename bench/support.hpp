@@ -83,19 +83,19 @@ inline void opaque(T& value) {
 // end-of-step evaluation that is the next first stage.  What the Step/
 // benchmarks and the perf driver's step timings call; `counters` counts the
 // evaluations the steps made (reset after the first-stage evaluation and one
-// untimed step, from which a kernel's StepMemory learns what a run's would
-// have by mid-run).
+// untimed step, which warms what the timed ones touch).
 struct StepProbe {
   StepProbe(const Problem& p, const std::string& integrator);
   bool take(std::string& reason) {
-    return kernel->full_step(field, t, t + h, x, e0, next, end, reason, memory);
+    return kernel->full_step(field, t, t + h, x, e0, next, end, reason);
   }
   // Of the evaluations the steps taken since construction made, how many
   // were whole (with the output columns), as the FieldContext counted them:
-  // the end evaluation, which outputs and event functions read, one a step;
-  // an explicit kernel's other stages are FieldContext::operator()'s, the
-  // tangent only; lgvi's sweeps are whole only where predicted last (and
-  // where a stage-evaluated sweep converged after all, evaluated again).
+  // none — every stage, the end one included (FieldContext::evaluate_into),
+  // is a stage evaluation, and the driver completes the end one only where
+  // it writes a row with derived columns — but counted, so that a kernel
+  // that asked for the output columns would show in the perf driver's
+  // "over the evaluations made".
   long whole_evaluations() const { return field.whole_evaluations() - whole_before_steps; }
   std::unique_ptr<StepKernel> kernel;
   Counters counters;
@@ -105,7 +105,6 @@ struct StepProbe {
   State x;
   Evaluation e0, end;
   State next;
-  StepMemory memory;  // carried from take() to take(), as a run's stepper carries it
   long whole_before_steps = 0;
 };
 

@@ -146,9 +146,11 @@ def md_micro(doc):
     stage = {s["scenario"]: s["stage_ns"] for s in micro["step"] if "stage_ns" in s}
     if stage:
         out += ["", "\"stages × field\" counts every evaluation at the whole field's time (VectorField/, the column "
-                "above: issue 9's definition).  A step's end evaluation is whole (outputs and event functions read "
-                "it); its other stages are tangent-only (FieldContext::operator(): the controller skips what only "
-                "output columns read), " + ", ".join(f"{k} {v:.0f} ns" for k, v in stage.items()) + " in this run. "
+                "above: issue 9's definition).  Every stage of a step, its end evaluation included, is tangent-only "
+                "(FieldContext::operator() and evaluate_into: the controller skips what only output columns read; "
+                "the event functions read none of it, and the driver completes the end evaluation's output columns "
+                "only where it writes a row with derived columns there), " +
+                ", ".join(f"{k} {v:.0f} ns" for k, v in stage.items()) + " in this run. "
                 "\"Over the evaluations made\" divides the step by what those evaluations cost (per batch pair, "
                 "with the stage/whole ratio of interleaved batches at the same state): the plumbing's and the "
                 "method's own share, which a cheaper stage does not shrink."]

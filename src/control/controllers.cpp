@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace quadbench {
 namespace {
@@ -219,6 +220,25 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   return out;
 }
 
+// eΩ = Ω − RᵀRd Ωd (Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd) and eR =
+// attitude_error(RᵀRd), each when asked, from one Q = Rᵀ Rd: the one place
+// they are computed, by the laws and by complete_control_outputs, so a
+// completed stage evaluation is the whole one bit for bit.
+void attitude_errors(const AttitudeTarget& target, const State& x, bool omega_error, bool rotation_error,
+                     ControlOutput& out) {
+  const Mat3 Q = x.R.transpose() * target.R;
+  if (omega_error) out.eOmega = x.w - Q * target.omega;
+  if (rotation_error) out.eR = attitude_error(Q);
+}
+
+// GTC's output-only columns: qd = quat(Rd) when Rd is the position loop's
+// (an override target carries its own qd) and qe = qd* ⊗ q — two Shepperd
+// conversions and a product, which GTC's law (on SO(3)) does not read.
+void gtc_output_quaternions(bool rd_from_position_loop, const State& x, ControlOutput& out) {
+  if (rd_from_position_loop) out.desired.q = state_quaternion(out.desired.R);
+  out.qe = raw_error_quaternion(out.desired.q, x.R);
+}
+
 // QOATC (SPEC §3.2, §10) toward `target`, which may be out.desired itself.
 // With `with_outputs` false (a stage evaluation) eR, and eΩ where the law
 // damps Ω itself, are left at zero: only the output columns read them.
@@ -230,13 +250,7 @@ void attitude_law(double kq, double kOmega, SignMode sign_mode, const Quaternion
   out.qe = se.qe;
   out.qe_sign = se.s;
   out.lift_alignment = se.alignment;
-  // Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd.  Q = Rᵀ Rd once serves
-  // this and eR (attitude_error).
-  if (with_outputs || use_omega_feedforward) {
-    const Mat3 Q = x.R.transpose() * target.R;
-    out.eOmega = x.w - Q * target.omega;
-    if (with_outputs) out.eR = attitude_error(Q);
-  }
+  if (with_outputs || use_omega_feedforward) attitude_errors(target, x, /*omega_error=*/true, with_outputs, out);
   const Vec3 damping = use_omega_feedforward ? out.eOmega : x.w;
   out.torque = -kq * out.qe_sign * out.qe.vec() - kOmega * damping;
   if (gyro_compensation) out.torque += x.w.cross(inertia * x.w);
@@ -302,7 +316,7 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   // Without feed-forward the target carries Ωd = Ω̇d = 0 (Eq. 19 as printed).
   const PositionLoop p = position_loop(c, vehicle, ref, x, applied, exact,
                                        /*need_target=*/attitude_override == nullptr, out.desired,
-                                       /*need_quaternion=*/with_outputs);
+                                       /*need_quaternion=*/false);
   if (attitude_override) out.desired = *attitude_override;
   take_position_loop(p, x, ref, out);
   const AttitudeTarget& d = out.desired;
@@ -317,10 +331,27 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   // differently, which the adaptive runs amplify (FIELD_SPEEDUP.md).
   out.torque = -c.kR * out.eR - c.kOmega * out.eOmega + x.w.cross(J * x.w) -
                J * (hat(x.w) * Q * d.omega - Q * d.omega_dot);
-  // qe only for the output columns (GTC's law is on SO(3)): with qd, two
-  // Shepperd conversions and a product, which a stage evaluation skips.
-  if (with_outputs) out.qe = d.q.conjugate() * state_quaternion(x.R);
+  if (with_outputs) gtc_output_quaternions(/*rd_from_position_loop=*/attitude_override == nullptr, x, out);
   return out;
+}
+
+void complete_control_outputs(const ControllerParams& c, bool attitude_override, const State& x,
+                              ControlOutput& out) {
+  switch (c.type) {
+    case ControllerType::gtc:
+      gtc_output_quaternions(/*rd_from_position_loop=*/!attitude_override, x, out);
+      return;
+    case ControllerType::qoatc:  // damps Ω − Ωd: eΩ is the law's own
+      attitude_errors(out.desired, x, /*omega_error=*/false, /*rotation_error=*/true, out);
+      return;
+    case ControllerType::hybrid_paper:  // Eq. 43 damps Ω itself: eΩ only for the outputs
+      attitude_errors(out.desired, x, /*omega_error=*/true, /*rotation_error=*/true, out);
+      return;
+    case ControllerType::hybrid_geometric:
+      attitude_errors(out.desired, x, /*omega_error=*/!c.omega_feedforward, /*rotation_error=*/true, out);
+      return;
+  }
+  throw std::logic_error("unknown controller type");
 }
 
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,

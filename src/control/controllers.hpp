@@ -161,6 +161,16 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
                                        const QuaternionSign& sign = QuaternionSign{},
                                        bool with_outputs = true);
 
+// What control_*(…, with_outputs = false) left at its defaults, filled in:
+// afterwards `out` is bit for bit the with_outputs = true result at the same
+// state `x` (the state the law saw, i.e. sensed), through the same
+// functions (Simulation.CompletedStageEvaluationIsTheWholeOne).  The paper
+// hybrid's Rd comes from the reference's trigonometry, not from `out`: the
+// caller sets out.desired.R first (ClosedLoop::complete_outputs).
+// `attitude_override`: GTC inside its override window (qd is the target's).
+void complete_control_outputs(const ControllerParams& c, bool attitude_override, const State& x,
+                              ControlOutput& out);
+
 // QOATC torque toward a target (SPEC §3.2), shared by QOATC and the hybrids.
 // damping_reference: Ωd expressed in the body frame (R(qe)ᵀ Ωd), or zero.
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,

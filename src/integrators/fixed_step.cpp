@@ -24,7 +24,6 @@ class FixedStepper final : public OneStepMethod {
     restart_at(t, x, at_x);
     origin_ = t;
     k_ = 0;
-    memory_ = StepMemory{};  // a new mode or segment: what the last step learned may not hold
   }
 
   bool step(double t_limit, std::string& reason) override {
@@ -39,7 +38,7 @@ class FixedStepper final : public OneStepMethod {
       end_at_start();
       return false;
     }
-    if (!kernel_.full_step(*field_, t0_, t_next, x0_, *e0_, x1_, *e1_, reason, memory_)) {
+    if (!kernel_.full_step(*field_, t0_, t_next, x0_, *e0_, x1_, *e1_, reason)) {
       end_at_start();
       return false;
     }
@@ -59,15 +58,14 @@ class FixedStepper final : public OneStepMethod {
   const FieldContext* field_ = nullptr;
   double origin_ = 0.0;
   long k_ = 0;
-  StepMemory memory_;
   HermiteInterpolant dense_;
 };
 
 }  // namespace
 
 [[gnu::flatten]] bool StepKernel::full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
-                           State& x1, Evaluation& e1, std::string& reason, StepMemory& memory) const {
-  const Outcome outcome = advance(f, t, t1, x, e0, x1, e1, reason, memory);
+                           State& x1, Evaluation& e1, std::string& reason) const {
+  const Outcome outcome = advance(f, t, t1, x, e0, x1, e1, reason);
   if (outcome == Outcome::failed) return false;
   // No finiteness check of x1 here: the driver checks every step's end
   // state before it reads anything of the step (driver.cpp, "nonfinite"), so

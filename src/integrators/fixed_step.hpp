@@ -22,18 +22,6 @@
 
 namespace quadbench {
 
-// What a kernel carries from one step of a run to the next.  Kernels are
-// stateless (a kernel's steps are pure functions of their arguments, so one
-// kernel could serve several runs at once); the run's stepper owns this,
-// hands it to each step and resets it at a restart.
-// lgvi keeps its last step's sweep count and contraction ratio, from which
-// it predicts which fixed-point sweep will be its last: only that one needs
-// the whole evaluation (the others are stage evaluations).
-struct StepMemory {
-  int sweeps = 0;            // of the last step; 0 before the first
-  double contraction = 0.0;  // the last step's last ratio of successive sweep changes
-};
-
 // One step of a method: x(t) → x1 = x(t + h).  Kernels are stateless.  `f0`
 // is the field at (t, x) — every kernel's first stage (c1 = 0, Y1 = x) —
 // which the driver already has: the previous step's end evaluation (SPEC
@@ -55,7 +43,7 @@ class StepKernel {
   enum class Outcome { done, done_with_end_field, failed };
   // The step is [t, t1] (h = t1 − t); the end evaluation is at t1 exactly.
   virtual Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
-                          State& x1, Evaluation& /*e1*/, std::string& /*reason*/, StepMemory& /*memory*/) const {
+                          State& x1, Evaluation& /*e1*/, std::string& /*reason*/) const {
     step(f, t, t1 - t, x, e0.tangent, x1);
     return Outcome::done;
   }
@@ -67,7 +55,7 @@ class StepKernel {
   // The one definition of a step for the driver, the benchmarks and the
   // allocation tests.
   bool full_step(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
-                 Evaluation& e1, std::string& reason, StepMemory& memory) const;
+                 Evaluation& e1, std::string& reason) const;
 
   // Field evaluations per step (the first one included); kVariableCount
   // when an iteration decides (lgvi: one per fixed-point sweep).

@@ -38,10 +38,11 @@
 // step returns that sweep's state x^(j), at which the field was just
 // evaluated: that evaluation is the next step's first stage, the
 // interpolant's end slope and the event functions' input (SPEC §12), so a
-// step costs as many evaluations as sweeps (1 for a torque-free body), and
-// one more when the sweep that converges was not predicted to (below).  The
-// iteration contracts by about (h/2)|∂M/∂Ω|/J (the attitude gain); no
-// convergence in kVelocityMaxIterations sweeps is a run failure.
+// step costs as many evaluations as sweeps (1 for a torque-free body), each
+// a stage evaluation (FieldContext::evaluate_into; the driver completes the
+// last one's output columns where it writes a row there).  The iteration
+// contracts by about (h/2)|∂M/∂Ω|/J (the attitude gain); no convergence in
+// kVelocityMaxIterations sweeps is a run failure.
 //
 // Order 2, symplectic for the free rigid body, R on SO(3) to round-off
 // (F is a rotation for any f); the torque-free body keeps its spatial angular
@@ -67,18 +68,8 @@ class LieGroupVariational final : public StepKernel {
   static constexpr int kNewtonMaxIterations = 20;
   static constexpr double kVelocityTolerance = 1e-12;  // per sweep, relative to 1 + |Ω|, 1 + |v|
   static constexpr int kVelocityMaxIterations = 50;
-  // A sweep is predicted to be the last (and evaluated whole) when the
-  // predicted change is within this factor of kVelocityTolerance: a sweep
-  // wrongly predicted last costs its output columns (~20 % of an
-  // evaluation), one wrongly predicted not last a second evaluation.  The
-  // contraction ratio is steady from sweep to sweep (hybrid_flip 6.27e-4
-  // then 6.40e-4, helix 1.0961e-2 then 1.0958e-2 at the probe state), so the
-  // predicted change is within a few per cent of the next; a factor 10 took
-  // hybrid_flip's second sweep (predicted 8.0e-12, 7.8e-12 after) as last.
-  static constexpr double kLastSweepMargin = 2.0;
-
   Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
-                  Evaluation& e1, std::string& reason, StepMemory& memory) const override {
+                  Evaluation& e1, std::string& reason) const override {
     const double h = t1 - t;
     const Mat3& J = f.loop().scenario().vehicle.inertia;
     // Newton's start from J⁻¹ of the closed loop (computed once per run) and
@@ -133,21 +124,10 @@ class LieGroupVariational final : public StepKernel {
 
     // (2)–(3) under feedback: fixed-point sweeps from the predictor.
     //
-    // Only the last sweep's evaluation is read beyond the sweeps (it is the
-    // step's end evaluation: outputs, events, the next step's M_k), so the
-    // others are stage evaluations, without the output columns (hybrid_flip
-    // 1,610 instructions against 2,035 whole, callgrind).  Which sweep is the
-    // last is known only after its evaluation, so it is predicted: sweep 1
-    // when the last step converged in one (a torque-free body; a run's first
-    // step, and the first after a restart, is whole until its contraction is
-    // known, sweeps 1 and 2), and sweep j + 1
-    // when the change of sweep j times the contraction ratio (this step's
-    // last, or the last step's for j = 1) is within kLastSweepMargin of the
-    // tolerance.  A stage-evaluated sweep that converges after all is
-    // evaluated again, whole, at the same state (counted; its tangent and
-    // torque are the same bits, Simulation.StageEvaluationsGiveTheWhole…),
-    // so the iterates and the result do not depend on the prediction, only
-    // the evaluation count does.
+    // Every sweep is a stage evaluation (without the output columns:
+    // hybrid_flip 1,610 instructions against 2,035 whole, callgrind); the
+    // last one is the step's end evaluation (events, the next step's M_k),
+    // which the driver completes where it writes a row there.
     //
     // Ω_{k+1} = J⁻¹Π_base + (h/2)J⁻¹M_{k+1} (Π_base = F_kᵀ(Π_k + (h/2)M_k)):
     // the first term is one solve a step, by J's LU factorisation
@@ -165,30 +145,20 @@ class LieGroupVariational final : public StepKernel {
     const Mat3 half_h_J_inv = (0.5 * h) * J_inv;
     x1.w = w_base + half_h_J_inv * M0;
     x1.v = v_base + (0.5 * h) * e0.tangent.v_dot;
-    double change = 0.0, previous_change = 0.0;
-    double contraction = memory.contraction;
-    bool whole = memory.sweeps <= 1;
+    double change = 0.0;
     int sweep = 1;
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
-      f.evaluate_into(t1, x1, e1, whole);  // built in place: a copy of the Evaluation is ~150 instructions
+      f.evaluate_into(t1, x1, e1);  // built in place: a copy of the Evaluation is ~150 instructions
       const Vec3 w_next = w_base + half_h_J_inv * e1.torque;
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
       const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
       change = std::max(dw, dv);
-      if (sweep > 1 && previous_change > 0.0) contraction = change / previous_change;
-      if (change <= kVelocityTolerance) {
-        if (!whole) f.evaluate_into(t1, x1, e1);  // mispredicted: the end evaluation is whole (e1 is at x1)
-        memory = StepMemory{sweep, contraction};
-        return Outcome::done_with_end_field;
-      }
-      previous_change = change;
-      whole = contraction * change <= kLastSweepMargin * kVelocityTolerance;
+      if (change <= kVelocityTolerance) return Outcome::done_with_end_field;  // e1 is at x1
       x1.w = w_next;
       x1.v = v_next;
     }
-    memory = StepMemory{};
     std::ostringstream s;
     s << "lgvi: the velocity update under feedback (SPEC §11 (2)-(3)) did not converge in "
       << std::min(sweep, kVelocityMaxIterations) << " sweeps at t = " << t << " (h = " << h << "): residual "
@@ -209,8 +179,7 @@ class LieGroupVariational final : public StepKernel {
     e0.torque = J * f0.w_dot + x.w.cross(J * x.w);
     Evaluation e1;
     std::string reason;
-    StepMemory memory;
-    if (advance(f, t, t + h, x, e0, x1, e1, reason, memory) == Outcome::failed) {
+    if (advance(f, t, t + h, x, e0, x1, e1, reason) == Outcome::failed) {
       const double nan = std::nan("");
       x1.p.setConstant(nan);
       x1.v.setConstant(nan);

@@ -318,7 +318,12 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
 
 Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
                                 const ControlOutput& ctl) const {
-  Evaluation e{.tangent = {}, .thrust = 0.0, .torque = Vec3::Zero(), .thrust_cut = false, .control = ctl};
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .has_outputs = true,
+               .control = ctl};
   complete(x, thrust, torque, cut, e);
   return e;
 }
@@ -360,6 +365,7 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
                .thrust = 0.0,
                .torque = Vec3::Zero(),
                .thrust_cut = false,
+               .has_outputs = with_outputs || custom_ != nullptr,  // a custom law computes them all
                .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign,
                                   with_outputs)};
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
@@ -372,6 +378,18 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
   }
   complete(x, thrust, torque, cut, e);
   return e;
+}
+
+void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
+  if (e.has_outputs) return;
+  State buffer;
+  const State& x = sensed(x_true, mode.segment, buffer);  // what the law saw (control())
+  // The paper hybrid's stage evaluation skips Rd (control(): need_matrix);
+  // it comes from the reference's sines and cosines, not from anything kept.
+  if (scenario_.controller.type == ControllerType::hybrid_paper)
+    e.control.desired.R = attitude_target(t, mode.segment).R;
+  complete_control_outputs(scenario_.controller, override_active(mode.segment), x, e.control);
+  e.has_outputs = true;
 }
 
 Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {

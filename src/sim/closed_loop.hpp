@@ -50,6 +50,10 @@ struct Evaluation {
   double thrust = 0.0;         // applied f (after cut-off and saturation)
   Vec3 torque = Vec3::Zero();  // applied M
   bool thrust_cut = false;
+  // False for a stage evaluation (ClosedLoop::evaluate with with_outputs
+  // false): the ControlOutput members only output columns read are at their
+  // defaults until ClosedLoop::complete_outputs fills them in.
+  bool has_outputs = true;
   ControlOutput control;       // raw commands and errors
 };
 
@@ -110,6 +114,13 @@ class ClosedLoop {
   // tangent, thrust, torque and conditions are the same numbers.
   Evaluation evaluate(double t, const State& x, const Mode& mode, bool with_outputs = true) const;
   Evaluation evaluate_naive(double t, const State& x) const;
+  // A stage evaluation at (t, x, mode) made whole: the output columns it
+  // skipped, computed by the functions the whole evaluation uses, so `e` is
+  // then evaluate(t, x, mode) bit for bit (no-op when it already is).  Not a
+  // field evaluation (no tangent is computed): a step's end evaluation is a
+  // stage evaluation, completed only where a row with derived columns is
+  // written there (sim/driver.cpp).
+  void complete_outputs(double t, const State& x, const Mode& mode, Evaluation& e) const;
 
   // Breakpoints after t0 are the time events; names say what happens there.
   const std::string& time_event_name(int breakpoint_index) const {

@@ -42,20 +42,23 @@ class RowWriter {
         derived_(settings.sink ? settings.sink->wants_derived_columns() : settings.derived_columns) {}
 
   // A row at (t, x) in `mode`; `e` is the field there in that mode when the
-  // caller has it (no evaluation then).  Rows kept in memory are built in
-  // place at the end of RunResult::samples (no copy of the ~380-byte Sample).
-  void write(double t, const State& x, const Mode& mode, const Evaluation* e) {
+  // caller has it (no evaluation then), evaluated at `t_e` (an output time
+  // within round-off of a step's end is the row's t, the step's end t_e).
+  // Rows kept in memory are built in place at the end of RunResult::samples
+  // (no copy of the ~380-byte Sample).
+  void write(double t, const State& x, const Mode& mode, const Evaluation* e) { write(t, x, mode, e, t); }
+  void write(double t, const State& x, const Mode& mode, const Evaluation* e, double t_e) {
     if (settings_.sink) {
       Sample s;
-      fill(s, t, x, mode, e);
+      fill(s, t, x, mode, e, t_e);
       settings_.sink->write(s);
     } else {
-      fill(result_.samples.emplace_back(), t, x, mode, e);
+      fill(result_.samples.emplace_back(), t, x, mode, e, t_e);
     }
   }
 
  private:
-  void fill(Sample& s, double t, const State& x, const Mode& mode, const Evaluation* e) {
+  void fill(Sample& s, double t, const State& x, const Mode& mode, const Evaluation* e, double t_e) {
     if (!derived_) {
       s.t = t;
       s.x = x;
@@ -63,8 +66,15 @@ class RowWriter {
     } else if (settings_.events == EventHandling::naive) {
       ++result_.counters.output_evals;
       s = make_sample(loop_, t, x, mode, EventHandling::naive);
-    } else if (e != nullptr) {
+    } else if (e != nullptr && e->has_outputs) {
       s = make_sample(t, x, mode, *e);
+    } else if (e != nullptr) {
+      // A step's end evaluation is a stage evaluation (FieldContext::
+      // evaluate_into): its output columns are computed here, for the row
+      // only, in a copy (the stepper's is its next first stage).
+      Evaluation whole = *e;
+      loop_.complete_outputs(t_e, x, mode, whole);
+      s = make_sample(t, x, mode, whole);
     } else {
       ++result_.counters.output_evals;
       s = make_sample(t, x, mode, loop_.evaluate(t, x, mode));
@@ -190,7 +200,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   // round-off of t is this row.
   auto row_at = [&](double t, const State& s, const Evaluation* e) {
     if (next_output < grid.size() && close_in_time(grid[next_output], t)) {
-      rows.write(grid[next_output], s, mode, e);
+      rows.write(grid[next_output], s, mode, e, t);
       ++next_output;
     } else {
       rows.write(t, s, mode, e);

@@ -32,16 +32,20 @@ class FieldContext {
   // 2,556 for the whole evaluation, hybrid_flip 1,610 against 2,035,
   // callgrind).  The same numbers; counted like any other evaluation.
   Tangent operator()(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/false).tangent; }
-  // evaluate(), built in place in `slot` (guaranteed elision into the
-  // placement new): an assignment would copy the ~480-byte Evaluation member
-  // by member, 120–210 instructions per step by callgrind, a tenth of a
-  // field evaluation.  How a step's end evaluation is made.  With
-  // `with_outputs` false, an operator() evaluation (the output columns
-  // skipped) kept whole in its other members — the applied torque and
-  // thrust, the conditions — for lgvi's sweeps that are not its last.
-  void evaluate_into(double t, const State& x, Evaluation& slot, bool with_outputs = true) const {
+  // A stage evaluation (operator()'s, the output columns skipped) kept whole
+  // in its other members — the applied torque and thrust, the conditions,
+  // everything the event functions read — built in place in `slot`
+  // (guaranteed elision into the placement new): an assignment would copy
+  // the ~480-byte Evaluation member by member, 120–210 instructions per step
+  // by callgrind.  How a step's end evaluation is made (SPEC §12: the next
+  // step's first stage, the interpolant's end slope, the event functions'
+  // input); the driver completes it (ClosedLoop::complete_outputs) only
+  // where it writes a row with derived columns there, so a step costs
+  // stages × the stage evaluation (helix 2,343 instructions against 2,556
+  // whole, hybrid_flip 1,610 against 2,035).
+  void evaluate_into(double t, const State& x, Evaluation& slot) const {
     static_assert(std::is_trivially_destructible_v<Evaluation>);
-    ::new (&slot) Evaluation(counted_evaluation(t, x, with_outputs));
+    ::new (&slot) Evaluation(counted_evaluation(t, x, /*with_outputs=*/false));
   }
 
   void count_exponentials(long n) const { counters_.exponentials += n; }

@@ -276,15 +276,15 @@ struct Taken {
   long evaluations = 0, whole = 0;
 };
 
-// One lgvi step from (t, x) in `mode` with `memory`, as the driver takes it.
-Taken take_step(const StepKernel& kernel, const ClosedLoop& loop, const Sample& at, double h, StepMemory& memory) {
+// One lgvi step from (t, x) in `mode`, as the driver takes it.
+Taken take_step(const StepKernel& kernel, const ClosedLoop& loop, const Sample& at, double h) {
   Counters counters;
   const FieldContext field(loop, at.mode, false, counters);
   const Evaluation e0 = field.evaluate(at.t, at.x);
   const long evals = counters.rhs_evals, whole = field.whole_evaluations();
   Taken out;
   std::string reason;
-  EXPECT_TRUE(kernel.full_step(field, at.t, at.t + h, at.x, e0, out.x1, out.e1, reason, memory)) << reason;
+  EXPECT_TRUE(kernel.full_step(field, at.t, at.t + h, at.x, e0, out.x1, out.e1, reason)) << reason;
   out.evaluations = counters.rhs_evals - evals;
   out.whole = field.whole_evaluations() - whole;
   return out;
@@ -307,66 +307,36 @@ Taken take_step(const StepKernel& kernel, const ClosedLoop& loop, const Sample& 
 
 }  // namespace
 
-TEST(Lgvi, PredictedLastSweepMovesTheCountNotTheResult) {
-  // Only the sweep lgvi predicts to be its last is evaluated whole (the
-  // others skip the output columns); a sweep that converges unpredicted is
-  // evaluated again, whole.  From every row of a hybrid_flip run (the flip,
-  // the ballistic phase, the recovery), one step three ways: with no memory
-  // (a run's first step: whole until the contraction is known), with the
-  // memory that step left (the steady prediction), and with a memory that
-  // predicts sweep 1 last (whole too early): the same state and end
-  // evaluation, bit for bit, and as many evaluations as sweeps.
+TEST(Lgvi, EverySweepIsAStageEvaluationAndTheEndCompletesToTheWholeOne) {
+  // lgvi's fixed-point sweeps are stage evaluations (without the output
+  // columns), the last one its end evaluation; completed where a row is
+  // written (ClosedLoop::complete_outputs) it is the whole evaluation at the
+  // end state bit for bit.  From every row of a hybrid_flip run (the flip,
+  // the ballistic phase, the recovery): one evaluation a sweep, none whole.
   const Scenario s = scenario("hybrid_flip");
   const ClosedLoop loop(s);
   const RunResult r = find_integrator("lgvi").make()->run(loop, RunSettings::from(s.simulation));
   ASSERT_TRUE(r.completed()) << r.reason;
   const auto kernel = make_step_kernel("lgvi");
   const double h = s.simulation.dt;
-  long steps = 0, sweeps = 0, whole_steady = 0;
+  long steps = 0, sweeps = 0;
   for (const Sample& smp : r.samples) {
-    StepMemory memory;
-    const Taken first = take_step(*kernel, loop, smp, h, memory);
-    const int n = memory.sweeps;
-    const Taken steady = take_step(*kernel, loop, smp, h, memory);
-    StepMemory one_sweep{1, 0.0};
-    const Taken early = take_step(*kernel, loop, smp, h, one_sweep);
-    const auto where = [&] { return "t = " + std::to_string(smp.t) + ", " + std::to_string(n) + " sweeps"; };
-    ASSERT_TRUE(same_step(first, steady)) << where();
-    ASSERT_TRUE(same_step(first, early)) << where();
-    const Taken whole_at_end{first.x1, loop.evaluate(smp.t + h, first.x1, smp.mode)};
-    ASSERT_TRUE(same_step(first, whole_at_end)) << where();
-    EXPECT_EQ(first.evaluations, n) << where();
-    EXPECT_EQ(steady.evaluations, n) << where();
-    EXPECT_EQ(early.evaluations, n) << where();
-    EXPECT_GE(first.whole, std::min(n, 2)) << where();  // sweeps 1 and 2 at least
-    EXPECT_GE(steady.whole, 1) << where();
-    EXPECT_LT(steady.whole, std::max(2, n)) << where();
+    Taken step = take_step(*kernel, loop, smp, h);
+    const auto where = [&] { return "t = " + std::to_string(smp.t); };
+    EXPECT_EQ(step.whole, 0) << where();
+    ASSERT_FALSE(step.e1.has_outputs) << where();
+    loop.complete_outputs(smp.t + h, step.x1, smp.mode, step.e1);
+    const Taken whole_at_end{step.x1, loop.evaluate(smp.t + h, step.x1, smp.mode)};
+    ASSERT_TRUE(same_step(step, whole_at_end)) << where();
     ++steps;
-    sweeps += n;
-    whole_steady += steady.whole;
+    sweeps += step.evaluations;
   }
   EXPECT_GT(sweeps, 2 * steps);  // under feedback: more than two sweeps a step (4,491 in 1,501, measured)
-  // Steady prediction: one whole evaluation a step but where a sweep's
-  // change lands within kLastSweepMargin of the tolerance (1,551 whole
-  // evaluations in 1,501 steps, measured).
-  EXPECT_LE(whole_steady, steps + steps / 20) << whole_steady << " whole evaluations in " << steps << " steps";
 
-  // A sweep that converges unpredicted: the torque-free body converges in
-  // one sweep, which a memory of five does not predict last, so it is
-  // evaluated again, whole — two evaluations, the same step as with one.
+  // The torque-free body converges in one sweep: one evaluation a step.
   const Scenario free = free_body(1.0, 0.01);
   const ClosedLoop free_loop(free);
-  RunSettings settings = RunSettings::from(free.simulation);
-  const RunResult fr = find_integrator("lgvi").make()->run(free_loop, settings);
+  const RunResult fr = find_integrator("lgvi").make()->run(free_loop, RunSettings::from(free.simulation));
   ASSERT_TRUE(fr.completed()) << fr.reason;
-  for (const Sample& smp : fr.samples) {
-    StepMemory fresh, five{5, 0.01};
-    const Taken one = take_step(*kernel, free_loop, smp, free.simulation.dt, fresh);
-    const Taken again = take_step(*kernel, free_loop, smp, free.simulation.dt, five);
-    ASSERT_TRUE(same_step(one, again)) << "t = " << smp.t;
-    EXPECT_EQ(one.evaluations, 1);
-    EXPECT_EQ(again.evaluations, 2);
-    EXPECT_EQ(again.whole, 1);
-    EXPECT_EQ(five.sweeps, 1);
-  }
+  for (const Sample& smp : fr.samples) EXPECT_EQ(take_step(*kernel, free_loop, smp, free.simulation.dt).evaluations, 1);
 }

@@ -276,15 +276,12 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
       State next;
       Evaluation end;
       std::string reason;
-      // What the run's stepper would have learned by now (lgvi: the sweep
-      // count, so the measured step also takes sweeps that are not whole).
-      StepMemory memory;
-      bool ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason, memory);
+      bool ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason);
       ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
       counters.rhs_evals = 0;
       // A whole step as the driver takes it: stages 2..s, then the end one.
       const Allocations a = count_allocations([&] {
-        ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason, memory);
+        ok = kernel->full_step(field, s.t, s.t + h, s.x, e0, next, end, reason);
         benchmark_sink = end.thrust;
       });
       ASSERT_TRUE(ok) << info.name << " on " << stem(GetParam()) << ": " << reason;
@@ -296,6 +293,15 @@ TEST_P(EveryScenario, OneStepOfEveryFixedStepKernelDoesNotAllocate) {
         EXPECT_EQ(counters.rhs_evals, kernel->stages()) << info.name;
       }
       EXPECT_TRUE(next.R.allFinite()) << info.name;
+      // The end evaluation made whole where a row is written at the step's
+      // end (ClosedLoop::complete_outputs).
+      ASSERT_FALSE(end.has_outputs) << info.name;
+      const Allocations completion = count_allocations([&] {
+        c.loop->complete_outputs(s.t + h, next, mode, end);
+        benchmark_sink = end.control.qe.w();
+      });
+      EXPECT_EQ(completion.total(), 0) << info.name << " on " << stem(GetParam()) << ": completing the outputs";
+      EXPECT_TRUE(end.has_outputs);
     }
   }
   EXPECT_GE(kernels, 8);

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace quadbench;
@@ -322,5 +323,111 @@ TEST(Simulation, StageEvaluationsGiveTheWholeEvaluationsTangentBitForBit) {
       ++compared;
     }
     EXPECT_EQ(compared, static_cast<long>(r.result.samples.size()));
+  }
+}
+
+namespace {
+// Every member of two evaluations, bit for bit.
+::testing::AssertionResult same_evaluation(const Evaluation& a, const Evaluation& b) {
+  const ControlOutput &p = a.control, &q = b.control;
+  const std::pair<const char*, bool> members[] = {
+      {"tangent", same_bits(a.tangent.p_dot, b.tangent.p_dot) && same_bits(a.tangent.v_dot, b.tangent.v_dot) &&
+                      same_bits(a.tangent.omega, b.tangent.omega) && same_bits(a.tangent.w_dot, b.tangent.w_dot)},
+      {"applied inputs",
+       same_bits(a.thrust, b.thrust) && same_bits(a.torque, b.torque) && a.thrust_cut == b.thrust_cut},
+      {"raw commands", same_bits(p.thrust, q.thrust) && same_bits(p.torque, q.torque) &&
+                           same_bits(p.force_norm, q.force_norm) && same_bits(p.heading_margin, q.heading_margin)},
+      {"ex, ev", same_bits(p.ex, q.ex) && same_bits(p.ev, q.ev)},
+      {"eR", same_bits(p.eR, q.eR)},
+      {"eOmega", same_bits(p.eOmega, q.eOmega)},
+      {"qe", same_bits(p.qe.coeffs(), q.qe.coeffs())},
+      {"sign, lift", same_bits(p.qe_sign, q.qe_sign) && same_bits(p.lift_alignment, q.lift_alignment)},
+      {"Rd", same_bits(p.desired.R, q.desired.R)},
+      {"qd", same_bits(p.desired.q.coeffs(), q.desired.q.coeffs())},
+      {"Omega_d", same_bits(p.desired.omega, q.desired.omega) && same_bits(p.desired.omega_dot, q.desired.omega_dot)},
+      {"conditions", p.conditions == q.conditions},
+      {"has_outputs", a.has_outputs == b.has_outputs},
+  };
+  for (const auto& [what, same] : members)
+    if (!same) return ::testing::AssertionFailure() << what << " differ";
+  return ::testing::AssertionSuccess();
+}
+}  // namespace
+
+// A step's end evaluation is a stage evaluation, completed
+// (ClosedLoop::complete_outputs) only where a row with derived columns is
+// written there: along every shipped scenario's run — and with the
+// measured attitude of a [sensor], and through hold's heading hold and
+// return — at every row and in its mode, the completed stage evaluation is
+// the whole one bit for bit, every member; and the event functions read off
+// the stage evaluation (as the driver does at every step's end) are the
+// whole one's.
+TEST(Simulation, CompletedStageEvaluationIsTheWholeOne) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> cases;
+  for (const auto& e : std::filesystem::directory_iterator(kScenarios))
+    if (e.path().extension() == ".toml") cases.push_back({e.path().stem().string(), {}});
+  std::sort(cases.begin(), cases.end());
+  ASSERT_GE(cases.size(), 10u);
+  const std::vector<std::string> sensor = {"sensor.attitude_noise_deg=5", "sensor.sample_rate=100", "sensor.seed=3"};
+  for (const char* name : {"helix", "hybrid_flip", "hybrid_flip_geometric", "attitude_step", "gtc_flip"})
+    cases.push_back({name, sensor});
+  cases.push_back({"helix_fast_start", {"controller.heading_singularity=\"hold\""}});
+  unsigned seen_conditions = 0;
+  for (const auto& [name, overrides] : cases) {
+    const ScenarioRun r = run_scenario(name, overrides);
+    const ClosedLoop loop(r.scenario);
+    ASSERT_GT(r.result.samples.size(), 10u) << name;
+    const int n = loop.num_state_events();
+    std::vector<double> g_whole(static_cast<std::size_t>(n)), g_stage(static_cast<std::size_t>(n));
+    for (const Sample& s : r.result.samples) {
+      const Evaluation whole = loop.evaluate(s.t, s.x, s.mode, /*with_outputs=*/true);
+      Evaluation stage = loop.evaluate(s.t, s.x, s.mode, /*with_outputs=*/false);
+      const auto where = [&] {
+        return name + (overrides.empty() ? "" : " (" + overrides[0] + "…)") + " at t = " + std::to_string(s.t);
+      };
+      ASSERT_TRUE(whole.has_outputs) << where();
+      ASSERT_FALSE(stage.has_outputs) << where();
+      loop.state_event_functions(s.t, whole, s.mode, g_whole.data());
+      loop.state_event_functions(s.t, stage, s.mode, g_stage.data());
+      for (std::size_t i = 0; i < g_whole.size(); ++i)
+        ASSERT_TRUE(same_bits(g_whole[i], g_stage[i])) << where() << ", event " << i;
+      loop.complete_outputs(s.t, s.x, s.mode, stage);
+      ASSERT_TRUE(same_evaluation(whole, stage)) << where();
+      seen_conditions |= whole.control.conditions;
+    }
+  }
+  EXPECT_NE(seen_conditions & condition_heading_hold, 0u);  // hold's hold was reached
+}
+
+// Rows at step ends read the step's end evaluation, a stage evaluation the
+// driver completes for the row (RowWriter): with a row at every step end
+// (dt = output step, before the first breakpoint, so that the steps' ends
+// are the grid's times to the bit; lgvi's end evaluation is its last
+// sweep's), every row's derived columns are the whole evaluation's at the
+// row, bit for bit — GTC's qd and qe too, which the stage evaluation leaves
+// at identity.
+TEST(Simulation, RowsAtStepEndsCarryTheWholeEvaluationsColumns) {
+  for (const char* name : {"helix", "hybrid_flip", "gtc_flip"}) {
+    for (const char* method : {"rk4", "lgvi", "cf4"}) {
+      const Scenario s = load_scenario(kScenarios + name + ".toml");
+      RunSettings settings = RunSettings::from(s.simulation);
+      settings.dt = settings.output_step;
+      settings.t_final = 0.95;  // hybrid_flip's first breakpoint (its zd step) is at 1 s, gtc_flip's at 2 s
+      const ClosedLoop loop(s);
+      const RunResult r = find_integrator(method).make()->run(loop, settings);
+      ASSERT_TRUE(r.completed()) << name << " " << method << ": " << r.reason;
+      ASSERT_GT(r.samples.size(), 90u);
+      ASSERT_EQ(r.counters.output_evals, 0) << name << " " << method;  // every row at a step end
+      for (const Sample& row : r.samples) {
+        const Sample whole = make_sample(row.t, row.x, row.mode, loop.evaluate(row.t, row.x, row.mode));
+        const auto where = [&] { return std::string(name) + " " + method + " at t = " + std::to_string(row.t); };
+        ASSERT_TRUE(same_bits(row.xd, whole.xd) && same_bits(row.vd, whole.vd)) << where();
+        ASSERT_TRUE(same_bits(row.qd.coeffs(), whole.qd.coeffs())) << where();
+        ASSERT_TRUE(same_bits(row.qe.coeffs(), whole.qe.coeffs())) << where();
+        ASSERT_TRUE(same_bits(row.sign, whole.sign) && same_bits(row.thrust, whole.thrust) &&
+                    same_bits(row.torque, whole.torque))
+            << where();
+      }
+    }
   }
 }
