@@ -231,6 +231,25 @@ void attitude_errors(const AttitudeTarget& target, const State& x, bool omega_er
   if (rotation_error) out.eR = attitude_error(Q);
 }
 
+// Whether a quaternion law damps Ω − RᵀRd Ωd (eΩ, so its stage evaluation
+// computes eΩ) rather than Ω itself: QOATC always (SPEC §3.2), the geometric
+// hybrid as configured, the paper hybrid never (Eq. 43 as printed).  The
+// laws pass it as use_omega_feedforward and complete_control_outputs reads
+// it, so what a stage evaluation skipped is decided in one place.
+bool damps_omega_error(const ControllerParams& c) {
+  switch (c.type) {
+    case ControllerType::qoatc:
+      return true;
+    case ControllerType::hybrid_paper:
+      return false;
+    case ControllerType::hybrid_geometric:
+      return c.omega_feedforward;
+    case ControllerType::gtc:  // GTC's law is on SO(3) and always computes eΩ
+      return true;
+  }
+  throw std::logic_error("unknown controller type");
+}
+
 // GTC's output-only columns: qd = quat(Rd) when Rd is the position loop's
 // (an override target carries its own qd) and qe = qd* ⊗ q — two Shepperd
 // conversions and a product, which GTC's law (on SO(3)) does not read.
@@ -341,14 +360,11 @@ void complete_control_outputs(const ControllerParams& c, bool attitude_override,
     case ControllerType::gtc:
       gtc_output_quaternions(/*rd_from_position_loop=*/!attitude_override, x, out);
       return;
-    case ControllerType::qoatc:  // damps Ω − Ωd: eΩ is the law's own
-      attitude_errors(out.desired, x, /*omega_error=*/false, /*rotation_error=*/true, out);
-      return;
-    case ControllerType::hybrid_paper:  // Eq. 43 damps Ω itself: eΩ only for the outputs
-      attitude_errors(out.desired, x, /*omega_error=*/true, /*rotation_error=*/true, out);
-      return;
+    case ControllerType::qoatc:
+    case ControllerType::hybrid_paper:
     case ControllerType::hybrid_geometric:
-      attitude_errors(out.desired, x, /*omega_error=*/!c.omega_feedforward, /*rotation_error=*/true, out);
+      // eΩ where the law damps Ω itself (then only the outputs read it).
+      attitude_errors(out.desired, x, /*omega_error=*/!damps_omega_error(c), /*rotation_error=*/true, out);
       return;
   }
   throw std::logic_error("unknown controller type");
@@ -368,7 +384,7 @@ ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
   ControlOutput out;
   // SPEC §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/true, out, with_outputs);
+                          attitude_ref, x, /*use_omega_feedforward=*/damps_omega_error(c), out, with_outputs);
   return out;
 }
 
@@ -384,7 +400,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
                c.kv.z() * out.ev.z();
   // Eq. 43 as printed: damping on Ω itself, no Ωd, no gyro compensation.
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, /*gyro_compensation=*/false, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/false, out, with_outputs);
+                          attitude_ref, x, /*use_omega_feedforward=*/damps_omega_error(c), out, with_outputs);
   return out;
 }
 
@@ -400,7 +416,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   take_position_loop(p, x, ref, out);
   // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
-               c.omega_feedforward, out, with_outputs);
+               damps_omega_error(c), out, with_outputs);
   return out;
 }
 
