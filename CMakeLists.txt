@@ -20,6 +20,9 @@ option(QUADBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADBENCH_BUILD_BENCH "Build the Google Benchmark executable" ON)
 option(QUADBENCH_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(QUADBENCH_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+# The dev-fast preset turns these off: core, CLI and unit tests only.
+option(QUADBENCH_BUILD_MPI "Build quadbench_mpi when an MPI is found" ON)
+option(QUADBENCH_INSTALL_TEST "Test cmake --install with examples/custom_controller" ON)
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

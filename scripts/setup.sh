@@ -10,6 +10,8 @@ packages=(
   libboost-dev libgsl-dev
   libopenmpi-dev openmpi-bin
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
+  pybind11-dev python3-pybind11 python3-dev python3-pytest python3-pandas
+  ccache ninja-build
 )
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

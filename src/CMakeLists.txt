@@ -74,7 +74,9 @@ target_compile_definitions(quadbench PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOU
 
 # quadbench_mpi: the sweep over MPI ranks (SPEC §14), built only when an MPI
 # (Debian: libopenmpi-dev) is found.
-find_package(MPI COMPONENTS CXX QUIET)
+if(QUADBENCH_BUILD_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+endif()
 if(MPI_CXX_FOUND)
   add_executable(quadbench_mpi sweep/mpi_main.cpp)
   target_link_libraries(quadbench_mpi PRIVATE quadbench_core MPI::MPI_CXX CLI11::CLI11 quadbench_warnings)

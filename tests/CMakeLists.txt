@@ -42,6 +42,7 @@ endif()
 # quadbench as a library (issue 10 item 6): `cmake --install` of this build
 # into a prefix under the build tree, then examples/custom_controller
 # configured, built and run against that prefix alone.
+if(QUADBENCH_INSTALL_TEST)
 add_test(NAME Install.CustomControllerExample
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DEXAMPLE_DIR=${PROJECT_SOURCE_DIR}/examples/custom_controller
                  -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/helix.toml -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install_example
@@ -49,3 +50,4 @@ add_test(NAME Install.CustomControllerExample
                  "-DCXX_FLAGS=$<$<BOOL:${QUADBENCH_SANITIZE}>:-fsanitize=address,undefined>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example_test.cmake)
 set_tests_properties(Install.CustomControllerExample PROPERTIES TIMEOUT 600)
+endif()
