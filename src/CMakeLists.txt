@@ -49,8 +49,6 @@ target_link_libraries(quadbench_core
   PRIVATE $<BUILD_INTERFACE:quadbench_warnings> tomlplusplus::tomlplusplus
           SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           SUNDIALS::sunnonlinsolfixedpoint)
-target_compile_definitions(quadbench_core PRIVATE
-  QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The version string changes with every commit: only the file that writes
 # it is recompiled for it (not the whole library).
 set_source_files_properties(io/json.cpp PROPERTIES
@@ -70,7 +68,10 @@ add_executable(quadbench
   app/heading_study.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
-target_compile_definitions(quadbench PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The checkout's path reaches only the two files that read it, so the rest
+# compile to the same bytes in any worktree (a shared ccache serves them).
+set_source_files_properties(app/cli_common.cpp app/cmd_reproduce.cpp PROPERTIES
+  COMPILE_DEFINITIONS "QUADBENCH_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
 # quadbench_mpi: the sweep over MPI ranks (SPEC §14), built only when an MPI
 # (Debian: libopenmpi-dev) is found.

@@ -6,12 +6,14 @@ include(GoogleTest)
 # executable, and ctest sees each TEST.  Shared helpers (test_support.hpp,
 # fixtures.hpp) stay at the top.
 file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
-add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES})
+add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES} build_paths.cpp)
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
+# The checkout's paths reach one file only (build_paths.hpp says why).
+target_compile_options(quadbench_tests PRIVATE "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/build_paths.hpp")
+set_source_files_properties(build_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "QB_SOURCE_DIR_VALUE=\"${PROJECT_SOURCE_DIR}\";QB_BINARY_VALUE=\"$<TARGET_FILE:quadbench>\"")
 target_compile_definitions(quadbench_tests PRIVATE
-  QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  QUADBENCH_BINARY="$<TARGET_FILE:quadbench>"
   # Tests that wait on a running process scale their patience in the
   # Debug + ASan/UBSan build (tests/app/test_run_outputs.cpp).
   $<$<BOOL:${QUADBENCH_SANITIZE}>:QUADBENCH_SANITIZED_BUILD=1>)
