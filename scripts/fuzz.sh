@@ -3,6 +3,10 @@
 # address,undefined) in build/fuzz and runs each for SECONDS (default 60).
 #   bash scripts/fuzz.sh [SECONDS]   fuzz; exit 1 if any target crashed
 #   bash scripts/fuzz.sh --check     exit 0 if clang-14 + libFuzzer work, else say why
+#   bash scripts/fuzz.sh --configure-only   configure the fuzz build and stop (the test
+#                                    tests/fuzz/fresh_clone_test.cmake uses it)
+# QUADBENCH_FUZZ_BUILD: the build folder (default build/fuzz); created with
+# its parents, so a fresh clone without build/ works.
 # Seeds: scenarios/*.toml (loader), tests/fuzz/corpus_set/* (--set); the
 # growing corpora live in build/fuzz/corpus/<target>.  A crash input is
 # copied to tests/fuzz/regressions/<target>/ so that
@@ -35,6 +39,11 @@ if [ "${1:-}" = "--check" ]; then
   check
   exit $?
 fi
+configure_only=0
+if [ "${1:-}" = "--configure-only" ]; then
+  configure_only=1
+  shift
+fi
 seconds=${1:-60}
 if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   echo "usage: bash scripts/fuzz.sh [SECONDS] | --check" >&2
@@ -42,13 +51,18 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
 fi
 check
 
-build=build/fuzz
+build=${QUADBENCH_FUZZ_BUILD:-build/fuzz}
+mkdir -p "$build"
 # RelWithDebInfo without -DNDEBUG: toml++'s internal assertions stay on (an
 # input that trips one is a crash), at -O1 for speed.
 CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" -DQUADBENCH_FUZZ=ON \
   -DQUADBENCH_BUILD_TESTS=OFF -DQUADBENCH_BUILD_BENCH=OFF \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" >"$build.configure.log" 2>&1 \
-  || { cat "$build.configure.log"; exit 1; }
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" >"$build/configure.log" 2>&1 \
+  || { cat "$build/configure.log"; exit 1; }
+if [ "$configure_only" = "1" ]; then
+  echo "fuzz: configured $build"
+  exit 0
+fi
 nice -n 10 cmake --build "$build" -j2 --target fuzz_scenario_loader fuzz_set_override
 
 status=0

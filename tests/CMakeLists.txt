@@ -27,7 +27,7 @@ if(TARGET quadbench_mpi)
   add_test(NAME SweepMpi.TwoRanksMatchThreads
            COMMAND ${CMAKE_COMMAND} -DQUADBENCH=$<TARGET_FILE:quadbench> -DQUADBENCH_MPI=$<TARGET_FILE:quadbench_mpi>
                    -DMPIEXEC=${MPIEXEC_EXECUTABLE}
-                   -DSWEEP=${PROJECT_SOURCE_DIR}/scenarios/sweeps/region_of_attraction_gtc.toml
+                   -DSWEEP=${CMAKE_CURRENT_SOURCE_DIR}/sweep/coarse_certify.toml
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep_mpi -P ${CMAKE_CURRENT_SOURCE_DIR}/sweep/sweep_mpi_test.cmake)
   set(mpi_test_environment "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   if(QUADBENCH_SANITIZE)
@@ -53,3 +53,9 @@ add_test(NAME Install.CustomControllerExample
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example_test.cmake)
 set_tests_properties(Install.CustomControllerExample PROPERTIES TIMEOUT 600)
 endif()
+
+# scripts/fuzz.sh in a checkout that was never built (issue 27).
+add_test(NAME Fuzz.ScriptConfiguresInAFreshCheckout
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/fuzz_fresh
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fresh_clone_test.cmake)
+set_tests_properties(Fuzz.ScriptConfiguresInAFreshCheckout PROPERTIES TIMEOUT 300 SKIP_REGULAR_EXPRESSION "fuzz-skip:")

@@ -27,12 +27,14 @@ struct SweepOptions {
   std::optional<std::string> out;
   std::uint64_t keep_trajectories = 0;
   bool quiet = false;
+  bool no_certify = false;
 };
 
 int execute_sweep(const SweepOptions& o) {
   sweep::SweepSpec spec;
   try {
     spec = sweep::load_sweep(o.file, o.samples, o.seed);
+    if (o.no_certify) spec.certify.enabled = false;
   } catch (const ConfigError& e) {
     throw Exit{kExitBadInput, e.what()};
   }
@@ -65,11 +67,21 @@ int execute_sweep(const SweepOptions& o) {
   } catch (const std::exception& e) {
     throw Exit{kExitRunFailed, e.what()};
   }
-  std::uint64_t ok = 0;
-  for (const auto& s : outcomes) ok += s.metrics.success ? 1 : 0;
+  std::uint64_t ok = 0, checked = 0, changed = 0;
+  for (const auto& s : outcomes) {
+    ok += s.metrics.success ? 1 : 0;
+    checked += s.cert.checked ? 1 : 0;
+    changed += s.cert.verdict_changed ? 1 : 0;
+  }
   std::cout << spec.name << ": " << outcomes.size() << " samples, " << ok << " successful, " << t.wall_seconds
             << " s wall on " << o.threads << " threads ("
             << static_cast<double>(outcomes.size()) / std::max(t.wall_seconds, 1e-12) * 60.0 << " samples/min)\n"
+            << "  certification: "
+            << (spec.certify.enabled ? std::to_string(checked) + " samples re-run with " + spec.certify.integrator + " (rtol " +
+                                           format_number(spec.certify.rtol) + "), " + std::to_string(changed) +
+                                           " verdicts changed"
+                                     : std::string("off (verdicts unverified)"))
+            << "\n"
             << "  outputs: " << (std::filesystem::path(out_dir) / "sweep.csv").string() << ", "
             << (std::filesystem::path(out_dir) / "sweep.json").string() << "\n";
   return kExitOk;
@@ -88,6 +100,8 @@ void add_sweep_command(CLI::App& app, int& status) {
   cmd->add_option("--keep-trajectories", options->keep_trajectories,
                   "Write trajectories/sample_<i>.csv for the first K samples");
   cmd->add_flag("--quiet", options->quiet, "No progress lines on stderr");
+  cmd->add_flag("--no-certify", options->no_certify,
+                "Skip [certify]: verdicts are the fast integrator's, unverified (docs/sweeps.md)");
   cmd->callback([options, &status] { status = execute_sweep(*options); });
 }
 

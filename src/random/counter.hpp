@@ -47,6 +47,7 @@ class SampleStream {
   SampleStream(std::uint64_t seed, std::uint64_t index) : seed_(seed), index_(index) {}
 
   double uniform(std::uint64_t draw) const { return to_unit(random_bits(seed_, index_, draw)); }
+  std::uint64_t bits(std::uint64_t draw) const { return random_bits(seed_, index_, draw); }
 
   // Box–Muller from draws `draw` and `draw + 1` (the cosine branch only, so
   // one normal consumes exactly two draws).  1 − u lies in (0, 1]: the log

@@ -328,6 +328,7 @@ distribution.
 | `"uniform_so3"` | — | a Haar-uniform rotation, written `key={quaternion=[w,x,y,z]}` (use `key = "initial.attitude"`) |
 | `"uniform_s2"` | — | a uniform unit vector `[x,y,z]` (e.g. `initial.attitude.axis`) |
 | `"grid"` | `values` (array of numbers, booleans or strings) **or** `linspace = { start, stop, count }` (`count >= 1`), `relative` (optional) | one value per grid cell |
+| `"seed"` | — | an integer in [0, 2³¹), the top 31 bits of one draw (e.g. `sensor.seed`: independent noise per sample) |
 
 `relative = true` (and `relative_normal`) multiplies the base value — a
 number, an array or an array of arrays (the inertia) — element-wise by the
@@ -369,6 +370,30 @@ threshold was exceeded (the first row's time if never).
 sweep.json then gives success rates with Wilson intervals per bin (overall
 and per grid cell).
 
+## `[certify]` — optional; certification is on without it
+
+No verdict a sweep publishes may rest on its fast integrator alone (see
+docs/sweeps.md, "Certified verdicts"). Every sample runs first with the
+sweep's own integrator; the verifier then re-runs it when it failed, when
+`recheck` asks for it, or when the audit draws it, and a re-run sample takes
+the verifier's verdict.
+
+| key | type | default | meaning |
+|---|---|---|---|
+| `enabled` | bool | `true` | `false` (or `quadbench sweep --no-certify`): verdicts are the fast integrator's, unverified |
+| `integrator` | string | `"rkmk45"` | the verifier: a tolerance-controlled integrator (`quadbench list`) |
+| `rtol`, `atol` | float `> 0` | `1e-10` | the verifier's tolerances |
+| `recheck` | `"failures"`, `"borderline"`, `"all"` | `"borderline"` | which successes are re-run besides the audit: none, the borderline ones, all |
+| `margin` | float `>= 1` | `10` | borderline: a success metric within a factor `margin` of its threshold (final errors, settle time; `min_altitude` within `(margin − 1)·|threshold|` of it), or a singular margin (`|b3d × b1c|` of GTC's `heading_singular` event) that came below `margin` × the event's threshold |
+| `audit` | float in `[0, 1]` | `0.02` | the fraction of the remaining samples re-run anyway: sample i is drawn when `u(seed, i, 2⁶⁴ − 1) < audit` (a draw number no `[[vary]]` entry uses) |
+
+`failure_kind` of a certified failure: `controller` (the verifier fails
+too), `singular` (the verifier's run ended at a declared singular event,
+`heading_singular` under `controller.heading_singularity = "fail"`),
+`budget` (a step or wall-clock budget ran out); `numerical` marks a sample
+that only the fast integrator failed (certified a success); `unchecked` a
+failure of an uncertified sweep; `invalid`/`error` as `status`.
+
 ## Outputs
 
 `sweep.csv`: one row per sample, in index order, the same bytes at any
@@ -381,12 +406,22 @@ the solver stopped, `invalid`: the scenario refused the sample, `error`),
 `success` (1/0), `final_pos_err` (m; `nan` for attitude-only models),
 `final_att_err`, `max_att_err` (rad), `settle_time` (s), `min_altitude` (m),
 `rotation_traversed` (∫|Ω|dt over the output rows, trapezoid rule, rad),
-`field_evals`, `reason` (why not successful). `sweep.json`: the sweep,
-`fixed_set`, the entries, the criteria, `overall` and per-`cells` success
-rates with Wilson 95 % intervals, statuses and quantiles (p05 … p95 of
-settle time of the successes, final errors, rotation traversed, field
-evaluations), `bins`, `throughput` and `versions`. Both are written
-atomically.
+`field_evals` (the fast run's), `reason` (why not successful), `fast_success`
+(the fast integrator's verdict), `checked` (1: the verifier re-ran it; the
+metrics before `field_evals` are then the verifier's), `verdict_changed`,
+`failure_kind`, `verifier_field_evals`, `peak_omega`, `peak_omega_d` (max |Ω|
+and |Ωd| over the rows, rad/s), `min_heading_margin` (the smallest
+`|b3d × b1c|`; 1 for laws without it), `sign_switches` (changes of the sign
+the attitude law applied between rows). `success` is the certified verdict.
+`sweep.json`: the sweep, `fixed_set`, the entries, the criteria, `overall`
+and per-`cells` success rates with Wilson 95 % intervals, statuses and
+quantiles (p05 … p95 of settle time of the successes, final errors, rotation
+traversed, field evaluations, sign switches), `bins`, `throughput`,
+`certification` (the verifier, counts re-run by reason and audited, verdict
+changes by kind, failure kinds, the audit's Wilson 95 % upper bound on the
+false-success rate, field evaluations of each integrator, and the
+verifier's share of the samples' wall time — a wall field, like
+`throughput`) and `versions`. Both are written atomically.
 )md";
 
 }  // namespace quadbench::schema::prose

@@ -178,10 +178,11 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
     refresh_sides(t, s, have_restart ? &at_restart : nullptr);
   };
   auto restart_row = [&]() { return have_restart ? &at_restart : nullptr; };
-  auto fail = [&](const std::string& reason, double when) {
+  auto fail = [&](const std::string& reason, double when, FailureCause cause = FailureCause::solver) {
     result.status = RunStatus::failed;
     result.reason = reason;
     result.failure_time = when;
+    result.cause = cause;
   };
   // Rows strictly inside (t_a, t_b), from the interpolant.
   State interpolated;
@@ -215,7 +216,9 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
 
   while (next_output < grid.size()) {
     if (terminal_past >= 0) {
-      fail(terminal_reason(terminal_past, t, " (already past where the run (re)started)"), t);
+      fail(terminal_reason(terminal_past, t, " (already past where the run (re)started)"), t,
+           FailureCause::terminal_event);
+      result.terminal_event = loop.state_events()[static_cast<std::size_t>(terminal_past)].name;
       break;
     }
     double limit = settings.t_final;
@@ -360,7 +363,8 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
           t = t_root;
           x = x_root;
           row_at(t, x, nullptr);
-          fail(terminal_reason(terminal, t_root, ""), t_root);
+          fail(terminal_reason(terminal, t_root, ""), t_root, FailureCause::terminal_event);
+          result.terminal_event = loop.state_events()[static_cast<std::size_t>(terminal)].name;
           break;
         }
         if (t_root - zeno_since <= kZenoWindow * std::max(1.0, std::abs(t_root))) {
@@ -415,7 +419,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
     // Exactly max_steps steps, then the named failure (unless that step
     // finished the run).
     if (counters.steps >= settings.max_steps && next_output < grid.size()) {
-      fail("step budget exhausted (max_steps = " + std::to_string(settings.max_steps) + ")", t);
+      fail("step budget exhausted (max_steps = " + std::to_string(settings.max_steps) + ")", t, FailureCause::budget);
       break;
     }
     const double elapsed =
@@ -423,13 +427,13 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
     if (elapsed > settings.max_wall_seconds) {
       std::ostringstream s;
       s << "wall-clock budget exhausted (max_wall_seconds = " << settings.max_wall_seconds << ")";
-      fail(s.str(), t);
+      fail(s.str(), t, FailureCause::budget);
       break;
     }
     // SIGINT/SIGTERM (sim/interrupt.hpp): stop here, as a budget would, and
     // keep the rows written so far.
     if (const int sig = interrupt_signal(); sig != 0) {
-      fail("interrupted by " + signal_name(sig) + " at t = " + seconds(t) + " s", t);
+      fail("interrupted by " + signal_name(sig) + " at t = " + seconds(t) + " s", t, FailureCause::interrupted);
       result.status = RunStatus::interrupted;
       break;
     }

@@ -93,6 +93,10 @@ struct Sample {
   Eigen::Quaterniond qd = Eigen::Quaterniond::Identity();  // desired attitude used
   Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q (lifted: SPEC §10)
   double sign = 1.0;  // the s the attitude law applied to qe.xyz (h with hysteresis)
+  // Not trajectory.csv columns; read by the sweep metrics (certification's
+  // borderline test and the work-verdict mechanism, docs/sweeps.md):
+  Vec3 wd = Vec3::Zero();      // Ωd, the desired body rate the attitude law used
+  double heading_margin = 1.0; // |b3d × b1c| the law saw (1 where the law has no heading singularity)
 };
 
 // Receives the output rows of a run as the driver produces them, in time
@@ -112,6 +116,12 @@ class SampleSink {
 // like `failed`, the rows up to there are kept and marked incomplete.
 enum class RunStatus { completed, failed, interrupted };
 
+// What ended a run that did not complete, for callers that classify
+// failures (a sweep's failure_kind): the solver or the field (a solver flag,
+// a non-finite state, chattering), a terminal state event (its name in
+// RunResult::terminal_event), a step or wall-clock budget, or a signal.
+enum class FailureCause { none, solver, terminal_event, budget, interrupted };
+
 // "completed", "failed" or "interrupted" (summary.json, compare.csv).
 const char* status_name(RunStatus status);
 
@@ -121,6 +131,8 @@ struct RunResult {
   RunStatus status = RunStatus::completed;
   std::string reason;          // failed: the solver's own reason (flag name and message); interrupted: the signal
   double failure_time = 0.0;   // failed or interrupted: where it stopped
+  FailureCause cause = FailureCause::none;
+  std::string terminal_event;  // cause terminal_event: the event's name (e.g. heading_singular)
   std::vector<Sample> samples; // kept even when failed (marked incomplete)
   std::vector<EventRecord> events;
   Counters counters;

@@ -91,6 +91,8 @@ Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode&
     s.qd = e.control.desired.q;
     s.qe = e.control.qe;
     s.sign = e.control.qe_sign;
+    s.wd = e.control.desired.omega;
+    s.heading_margin = e.control.heading_margin;
   };
   if (events == EventHandling::naive) {
     const Evaluation e = loop.evaluate_naive(t, x);
@@ -118,6 +120,8 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   s.qd = e.control.desired.q;
   s.qe = e.control.qe;
   s.sign = e.control.qe_sign;
+  s.wd = e.control.desired.omega;
+  s.heading_margin = e.control.heading_margin;
   s.mode = mode;
   s.thrust = e.thrust;
   s.torque = e.torque;

@@ -12,16 +12,22 @@ void MetricsSink::write(const Sample& row) {
   const double w = row.x.w.norm();
   const double att = attitude_error(row);
   const double pos = full_ ? position_error(row) : 0.0;
+  const double h = signs_.next(row).h;
   if (rows_ == 0) {
     t_first_ = row.t;
   } else {
+    sign_switches_ += h != sign_prev_;
     // ∫|Ω|dt, trapezoid rule over the output rows (SPEC §14's unwinding measure).
     rotation_ += 0.5 * (row.t - t_prev_) * (w + w_prev_);
   }
   t_prev_ = row.t;
   w_prev_ = w;
+  sign_prev_ = h;
   ++rows_;
   max_att_ = std::max(max_att_, att);
+  peak_w_ = std::max(peak_w_, w);
+  peak_wd_ = std::max(peak_wd_, row.wd.norm());
+  min_heading_ = std::min(min_heading_, row.heading_margin);
   if (full_) min_z_ = std::min(min_z_, row.x.p.z());
   const bool exceeded = (success_.position_error && full_ && !(pos <= *success_.position_error)) ||
                         (success_.attitude_error_deg &&
@@ -37,6 +43,12 @@ SampleMetrics MetricsSink::finish(const RunResult& result) const {
   m.status = result.completed() ? "completed" : "failed";
   m.field_evals = result.counters.field_evals_total;  // every evaluation of the integration (SPEC §12)
   m.rotation_traversed = rotation_;
+  m.sign_switches = sign_switches_;
+  m.peak_omega = peak_w_;
+  m.peak_omega_desired = peak_wd_;
+  m.min_heading_margin = min_heading_;
+  m.cause = result.cause;
+  m.terminal_event = result.terminal_event;
   if (rows_ > 0) {
     m.final_pos_err = final_pos_;
     m.final_att_err = final_att_;

@@ -41,6 +41,8 @@ int run(int argc, char** argv, int rank, int size) {
   app.add_option("--out", out, "Output directory (default results/sweeps/<name>)");
   app.add_option("--keep-trajectories", keep, "Write trajectories/sample_<i>.csv for the first K samples");
   app.add_flag("--quiet", quiet, "No progress lines on stderr");
+  bool no_certify = false;
+  app.add_flag("--no-certify", no_certify, "Skip [certify]: verdicts are the fast integrator's (docs/sweeps.md)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -51,6 +53,7 @@ int run(int argc, char** argv, int rank, int size) {
   sweep::SweepSpec spec;
   try {
     spec = sweep::load_sweep(file, samples, seed);
+    if (no_certify) spec.certify.enabled = false;
   } catch (const ConfigError& e) {
     if (rank == 0) std::cerr << "quadbench_mpi: " << e.what() << "\n";
     return 2;

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <thread>
@@ -31,41 +32,128 @@ namespace quadbench::sweep {
 
 unsigned default_threads() { return std::max(1u, std::thread::hardware_concurrency()); }
 
-SampleOutcome run_sample(const SweepSpec& spec, std::uint64_t index, std::string* trajectory) {
-  SampleOutcome o;
-  o.draw = draw_sample(spec, index);
-  // Exactly what `quadbench run BASE --set <fixed…> --set <sample…>` does:
-  // the base text through the loader with the overrides in that order.
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct SingleRun {
+  SampleMetrics metrics;
+  double heading_threshold = std::numeric_limits<double>::quiet_NaN();
+  double seconds = 0.0;
+};
+
+// One run of the sample: exactly what `quadbench run BASE --set <fixed…>
+// --set <sample…> --set <extra…>` does (the base text through the loader
+// with the overrides in that order).
+SingleRun run_once(const SweepSpec& spec, const SampleDraw& draw, const std::vector<std::string>& extra,
+                   std::string* trajectory) {
+  const auto start = Clock::now();
+  SingleRun out;
   std::vector<std::string> sets = spec.fixed_set;
-  sets.insert(sets.end(), o.draw.set.begin(), o.draw.set.end());
+  sets.insert(sets.end(), draw.set.begin(), draw.set.end());
+  sets.insert(sets.end(), extra.begin(), extra.end());
   Scenario scenario;
   try {
     scenario = parse_scenario(spec.scenario_text, spec.scenario_path, sets);
   } catch (const ConfigError& e) {
-    o.metrics.status = "invalid";
-    o.metrics.reason = e.what();
-    return o;
+    out.metrics.status = "invalid";
+    out.metrics.reason = e.what();
+    return out;
   }
   try {
     const ClosedLoop loop(scenario);
+    for (const StateEventInfo& e : loop.state_events())
+      if (e.kind == StateEventInfo::Kind::heading_singular) out.heading_threshold = scenario.controller.heading_margin;
     const IntegratorInfo& info = find_integrator(scenario.simulation.integrator);
     RunSettings settings = RunSettings::from(scenario.simulation);
     MetricsSink sink(spec.success, scenario.model == Model::full);
-    // Streaming (SPEC §14): the driver hands rows to the sink and stores
-    // none.  A kept trajectory needs the rows, so that run has no sink.
+    // Streaming (docs/model.md §14): the driver hands rows to the sink and
+    // stores none.  A kept trajectory needs the rows, so that run has no sink.
     if (!trajectory) settings.sink = &sink;
     const RunResult result = info.make()->run(loop, settings);
     // Drivers that ignore settings.sink keep the rows in result.samples;
     // feeding them here gives the same metrics either way.
     if (!result.samples.empty())
       for (const Sample& s : result.samples) sink.write(s);
-    o.metrics = sink.finish(result);
+    out.metrics = sink.finish(result);
     if (trajectory) *trajectory = trajectory_csv(result.samples);
   } catch (const std::exception& e) {
-    o.metrics = SampleMetrics{};
-    o.metrics.status = "error";
-    o.metrics.reason = e.what();
+    out.metrics = SampleMetrics{};
+    out.metrics.status = "error";
+    out.metrics.reason = e.what();
   }
+  out.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return out;
+}
+
+// v within a factor m of the positive threshold c.
+bool within_factor(double v, double c, double m) { return v >= c / m && v <= c * m; }
+
+// The failure kind of a certified failure, from the run that gave it.
+const char* failure_kind_of(const SampleMetrics& m) {
+  if (m.status == "invalid") return "invalid";
+  if (m.status == "error") return "error";
+  if (m.cause == FailureCause::terminal_event && m.terminal_event == "heading_singular") return "singular";
+  if (m.cause == FailureCause::budget) return "budget";
+  return "controller";
+}
+
+}  // namespace
+
+bool audit_draws(const SweepSpec& spec, std::uint64_t index) {
+  return spec.certify.audit > 0.0 && SampleStream(spec.seed, index).uniform(kAuditDraw) < spec.certify.audit;
+}
+
+RecheckReason recheck_reason(const SweepSpec& spec, const SampleMetrics& fast, std::uint64_t index,
+                             double heading_threshold) {
+  const Certification& c = spec.certify;
+  if (!c.enabled || fast.status == "invalid") return RecheckReason::none;
+  if (!fast.success) return RecheckReason::failure;
+  if (c.recheck == Recheck::all) return RecheckReason::all;
+  if (c.recheck == Recheck::borderline) {
+    const SuccessCriteria& s = spec.success;
+    const double m = c.margin;
+    const double deg = 180.0 / std::numbers::pi;
+    bool near = false;
+    if (s.position_error) near |= within_factor(fast.final_pos_err, *s.position_error, m);
+    if (s.attitude_error_deg) near |= within_factor(fast.final_att_err * deg, *s.attitude_error_deg, m);
+    if (s.settle_by) near |= within_factor(fast.settle_time, *s.settle_by, m);
+    if (s.min_altitude) near |= std::abs(fast.min_altitude - *s.min_altitude) <= (m - 1.0) * std::abs(*s.min_altitude);
+    // A declared singular event's margin passed close to its threshold: a
+    // coarse step can step over the crossing unnoticed.
+    if (std::isfinite(heading_threshold)) near |= fast.min_heading_margin < m * heading_threshold;
+    if (near) return RecheckReason::borderline;
+  }
+  return audit_draws(spec, index) ? RecheckReason::audit : RecheckReason::none;
+}
+
+SampleOutcome run_sample(const SweepSpec& spec, std::uint64_t index, std::string* trajectory) {
+  SampleOutcome o;
+  o.draw = draw_sample(spec, index);
+  const SingleRun fast = run_once(spec, o.draw, {}, trajectory);
+  o.metrics = fast.metrics;
+  Certificate& cert = o.cert;
+  cert.fast_success = fast.metrics.success;
+  cert.fast_field_evals = fast.metrics.field_evals;
+  cert.fast_seconds = fast.seconds;
+  const RecheckReason why = recheck_reason(spec, fast.metrics, index, fast.heading_threshold);
+  if (why != RecheckReason::none) {
+    const SingleRun verified = run_once(spec, o.draw, spec.certify.verifier_set(), nullptr);
+    cert.checked = true;
+    cert.audited = why == RecheckReason::audit;
+    cert.borderline = why == RecheckReason::borderline;
+    cert.verifier_field_evals = verified.metrics.field_evals;
+    cert.verifier_seconds = verified.seconds;
+    cert.verdict_changed = verified.metrics.success != fast.metrics.success;
+    o.metrics = verified.metrics;
+    o.metrics.field_evals = fast.metrics.field_evals;
+  }
+  if (o.metrics.success)
+    cert.failure_kind = cert.fast_success ? "" : "numerical";
+  else if (cert.checked || o.metrics.status == "invalid" || o.metrics.status == "error")
+    cert.failure_kind = failure_kind_of(o.metrics);
+  else
+    cert.failure_kind = "unchecked";  // certification off: the fast run's failure, not verified
   return o;
 }
 
@@ -164,7 +252,7 @@ nlohmann::ordered_json quantiles_json(std::vector<double> v) {
 // The statistics of one group of samples (all, a grid cell, a bin).
 nlohmann::ordered_json group_json(const std::vector<const SampleOutcome*>& group) {
   std::uint64_t k = 0;
-  std::vector<double> settle, rotation, att, pos, evals;
+  std::vector<double> settle, rotation, att, pos, evals, switches;
   std::map<std::string, std::uint64_t> statuses;
   for (const SampleOutcome* o : group) {
     const SampleMetrics& m = o->metrics;
@@ -178,6 +266,7 @@ nlohmann::ordered_json group_json(const std::vector<const SampleOutcome*>& group
       att.push_back(m.final_att_err);
       pos.push_back(m.final_pos_err);
       evals.push_back(static_cast<double>(m.field_evals));
+      switches.push_back(static_cast<double>(m.sign_switches));
     }
   }
   nlohmann::ordered_json j = rate_json(k, group.size());
@@ -186,7 +275,8 @@ nlohmann::ordered_json group_json(const std::vector<const SampleOutcome*>& group
                     {"final_pos_err", quantiles_json(pos)},
                     {"final_att_err", quantiles_json(att)},
                     {"rotation_traversed", quantiles_json(rotation)},
-                    {"field_evals", quantiles_json(evals)}};
+                    {"field_evals", quantiles_json(evals)},
+                    {"sign_switches", quantiles_json(switches)}};
   return j;
 }
 
@@ -221,6 +311,58 @@ nlohmann::ordered_json bins_json(const SweepSpec& spec, const std::vector<const 
 
 const char* distribution_name(Distribution d) { return kDistributionNames[static_cast<int>(d)]; }
 
+// sweep.json's certification block (docs/model.md §14.1).  Everything but
+// verifier_wall_share is a function of the samples' verdicts, so the same
+// bytes at any parallelism; the share is a wall field, like throughput.
+nlohmann::ordered_json certification_json(const SweepSpec& spec, const std::vector<SampleOutcome>& outcomes) {
+  const Certification& c = spec.certify;
+  nlohmann::ordered_json j;
+  j["enabled"] = c.enabled;
+  j["verifier"] = {{"integrator", c.integrator}, {"rtol", c.rtol}, {"atol", c.atol}};
+  j["recheck"] = kRecheckNames[static_cast<int>(c.recheck)];
+  j["margin"] = c.margin;
+  j["audit"] = c.audit;
+  std::uint64_t checked = 0, failures = 0, borderline = 0, audited = 0, all = 0, audit_changed = 0;
+  std::uint64_t false_failures = 0, false_successes = 0;
+  std::map<std::string, std::uint64_t> kinds, changed_by_kind;
+  double fast_s = 0.0, verifier_s = 0.0;
+  long fast_evals = 0, verifier_evals = 0;
+  for (const SampleOutcome& o : outcomes) {
+    const Certificate& k = o.cert;
+    fast_s += k.fast_seconds;
+    verifier_s += k.verifier_seconds;
+    fast_evals += k.fast_field_evals;
+    verifier_evals += k.verifier_field_evals;
+    if (!k.failure_kind.empty()) ++kinds[k.failure_kind];
+    if (!k.checked) continue;
+    ++checked;
+    if (!k.fast_success) ++failures;
+    else if (k.borderline) ++borderline;
+    else if (k.audited) ++audited;
+    else ++all;
+    if (k.audited && k.verdict_changed) ++audit_changed;
+    if (k.verdict_changed) {
+      ++changed_by_kind[k.failure_kind];
+      if (k.fast_success) ++false_successes;
+      else ++false_failures;
+    }
+  }
+  j["checked"] = checked;
+  j["rechecked"] = {{"failures", failures}, {"borderline", borderline}, {"all", all}};
+  j["audited"] = audited;
+  j["verdict_changes"] = {{"total", false_failures + false_successes},
+                          {"fast_failure_to_success", false_failures},
+                          {"fast_success_to_failure", false_successes},
+                          {"by_kind", changed_by_kind}};
+  j["failure_kinds"] = kinds;
+  const Interval w = wilson95(audit_changed, audited);
+  j["audit_false_successes"] = audit_changed;
+  j["audit_false_success_rate_upper95"] = audited ? nlohmann::ordered_json(w.high) : nlohmann::ordered_json(nullptr);
+  j["field_evals"] = {{"fast", fast_evals}, {"verifier", verifier_evals}};
+  j["verifier_wall_share"] = fast_s + verifier_s > 0.0 ? verifier_s / (fast_s + verifier_s) : 0.0;
+  return j;
+}
+
 }  // namespace
 
 std::string sweep_csv(const SweepSpec& spec, const std::vector<SampleOutcome>& outcomes) {
@@ -253,6 +395,14 @@ std::string sweep_csv(const SweepSpec& spec, const std::vector<SampleOutcome>& o
     }
     out += ',' + std::to_string(m.field_evals) + ',';
     append_csv_field(out, m.reason);
+    const Certificate& c = o.cert;
+    out += std::string(",") + (c.fast_success ? "1" : "0") + ',' + (c.checked ? "1" : "0") + ',' +
+           (c.verdict_changed ? "1" : "0") + ',' + c.failure_kind + ',' + std::to_string(c.verifier_field_evals);
+    for (double v : {m.peak_omega, m.peak_omega_desired, m.min_heading_margin}) {
+      out += ',';
+      out += format_number(v);
+    }
+    out += ',' + std::to_string(m.sign_switches);
     out += '\n';
   }
   return out;
@@ -326,6 +476,7 @@ nlohmann::ordered_json sweep_json(const SweepSpec& spec, const std::vector<Sampl
   t["samples_per_minute"] = 60.0 * rate;
   t["simulated_seconds_per_sample"] = spec.base.simulation.t_final;
   j["throughput"] = t;
+  j["certification"] = certification_json(spec, outcomes);
   j["versions"] = run_versions_json();
   return j;
 }
@@ -393,6 +544,19 @@ void serialize(const SampleOutcome& o, std::string& out) {
     put_raw(out, v);
   put_raw<std::int64_t>(out, m.field_evals);
   put_str(out, m.reason);
+  for (double v : {m.peak_omega, m.peak_omega_desired, m.min_heading_margin}) put_raw(out, v);
+  put_raw<std::int64_t>(out, m.sign_switches);
+  put_raw<std::uint8_t>(out, static_cast<std::uint8_t>(m.cause));
+  put_str(out, m.terminal_event);
+  const Certificate& c = o.cert;
+  put_raw<std::uint8_t>(out, static_cast<std::uint8_t>((c.fast_success ? 1 : 0) | (c.checked ? 2 : 0) |
+                                                       (c.audited ? 4 : 0) | (c.borderline ? 8 : 0) |
+                                                       (c.verdict_changed ? 16 : 0)));
+  put_str(out, c.failure_kind);
+  put_raw<std::int64_t>(out, c.fast_field_evals);
+  put_raw<std::int64_t>(out, c.verifier_field_evals);
+  put_raw(out, c.fast_seconds);
+  put_raw(out, c.verifier_seconds);
 }
 
 SampleOutcome deserialize(const std::string& in, std::size_t& pos) {
@@ -409,6 +573,22 @@ SampleOutcome deserialize(const std::string& in, std::size_t& pos) {
     *v = get_raw<double>(in, pos);
   m.field_evals = static_cast<long>(get_raw<std::int64_t>(in, pos));
   m.reason = get_str(in, pos);
+  for (double* v : {&m.peak_omega, &m.peak_omega_desired, &m.min_heading_margin}) *v = get_raw<double>(in, pos);
+  m.sign_switches = static_cast<long>(get_raw<std::int64_t>(in, pos));
+  m.cause = static_cast<FailureCause>(get_raw<std::uint8_t>(in, pos));
+  m.terminal_event = get_str(in, pos);
+  Certificate& c = o.cert;
+  const auto flags = get_raw<std::uint8_t>(in, pos);
+  c.fast_success = flags & 1;
+  c.checked = flags & 2;
+  c.audited = flags & 4;
+  c.borderline = flags & 8;
+  c.verdict_changed = flags & 16;
+  c.failure_kind = get_str(in, pos);
+  c.fast_field_evals = static_cast<long>(get_raw<std::int64_t>(in, pos));
+  c.verifier_field_evals = static_cast<long>(get_raw<std::int64_t>(in, pos));
+  c.fast_seconds = get_raw<double>(in, pos);
+  c.verifier_seconds = get_raw<double>(in, pos);
   return o;
 }
 

@@ -21,13 +21,26 @@ namespace quadbench::sweep {
 
 struct SampleOutcome {
   SampleDraw draw;
-  SampleMetrics metrics;
+  SampleMetrics metrics;  // of the run that gave the verdict (field_evals: the fast run's)
+  Certificate cert;
 };
 
-// Runs sample `index`.  Never throws for a bad sample: a value the scenario
-// refuses is status "invalid", a solver failure "failed", anything else the
-// run throws "error", each with its reason.  `trajectory` non-null: the run
-// keeps its rows and their trajectory.csv text is returned there.
+// Why the verifier re-runs a sample (docs/model.md §14.1), decided from the
+// fast run alone, so the choice is the same at any thread or rank count.
+enum class RecheckReason { none, failure, borderline, all, audit };
+// `heading_threshold`: the sample's controller.heading_margin when its law
+// has the heading_singular event, NaN otherwise.
+RecheckReason recheck_reason(const SweepSpec& spec, const SampleMetrics& fast, std::uint64_t index,
+                             double heading_threshold);
+// True when the audit draws sample `index`: uniform(seed, index, kAuditDraw) < audit.
+bool audit_draws(const SweepSpec& spec, std::uint64_t index);
+
+// Runs sample `index` with the sweep's integrator and, when certification
+// asks for it, again with the verifier; the verdict is the verifier's then.
+// Never throws for a bad sample: a value the scenario refuses is status
+// "invalid", a solver failure "failed", anything else the run throws
+// "error", each with its reason.  `trajectory` non-null: the fast run keeps
+// its rows and their trajectory.csv text is returned there.
 SampleOutcome run_sample(const SweepSpec& spec, std::uint64_t index, std::string* trajectory = nullptr);
 
 struct PoolOptions {

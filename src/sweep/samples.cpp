@@ -98,6 +98,14 @@ EntryDraw draw_entry(const VaryEntry& e, const SampleStream* stream, std::size_t
       d.shown = {num(angle * 180.0 / std::numbers::pi), num(axis[0]), num(axis[1]), num(axis[2])};
       break;
     }
+    case Distribution::seed: {
+      // The top 31 bits of the draw: a positive integer any integer key
+      // takes; 1 for the trial load.
+      const std::uint64_t v = stream ? (stream->bits(k) >> 33) : 1;
+      d.set = e.key + "=" + std::to_string(v);
+      d.shown = {std::to_string(v)};
+      break;
+    }
     case Distribution::uniform_s2: {
       const Eigen::Vector3d n = stream ? stream->uniform_s2(k) : Eigen::Vector3d::UnitZ();
       d.set = e.key + "=" + vec_toml(n);

@@ -1,6 +1,7 @@
 #include "sweep/sweep_file.hpp"
 
 #include "io/format.hpp"
+#include "methods/registry.hpp"
 #include "sweep/samples.hpp"
 
 #include <toml++/toml.h>
@@ -110,6 +111,7 @@ std::vector<std::string> distribution_keys(Distribution d) {
     case Distribution::uniform_so3:
     case Distribution::uniform_s2: return {};
     case Distribution::grid: return {"values", "linspace", "relative"};
+    case Distribution::seed: return {};
   }
   return {};
 }
@@ -234,7 +236,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
     throw ConfigError(source_name, static_cast<int>(b.line), static_cast<int>(b.column), "",
                       "TOML syntax error: " + std::string(e.description()));
   }
-  r.check_keys(doc, "", {"sweep", "vary", "success", "bins"});
+  r.check_keys(doc, "", {"sweep", "vary", "success", "bins", "certify"});
 
   SweepSpec spec;
   spec.file = source_name;
@@ -332,6 +334,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
           break;
         case Distribution::uniform_so3:
         case Distribution::uniform_s2:
+        case Distribution::seed:
           break;
       }
       if (e.is_relative()) e.base = base_value(r, kn, p + ".key", base_doc, spec.fixed_set, e.key);
@@ -415,7 +418,70 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
     }
     spec.bins = std::move(b);
   }
+
+  // [certify] (docs/model.md §14.1): on by default, with the defaults of
+  // struct Certification.
+  if (const toml::node* cn = doc.get("certify")) {
+    const toml::table& ct = r.table(*cn, "certify");
+    r.check_keys(ct, "certify", {"enabled", "integrator", "rtol", "atol", "recheck", "margin", "audit"});
+    Certification& c = spec.certify;
+    if (const toml::node* n = ct.get("enabled")) c.enabled = r.boolean(*n, "certify.enabled");
+    if (const toml::node* n = ct.get("integrator")) {
+      c.integrator = r.string(*n, "certify.integrator");
+      const auto& reg = integrator_registry();
+      const auto it = std::find_if(reg.begin(), reg.end(), [&](const IntegratorInfo& i) { return i.name == c.integrator; });
+      std::string adaptive;
+      for (const IntegratorInfo& i : reg)
+        if (!i.fixed_step) adaptive += (adaptive.empty() ? "" : ", ") + i.name;
+      if (it == reg.end())
+        r.fail(n, "certify.integrator", "unknown integrator \"" + c.integrator + "\" (a tolerance-controlled one: " + adaptive + ")");
+      if (it->fixed_step)
+        r.fail(n, "certify.integrator", "\"" + c.integrator + "\" has a fixed step; the verifier must control its error (one of: " + adaptive + ")");
+    }
+    auto tolerance = [&](const char* k, double& out) {
+      if (const toml::node* n = ct.get(k)) {
+        out = r.number(*n, std::string("certify.") + k);
+        if (!(out > 0.0)) r.fail(n, std::string("certify.") + k, "must be > 0");
+      }
+    };
+    tolerance("rtol", c.rtol);
+    tolerance("atol", c.atol);
+    if (const toml::node* n = ct.get("recheck")) {
+      const std::string v = r.string(*n, "certify.recheck");
+      const auto* end = std::end(kRecheckNames);
+      const auto* it = std::find_if(std::begin(kRecheckNames), end, [&](const char* s) { return v == s; });
+      if (it == end) {
+        std::string list;
+        for (const char* s : kRecheckNames) list += (list.empty() ? "\"" : ", \"") + std::string(s) + "\"";
+        r.fail(n, "certify.recheck", "unknown value \"" + v + "\" (one of: " + list + ")");
+      }
+      c.recheck = static_cast<Recheck>(it - std::begin(kRecheckNames));
+    }
+    if (const toml::node* n = ct.get("margin")) {
+      c.margin = r.number(*n, "certify.margin");
+      if (!(c.margin >= 1.0)) r.fail(n, "certify.margin", "must be >= 1 (a factor around each threshold)");
+    }
+    if (const toml::node* n = ct.get("audit")) {
+      c.audit = r.number(*n, "certify.audit");
+      if (!(c.audit >= 0.0 && c.audit <= 1.0)) r.fail(n, "certify.audit", "must lie in [0, 1] (a fraction of the samples)");
+    }
+    // The verifier's settings must load on the base scenario.
+    if (c.enabled) {
+      std::vector<std::string> sets = spec.fixed_set;
+      for (const std::string& s : c.verifier_set()) sets.push_back(s);
+      try {
+        (void)parse_scenario(spec.scenario_text, spec.scenario_path, sets);
+      } catch (const ConfigError& e) {
+        r.fail(cn, "certify", std::string("the verifier's settings do not load on the base scenario: ") + e.what());
+      }
+    }
+  }
   return spec;
+}
+
+std::vector<std::string> Certification::verifier_set() const {
+  return {"simulation.integrator=" + toml_quote(integrator), "simulation.rtol=" + format_number(rtol),
+          "simulation.atol=" + format_number(atol)};
 }
 
 SweepSpec load_sweep(const std::string& path, std::optional<std::uint64_t> samples, std::optional<std::uint64_t> seed) {

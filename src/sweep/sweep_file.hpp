@@ -15,11 +15,13 @@
 
 namespace quadbench::sweep {
 
-enum class Distribution { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid };
+// seed: an integer drawn per sample (for an integer key such as
+// sensor.seed: independent noise per sample without a grid of seeds).
+enum class Distribution { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid, seed };
 
 // The distribution names as written in sweep files, indexed by Distribution.
 inline constexpr const char* kDistributionNames[] = {"uniform",     "normal",     "relative_normal",
-                                                     "uniform_so3", "uniform_s2", "grid"};
+                                                     "uniform_so3", "uniform_s2", "grid", "seed"};
 
 // A numeric value of the base scenario (a number, an array of numbers or an
 // array of arrays), for the relative distributions: scaled element-wise.
@@ -56,6 +58,32 @@ struct SuccessCriteria {
   std::optional<double> min_altitude;        // m, min pz >= min_altitude
 };
 
+// [certify] (docs/model.md §14.1): which samples the verifier re-runs and
+// with what.  A re-run sample takes the verifier's verdict, so no verdict a
+// sweep publishes rests on the fast integrator alone.
+enum class Recheck { failures, borderline, all };
+inline constexpr const char* kRecheckNames[] = {"failures", "borderline", "all"};
+
+struct Certification {
+  bool enabled = true;
+  std::string integrator = "rkmk45";  // the verifier
+  double rtol = 1e-10, atol = 1e-10;
+  Recheck recheck = Recheck::borderline;
+  // Borderline: a success metric within a factor `margin` of its threshold,
+  // or a declared singular margin (|b3d × b1c|) that came within `margin`
+  // times its event's threshold.
+  double margin = 10.0;
+  // The fraction of the samples not otherwise re-run that the verifier
+  // re-runs anyway, drawn at (seed, index, kAuditDraw): the false-success bound.
+  double audit = 0.02;
+  // The verifier's --set strings, applied after the fixed and the sample's.
+  std::vector<std::string> verifier_set() const;
+};
+
+// The audit's draw number, reserved: [[vary]] entry i owns draws
+// 16·i … 16·i + 15 (sweep_file.cpp), far below this.
+inline constexpr std::uint64_t kAuditDraw = ~std::uint64_t{0};
+
 // Optional [bins]: success rates of sweep.json binned over one column.
 struct Bins {
   std::string column;
@@ -73,6 +101,7 @@ struct SweepSpec {
   std::uint64_t seed = 0;
   SuccessCriteria success;
   std::optional<Bins> bins;
+  Certification certify;
   Scenario base;               // base + fixed_set, validated
 
   // Product of the grid sizes (1 without grid entries).

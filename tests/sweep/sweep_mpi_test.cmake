@@ -1,5 +1,7 @@
 # ctest script (SPEC §14, issue 12): a 2-rank quadbench_mpi sweep writes the
-# same sweep.csv as the threaded `quadbench sweep`.
+# same sweep.csv as the threaded `quadbench sweep`, certification included
+# (tests/sweep/coarse_certify.toml re-runs failures, borderline samples and
+# an audit on each rank).
 # -D QUADBENCH, QUADBENCH_MPI, MPIEXEC, SWEEP, OUT
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${QUADBENCH} sweep ${SWEEP} --samples 24 --threads 2 --quiet --out ${OUT}/threads

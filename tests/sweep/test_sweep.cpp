@@ -3,6 +3,7 @@
 // count, a row reproduced alone by `quadbench run --set`, failing samples as
 // rows with their reason.
 #include "sweep/metrics.hpp"
+#include "io/format.hpp"
 #include "random/counter.hpp"
 #include "sweep/runner.hpp"
 #include "sweep/samples.hpp"
@@ -304,14 +305,31 @@ TEST(SweepCli, RowReproducedAloneByRunWithItsSet) {
       e = std::min(set.find(';', b), set.size());
       args += " --set '" + set.substr(b, e - b) + "'";
     }
+    // The fast run alone: its field evaluations are the row's field_evals.
     const fs::path out = d / ("run" + std::to_string(row));
     const auto rr = run_quadbench(args + " --out " + out.string());
     ASSERT_EQ(rr.status, 0) << rr.text;
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    EXPECT_EQ(summary["counters"]["field_evals_total"].get<long>(), std::stol(rows[row][column(h, "field_evals")]));
+    // The run that gave the verdict: the verifier's when the row was
+    // checked (its settings after the sample's), else the fast run.
+    const auto& certify = j["certification"]["verifier"];
+    const bool checked = rows[row][column(h, "checked")] == "1";
+    nlohmann::json verdict = summary;
+    if (checked) {
+      const fs::path vout = d / ("verify" + std::to_string(row));
+      const auto vr = run_quadbench(args + " --set 'simulation.integrator=\"" + certify["integrator"].get<std::string>() +
+                                    "\"' --set simulation.rtol=" + format_number(certify["rtol"].get<double>()) +
+                                    " --set simulation.atol=" + format_number(certify["atol"].get<double>()) +
+                                    " --out " + vout.string());
+      ASSERT_EQ(vr.status, 0) << vr.text;
+      verdict = nlohmann::json::parse(slurp(vout / "summary.json"));
+      EXPECT_EQ(verdict["counters"]["field_evals_total"].get<long>(),
+                std::stol(rows[row][column(h, "verifier_field_evals")]));
+    }
     // To the last digit: the same doubles.
-    EXPECT_EQ(summary["final_errors"]["position"].get<double>(), to_double(rows[row][column(h, "final_pos_err")]));
-    EXPECT_EQ(summary["final_errors"]["attitude"].get<double>(), to_double(rows[row][column(h, "final_att_err")]));
-    EXPECT_EQ(summary["counters"]["rhs_evals"].get<long>(), std::stol(rows[row][column(h, "field_evals")]));
+    EXPECT_EQ(verdict["final_errors"]["position"].get<double>(), to_double(rows[row][column(h, "final_pos_err")]));
+    EXPECT_EQ(verdict["final_errors"]["attitude"].get<double>(), to_double(rows[row][column(h, "final_att_err")]));
   }
 }
 
