@@ -231,6 +231,52 @@ def fig_grid_map(F, plt, S):
            "(log scale), the continuous quantity behind the success threshold." % (S.name, kx, ky))
 
 
+def load_work_verdict(results):
+    path = os.path.join(results, "sweeps", "work_verdict.json")
+    return qb.read_json(path) if os.path.isfile(path) else None
+
+
+def method_settings(sw):
+    """{integrator: [rows in table order]} of one sweep's work-verdict table."""
+    out = {}
+    for r in sw["settings"]:
+        out.setdefault(r["integrator"], []).append(r)
+    return out
+
+
+def fig_work_verdict(F, plt, W):
+    """Misclassification rate against mean field evaluations a sample, one line
+    per method, for every shipped sweep (one panel each)."""
+    sweeps = W["sweeps"]
+    fig, axes = plt.subplots(1, len(sweeps), figsize=(3.3 * len(sweeps), 3.2), squeeze=False)
+    for ax, sw in zip(axes[0], sweeps):
+        n = sw["samples"]
+        floor = 0.5 / n  # zero misclassifications drawn here, with a hollow marker
+        for k, (method, rows) in enumerate(method_settings(sw).items()):
+            x = np.array([r["mean_field_evals"] for r in rows])
+            y = np.array([max(r["rate"], floor) for r in rows])
+            hi = np.array([r["wilson95"][1] for r in rows])
+            zero = np.array([r["misclassified"] == 0 for r in rows])
+            col = "C%d" % k
+            ax.plot(x, y, "-", color=col, linewidth=1.0)
+            ax.errorbar(x[~zero], y[~zero], yerr=[np.zeros((~zero).sum()), np.maximum(hi[~zero] - y[~zero], 0)],
+                        fmt="o", ms=3, color=col, capsize=2)
+            ax.plot(x[zero], y[zero], "o", ms=4, mfc="none", color=col)
+            ax.annotate(method, (x[-1], y[-1]), textcoords="offset points", xytext=(4, 0), fontsize=7, color=col)
+        ax.axhline(floor, color="0.6", linewidth=0.6, linestyle=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("field evaluations a sample (mean)")
+        ax.set_title("%s (%d samples)" % (sw["sweep"], n), fontsize=8)
+    axes[0][0].set_ylabel("misclassified fraction")
+    fig.tight_layout()
+    F.save(fig, "sweep_work_verdict", "work_verdict", None,
+           "Work–verdict: the fraction of each sweep's samples whose verdict a fast setting gets wrong, against "
+           "the verifier's verdicts, versus the field evaluations a sample costs; one line per method, steps "
+           "halving (or tolerances falling) to the right; bars are Wilson 95 % upper limits; hollow markers "
+           "on the dotted line are settings with no misclassification (drawn at 0.5/n).")
+
+
 def figures(F, plt, results):
     sweeps = load_sweeps(results)
     if not sweeps:
@@ -241,6 +287,11 @@ def figures(F, plt, results):
         fig_failure_axes(F, plt, S)
         fig_rotation_vs_angle(F, plt, S)
         fig_grid_map(F, plt, S)
+    W = load_work_verdict(results)
+    if W:
+        fig_work_verdict(F, plt, W)
+    else:
+        qb.skip("work-verdict figure", "no sweeps/work_verdict.json")
 
 
 # ---------------------------------------------------------------------------
@@ -344,6 +395,144 @@ def map_table(R, table, S):
         R.add()
 
 
+def certification_text(R, S):
+    c = S.json.get("certification")
+    if not c:
+        return
+    if not c["enabled"]:
+        R.add("**Certification off**: every verdict here is the fast integrator's, unverified.")
+        R.add()
+        return
+    v = c["verifier"]
+    ch = c["verdict_changes"]
+    kinds = c["failure_kinds"]
+    rc = c["rechecked"]
+    audit = ("the audit re-ran %d further samples, %d of them changed: false-success rate ≤ %s (Wilson 95 %% "
+             "upper bound)" % (c["audited"], c["audit_false_successes"],
+                               pct(c["audit_false_success_rate_upper95"])) if c["audited"] else "no audit")
+    R.add("**Certified** (docs/sweeps.md): %d samples re-run by the verifier, %s at rtol = atol = %s — %d "
+          "failures, %d borderline%s; %s. Verdicts changed by certification: %d (%d fast failures were "
+          "integration error, %d fast successes were not). Failure kinds: %s. The verifier took %s of the "
+          "samples' wall time." %
+          (c["checked"], v["integrator"], qb.fmt(v["rtol"]), rc["failures"], rc["borderline"],
+           ", %d by recheck = all" % rc["all"] if rc["all"] else "", audit, ch["total"],
+           ch["fast_failure_to_success"], ch["fast_success_to_failure"],
+           ", ".join("%s %d" % (k, n) for k, n in sorted(kinds.items())) or "none",
+           pct(c["verifier_wall_share"])))
+    R.add()
+
+
+def singular_text(R, S):
+    path = os.path.join(S.dir, "singular.json")
+    if not os.path.isfile(path):
+        return
+    s = qb.read_json(path)
+    if not s["count"]:
+        return
+    rows = [[str(e["index"]), qb.fmt(float(e["initial_angle_deg"])) if "initial_angle_deg" in e else "—",
+             "heading_singular (%s)" % e["fail_reason"].split(":")[0],
+             ("success" if e["hold_success"] else "failure: " + e["hold_reason"]),
+             qb.fmt(e["hold_final_pos_err"])] for e in s["samples"]]
+    R.add("Samples whose certified run ended at GTC's heading singularity — their own category "
+          "(`failure_kind = singular`), a property of the law as specified under `controller.heading_singularity "
+          "= \"%s\"`, not a failure to recover. Beside each, the verifier's run of the same sample under "
+          "`\"hold\"`: %d of %d recover." % (s["policy"], s["hold_recovered"], s["count"]))
+    R.add()
+    R.add(table_of(["sample", "initial angle (deg)", "policy fail", "policy hold", "hold: final |ex| (m)"], rows))
+    R.add()
+
+
+def cells_table(R, table, S):
+    """Per-cell distributions, for a sweep with a few grid cells and random entries."""
+    cells = S.json.get("cells")
+    if not cells or len(cells) > 16 or grid_map(S) is not None or not S.json.get("vary"):
+        return
+    if all(v["distribution"] == "grid" for v in S.json["vary"]):
+        return
+
+    def q3(q, scale=1.0):
+        if not q.get("count"):
+            return "—"
+        return "%s [%s, %s]" % (qb.fmt(q["p50"] * scale), qb.fmt(q["p05"] * scale), qb.fmt(q["p95"] * scale))
+
+    deg = 180.0 / math.pi
+    rows = []
+    for c in cells:
+        q = c["quantiles"]
+        rows.append([label_of(c["values"]), str(c["samples"]), wilson(c), q3(q["sign_switches"]),
+                     q3(q["rotation_traversed"]), q3(q["final_att_err"], deg)])
+    R.add("Per cell, median [p05, p95] over its samples:")
+    R.add()
+    R.add(table(["cell", "samples", "success [Wilson 95 %]", "sign switches", "rotation traversed (rad)",
+                 "final attitude error (deg)"], rows))
+    R.add()
+
+
+TABLE = None
+
+
+def table_of(headers, rows):
+    return TABLE(headers, rows)
+
+
+def work_verdict_section(R, table, results):
+    W = load_work_verdict(results)
+    if not W:
+        R.skip("work-verdict", "no sweeps/work_verdict.json")
+        return
+    R.add("### Work–verdict: how coarse may a sweep's integrator be?")
+    R.add()
+    R.add("%s Every setting runs uncertified; a sample is misclassified when its verdict differs from the "
+          "verifier's on the same sample. File: [work_verdict.json](sweeps/work_verdict.json)." % W["description"])
+    R.add()
+    for sw in W["sweeps"]:
+        ref = sw["reference"]
+        cert = sw["certified"]
+        R.add("**%s** (%d samples; reference %s at rtol = atol = %s: %s successful, %s)." %
+              (sw["sweep"], sw["samples"], ref["integrator"], qb.fmt(ref["rtol"]), ref["successes"],
+               wilson(ref)))
+        R.add()
+        rows = []
+        for r in sw["settings"]:
+            rows.append([r["setting"], "%d" % r["misclassified"], wilson({"rate": r["rate"], "wilson95": r["wilson95"]}),
+                         "%d / %d" % (r["false_successes"], r["false_failures"]), qb.fmt(r["mean_field_evals"]),
+                         qb.fmt(r["samples_per_minute"])])
+        R.add(table(["setting", "misclassified", "rate [Wilson 95 %]", "false successes / false failures",
+                     "field evaluations a sample", "samples/min (%d threads)" % W["threads"]], rows))
+        R.add()
+        ch = sw.get("cheapest_trustworthy")
+        R.add("Cheapest setting with no misclassification (fewest field evaluations a sample): **%s**. The sweep "
+              "as shipped (`%s`), certified, gives %d verdicts that differ from the reference (%d samples re-run, "
+              "%d verdicts changed)." %
+              (ch or "none", "; ".join(sw["shipped_set"]) or "its base scenario's integrator",
+               cert["mismatches_against_reference"], cert["checked"], cert["verdict_changes"]))
+        R.add()
+        if len(cert["wall_seconds_certified"]) > 1:
+            cw, uw = cert["wall_seconds_certified"], cert["wall_seconds_uncertified"]
+            R.add("Certification cost, %d interleaved rounds of the same samples on %d threads: certified %s s "
+                  "(median; %s–%s), uncertified %s s (%s–%s): overhead %s (issue 27's target ≤ 15 %%). Certified "
+                  "throughput %s samples/min (target ≥ 1e5/min), uncertified %s/min." %
+                  (len(cw), W["threads"], qb.fmt(float(np.median(cw))), qb.fmt(min(cw)), qb.fmt(max(cw)),
+                   qb.fmt(float(np.median(uw))), qb.fmt(min(uw)), qb.fmt(max(uw)), pct(cert["median_overhead"]),
+                   qb.fmt(cert["certified_samples_per_minute"]), qb.fmt(cert["uncertified_samples_per_minute"])))
+            R.add()
+        m = sw.get("mechanism_rk4_dt_0.01")
+        if m and m.get("changed"):
+            R.add("What the trajectories whose verdict RK4 at dt = 0.01 s changes (%d samples) demand of a step, "
+                  "from the verifier's run of each: peak |Ω| median %s rad/s (max %s) against %s over all "
+                  "samples; peak |Ωd| median %s rad/s (max %s) against %s; smallest |b3d × b1c| median %s "
+                  "(min %s). Peak |Ωd|·dt per sample: %s." %
+                  (m["changed"], qb.fmt(m["peak_omega_changed"].get("median")),
+                   qb.fmt(m["peak_omega_changed"].get("max")), qb.fmt(m["peak_omega_all"].get("median")),
+                   qb.fmt(m["peak_omega_d_changed"].get("median")), qb.fmt(m["peak_omega_d_changed"].get("max")),
+                   qb.fmt(m["peak_omega_d_all"].get("median")), qb.fmt(m["min_heading_margin_changed"].get("median")),
+                   qb.fmt(m["min_heading_margin_changed"].get("min")),
+                   ", ".join(qb.fmt(e.get("peak_omega_d_times_dt")) for e in m["samples"][:12]) +
+                   (" …" if len(m["samples"]) > 12 else "")))
+            R.add()
+    R.embed("work_verdict")
+
+
 def scaling_text(R, table, results):
     path = os.path.join(results, "sweeps", "scaling.json")
     if not os.path.isfile(path):
@@ -376,6 +565,8 @@ def scaling_text(R, table, results):
 
 
 def section(R, table, results):
+    global TABLE
+    TABLE = table
     sweeps = load_sweeps(results)
     if not sweeps:
         R.skip("Sweeps", "no sweeps/*/sweep.json")
@@ -395,19 +586,25 @@ def section(R, table, results):
         R.add("%s" % S.json["description"])
         R.add()
         t = S.json["throughput"]
-        R.add("Base `%s`, seed %s, %d samples; fixed overrides `%s`. Success: %s. Overall success %s; status: "
-              "%s. Wall %s s on %d threads (%s samples/min). Files: [sweep.csv](sweeps/%s/sweep.csv), "
-              "[sweep.json](sweeps/%s/sweep.json)." %
+        certified = S.json.get("certification", {}).get("enabled", False)
+        form = ("Base `%s`, seed %s, %d samples; fixed overrides `%s`. Success: %s. Overall " +
+                ("certified " if certified else "uncertified ") + "success %s; status: "
+                "%s. Wall %s s on %d threads (%s samples/min). Files: [sweep.csv](sweeps/%s/sweep.csv), "
+                "[sweep.json](sweeps/%s/sweep.json).")
+        R.add(form %
               (os.path.relpath(S.json["scenario_file"]) if os.path.isabs(S.json["scenario_file"]) else
                S.json["scenario_file"], S.json["seed"], S.n, "; ".join(S.json["fixed_set"]) or "none",
                ", ".join("%s ≤ %s" % (k, v) for k, v in S.json["success_criteria"].items()), wilson(o),
                status_text(o), qb.fmt(t["wall_seconds"]), t["threads_per_rank"] * t["ranks"],
                qb.fmt(t["samples_per_minute"]), S.name, S.name))
         R.add()
+        certification_text(R, S)
+        singular_text(R, S)
         if o.get("bins"):
             bins_table(R, table, S)
         rotation_table(R, table, S)
         map_table(R, table, S)
+        cells_table(R, table, S)
         q = o["quantiles"]
         if q["final_pos_err"]["count"]:
             R.add("Final position error of the completed samples: median %s m, p95 %s m, max %s m." %
@@ -415,4 +612,5 @@ def section(R, table, results):
                    qb.fmt(q["final_pos_err"]["max"])))
             R.add()
         R.embed("sweeps", S.name)
+    work_verdict_section(R, table, results)
     scaling_text(R, table, results)

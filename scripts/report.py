@@ -900,7 +900,9 @@ def hysteresis_section(R, results):
                          fmt(r.get("rotation_traversed_rad")), fmt(r.get("final_attitude_error_deg"))))
     if rows:
         R.add("With attitude measurement noise, `%s` (the controller sees R·exp(n^), n ~ σ·N(0, I) held per "
-              "sample; every sample a time event):" % noise.get("sensor", "?"))
+              "sample; every sample a time event). This is **one noise draw** (one seed), an illustration and not "
+              "a finding; the distributions over 1,000 seeds at σ = 2°, 5°, 10° and 20° per rule are the sweep "
+              "`hysteresis_noise` in the Sweeps section:" % noise.get("sensor", "?"))
         R.add()
         R.add(table(["sign_mode", "status", "sign switches", "hysteresis jumps", "rotation traversed (rad)",
                      "attitude error at T (deg)"], rows))

@@ -66,6 +66,7 @@ add_executable(quadbench
   app/cmd_sweep.cpp
   app/cmd_schema.cpp
   app/heading_study.cpp
+  app/work_verdict_study.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
 # The checkout's path reaches only the two files that read it, so the rest

@@ -11,6 +11,7 @@
 #include "app/cli.hpp"
 #include "app/heading_study.hpp"
 #include "app/hysteresis_study.hpp"
+#include "app/work_verdict_study.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
@@ -35,6 +36,7 @@ struct ReproduceOptions {
   std::string out = "results";
   bool quick = false;
   int repeat = 3;
+  // "sweeps": only the sweeps, their scaling and the work-verdict study (step 4, 4a).
   // "heading": only the heading-singularity study (step 4b), its figure and
   // the report — to regenerate that section without the whole job.
   std::string only;
@@ -69,7 +71,7 @@ std::string shell_quote(const std::string& s) {
 // The study whose throughput issue 12 targets (SPEC §14 (a)): its first
 // kScalingSamples samples are run once on one thread and once on all, and
 // the two wall times go to <out>/sweeps/scaling.json.
-constexpr const char* kScalingStudy = "region_of_attraction_gtc";
+constexpr const char* kScalingStudy = kRegionOfAttractionSweep;
 constexpr std::uint64_t kScalingSamples = 4000;
 
 std::vector<fs::path> sweep_files() {
@@ -133,19 +135,21 @@ class ProgressMeter {
 int execute_reproduce(const ReproduceOptions& o) {
   const fs::path out(o.out);
   const bool heading_only = o.only == "heading";
+  const bool sweeps_only = o.only == "sweeps";
   // What runs with each scenario is said by its file's [benchmark] table
   // (scenarios/SCHEMA.md "Experiment"); a bad one stops the job here (exit 2).
   const MainJobPlan plan =
-      heading_only ? MainJobPlan{} : main_job_plan(experiments_or_exit(), o.quick, o.repeat);
+      heading_only || sweeps_only ? MainJobPlan{} : main_job_plan(experiments_or_exit(), o.quick, o.repeat);
   const std::vector<ComparePlan>& compares = plan.compares;
   const std::vector<LyapunovPlan>& lyapunovs = plan.lyapunovs;
   std::vector<fs::path> scenario_paths;
   for (const std::string& name : plan.runs) scenario_paths.push_back(scenarios_dir() / (name + ".toml"));
   const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
   int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1)) +
-              (heading_only ? 0 : hysteresis_study_runs(o.quick));
+              (heading_only || sweeps_only ? 0 : hysteresis_study_runs(o.quick)) +
+              (heading_only ? 0 : work_verdict_study_step_count(o.quick));
   for (const auto& p : compares) total += comparison_run_count(p.spec);
-  total += heading_study_run_count(o.quick);
+  if (!sweeps_only) total += heading_study_run_count(o.quick);
   ProgressMeter meter(total);
   int failures = 0;
   // One main job at a time into `out` (a second is refused, exit 2).
@@ -224,6 +228,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     // samples that happened to run).
     if (interrupted()) return interrupted_exit("the sweep " + spec.name + " was stopped and not written");
     sweep::write_sweep(spec, r.outcomes, r.throughput, (out / "sweeps" / spec.name).string());
+    write_json((out / "sweeps" / spec.name / "singular.json").string(), singular_hold_json(spec, r.outcomes, threads));
     std::uint64_t ok = 0;
     for (const auto& s : r.outcomes) ok += s.metrics.success ? 1 : 0;
     std::ostringstream line;
@@ -268,13 +273,21 @@ int execute_reproduce(const ReproduceOptions& o) {
     meter.step(line.str());
   }
 
+  // 4a. The work-verdict study: every shipped sweep's samples with each
+  // fast setting against the verifier (app/work_verdict_study.cpp).
+  if (!heading_only) {
+    const int defects = run_work_verdict_study(out, o.quick, threads, [&](const std::string& what) { meter.step(what); });
+    if (interrupted()) return interrupted_exit("the work-verdict study was stopped and not written");
+    failures += defects;
+  }
+
   // 4b. GTC's heading singularity on helix_fast_start, both policies, every
   // integrator (issue 14; app/heading_study.cpp).
-  failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
+  if (!sweeps_only) failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 4c. The hysteresis study (SPEC §10): rules, noise, jump times, the
   // geometric flip at 1e-12 (app/hysteresis_study.cpp).
-  if (!heading_only)
+  if (!heading_only && !sweeps_only)
     failures += run_hysteresis_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 5. Figures and the report, from the files just written (list.json: the
@@ -324,8 +337,10 @@ void add_reproduce_command(CLI::App& app, int& status) {
   cmd->add_flag("--quick", o->quick, "A smoke run (a subset, one repeat): under a minute");
   cmd->add_option("--repeat", o->repeat, "Timed repeats per setting in the full run (median)")
       ->check(CLI::Range(1, 100));
-  cmd->add_option("--only", o->only, "Run one part only: \"heading\" (the heading-singularity study), then the report")
-      ->check(CLI::IsMember({"heading"}));
+  cmd->add_option("--only", o->only,
+                  "Run one part only, then the report: \"heading\" (the heading-singularity study) or \"sweeps\" "
+                  "(the shipped sweeps, their scaling and the work-verdict study)")
+      ->check(CLI::IsMember({"heading", "sweeps"}));
   cmd->callback([o, &status] { status = execute_reproduce(*o); });
 }
 
