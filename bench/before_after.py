@@ -8,7 +8,7 @@ build of an earlier commit and the current build side by side instead, in
 ROUNDS interleaved rounds (the order alternates every round), and reports the
 median of the per-round ratios with their range:
 
-  * VectorField/<scenario>: the field alone (SPEC §12, issue 9 item 5);
+  * VectorField/<scenario>: the field alone (docs/model.md §12, issue 9 item 5);
   * Scenario/<scenario>/<method>/<setting>: whole runs; run time per field
     evaluation and, less the field time of the same round, the overhead per
     evaluation (for CVODE/ARKODE: issue 9 item 6);

@@ -4,7 +4,7 @@
 //   quadbench_perf --perf-out results/perf.json [--md-out results/PERF.md]
 //                  [--figures-dir results/figures] [--quick] [--no-scipy]
 //
-// For helix and hybrid_flip: the reference (SPEC §7's ReferenceSpec with
+// For helix and hybrid_flip: the reference (docs/model.md §7's ReferenceSpec with
 // rtol = atol = 1e-14 and the cf4 cross-check at dt = 1.25e-4; see
 // perf_reference()) and its uncertainty; then every quadbench integrator and every peer swept over its setting
 // (dt for fixed-step methods, rtol = atol = tol for adaptive ones), each
@@ -68,7 +68,7 @@ constexpr double kStepOverheadTargetPct = 10.0;
 constexpr int kHeadToHeadCandidates = 5;
 constexpr double kCandidateWindow = 2.5;
 constexpr int kHeadToHeadRounds = 21;
-// The perf reference: SPEC §7's definition (ReferenceSpec) with two numbers
+// The perf reference: docs/model.md §7's definition (ReferenceSpec) with two numbers
 // tightened.  At 1e-12, CVODE Adams is off by ~7e-8 m on hybrid_flip (it
 // disagrees by that much with cf4, rkmk4, rk4 at dt ≤ 2.5e-4, GSL rk8pd and
 // odeint Bulirsch–Stoer at 1e-14, which agree with each other and with
@@ -884,7 +884,7 @@ int main(int argc, char** argv) {
       std::cerr << "scenario " << name << ": reference\n";
       const Problem& p = problem(name);
       const ReferenceSpec perf_spec = perf_reference();
-      const ReferenceSpec spec_spec;  // SPEC §7's, as compare uses it
+      const ReferenceSpec spec_spec;  // docs/model.md §7's, as compare uses it
       const ReferenceInfo& ref = reference(name, perf_spec);
       const ReferenceInfo& spec_ref = reference(name, spec_spec);
       const double spec_ref_deviation =
@@ -913,7 +913,7 @@ int main(int argc, char** argv) {
                          {"spec_reference_tol", spec_spec.tol},
                          {"spec_reference_deviation_pos_m", spec_ref_deviation},
                          {"note",
-                          "errors are measured against CVODE Adams at 1e-14; SPEC 7's 1e-12 reference deviates from it by "
+                          "errors are measured against CVODE Adams at 1e-14; docs/model.md section 7's 1e-12 reference deviates from it by "
                           "spec_reference_deviation_pos_m"}};
       sc["scipy"] = scipy_info;
       json runs = json::array();

@@ -35,7 +35,7 @@ struct Problem {
 };
 const Problem& problem(const std::string& name);  // cached, built on first use
 
-// SPEC §7's reference (analysis/compare.hpp's ReferenceSpec, the one
+// docs/model.md §7's reference (analysis/compare.hpp's ReferenceSpec, the one
 // definition) computed once per (scenario, spec) from settings_for's
 // budgets, with its cross-check and uncertainty.
 const ReferenceInfo& reference(const std::string& name, const ReferenceSpec& spec = {});
@@ -79,7 +79,7 @@ inline void opaque(T& value) {
 }
 
 // One fixed-step kernel's whole step at a problem's mid-run state, as the
-// driver takes it (SPEC §12): stages 2..s from the kernel, then the
+// driver takes it (docs/model.md §12): stages 2..s from the kernel, then the
 // end-of-step evaluation that is the next first stage.  What the Step/
 // benchmarks and the perf driver's step timings call; `counters` counts the
 // evaluations the steps made (reset after the first-stage evaluation and one

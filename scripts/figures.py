@@ -695,7 +695,7 @@ def heading_figures(F, results):
            "(hold, release, end of the return turn). Rows every 0.01 s plus one per event.")
 
 
-# Hysteretic sign rule (SPEC §10, issue 13): hysteresis/ from the main job
+# Hysteretic sign rule (docs/model.md §10, issue 13): hysteresis/ from the main job
 
 HYST_RULES = [("none", "none (s = 1)", "C2"), ("memoryless", "memoryless s = sign(qe.w)", "C1"),
               ("hysteresis", "hysteresis, memory h", "C0")]
@@ -751,7 +751,7 @@ def hysteresis_figures(F, results):
         axes[0].set_title("attitude_hysteresis: the three sign rules (dotted: ±δ and the jump)", fontsize=9)
         fig.tight_layout()
         F.save(fig, "hysteresis_rules", "hysteresis", "attitude_hysteresis",
-               "attitude_hysteresis (SPEC §10 S6) under the three sign rules, first 6 s: qe.w as written "
+               "attitude_hysteresis (docs/model.md §10 S6) under the three sign rules, first 6 s: qe.w as written "
                "(sign-continuous), the sign the law applies to qe.xyz, and the rotation traversed ∫|Ω|dt. "
                "The hysteretic rule keeps h = +1 through 180° until qe.w = −δ (one located jump, dotted), the "
                "memoryless rule switches at qe.w = 0, `none` never switches and unwinds.")

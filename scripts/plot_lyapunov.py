@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Plot the output of `quadbench lyapunov` (SPEC §8).
+"""Plot the output of `quadbench lyapunov` (docs/model.md §8).
 
 One run directory:
     plot_lyapunov.py results/lyapunov/helix --out helix_lyapunov.png
@@ -56,7 +56,7 @@ class Run:
             if not os.path.isfile(path):
                 sys.exit("plot_lyapunov.py: %s not found (run `quadbench lyapunov ... --out %s`)"
                          % (path, directory))
-        self.report = qb.read_json(json_path)  # "nan"/"inf" strings as floats (README "Outputs")
+        self.report = qb.read_json(json_path)  # "nan"/"inf" strings as floats (docs/outputs.md)
         with open(csv_path, newline="") as f:
             reader = csv.reader(f)
             header = next(reader)
@@ -127,7 +127,7 @@ def plot_single(run, functions, out):
         mark_events(ax_v, run.events(), with_names=(row == 0))
         hyst = run.report.get("hysteresis")
         if name == "V_q" and hyst:
-            # SPEC §10: each hysteresis jump lowers V by exactly 4 kq δ.
+            # docs/model.md §10: each hysteresis jump lowers V by exactly 4 kq δ.
             for j in hyst.get("jumps", []):
                 ax_v.annotate("jump: ΔV = %.6g\n(4kqδ = %.6g)" % (-j["drop"], hyst["expected_drop"]),
                               xy=(j["t"], j["V_after"]), xytext=(12, -4), textcoords="offset points",

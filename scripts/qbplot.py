@@ -1,7 +1,7 @@
 """Shared helpers for scripts/figures.py and scripts/report.py.
 
 CSV/JSON loading of the `quadbench` outputs, quaternion/rotation -> Euler
-angles (SPEC §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
+angles (docs/model.md §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
 integrators with their nominal orders and the scenarios' report layout (from
 list.json), the stable figure names and the matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
 by `require_matplotlib`).
@@ -106,7 +106,7 @@ def integrator_style(name):
 # ---------------------------------------------------------------------------
 # Loading
 
-# quadbench's JSON rule for non-finite numbers (README "Outputs"): NaN and
+# quadbench's JSON rule for non-finite numbers (docs/outputs.md): NaN and
 # +/-inf are the strings "nan", "inf", "-inf" (the CSV files' tokens); null
 # means "does not apply".  read_json turns those strings back into floats.
 NON_FINITE = {"nan": float("nan"), "inf": float("inf"), "-inf": float("-inf")}

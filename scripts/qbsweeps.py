@@ -1,4 +1,4 @@
-"""Figures and the REPORT.md section of the sweeps (SPEC §14), from the files
+"""Figures and the REPORT.md section of the sweeps (docs/model.md §14), from the files
 `quadbench sweep` / `quadbench reproduce` write: DIR/sweeps/<name>/sweep.csv,
 sweep.json, and DIR/sweeps/scaling.json (the thread-scaling measurement).
 
@@ -554,8 +554,8 @@ def scaling_text(R, table, results):
     R.add("Speedup %s× on %d threads (issue 12's target: ≥ 1.7× on 2 threads — %s); outcomes of the two runs "
           "byte-identical: %s. Throughput %s trajectories/min on %d threads against issue 12's target of "
           "%s/min (%s): at RK4 dt = 0.01 s a 10 s trajectory is 4,001 field evaluations of GTC with its "
-          "feed-forward jets, and the target asks for under 0.3 µs per evaluation per core; the README's "
-          "*Sweeps* section gives the measured instruction count behind the gap." %
+          "feed-forward jets, and the target asks for under 0.3 µs per evaluation per core; docs/sweeps.md's "
+          "*Throughput* section gives the measured instruction count behind the gap." %
           (qb.fmt(s["speedup"]), many["threads"], "met" if many["threads"] >= 2 and s["speedup"] >= 1.7 else
            "not met" if many["threads"] >= 2 else "not measurable on 1 core", "yes" if s["identical_outcomes"]
            else "NO", qb.fmt(many["samples_per_minute"]), many["threads"], qb.fmt(target),
@@ -573,7 +573,7 @@ def section(R, table, results):
         return
     R.add("## Sweeps")
     R.add()
-    R.add("Sets of flights (SPEC §14): each study is a file under `scenarios/sweeps/`, run by `quadbench sweep "
+    R.add("Sets of flights (docs/model.md §14): each study is a file under `scenarios/sweeps/`, run by `quadbench sweep "
           "FILE` (the main job runs all of them on every core). A sample is the base scenario with the "
           "sample's `--set` strings — the `set` column of sweep.csv; `quadbench run BASE --set <fixed_set…> "
           "--set <set…>` reproduces its metrics exactly. Samples are drawn from a counter-based generator of "

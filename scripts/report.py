@@ -418,7 +418,7 @@ def integration_error_note(R, scenario, traj, compares, failed_ex=False):
 def scenarios_section(R, runs, compares):
     R.add("## Scenarios reproduced")
     R.add()
-    R.add("Each table compares what SPEC §6 (and §3.1, §4) expects with what the default run of the scenario "
+    R.add("Each table compares what docs/model.md §6 (and §3.1, §4) expects with what the default run of the scenario "
           "(runs/<scenario>/) shows. \"agrees\" is computed: ✓ within the stated value, ✗ outside it, — when "
           "SPEC states no number.")
     R.add()
@@ -716,7 +716,7 @@ def lyapunov_section(R, results):
         R.add("No Lyapunov run was made.")
         R.add()
         return
-    R.add("From `quadbench lyapunov` (SPEC §8): V(t) and V̇(t) on the output grid, V̇ from the model (gradient "
+    R.add("From `quadbench lyapunov` (docs/model.md §8): V(t) and V̇(t) on the output grid, V̇ from the model (gradient "
           "times the closed-loop field). Rate: least-squares exponential decay rate of V; V̇ > 0: the intervals "
           "where V rises; FD mismatch: max |V̇ − D V| / scale, D a five-point difference of the sampled V (a check "
           "of the model's V̇; large where V changes faster than the output grid resolves).")
@@ -856,14 +856,14 @@ def identity_check(R, base, d):
 
 
 # ---------------------------------------------------------------------------
-# Hysteretic hybrid attitude control (SPEC §10, issue 13)
+# Hysteretic hybrid attitude control (docs/model.md §10, issue 13)
 
 def hyst_jumps(traj):
     return [t for t, n in traj.events("state") if n == "hysteresis_jump"]
 
 
 def hysteresis_section(R, results):
-    R.add("## Hysteretic hybrid attitude control (SPEC §10)")
+    R.add("## Hysteretic hybrid attitude control (docs/model.md §10)")
     R.add()
     spath = os.path.join(results, "hysteresis", "study.json")
     if not os.path.isfile(spath):
@@ -1079,7 +1079,7 @@ def heading_section(R, results):
     R.add("`scenarios/helix_fast_start.toml` is the S1 helix (GTC, exact feed-forward) started at "
           "v0 = (16, 0, 0) m/s, along the heading axis b1c = e1. The position loop asks for a desired force "
           "pointing back along −x, and the desired thrust axis b3d = A/|A| turns onto −b1c, where Lee's "
-          "b2d = b3d × b1c/|b3d × b1c| (SPEC §3.1) is undefined and the feed-forward Ωd grows like "
+          "b2d = b3d × b1c/|b3d × b1c| (docs/model.md §3.1) is undefined and the feed-forward Ωd grows like "
           "1/|b3d × b1c|. The located state event `heading_singular` fires at |b3d × b1c| = "
           "`controller.heading_margin` (0.01 here, b3d within 0.57° of −b1c): with CVODE BDF at rtol 1e-12 at "
           "t = %s s. Every registered integrator runs the scenario under both policies "

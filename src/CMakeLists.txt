@@ -39,7 +39,7 @@ include(GNUInstallDirs)
 target_include_directories(quadbench_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/quadbench>)
-# The name it has for a consumer (README "Using quadbench as a library").
+# The name it has for a consumer (docs/library.md).
 set_target_properties(quadbench_core PROPERTIES EXPORT_NAME core)
 add_library(quadbench::core ALIAS quadbench_core)
 # A static library's PRIVATE dependencies stay in its link interface (the
@@ -74,7 +74,7 @@ target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_wa
 set_source_files_properties(app/cli_common.cpp app/cmd_reproduce.cpp PROPERTIES
   COMPILE_DEFINITIONS "QUADBENCH_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
 
-# quadbench_mpi: the sweep over MPI ranks (SPEC §14), built only when an MPI
+# quadbench_mpi: the sweep over MPI ranks (docs/model.md §14), built only when an MPI
 # (Debian: libopenmpi-dev) is found.
 if(QUADBENCH_BUILD_MPI)
   find_package(MPI COMPONENTS CXX QUIET)
@@ -85,7 +85,7 @@ if(MPI_CXX_FOUND)
 endif()
 
 # ---------------------------------------------------------------- install
-# `cmake --install BUILD --prefix P` (README "Using quadbench as a library"):
+# `cmake --install BUILD --prefix P` (docs/library.md):
 # the core library, its headers under P/include/quadbench/<folder>/ (app/,
 # the command line, is not part of the library), the quadbench executable
 # and P/lib/cmake/quadbench/ for find_package(quadbench).

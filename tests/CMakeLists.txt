@@ -20,7 +20,7 @@ target_compile_definitions(quadbench_tests PRIVATE
 add_dependencies(quadbench_tests quadbench)
 gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
-# A 2-rank MPI sweep writes the same sweep.csv as the thread pool (SPEC §14).
+# A 2-rank MPI sweep writes the same sweep.csv as the thread pool (docs/model.md §14).
 # Open MPI refuses to run as root without the two variables (CI runs as root).
 if(TARGET quadbench_mpi)
   add_dependencies(quadbench_tests quadbench_mpi)  # the test must not run a stale binary

@@ -33,7 +33,7 @@ inline ProfileTerm term(ProfileTerm::Kind kind) {
   return t;
 }
 
-// SPEC §6 S1: GTC on the helix xd = (0.4t, 0.4 sin πt, 0.6 cos πt).
+// docs/model.md §6 S1: GTC on the helix xd = (0.4t, 0.4 sin πt, 0.6 cos πt).
 inline Scenario helix_scenario() {
   Scenario s;
   s.name = "helix";
@@ -63,7 +63,7 @@ inline Scenario helix_scenario() {
   return s;
 }
 
-// SPEC §6 S3b: QOATC regulation to the identity from a 170° error.
+// docs/model.md §6 S3b: QOATC regulation to the identity from a 170° error.
 inline Scenario attitude_regulation_scenario() {
   Scenario s;
   s.name = "attitude_regulation";

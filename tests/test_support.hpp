@@ -67,7 +67,7 @@ inline std::vector<double> state_event_times(const RunResult& r) {
 }
 
 // gtc_flip's thrust-clip times from CVODE BDF at rtol = atol = 1e-12: what
-// the integrators' event location (SPEC §12) is compared with.  Empty when
+// the integrators' event location (docs/model.md §12) is compared with.  Empty when
 // the reference run did not complete (`reason` then says why).
 inline std::vector<double> cvode_thrust_clip_times(std::string* reason = nullptr) {
   const RunResult ref = run_at_tolerance("gtc_flip", "cvode-bdf", "1e-12");

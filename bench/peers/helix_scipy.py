@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""SciPy peer: the helix closed loop (SPEC §6 S1) re-implemented in NumPy.
+"""SciPy peer: the helix closed loop (docs/model.md §6 S1) re-implemented in NumPy.
 
-An independent re-implementation of SPEC §2 (plant on the flat 18-state:
+An independent re-implementation of docs/model.md §2 (plant on the flat 18-state:
 p, v, R row-major, Ω) and §3.1 (geometric tracking control, GTC) with the
 EXACT feed-forward: Ωd = vee(Rdᵀ Ṙd) and Ω̇d = vee(Rdᵀ R̈d − Ωd^ Ωd^), Ṙd and
 R̈d from the derivatives of the unit vectors b3d = A/|A| and
-b2d = (b3d × b1c)/|b3d × b1c| (SPEC §3.1 formulas; Ȧ, Ä along the closed-loop
+b2d = (b3d × b1c)/|b3d × b1c| (docs/model.md §3.1 formulas; Ȧ, Ä along the closed-loop
 flow with v̇ from the applied thrust).  Nothing is imported from quadbench:
 the parameters are read from the scenario file (scenarios/helix.toml by
 default; only GTC with exact feed-forward, no saturation, no cut-off and
@@ -77,7 +77,7 @@ def vee(m):
 
 
 def unit_jet(a, da, dda):
-    """u = a/|a| and its first two time derivatives (SPEC §3.1)."""
+    """u = a/|a| and its first two time derivatives (docs/model.md §3.1)."""
     n = math.sqrt(a @ a)
     n3 = n * n * n
     n5 = n3 * n * n
@@ -190,7 +190,7 @@ class Helix:
         return np.array(ts)
 
     def desired(self, t, y):
-        """GTC's Rd, Ωd, Ω̇d, A and f at (t, y) (SPEC §3.1, exact feed-forward)."""
+        """GTC's Rd, Ωd, Ω̇d, A and f at (t, y) (docs/model.md §3.1, exact feed-forward)."""
         p, v = y[0:3], y[3:6]
         R = y[6:15].reshape(3, 3)
         w = y[15:18]
@@ -234,7 +234,7 @@ class Helix:
         R = y[6:15].reshape(3, 3)
         w = y[15:18]
         Rd, Wd, dWd, f = self.desired(t, y)
-        # M = −kR eR − kΩ eΩ + Ω×JΩ − J(Ω^ RᵀRd Ωd − RᵀRd Ω̇d)   (SPEC §3.1)
+        # M = −kR eR − kΩ eΩ + Ω×JΩ − J(Ω^ RᵀRd Ωd − RᵀRd Ω̇d)   (docs/model.md §3.1)
         RtRd = R.T @ Rd
         eR = 0.5 * vee(Rd.T @ R - R.T @ Rd)
         eW = w - RtRd @ Wd

@@ -30,7 +30,7 @@ def atomic_write_text(path, text):
 
 def load_json(path):
     """perf.json as written by quadbench_perf.  Non-finite numbers are the
-    strings "nan", "inf", "-inf" (README "Outputs"); here they read as None,
+    strings "nan", "inf", "-inf" (docs/outputs.md); here they read as None,
     "no number", which is what every check below tests for."""
     def hook(d):
         return {k: (None if isinstance(v, str) and v in ("nan", "inf", "-inf") else v) for k, v in d.items()}
@@ -181,7 +181,7 @@ def md_scenario(sc):
     out = [f"### {sc['name']}: equal accuracy", ""]
     out.append(f"Reference: {ref['integrator']} at rtol = atol = {ref['tol']:g} ({fmt_ms(ref['wall_s'])}); "
                f"uncertainty {ref['uncertainty_pos_m']:.1e} m ({ref['cross_check']} against it). "
-               f"SPEC §7's {ref['spec_reference_tol']:g} reference deviates from it by "
+               f"docs/model.md §7's {ref['spec_reference_tol']:g} reference deviates from it by "
                f"{ref['spec_reference_deviation_pos_m']:.1e} m.")
     if not sc["scipy"].get("available", False):
         out.append(f"SciPy peer: not run ({sc['scipy'].get('reason', '')}).")

@@ -1,5 +1,5 @@
-# An out-of-tree project using an installed quadbench (README "Using
-# quadbench as a library"):
+# An out-of-tree project using an installed quadbench (docs/library.md,
+# "The example"):
 #   cmake -S examples/custom_controller -B build/example -DCMAKE_PREFIX_PATH=<quadbench prefix>
 #   cmake --build build/example && build/example/custom_controller scenarios/helix.toml
 cmake_minimum_required(VERSION 3.25)

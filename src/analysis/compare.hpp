@@ -15,7 +15,7 @@
 
 namespace quadbench {
 
-// The reference solution (SPEC §7): CVODE Adams at rtol = atol = 1e-12 with
+// The reference solution (docs/model.md §7): CVODE Adams at rtol = atol = 1e-12 with
 // located events, cross-checked against cf4 at a very small step; their
 // disagreement is the reference's uncertainty.  The one definition: compare,
 // the benchmarks and the perf driver all build theirs from it (the perf

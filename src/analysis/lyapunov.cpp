@@ -497,7 +497,7 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
   if (s.controller.type == ControllerType::hybrid_paper || s.controller.type == ControllerType::qoatc ||
       s.controller.type == ControllerType::hybrid_geometric) {
     if (s.controller.sign_mode == SignMode::none)
-      a.notes.push_back("sign_mode = none: V_q = 2kq(1 - qe.w) on the continuous lift of qe (SPEC §10); past "
+      a.notes.push_back("sign_mode = none: V_q = 2kq(1 - qe.w) on the continuous lift of qe (docs/model.md §10); past "
                         "180 deg the law unwinds and V_q rises to its maximum 4kq before it falls");
     if (s.controller.sign_mode == SignMode::hysteresis)
       a.notes.push_back("sign_mode = hysteresis: V_q = 2kq(1 - h qe.w) + 1/2 eW'J eW with the mode's memory h "
@@ -690,7 +690,7 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
       jumps.push_back(jj);
     }
     j["hysteresis"] = {
-        {"text", "SPEC §10: V = 2kq(1 - h eta) + 1/2 eW'J eW; flow: dV/dt = -kOmega |eW|^2; each jump lowers V "
+        {"text", "docs/model.md §10: V = 2kq(1 - h eta) + 1/2 eW'J eW; flow: dV/dt = -kOmega |eW|^2; each jump lowers V "
                  "by 4 kq delta"},
         {"delta", h.delta},
         {"expected_drop", h.expected_drop},

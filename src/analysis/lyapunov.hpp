@@ -1,5 +1,5 @@
 // Lyapunov functions of the four controllers and their time derivatives
-// along the closed loop (SPEC §8; paper §4.1, Eqs. 45–52; Lee, Leok &
+// along the closed loop (docs/model.md §8; paper §4.1, Eqs. 45–52; Lee, Leok &
 // McClamroch 2010).
 //
 // Every derivative is computed FROM THE MODEL: the analytic gradient of the
@@ -8,7 +8,7 @@
 // Ω̇d of the attitude target).  Nothing here differences samples, except the
 // cross-check (`fd_*` below), whose whole point is to compare the two.
 //
-// The functions (body-frame errors as in SPEC §3.1/§3.2):
+// The functions (body-frame errors as in docs/model.md §3.1/§3.2):
 //   V1     = ½|ex|²                                       ex = p − xd
 //   V2     = ½|ex|² + ½|e2|²,  e2 = ex + Kx⁻¹ ev (per axis)  ev = v − ẋd
 //   V_gtc  = ½ exᵀKx ex + ½ m|ev|² + c1 ex·ev + W_gtc
@@ -50,7 +50,7 @@ inline constexpr int kNumLyapunovFunctions = 5;
 const char* lyapunov_name(LyapunovFunction f);
 const char* lyapunov_derivative_name(LyapunovFunction f);
 
-// Which functions apply to a scenario (SPEC §8):
+// Which functions apply to a scenario (docs/model.md §8):
 //   gtc              → V1, V2, V_gtc, W_gtc
 //   qoatc            → V_q (attitude only: no position functions)
 //   hybrid_paper     → V1, V2, V_q
@@ -168,7 +168,7 @@ struct FunctionAnalysis {
   long fd_rows_compared = 0;
 };
 
-// SPEC §10 on a QOATC run with sign_mode = "hysteresis" (qd constant, no
+// docs/model.md §10 on a QOATC run with sign_mode = "hysteresis" (qd constant, no
 // saturation): V = 2kq(1 − hη) + ½ΩᵀJΩ flows with V̇ = −kΩ|Ω|² and drops by
 // exactly 4kqδ at each jump (h·η = −δ there, h⁺η = +δ).
 struct HysteresisJump {

@@ -1,4 +1,4 @@
-// Accuracy metrics of SPEC §7: errors against a reference on the common
+// Accuracy metrics of docs/model.md §7: errors against a reference on the common
 // output grid, manifold drift, and the observed-order fit.
 #pragma once
 
@@ -9,7 +9,7 @@
 namespace quadbench {
 
 // Tracking errors of one output row (its derived columns xd and qe), as
-// summary.json's final_errors and the sweeps (SPEC §14) report them:
+// summary.json's final_errors and the sweeps (docs/model.md §14) report them:
 // |p − xd| (m), and the geodesic angle between R and the desired attitude
 // Rd the controller used (rad, in [0, π]): the rotation angle of
 // qe = qd* ⊗ q, 2·atan2(|vec|, |w|), independent of the quaternions' signs.

@@ -51,7 +51,7 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
   if (last != nullptr) {
     j["final_time"] = last->t;
     j["final_state"] = state_json(last->x);
-    // The final errors exactly as a sweep computes them (SPEC §14), so a
+    // The final errors exactly as a sweep computes them (docs/model.md §14), so a
     // sweep.csv row re-run alone can be compared to the last digit.
     j["final_errors"] = {{"position", scenario.model == Model::full ? position_error(*last)
                                                                     : std::numeric_limits<double>::quiet_NaN()},

@@ -1,4 +1,4 @@
-// summary.json: what one run did (README "Outputs").
+// summary.json: what one run did (docs/outputs.md).
 #pragma once
 
 #include "io/json.hpp"

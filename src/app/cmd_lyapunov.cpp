@@ -2,7 +2,7 @@
 //                             [--set key=value ...] [--out DIR]
 //
 // Simulates the scenario and evaluates the Lyapunov functions of its
-// controller on every output row (SPEC §8): DIR/trajectory.csv,
+// controller on every output row (docs/model.md §8): DIR/trajectory.csv,
 // DIR/lyapunov.csv (t, V, V̇ columns on the same grid) and DIR/lyapunov.json
 // (rates, V̇ > 0 intervals, the finite-difference cross-check, c1/c2).
 // Default DIR: results/lyapunov/<scenario>/.  Exit 2 on bad input (nothing
@@ -92,7 +92,7 @@ int execute_lyapunov(const LyapunovOptions& o) {
 void add_lyapunov_command(CLI::App& app, int& status) {
   auto options = std::make_shared<LyapunovOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "lyapunov", "Simulate a scenario and evaluate its controller's Lyapunov functions (SPEC 8)");
+      "lyapunov", "Simulate a scenario and evaluate its controller's Lyapunov functions (docs/model.md section 8)");
   cmd->add_option("scenario", options->scenario, "Scenario file (or name under scenarios/)")->required();
   options->sim.add_to(*cmd);
   cmd->add_option("--out", options->out, "Output directory (default results/lyapunov/<scenario>)");

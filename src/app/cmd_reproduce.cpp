@@ -2,7 +2,7 @@
 //
 // The main job: every scenario's default run, the integrator comparisons,
 // the Lyapunov analysis (what runs with each scenario: its [benchmark]
-// table, analysis/main_job.hpp), the shipped sweeps (scenarios/sweeps/*.toml, SPEC
+// table, analysis/main_job.hpp), the shipped sweeps (scenarios/sweeps/*.toml, docs/model.md
 // §14) with a thread-scaling measurement, then the figures and
 // results/REPORT.md (made by scripts/figures.py and scripts/report.py from
 // the CSV/JSON files only).
@@ -68,7 +68,7 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
-// The study whose throughput issue 12 targets (SPEC §14 (a)): its first
+// The study whose throughput issue 12 targets (docs/model.md §14 (a)): its first
 // kScalingSamples samples are run once on one thread and once on all, and
 // the two wall times go to <out>/sweeps/scaling.json.
 constexpr const char* kScalingStudy = kRegionOfAttractionSweep;
@@ -285,7 +285,7 @@ int execute_reproduce(const ReproduceOptions& o) {
   // integrator (issue 14; app/heading_study.cpp).
   if (!sweeps_only) failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
 
-  // 4c. The hysteresis study (SPEC §10): rules, noise, jump times, the
+  // 4c. The hysteresis study (docs/model.md §10): rules, noise, jump times, the
   // geometric flip at 1e-12 (app/hysteresis_study.cpp).
   if (!heading_only && !sweeps_only)
     failures += run_hysteresis_study(out, o.quick, [&](const std::string& what) { meter.step(what); });

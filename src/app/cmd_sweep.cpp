@@ -1,7 +1,7 @@
 // quadbench sweep FILE [--samples N] [--seed S] [--threads N] [--out DIR]
 //                      [--keep-trajectories K] [--quiet]
 //
-// Monte Carlo and grid studies of a base scenario (SPEC §14): every sample is
+// Monte Carlo and grid studies of a base scenario (docs/model.md §14): every sample is
 // the base scenario with the sample's --set strings, run on a thread pool;
 // sweep.csv (one row per sample, index order) and sweep.json are the same
 // at any thread count.
@@ -91,7 +91,7 @@ int execute_sweep(const SweepOptions& o) {
 
 void add_sweep_command(CLI::App& app, int& status) {
   auto options = std::make_shared<SweepOptions>();
-  CLI::App* cmd = app.add_subcommand("sweep", "Monte Carlo / grid study of a scenario (SPEC §14)");
+  CLI::App* cmd = app.add_subcommand("sweep", "Monte Carlo / grid study of a scenario (docs/model.md §14)");
   cmd->add_option("file", options->file, "Sweep file (scenarios/sweeps/*.toml)")->required();
   cmd->add_option("--samples", options->samples, "Number of samples (default: the file's)");
   cmd->add_option("--seed", options->seed, "Generator seed (default: the file's)");

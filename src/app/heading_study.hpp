@@ -1,4 +1,4 @@
-// The main job's heading-singularity study (issue 14, SPEC §3.1):
+// The main job's heading-singularity study (issue 14, docs/model.md §3.1):
 // scenarios/helix_fast_start.toml under controller.heading_singularity =
 // "fail" and "hold", for every registered integrator, written to
 // <out>/heading/ (heading.csv, and each run's trajectory.csv and

@@ -37,7 +37,7 @@ long count_events(const RunResult& r, const std::string& name) {
   return n;
 }
 
-// The rotation traversed ∫|Ω| dt (SPEC §10's unwinding measure), trapezoid
+// The rotation traversed ∫|Ω| dt (docs/model.md §10's unwinding measure), trapezoid
 // on the rows.
 double rotation_traversed(const std::vector<Sample>& s) {
   double total = 0.0;
@@ -118,7 +118,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   int failures = 0;
   json study;
   study["scenario"] = kScenario;
-  study["spec"] = "SPEC §10: attitude_hysteresis (S6) under sign_mode none / memoryless / hysteresis, "
+  study["spec"] = "docs/model.md §10: attitude_hysteresis (S6) under sign_mode none / memoryless / hysteresis, "
                   "without and with [sensor] noise; the jump time per integrator";
   study["rows"] = kRows;
   study["sign_switches_definition"] =
@@ -185,7 +185,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
 
   // (d) hybrid_flip_geometric at rtol = atol = 1e-12 under both rules: the
   // memoryless original (expected to fail on its sliding surface) and the
-  // hysteretic variant (SPEC §10: well posed).
+  // hysteretic variant (docs/model.md §10: well posed).
   if (!quick) {
     json flips = json::array();
     for (const std::string name : {"hybrid_flip_geometric", "hybrid_flip_geometric_hysteresis"}) {

@@ -1,4 +1,4 @@
-// The main job's hysteresis study (SPEC §10, issue 13): attitude_hysteresis
+// The main job's hysteresis study (docs/model.md §10, issue 13): attitude_hysteresis
 // under the three sign rules without and with [sensor] noise, and the jump
 // time per integrator.  Writes <out>/hysteresis/: one trajectory.csv and
 // summary.json per run and study.json, which scripts/figures.py and

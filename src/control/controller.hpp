@@ -1,6 +1,6 @@
 // The controller extension point: a law of your own in place of the four
-// built-in ones (SPEC §3), run by ClosedLoop on the same plant, references,
-// events and integrators (README "Using quadbench as a library").
+// built-in ones (docs/model.md §3), run by ClosedLoop on the same plant, references,
+// events and integrators (docs/library.md).
 #pragma once
 
 #include "control/controllers.hpp"

@@ -15,7 +15,7 @@ using lie::vee;
 const Vec3 e3 = Vec3::UnitZ();
 
 
-// A unit vector u = a/|a| with its first two time derivatives (SPEC §3.1):
+// A unit vector u = a/|a| with its first two time derivatives (docs/model.md §3.1):
 //   u̇ = ȧ/|a| − a (a·ȧ)/|a|³
 //   ü = ä/|a| − 2ȧ(a·ȧ)/|a|³ − a(|ȧ|² + a·ä)/|a|³ + 3a(a·ȧ)²/|a|⁵
 // `n` = |a|, which every caller already has (the singularity tests need it),
@@ -38,7 +38,7 @@ UnitJet unit_jet(const Vec3& a, double n, const Vec3& da, const Vec3& dda) {
   return j;
 }
 
-// vee(M) (SPEC §1) of M = Aᵀ B for A = [a0 a1 a2], B = [b0 b1 b2], from the
+// vee(M) (docs/model.md §1) of M = Aᵀ B for A = [a0 a1 a2], B = [b0 b1 b2], from the
 // six off-diagonal coefficients M(i,j) = ai·bj instead of the whole product.
 // Eigen forms each coefficient of a transposed product as the same
 // left-to-right dot product, so this is bit-identical to vee(Aᵀ * B).
@@ -52,7 +52,7 @@ Vec3 vee_of_transposed_product(const Vec3& a0, const Vec3& a1, const Vec3& a2, c
          0.5;
 }
 
-// eR = ½ vee(Rdᵀ R − Rᵀ Rd) (SPEC §3.1, Eq. 16) from Q = Rᵀ Rd alone: the
+// eR = ½ vee(Rdᵀ R − Rᵀ Rd) (docs/model.md §3.1, Eq. 16) from Q = Rᵀ Rd alone: the
 // bracket is Qᵀ − Q, whose coefficients are exact negatives of each other,
 // so ½ vee(Qᵀ − Q) = ½ (Q12 − Q21, Q20 − Q02, Q01 − Q10) with the same
 // roundings as the two full products it replaces.
@@ -62,7 +62,7 @@ Vec3 attitude_error(const Mat3& Q) {
 
 // Quaternion of the current attitude in the hemisphere w ≥ 0.  The state
 // carries R, not q, so this is the only lift available; with the sign fix
-// the law is independent of it (RELIABILITY 21).
+// the law is independent of it (tests/RELIABILITY.md case 21).
 Eigen::Quaterniond state_quaternion(const Mat3& R) {
   Eigen::Quaterniond q = lie::quat_from_matrix(R);
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();
@@ -88,7 +88,7 @@ void take_position_loop(const PositionLoop& p, const State& x, const PositionTar
   out.conditions = p.conditions;
 }
 
-// GTC's position loop and desired attitude (SPEC §3.1), writing the target
+// GTC's position loop and desired attitude (docs/model.md §3.1), writing the target
 // straight into `desired` (a ControlOutput's, so the big struct is not
 // copied on the way).  With `need_target` false only A, |A|, f and the
 // conditions are computed: GTC inside an attitude-override window discards
@@ -163,7 +163,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
     //   C = b3d × h,  Ċ = ḃ3d × h,  C̈ = b̈3d × h          (ḣ = ḧ = 0)
     // and b2d = C/|C|, b1d = b2d × b3d with their derivatives, Ωd and Ω̇d
     // follow from the same formulas below: the feed-forward is the exact
-    // derivative of the held Rd (SPEC §3.1 with b1c := h).  At t_s, h ⊥
+    // derivative of the held Rd (docs/model.md §3.1 with b1c := h).  At t_s, h ⊥
     // b3d, so |C| = 1, b2d = b3d × b1d(t_s) and b1d = b1d(t_s): Rd is
     // continuous through the switch; |C| stays O(1) until b3d turns ~90°.
     b1c = applied.held_heading;
@@ -185,7 +185,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
   if (exact) {
     const Vec3 db1 = b2.du.cross(b3.u) + b2.u.cross(b3.du);
     const Vec3 ddb1 = b2.ddu.cross(b3.u) + 2.0 * b2.du.cross(b3.du) + b2.u.cross(b3.ddu);
-    // Ωd = vee(Rdᵀ Ṙd),  Ω̇d = vee(Rdᵀ R̈d − Ωd^ Ωd^)  (SPEC §3.1), with
+    // Ωd = vee(Rdᵀ Ṙd),  Ω̇d = vee(Rdᵀ R̈d − Ωd^ Ωd^)  (docs/model.md §3.1), with
     // Ṙd = [ḃ1d ḃ2d ḃ3d], R̈d = [b̈1d b̈2d b̈3d] never formed as matrices.
     // Ωd^Ωd^ = ΩdΩdᵀ − |Ωd|²I is symmetric: both of its coefficients (i,j),
     // (j,i) are the product ω_i ω_j (plus exact zeros), which is what the
@@ -203,7 +203,7 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
     // with Ż = Z φ̇ e3^, so
     //   Ωd = Zᵀ Ω_L + φ̇ e3,
     //   Ω̇d = Zᵀ Ω̇_L − φ̇ e3 × (Zᵀ Ω_L) + φ̈ e3       (Żᵀ = −φ̇ e3^ Zᵀ),
-    // Ω_L, Ω̇_L Lee's feed-forward above (SPEC §3.1).  Z(φ) = [c −s 0; s c 0;
+    // Ω_L, Ω̇_L Lee's feed-forward above (docs/model.md §3.1).  Z(φ) = [c −s 0; s c 0;
     // 0 0 1]: Rd's columns are c b1 + s b2, −s b1 + c b2, b3.
     const double c = std::cos(applied.twist), s = std::sin(applied.twist);
     const Vec3 b1L = desired.R.col(0), b2L = desired.R.col(1);
@@ -232,7 +232,7 @@ void attitude_errors(const AttitudeTarget& target, const State& x, bool omega_er
 }
 
 // Whether a quaternion law damps Ω − RᵀRd Ωd (eΩ, so its stage evaluation
-// computes eΩ) rather than Ω itself: QOATC always (SPEC §3.2), the geometric
+// computes eΩ) rather than Ω itself: QOATC always (docs/model.md §3.2), the geometric
 // hybrid as configured, the paper hybrid never (Eq. 43 as printed).  The
 // laws pass it as use_omega_feedforward and complete_control_outputs reads
 // it, so what a stage evaluation skipped is decided in one place.
@@ -258,7 +258,7 @@ void gtc_output_quaternions(bool rd_from_position_loop, const State& x, ControlO
   out.qe = raw_error_quaternion(out.desired.q, x.R);
 }
 
-// QOATC (SPEC §3.2, §10) toward `target`, which may be out.desired itself.
+// QOATC (docs/model.md §3.2, §10) toward `target`, which may be out.desired itself.
 // With `with_outputs` false (a stage evaluation) eR, and eΩ where the law
 // damps Ω itself, are left at zero: only the output columns read them.
 void attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
@@ -277,7 +277,7 @@ void attitude_law(double kq, double kOmega, SignMode sign_mode, const Quaternion
 
 }  // namespace
 
-// b1c = (cos ψd, sin ψd, 0) (SPEC §3.1).  ψd = 0, the heading of every
+// b1c = (cos ψd, sin ψd, 0) (docs/model.md §3.1).  ψd = 0, the heading of every
 // shipped full-vehicle scenario, skips the libm call: sin(±0) = ±0 and
 // cos(±0) = 1 exactly, so the result is the same.
 Vec3 heading_axis(double psi) {
@@ -300,7 +300,7 @@ SignedError signed_error(SignMode mode, const QuaternionSign& sign, const Eigen:
       return out;
     case SignMode::none:
     case SignMode::hysteresis: {
-      // The continuous lift (SPEC §10): the sign of qe nearest the mode's
+      // The continuous lift (docs/model.md §10): the sign of qe nearest the mode's
       // reference.  Inside a chart |⟨qe, lift⟩| > ½, so the choice is never
       // near a tie.
       const Eigen::Vector4d ref(sign.lift[1], sign.lift[2], sign.lift[3], sign.lift[0]);  // Eigen's (x,y,z,w)
@@ -345,7 +345,7 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   out.eR = attitude_error(Q);
   const Vec3 omega_d_body = Q * d.omega;  // Rᵀ Rd Ωd
   out.eOmega = x.w - omega_d_body;         // Eq. 17
-  // M = −kR eR − kΩ eΩ + Ω×JΩ − J(Ω^ RᵀRd Ωd − RᵀRd Ω̇d)   (SPEC §3.1).
+  // M = −kR eR − kΩ eΩ + Ω×JΩ − J(Ω^ RᵀRd Ωd − RᵀRd Ω̇d)   (docs/model.md §3.1).
   // (Ω^ Q) Ωd stays a matrix product: Ω × (Q Ωd) is cheaper but rounds
   // differently, which the adaptive runs amplify (FIELD_SPEEDUP.md).
   out.torque = -c.kR * out.eR - c.kOmega * out.eOmega + x.w.cross(J * x.w) -
@@ -382,7 +382,7 @@ ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
                             const AttitudeTarget& attitude_ref, const State& x, const QuaternionSign& sign,
                             bool with_outputs) {
   ControlOutput out;
-  // SPEC §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
+  // docs/model.md §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia,
                           attitude_ref, x, /*use_omega_feedforward=*/damps_omega_error(c), out, with_outputs);
   return out;
@@ -395,7 +395,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
   out.ex = x.p - ref.x[0];
   out.ev = x.v - ref.x[1];
   const double m = vehicle.mass;
-  // Eq. 42, z row (SPEC §3.3, §9.1): f = m(z̈d + g (Re3)·e3) − kx,z ez − kv,z ev,z.
+  // Eq. 42, z row (docs/model.md §3.3, §9.1): f = m(z̈d + g (Re3)·e3) − kx,z ez − kv,z ev,z.
   out.thrust = m * (ref.x[2].z() + vehicle.gravity * x.R(2, 2)) - c.kx.z() * out.ex.z() -
                c.kv.z() * out.ev.z();
   // Eq. 43 as printed: damping on Ω itself, no Ωd, no gyro compensation.
@@ -414,7 +414,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
                                        /*need_target=*/attitude_override == nullptr, out.desired);
   if (attitude_override) out.desired = *attitude_override;
   take_position_loop(p, x, ref, out);
-  // SPEC §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
+  // docs/model.md §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
                damps_omega_error(c), out, with_outputs);
   return out;

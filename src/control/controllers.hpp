@@ -1,7 +1,7 @@
-// Controllers: pure functions of (t, state, mode) → raw commands (SPEC §3).
+// Controllers: pure functions of (t, state, mode) → raw commands (docs/model.md §3).
 //
 // "Raw" means before the thrust cut-off and before input saturation: those
-// are applied by the closed loop according to the event mode (SPEC §4), so
+// are applied by the closed loop according to the event mode (docs/model.md §4), so
 // that the saturation boundaries can be located as state events.
 #pragma once
 
@@ -13,12 +13,12 @@
 
 namespace quadbench {
 
-// Conditions a controller hit while computing its command (RELIABILITY 19–20).
+// Conditions a controller hit while computing its command (tests/RELIABILITY.md case 19–20).
 enum ControlCondition : unsigned {
   condition_none = 0,
   condition_thrust_singular = 1u << 0,   // |A| ≈ 0: b3d undefined, fallback R e3
   // GTC's heading held at its singularity (controller.heading_singularity
-  // = "hold", SPEC §3.1, issue 14): Rd built from the held b1d, not from b1c.
+  // = "hold", docs/model.md §3.1, issue 14): Rd built from the held b1d, not from b1c.
   condition_heading_hold = 1u << 1,
 };
 
@@ -39,17 +39,17 @@ struct ControlOutput {
   // elsewhere): what the heading_singular event reads (heading_margin()).
   double heading_margin = 1.0;
   Vec3 torque = Vec3::Zero(); // raw M (N·m), body frame
-  // Tracking errors (SPEC §3.1 / §3.2); zero where a law does not define one.
+  // Tracking errors (docs/model.md §3.1 / §3.2); zero where a law does not define one.
   Vec3 ex = Vec3::Zero(), ev = Vec3::Zero();
   Vec3 eR = Vec3::Zero(), eOmega = Vec3::Zero();
   Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // qd* ⊗ q
-  double qe_sign = 1.0;                                     // s of SPEC §3.2 (h of §10)
+  double qe_sign = 1.0;                                     // s of docs/model.md §3.2 (h of §10)
   double lift_alignment = 1.0;                              // ⟨qe, lift⟩ (SignedError)
   AttitudeTarget desired;  // Rd, Ωd, Ω̇d actually used by the attitude law
   unsigned conditions = condition_none;
 };
 
-// The sign rule's part of the event mode (SPEC §10).  `h` is Mayhew's memory
+// The sign rule's part of the event mode (docs/model.md §10).  `h` is Mayhew's memory
 // (hysteresis only); `lift` is the reference of the continuous lift of the
 // error quaternion (none, hysteresis): qe = ±(qd* ⊗ q) with the sign that
 // makes ⟨qe, lift⟩ > 0.  The lift is reset by a located chart event when
@@ -79,13 +79,13 @@ SignedError signed_error(SignMode mode, const QuaternionSign& sign, const Eigen:
 Eigen::Quaterniond raw_error_quaternion(const Eigen::Quaterniond& qd, const Mat3& R);
 
 // What the event mode says about thrust.  GTC's exact feed-forward
-// differentiates the *applied* thrust (SPEC §3.1: v̇ uses f).
+// differentiates the *applied* thrust (docs/model.md §3.1: v̇ uses f).
 struct ThrustMode {
   bool follows_command = true;  // f = raw A·Re3 (so ḟ = d/dt(A·Re3))
   double value = 0.0;           // when !follows_command: constant f (cut or saturated)
   // |A| below kThrustSingularFraction·m·g (a located state event): b3d = A/|A|
   // is ill-conditioned there, so the thrust axis is held at R e3 with no
-  // feed-forward (RELIABILITY 19's "defined fallback direction").
+  // feed-forward (tests/RELIABILITY.md case 19's "defined fallback direction").
   bool direction_fallback = false;
   // controller.heading_singularity = "hold" after the heading_singular
   // event: Rd is built with `held_heading` (b1d at the event, constant) in
@@ -99,7 +99,7 @@ struct ThrustMode {
   double twist = 0.0, twist_rate = 0.0, twist_accel = 0.0;
 };
 
-// The heading geometry of Lee's construction (SPEC §3.1), shared by the
+// The heading geometry of Lee's construction (docs/model.md §3.1), shared by the
 // controller and the cheap event functions so that both read the same bits.
 // b3d: A/|A|, or R e3 in the thrust-axis fallback.
 inline Vec3 desired_thrust_axis(const Vec3& A, double force_norm, const Vec3& Re3, bool direction_fallback) {
@@ -118,7 +118,7 @@ inline Vec3 lee_first_axis(const Vec3& b3, const Vec3& b1c) {
 // The |A| threshold of the fallback, as a fraction of the hover thrust m·g.
 inline constexpr double kThrustSingularFraction = 1e-3;
 // |A| below this (in newtons) leaves b3d = A/|A| undefined even outside the
-// fallback mode (SPEC §3.1 notes the assumption |A| > 0; RELIABILITY 19).
+// fallback mode (docs/model.md §3.1 notes the assumption |A| > 0; tests/RELIABILITY.md case 19).
 inline constexpr double kThrustSingularNewtons = 1e-9;
 
 // Geometric desired attitude with exact first and second derivatives.
@@ -145,7 +145,7 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
                           const PositionTarget& ref, const State& x,
                           const ThrustMode& applied, const AttitudeTarget* attitude_override,
                           bool with_outputs = true);
-// `sign` is the mode's memory and lift (SPEC §10; read only by the sign
+// `sign` is the mode's memory and lift (docs/model.md §10; read only by the sign
 // rules that use them).
 ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
                             const AttitudeTarget& attitude_ref, const State& x,
@@ -171,7 +171,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
 void complete_control_outputs(const ControllerParams& c, bool attitude_override, const State& x,
                               ControlOutput& out);
 
-// QOATC torque toward a target (SPEC §3.2), shared by QOATC and the hybrids.
+// QOATC torque toward a target (docs/model.md §3.2), shared by QOATC and the hybrids.
 // damping_reference: Ωd expressed in the body frame (R(qe)ᵀ Ωd), or zero.
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
                              bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,

@@ -13,7 +13,7 @@
 // (for the starting step) and its controller constants.
 //
 // At a fixed step (fixed_step > 0: t_origin + k·fixed_step, no error
-// control) the same code gives the order checks of SPEC §13.
+// control) the same code gives the order checks of docs/model.md §13.
 #pragma once
 
 #include "integrators/rk_increment.hpp"

@@ -1,4 +1,4 @@
-// The adaptive embedded Runge–Kutta pairs as Integrators (SPEC §13):
+// The adaptive embedded Runge–Kutta pairs as Integrators (docs/model.md §13):
 // rkmk45/dp45 (Dormand–Prince 5(4), integrators/dormand_prince.hpp) and
 // rkmk853/dp853 (Hairer's DOP853, integrators/dop853.hpp), each on the group
 // (Runge–Kutta–Munthe-Kaas: stages in so(3) with the exact dexpinv,
@@ -30,7 +30,7 @@ class AdaptiveRkIntegrator final : public Integrator {
     return Pair::run(loop, settings, geometry_ == Geometry::group, 0.0, name_);
   }
   // The same code at a fixed step settings.dt (no error control): for the
-  // order checks of SPEC §13 (order 5 for rkmk45/dp45, 8 for rkmk853/dp853).
+  // order checks of docs/model.md §13 (order 5 for rkmk45/dp45, 8 for rkmk853/dp853).
   RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
     if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
     return Pair::run(loop, settings, geometry_ == Geometry::group, settings.dt, name_);

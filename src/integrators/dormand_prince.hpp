@@ -1,4 +1,4 @@
-// rkmk45 and dp45 (SPEC §13): one adaptive Dormand–Prince 5(4) code, on the
+// rkmk45 and dp45 (docs/model.md §13): one adaptive Dormand–Prince 5(4) code, on the
 // group or on the flat embedding (integrators/adaptive_rk_integrator.hpp).
 #pragma once
 

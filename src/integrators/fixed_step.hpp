@@ -4,7 +4,7 @@
 // t_origin + k·h (no accumulated sums; the origin moves to each event), the
 // last one before a breakpoint shortened to land on it exactly; the field at
 // each step end is evaluated once and is the next step's first stage, the
-// interpolant's end slope and the event functions' input (SPEC §12), so N
+// interpolant's end slope and the event functions' input (docs/model.md §12), so N
 // steps of an s-stage method cost s·N + 1 evaluations when no event fires.
 // Outputs inside a step come from the cubic Hermite interpolant (on SO(3)
 // for methods that keep R there); a located state event is re-stepped
@@ -24,7 +24,7 @@ namespace quadbench {
 
 // One step of a method: x(t) → x1 = x(t + h).  Kernels are stateless.  `f0`
 // is the field at (t, x) — every kernel's first stage (c1 = 0, Y1 = x) —
-// which the driver already has: the previous step's end evaluation (SPEC
+// which the driver already has: the previous step's end evaluation (docs/model.md
 // §12), so a kernel evaluates stages 2..s only.  x1 is written in place (a
 // returned State is copied once more, ~20 instructions a step) and must not
 // be x.
@@ -39,7 +39,7 @@ class StepKernel {
   // naming the method and the residual — and its iteration evaluates the
   // field at the step's end anyway: it leaves that evaluation, at exactly
   // the returned state, in `e1` and says `done_with_end_field`, so the driver
-  // does not evaluate there again (SPEC §12: one evaluation per stage).
+  // does not evaluate there again (docs/model.md §12: one evaluation per stage).
   enum class Outcome { done, done_with_end_field, failed };
   // The step is [t, t1] (h = t1 − t); the end evaluation is at t1 exactly.
   virtual Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0,
@@ -49,7 +49,7 @@ class StepKernel {
   }
 
   // A whole step as the driver takes it: advance(), then the end-of-step
-  // evaluation (the next step's first stage, SPEC §12) unless the kernel
+  // evaluation (the next step's first stage, docs/model.md §12) unless the kernel
   // made it.  A non-finite end state is the driver's to report (it checks
   // every step's).
   // The one definition of a step for the driver, the benchmarks and the

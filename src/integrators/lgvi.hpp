@@ -1,4 +1,4 @@
-// The Lie group variational integrator `lgvi` (SPEC §11; Lee, Leok &
+// The Lie group variational integrator `lgvi` (docs/model.md §11; Lee, Leok &
 // McClamroch, "A Lie group variational integrator for the attitude dynamics
 // of a rigid body with applications to the 3D pendulum", IEEE CCA 2005, and
 // "Lie group variational integrators for the full body problem", CMAME 196,
@@ -12,7 +12,7 @@
 // (F^x = −mg e3 + f R e3, z up.)  The forcing is read off the closed-loop
 // field's evaluation, so the method integrates exactly what every other one
 // does: M is the applied torque the tangent's Ω̇ = J⁻¹(M − Ω × JΩ) was made
-// from (Evaluation::torque, SPEC §2), F^x/m = v̇ (attitude-only scenarios
+// from (Evaluation::torque, docs/model.md §2), F^x/m = v̇ (attitude-only scenarios
 // have ṗ = v̇ = 0 and keep p, v).  Reading M there rather than rebuilding it
 // as JΩ̇ + Ω × JΩ saves two products with J and a cross product per sweep
 // (~110 instructions, callgrind) and the rounding of J·J⁻¹.
@@ -37,7 +37,7 @@
 // moves Ω and v by at most kVelocityTolerance·(1 + |·|) (max norms), and the
 // step returns that sweep's state x^(j), at which the field was just
 // evaluated: that evaluation is the next step's first stage, the
-// interpolant's end slope and the event functions' input (SPEC §12), so a
+// interpolant's end slope and the event functions' input (docs/model.md §12), so a
 // step costs as many evaluations as sweeps (1 for a torque-free body), each
 // a stage evaluation (FieldContext::evaluate_into; the driver completes the
 // last one's output columns where it writes a row there).  The iteration
@@ -95,7 +95,7 @@ class LieGroupVariational final : public StepKernel {
     while (!(phi.squaredNorm() <= tolerance_squared * (scale * scale))) {
       if (it == kNewtonMaxIterations || !std::isfinite(phi.squaredNorm())) {
         std::ostringstream s;
-        s << "lgvi: Newton for F_k (SPEC §11 (1)) did not converge in " << it << " iterations at t = " << t
+        s << "lgvi: Newton for F_k (docs/model.md §11 (1)) did not converge in " << it << " iterations at t = " << t
           << " (h = " << h << "): residual " << phi.norm() / scale << " > " << kNewtonTolerance << " * |g| = "
           << kNewtonTolerance * g.norm();
         reason = s.str();
@@ -160,7 +160,7 @@ class LieGroupVariational final : public StepKernel {
       x1.v = v_next;
     }
     std::ostringstream s;
-    s << "lgvi: the velocity update under feedback (SPEC §11 (2)-(3)) did not converge in "
+    s << "lgvi: the velocity update under feedback (docs/model.md §11 (2)-(3)) did not converge in "
       << std::min(sweep, kVelocityMaxIterations) << " sweeps at t = " << t << " (h = " << h << "): residual "
       << (sweep > kVelocityMaxIterations ? change : HUGE_VAL) << " > " << kVelocityTolerance;
     reason = s.str();
@@ -170,7 +170,7 @@ class LieGroupVariational final : public StepKernel {
   // The plain interface (tests of the kernel alone): a failed step returns a
   // NaN state, which the driver would report as non-finite; runs go through
   // advance(), which names the failure.  Only the tangent is given, so the
-  // torque is rebuilt from it (JΩ̇ + Ω × JΩ, SPEC §2).
+  // torque is rebuilt from it (JΩ̇ + Ω × JΩ, docs/model.md §2).
   void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
             State& x1) const override {
     const Mat3& J = f.loop().scenario().vehicle.inertia;

@@ -1,4 +1,4 @@
-// The fixed-step methods of SPEC §5, as step kernels over compile-time
+// The fixed-step methods of docs/model.md §5, as step kernels over compile-time
 // tableaux.  State conventions: "flat" methods see y = pack(x) ∈ R^18 and
 // integrate Ṙ = R·hat(Ω) entry by entry (R drifts off SO(3)); "group"
 // methods move R by right multiplication with exponentials of body-frame
@@ -36,7 +36,7 @@ inline constexpr Tableau<4> kRK4Tableau{
     {0.0, 0.5, 0.5, 1.0},
     4};
 
-// Crouch & Grossman (1993), 3 stages, order 3 (SPEC §5):
+// Crouch & Grossman (1993), 3 stages, order 3 (docs/model.md §5):
 // c = (0, 3/4, 17/24), a21 = 3/4, a31 = 119/216, a32 = 17/108,
 // b = (13/51, −2/3, 24/17).
 inline constexpr Tableau<3> kCrouchGrossman3Tableau{
@@ -390,7 +390,7 @@ class CommutatorFree4 final : public StepKernel {
 
 // The seed paper's Algorithm 4 update, verbatim in its order: forces from the
 // current state, then Ω ← Ω + hΩ̇, then q ← normalise(q + h·½ q⊗(0, Ω_new))
-// (SPEC §9.2 sign), then v ← v + h v̇, then p ← p + h v_new.  Order 1 (a
+// (docs/paper.md §2 sign), then v ← v + h v̇, then p ← p + h v_new.  Order 1 (a
 // symplectic-Euler-like splitting); 1 evaluation per step, R kept on SO(3).
 //
 // The quaternion update is computed on R without the round trip

@@ -3,7 +3,7 @@
 // of adaptive_rk.hpp): the increment of the whole state, x ⊕ U, the stage
 // rate K, the error scales and Hairer's starting step.
 //
-// Group form (RKMK, SPEC §13): an increment holds p, v, u ∈ so(3) and Ω
+// Group form (RKMK, docs/model.md §13): an increment holds p, v, u ∈ so(3) and Ω
 // (12 numbers); x ⊕ U = (p + U_p, v + U_v, R·exp(u^), Ω + U_Ω), and the rate
 // of u at a stage with increment U is the exact dexpinv_{−u}(Ω) for the
 // body-frame right action (lie/so3.hpp).  Flat form: the 18 numbers of

@@ -1,4 +1,4 @@
-// Result files are either absent/old or complete (RELIABILITY 23): written
+// Result files are either absent/old or complete (tests/RELIABILITY.md case 23): written
 // to `path`.tmp.<pid> in the same directory, fsynced, then renamed.
 #pragma once
 

@@ -1,6 +1,6 @@
 // CSV pieces shared by every CSV writer (trajectory.csv, sweep.csv,
 // lyapunov.csv, ...): numbers as the shortest decimal that reads back to
-// the same double, in the C locale (RELIABILITY 25; non-finite values are
+// the same double, in the C locale (tests/RELIABILITY.md case 25; non-finite values are
 // the tokens "nan", "inf", "-inf" std::to_chars gives, the same spelling
 // as in every JSON file: io/json.hpp), and RFC 4180 quoting of text.
 //

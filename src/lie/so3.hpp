@@ -1,6 +1,6 @@
 // SO(3) and unit-quaternion utilities (header-only).
 //
-// Convention, stated once for the whole project (SPEC §1): R maps body
+// Convention, stated once for the whole project (docs/model.md §1): R maps body
 // vectors to world vectors and the attitude kinematics are right-trivialised
 // in the body frame, Ṙ = R·hat(Ω).  So a body-frame increment u acts on the
 // right: R⁺ = R·exp(hat(u)).  Quaternions are Hamilton, scalar first, active
@@ -134,7 +134,7 @@ inline void add_right_product(const Mat3& R, const Mat3& D, Mat3& out) {
 // = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,
 // with one division and no square root or trigonometry.  Returned without
 // the identity so that a caller updates R + R·D, which rounds only the small
-// increment (lgvi, SPEC §11: off SO(3) by 1e-13 after 1e5 free-body steps
+// increment (lgvi, docs/model.md §11: off SO(3) by 1e-13 after 1e5 free-body steps
 // where R·F gave 2.8e-12).  cay(c) is also the rotation of the unit
 // quaternion (1, c)/|(1, c)|, the seed's Algorithm 4 update (euler-paper).
 inline Mat3 cayley_increment(const Vec3& c) {
@@ -229,7 +229,7 @@ inline Vec3 log(const Mat3& R) {
   return axis * theta;
 }
 
-// Inverse of the right-trivialised differential of exp (SPEC §5, RKMK):
+// Inverse of the right-trivialised differential of exp (docs/model.md §5, RKMK):
 // for Y(t) = Y0·exp(hat(u(t))) with Ẏ = Y·hat(F), u̇ = dexpinv(u, F), with
 // dexpinv(u, v) = v + ½ u×v + (1/12) u×(u×v) + O(|u|⁴) for the body-frame
 // right action.  The truncated series is enough for an order-4 RKMK because
@@ -255,7 +255,7 @@ inline Mat3 project_to_so3_svd(const Mat3& M) {
 }
 }  // namespace detail
 
-// Nearest rotation (the orthogonal polar factor, SPEC §5 "polar/SVD") to a
+// Nearest rotation (the orthogonal polar factor, docs/model.md §5 "polar/SVD") to a
 // 3×3 matrix; the projections of rk4-proj, CVODE's projection option and the
 // attitude error of flat methods.  What a step leaves is close to SO(3)
 // (|MᵀM − I| ~ 1e-10 after an rk4 step), where Björck & Bowie's iteration
@@ -282,7 +282,7 @@ inline Mat3 project_to_so3(const Mat3& M) {
   return detail::project_to_so3_svd(M);
 }
 
-// Frobenius distance from orthonormality, |RᵀR − I|_F (SPEC §7 drift metric).
+// Frobenius distance from orthonormality, |RᵀR − I|_F (docs/model.md §7 drift metric).
 inline double orthonormality_error(const Mat3& R) {
   return (R.transpose() * R - Mat3::Identity()).norm();
 }
@@ -303,7 +303,7 @@ inline Quat quat_from_matrix(const Mat3& R) {
 
 inline Mat3 matrix_from_quat(const Quat& q) { return q.normalized().toRotationMatrix(); }
 
-// Euler Z-Y-X (SPEC §1, paper Eq. 3): R = Rz(yaw)·Ry(pitch)·Rx(roll).
+// Euler Z-Y-X (docs/model.md §1, paper Eq. 3): R = Rz(yaw)·Ry(pitch)·Rx(roll).
 inline Mat3 rot_x(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix(); }
 inline Mat3 rot_y(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }
 inline Mat3 rot_z(double a) { return Eigen::AngleAxisd(a, Vec3::UnitZ()).toRotationMatrix(); }
@@ -317,7 +317,7 @@ struct EulerZYX {
 };
 
 // Inverse of matrix_from_euler_zyx with atan2 (paper Eq. 28 with the
-// denominators parenthesised, SPEC §9.4); pitch ∈ [−π/2, π/2].  At gimbal
+// denominators parenthesised, docs/paper.md §4); pitch ∈ [−π/2, π/2].  At gimbal
 // lock (|pitch| = π/2) roll is set to 0 and yaw absorbs the rest.
 inline EulerZYX euler_zyx_from_matrix(const Mat3& R) {
   const double sp = std::clamp(-R(2, 0), -1.0, 1.0);

@@ -9,7 +9,7 @@ namespace quadbench {
 
 // What a scenario file that names no integrator runs (SCHEMA.md).
 inline constexpr const char* kScenarioDefaultIntegrator = "cvode-bdf";
-// compare's reference solution (SPEC §7) and its independent cross-check
+// compare's reference solution (docs/model.md §7) and its independent cross-check
 // (their disagreement is the reference's uncertainty).
 inline constexpr const char* kReferenceIntegrator = "cvode-adams";
 inline constexpr const char* kCrossCheckIntegrator = "cf4";

@@ -3,7 +3,7 @@
 // A Scenario is plain data: the loader (src/scenario/) fills it from a TOML
 // file and checks every value; everything downstream (the closed-loop field,
 // the integrators, the CLI) reads it and never mutates it.  Units are SI and
-// frames follow SPEC §1: world z up, R maps body to world, Ω in body frame.
+// frames follow docs/model.md §1: world z up, R maps body to world, Ω in body frame.
 #pragma once
 
 #include "model/integrator_roles.hpp"
@@ -28,7 +28,7 @@ struct Saturation {
   // Thrust limits (N). f_min = 0 means "a propeller cannot pull".
   std::optional<double> thrust_min;
   std::optional<double> thrust_max;
-  // Per-axis torque limit |M_i| <= torque_max_i (N·m), SPEC §2.
+  // Per-axis torque limit |M_i| <= torque_max_i (N·m), docs/model.md §2.
   std::optional<Vec3> torque_max;
   bool any() const { return thrust_min || thrust_max || torque_max; }
 };
@@ -43,7 +43,7 @@ struct Vehicle {
 // -------------------------------------------------------------- reference --
 
 // One additive term of a scalar reference signal.  Terms with a start (and
-// end) time introduce breakpoints, which become time events (SPEC §4): the
+// end) time introduce breakpoints, which become time events (docs/model.md §4): the
 // signal is smooth between breakpoints and its phase (before / during /
 // after) is decided by the event mode, never by comparing t inside a step.
 struct ProfileTerm {
@@ -75,7 +75,7 @@ struct PositionReference {
   ScalarProfile yaw;                  // ψd for GTC's b1c (rad)
 };
 
-// Euler Z-Y-X reference angles (SPEC §1): Rd = Rz(ψ) Ry(θ) Rx(φ).
+// Euler Z-Y-X reference angles (docs/model.md §1): Rd = Rz(ψ) Ry(θ) Rx(φ).
 struct AttitudeReference {
   ScalarProfile roll, pitch, yaw;  // rad
 };
@@ -83,15 +83,15 @@ struct AttitudeReference {
 // ------------------------------------------------------------- controller --
 
 enum class ControllerType {
-  gtc,               // SPEC §3.1, full vehicle
-  qoatc,             // SPEC §3.2, attitude only
-  hybrid_paper,      // SPEC §3.3, as printed in the paper (Algorithm 4)
-  hybrid_geometric,  // SPEC §3.4, the project's underactuated-consistent hybrid
+  gtc,               // docs/model.md §3.1, full vehicle
+  qoatc,             // docs/model.md §3.2, attitude only
+  hybrid_paper,      // docs/model.md §3.3, as printed in the paper (Algorithm 4)
+  hybrid_geometric,  // docs/model.md §3.4, the project's underactuated-consistent hybrid
 };
 
 enum class Feedforward { exact, none };
 
-// What GTC's desired attitude does at its heading singularity (SPEC §3.1:
+// What GTC's desired attitude does at its heading singularity (docs/model.md §3.1:
 // Lee's b2d = b3d × b1c / |b3d × b1c| is undefined where b3d ∥ b1c), met
 // as the located state event `heading_singular` (issue 14).
 enum class HeadingSingularity {
@@ -114,7 +114,7 @@ inline constexpr double kDefaultHeadingReleaseFactor = 5.0;
 // (√(kR/Jz) ≈ 7.6 rad/s).
 inline constexpr double kDefaultHeadingReturnSeconds = 1.0;
 
-// QOATC's sign rule s in M = −kq s qe.xyz − … (SPEC §3.2, §10).
+// QOATC's sign rule s in M = −kq s qe.xyz − … (docs/model.md §3.2, §10).
 enum class SignMode {
   none,        // s ≡ 1 on a continuous lift of qe: unwinds beyond 180°
   memoryless,  // s = sign(qe.w) (the paper's sign fix; discontinuous at 180°)
@@ -141,7 +141,7 @@ struct ControllerParams {
   SignMode sign_mode = SignMode::memoryless;
   double hysteresis = 0.0;  // δ ∈ (0, 1), read only with SignMode::hysteresis
   bool gyro_compensation = false;
-  // hybrid_geometric: use Ωd in the damping term (SPEC §3.4, S5b).
+  // hybrid_geometric: use Ωd in the damping term (docs/model.md §3.4, S5b).
   bool omega_feedforward = false;
   // While inside this window the attitude reference (Euler angles) replaces
   // the attitude GTC would compute (Algorithm 1's flip phase; S4/S5 flips).
@@ -151,12 +151,12 @@ struct ControllerParams {
   double heading_margin = kDefaultHeadingMargin;
   double heading_release_margin = kDefaultHeadingReleaseFactor * kDefaultHeadingMargin;
   double heading_return_seconds = kDefaultHeadingReturnSeconds;
-  // Lyapunov cross terms of Lee et al. (SPEC §8); optional, defaults chosen
+  // Lyapunov cross terms of Lee et al. (docs/model.md §8); optional, defaults chosen
   // by the Lyapunov module when absent.
   std::optional<double> c1;
   std::optional<double> c2;
   // [controller.nominal]: the mass and inertia the controller uses; absent
-  // → the vehicle's (SPEC §14 (c): plant versus model).
+  // → the vehicle's (docs/model.md §14 (c): plant versus model).
   std::optional<double> nominal_mass;
   std::optional<Mat3> nominal_inertia;
 };
@@ -168,7 +168,7 @@ struct InitialState {
   Vec3 velocity = Vec3::Zero();
   Mat3 attitude = Mat3::Identity();  // validated: orthonormal, det +1
   // The quaternion (w, x, y, z) when the file gave one: its sign starts the
-  // continuous lift of the sign rules that need one (SPEC §10); q and −q
+  // continuous lift of the sign rules that need one (docs/model.md §10); q and −q
   // give the same R but opposite initial h.
   std::optional<std::array<double, 4>> attitude_quaternion;
   Vec3 angular_velocity = Vec3::Zero();
@@ -205,7 +205,7 @@ struct SimulationSettings {
 };
 
 // How many rows the output grid of [t0, t_final] at `output_step` has
-// (SPEC §7: t0 + k·h, then t_final), before OutputGrid's correction near
+// (docs/model.md §7: t0 + k·h, then t_final), before OutputGrid's correction near
 // t_final (at most one point fewer).  A double, so that an absurd size
 // (1e300 s at 1e-9 s) is a number to refuse, not an overflow; the loader
 // refuses grids above simulation.max_output_rows with it.

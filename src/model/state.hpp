@@ -1,6 +1,6 @@
 // The vehicle state and its flat 18-number packing.
 //
-// State on R3 × R3 × SO(3) × R3 (SPEC §2): p_W, v_W, R_WB, w_B.  Flat
+// State on R3 × R3 × SO(3) × R3 (docs/model.md §2): p_W, v_W, R_WB, w_B.  Flat
 // integrators (Euler, RK4, CVODE) see the packing y = (p, v, r11..r33 row
 // major, Ω); group integrators move R on SO(3) with body-frame increments.
 #pragma once

@@ -1,4 +1,4 @@
-// Counter-based random numbers (SPEC §14): sweeps draw their samples from
+// Counter-based random numbers (docs/model.md §14): sweeps draw their samples from
 // here and the sensor model (issue 13) its noise, so the one generator lives
 // below both (nothing below app/ includes sweep/).
 //
@@ -8,7 +8,7 @@
 // of (seed, sample index, draw number): three rounds of the SplitMix64
 // finaliser (Steele, Lea & Flood 2014).  The mappings to distributions are
 // written out here rather than taken from <random>, whose distributions are
-// implementation-defined and differ between standard libraries (SPEC §14).
+// implementation-defined and differ between standard libraries (docs/model.md §14).
 #pragma once
 
 #include <Eigen/Core>
@@ -36,7 +36,7 @@ constexpr std::uint64_t random_bits(std::uint64_t seed, std::uint64_t index, std
   return splitmix64(splitmix64(splitmix64(seed) ^ index) ^ draw);
 }
 
-// A uniform double in [0, 1): the top 53 bits times 2⁻⁵³ (SPEC §14).
+// A uniform double in [0, 1): the top 53 bits times 2⁻⁵³ (docs/model.md §14).
 constexpr double to_unit(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
 // The random numbers of one sample.  Draw numbers are explicit so that a
@@ -62,7 +62,7 @@ class SampleStream {
   // rotations", Graphics Gems III) from draws `draw` … `draw + 2`.  Shoemake
   // writes q = (x, y, z, w) = (√(1−u1) sin 2πu2, √(1−u1) cos 2πu2,
   // √u1 sin 2πu3, √u1 cos 2πu3); this keeps his (x, y, z, w) and returns it
-  // as Eigen's scalar-first Hamilton quaternion w + xi + yj + zk (SPEC §1).
+  // as Eigen's scalar-first Hamilton quaternion w + xi + yj + zk (docs/model.md §1).
   // Any fixed reordering would be uniform too (S³'s measure is invariant
   // under permutations of coordinates); this one is the one used, always.
   Eigen::Quaterniond uniform_so3(std::uint64_t draw) const {

@@ -172,7 +172,7 @@ AttitudeTarget attitude_from_euler(const Jet& roll, const Jet& pitch, const Jet&
   sin_cos(theta, st, ct);
   sin_cos(psi, sp, cp);
   AttitudeTarget out;
-  // Rd = Rz(ψ) Ry(θ) Rx(φ) (SPEC §1, paper Eq. 3) and qd = qz ⊗ qy ⊗ qx
+  // Rd = Rz(ψ) Ry(θ) Rx(φ) (docs/model.md §1, paper Eq. 3) and qd = qz ⊗ qy ⊗ qx
   // from the half angles (paper Eq. 27), as lie::matrix_from_euler_zyx and
   // Eigen's AngleAxis build them, bit for bit (signs of zeros included: the
   // sweep metrics take atan2 of quaternion parts), with the sines and

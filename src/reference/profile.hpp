@@ -2,7 +2,7 @@
 // reference built from Euler Z-Y-X angles.
 //
 // Every discontinuity of a profile (a step, the ends of a ramp) sits at a
-// breakpoint.  The closed loop turns breakpoints into time events (SPEC §4);
+// breakpoint.  The closed loop turns breakpoints into time events (docs/model.md §4);
 // which side of a breakpoint a term is on is decided by the event "segment"
 // (how many breakpoints have been passed), never by comparing t inside a
 // step, so each integrator sees a smooth field between events.

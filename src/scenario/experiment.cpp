@@ -148,7 +148,7 @@ class Reader {
 CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
   r.keys(t, path, {"integrators", "dts", "tols", "quick_dts", "quick_tols", "events"});
   CompareBenchmark c;
-  // SPEC §7's tolerance ladder; --quick its middle two.
+  // docs/model.md §7's tolerance ladder; --quick its middle two.
   c.tols = {1e-4, 1e-6, 1e-8, 1e-10};
   c.quick_tols = {1e-6, 1e-8};
   const toml::node* dts = t.get("dts");

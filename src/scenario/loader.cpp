@@ -556,7 +556,7 @@ class Validator {
         if (auto w = table(ct, leaf, false)) c.attitude_override = window(*w);
       } else if (leaf == "nominal") {
         // [controller.nominal]: the model the controller uses, so a sweep can
-        // vary the plant while the controller keeps its values (SPEC §14 (c)).
+        // vary the plant while the controller keeps its values (docs/model.md §14 (c)).
         if (auto nt = table(ct, leaf, false)) {
           check_keys(*nt, sk::children(nt->path));
           read_keys(*nt, sc);
@@ -565,7 +565,7 @@ class Validator {
       } else if (leaf == "heading_margin") {
         margin = read_key(ct, k, sc);
       } else if (leaf == "heading_release_margin") {
-        // GTC's heading singularity (SPEC §3.1, issue 14): the release
+        // GTC's heading singularity (docs/model.md §3.1, issue 14): the release
         // margin defaults to a multiple of the margin, which must stay < 1.
         c.heading_release_margin = kDefaultHeadingReleaseFactor * c.heading_margin;
         if (!read_key(ct, k, sc) && !(c.heading_release_margin < 1.0))
@@ -582,7 +582,7 @@ class Validator {
     return type_node;
   }
 
-  // QOATC's sign rule (SPEC §3.2, §10): sign_mode, or the old spelling
+  // QOATC's sign rule (docs/model.md §3.2, §10): sign_mode, or the old spelling
   // sign_fix.  A --set of either spelling replaces the other one in the file
   // (a sweep varying sign_fix keeps working on a file that says sign_mode);
   // both in the file, or both from --set, is refused.
@@ -859,7 +859,7 @@ class Validator {
         fail(agn, key + ".angle_deg", "is too large to convert to radians, got " + fmt_num(deg));
       // The angle also fixes the quaternion's sign, as the quaternion form
       // does: q = (cos θ/2, sin θ/2 n), so 270° about n starts the lift of
-      // the sign rules "none" and "hysteresis" (SPEC §10) at η < 0 — a 270°
+      // the sign rules "none" and "hysteresis" (docs/model.md §10) at η < 0 — a 270°
       // error on the lift, not the 90° of the other hemisphere.  R itself is
       // unchanged (the same AngleAxis as always).
       const Vec3 n = axis / nrm;

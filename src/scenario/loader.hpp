@@ -1,6 +1,6 @@
 // Scenario files: TOML → validated Scenario (schema in scenarios/SCHEMA.md).
 //
-// Strict by design (SPEC §6, RELIABILITY cases 1–10, 19–22): every unknown
+// Strict by design (docs/model.md §6, tests/RELIABILITY.md cases 1–10, 19–22): every unknown
 // key, missing required key, wrong type, non-finite or non-physical value is
 // refused with one message naming the file, line:column and dotted key.
 #pragma once
@@ -52,7 +52,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source_name,
 // The bytes of a configuration file, with the limits load_scenario applies
 // (regular file, at most 1 MiB).  load_scenario(p, o) is exactly
 // parse_scenario(read_config_file(p), p, o): a sweep reads its base scenario
-// once and re-parses the text per sample (SPEC §14).  Throws ConfigError.
+// once and re-parses the text per sample (docs/model.md §14).  Throws ConfigError.
 std::string read_config_file(const std::string& path);
 
 // The byte-level guards run before toml++ sees a file (scenarios/SCHEMA.md,

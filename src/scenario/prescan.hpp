@@ -5,7 +5,7 @@
 // (builds without NDEBUG) or reach undefined behaviour (builds with NDEBUG,
 // where its assertions are turned into optimiser assumptions).  Each guard in
 // prescan.cpp names the input that motivated it; all were reproduced under
-// -fsanitize=address,undefined (RELIABILITY.md §8, "Traps").  The refusals
+// -fsanitize=address,undefined (tests/RELIABILITY.md case 8, "Traps").  The refusals
 // are listed for users in scenarios/SCHEMA.md, "Input limits and refused
 // bytes".
 #pragma once

@@ -41,7 +41,7 @@ std::vector<Key> make_table() {
    .doc = "cite the paper section/algorithm/figures reproduced; say what the paper left open and what was chosen",
    .store = in<&S::description>()},
   {.name = "scenario.model", .type = Type::choice, .need = Need::required, .choices = {"full", "attitude"},
-   .doc = "`\"full\"`: state `(p, v, R, Ω)`; `\"attitude\"`: `(R, Ω)` only (SPEC §3.2)",
+   .doc = "`\"full\"`: state `(p, v, R, Ω)`; `\"attitude\"`: `(R, Ω)` only (docs/model.md §3.2)",
    .store = in<&S::model>()},
 
   // ------------------------------------------------------------- [vehicle]
@@ -69,7 +69,7 @@ std::vector<Key> make_table() {
   {.name = "controller", .type = Type::table, .need = Need::required, .doc = "the control law and its gains"},
   {.name = "controller.type", .type = Type::choice, .need = Need::required,
    .choices = {"gtc", "qoatc", "hybrid_paper", "hybrid_geometric"},
-   .doc = "the control law (SPEC §3.1–§3.4); decides which other keys exist", .selects = true,
+   .doc = "the control law (docs/model.md §3.1–§3.4); decides which other keys exist", .selects = true,
    .store = in<&S::controller, &C::type>()},
   {.name = "controller.kx", .type = Type::vec3, .need = Need::required, .range = kPositive,
    .controllers = kGtc | kHybridPaper | kHybridGeometric, .unit = "N/m",
@@ -86,12 +86,12 @@ std::vector<Key> make_table() {
    .unit = "N·m·s", .doc = "angular-velocity gain", .store = in<&S::controller, &C::kOmega>()},
   {.name = "controller.feedforward", .type = Type::choice, .need = Need::required, .choices = {"exact", "none"},
    .controllers = kGtc,
-   .doc = "`\"exact\"` (Ωd, Ω̇d computed exactly, SPEC §3.1) or `\"none\"` (Eq. 19 as printed)",
+   .doc = "`\"exact\"` (Ωd, Ω̇d computed exactly, docs/model.md §3.1) or `\"none\"` (Eq. 19 as printed)",
    .store = in<&S::controller, &C::feedforward>()},
   {.name = "controller.sign_mode", .type = Type::choice, .need = Need::conditional,
    .when = "yes, or its old spelling `sign_fix`", .choices = {"none", "memoryless", "hysteresis"},
    .controllers = kQoatc | kHybridPaper | kHybridGeometric,
-   .doc = "QOATC's sign `s` in `M = −kq s qe.xyz − …` (SPEC §3.2, §10): `\"memoryless\"` `s = sign(qe.w)` (the "
+   .doc = "QOATC's sign `s` in `M = −kq s qe.xyz − …` (docs/model.md §3.2, §10): `\"memoryless\"` `s = sign(qe.w)` (the "
           "paper's sign fix, discontinuous at a 180° error), `\"none\"` `s = 1` (unwinds), `\"hysteresis\"` `s = h`, "
           "a memory in the mode that jumps to `sgn(qe.w)` when `h·qe.w ≤ −δ` (Mayhew, Sanfelice & Teel 2011; the "
           "located state event `hysteresis_jump`)",
@@ -114,18 +114,18 @@ std::vector<Key> make_table() {
    .doc = "add `Ω × JΩ` to the torque", .store = in<&S::controller, &C::gyro_compensation>()},
   {.name = "controller.omega_feedforward", .type = Type::boolean, .need = Need::required,
    .controllers = kHybridGeometric,
-   .doc = "use `Ωd` in the damping term (SPEC §3.4)", .store = in<&S::controller, &C::omega_feedforward>()},
+   .doc = "use `Ωd` in the damping term (docs/model.md §3.4)", .store = in<&S::controller, &C::omega_feedforward>()},
   {.name = "controller.c1", .type = Type::number, .range = kPositive, .unit = "kg/s",
-   .doc = "cross term of the Lyapunov function (SPEC §8); absent → the Lyapunov module chooses",
+   .doc = "cross term of the Lyapunov function (docs/model.md §8); absent → the Lyapunov module chooses",
    .store = in<&S::controller, &C::c1>()},
   {.name = "controller.c2", .type = Type::number, .range = kPositive, .unit = "N·m·s",
-   .doc = "cross term of the Lyapunov function (SPEC §8); absent → the Lyapunov module chooses",
+   .doc = "cross term of the Lyapunov function (docs/model.md §8); absent → the Lyapunov module chooses",
    .store = in<&S::controller, &C::c2>()},
   {.name = "controller.attitude_override", .type = Type::window, .controllers = kGtc | kHybridGeometric, .unit = "s",
    .doc = "while `start < t < end` the attitude reference of `[reference.attitude]` replaces the attitude the "
           "controller computes (Algorithm 1's flip phase)"},
   {.name = "controller.nominal", .type = Type::table,
-   .doc = "the model the controller uses (SPEC §14 (c)); each key optional, an absent key means \"the vehicle's "
+   .doc = "the model the controller uses (docs/model.md §14 (c)); each key optional, an absent key means \"the vehicle's "
           "own value\""},
   {.name = "controller.nominal.mass", .type = Type::number, .range = kPositive, .unit = "kg",
    .doc = "replaces `vehicle.mass` in the control law (m·g, m·ẍd)",
@@ -166,7 +166,7 @@ std::vector<Key> make_table() {
   {.name = "reference.attitude", .type = Type::table, .need = Need::conditional,
    .when = "for `qoatc` and `hybrid_paper`, and for `gtc`/`hybrid_geometric` when `controller.attitude_override` "
            "is present; **refused** otherwise",
-   .doc = "Euler Z-Y-X angles, `Rd = Rz(yaw) Ry(pitch) Rx(roll)` (SPEC §1)"},
+   .doc = "Euler Z-Y-X angles, `Rd = Rz(yaw) Ry(pitch) Rx(roll)` (docs/model.md §1)"},
   {.name = "reference.attitude.roll", .type = Type::profile, .need = Need::required, .unit = "rad",
    .doc = "desired roll", .profile = [](S& s) -> ScalarProfile& { return s.attitude_reference.roll; }},
   {.name = "reference.attitude.pitch", .type = Type::profile, .need = Need::required, .unit = "rad",
@@ -185,7 +185,7 @@ std::vector<Key> make_table() {
   {.name = "term.start", .type = Type::number, .need = Need::required, .range = kNonNegative,
    .kinds = kind_bit(ProfileTerm::Kind::step) | kind_bit(ProfileTerm::Kind::ramp) |
             kind_bit(ProfileTerm::Kind::smoothstep) | kind_bit(ProfileTerm::Kind::rate),
-   .unit = "s", .doc = "when the term starts: a breakpoint, i.e. a time event (SPEC §4)",
+   .unit = "s", .doc = "when the term starts: a breakpoint, i.e. a time event (docs/model.md §4)",
    .term = in_term<&ProfileTerm::start>()},
   {.name = "term.end", .type = Type::number, .need = Need::required, .range = {.min = {.value = {}, .open = true, .ref = "start"}},
    .kinds = kind_bit(ProfileTerm::Kind::ramp) | kind_bit(ProfileTerm::Kind::smoothstep),
@@ -224,8 +224,8 @@ std::vector<Key> make_table() {
   {.name = "initial.attitude.angle_deg", .type = Type::number, .need = Need::conditional, .when = "with `axis`",
    .unit = "deg", .doc = "rotation angle `a` about `axis`"},
   {.name = "initial.attitude.quaternion", .type = Type::array, .need = Need::conditional, .when = "alone",
-   .doc = "`[w, x, y, z]`: Hamilton, scalar first, active body-to-world (SPEC §1); unit to `1e-9`, else refused — "
-          "never renormalised silently (RELIABILITY 22); within the tolerance it is normalised (round-off)"},
+   .doc = "`[w, x, y, z]`: Hamilton, scalar first, active body-to-world (docs/model.md §1); unit to `1e-9`, else refused — "
+          "never renormalised silently (tests/RELIABILITY.md case 22); within the tolerance it is normalised (round-off)"},
   {.name = "initial.attitude.matrix", .type = Type::array, .need = Need::conditional, .when = "alone",
    .doc = "`[[r11, r12, r13], [r21, r22, r23], [r31, r32, r33]]`, the rows of `R0`; orthonormal to `1e-9` "
           "(max \\|RᵀR − I\\|), `det = +1`: a reflection is refused; within the tolerance it is projected onto SO(3) "
@@ -257,7 +257,7 @@ std::vector<Key> make_table() {
   {.name = "simulation.dt", .type = Type::number, .range = kUpToTFinal, .unit = "s",
    .doc = "step of the fixed-step methods", .store = in<&S::simulation, &Sim::dt>()},
   {.name = "simulation.events", .type = Type::choice, .choices = {"located", "naive"},
-   .doc = "`\"located\"` (events as roots, SPEC §4) or `\"naive\"` (switch inside the step)",
+   .doc = "`\"located\"` (events as roots, docs/model.md §4) or `\"naive\"` (switch inside the step)",
    .store = in<&S::simulation, &Sim::events>()},
   {.name = "simulation.project", .type = Type::boolean, .doc = "CVODE BDF projection onto SO(3)",
    .store = in<&S::simulation, &Sim::project>()},

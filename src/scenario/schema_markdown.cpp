@@ -147,7 +147,7 @@ std::string section(std::string_view dotted, std::string_view level = "##") {
   return std::string(level) + " `[" + std::string(dotted) + "]` — " + how + "\n\n" + doc + ".\n\n";
 }
 
-// What each term kind adds (SPEC §4's reference signals), by enum value.
+// What each term kind adds (docs/model.md §4's reference signals), by enum value.
 std::string_view kind_formula(ProfileTerm::Kind kind) {
   switch (kind) {
     case ProfileTerm::Kind::step: return "`amount` for `t > start`";
@@ -203,7 +203,7 @@ std::string markdown() {
   md += section("vehicle.saturation", "###") + key_table("vehicle.saturation");
 
   md += section("controller");
-  md += "`type` (" + constraint_text(key("controller.type")) + ": SPEC §3.1–§3.4) is required and decides which "
+  md += "`type` (" + constraint_text(key("controller.type")) + ": docs/model.md §3.1–§3.4) is required and decides which "
         "other keys exist. A key of another type is refused as *not applicable*.\n\n";
   md += controller_types_table();
   md += key_table("controller", &key("controller.type"));

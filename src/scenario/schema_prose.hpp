@@ -29,7 +29,7 @@ Errors have one form, `<file>:<line>:<column>: <dotted.key>: <problem>`
 those of its parent table; parts that are unknown are left out). The CLI
 exits with status 2 on any of them.
 
-Units are SI; frames follow SPEC §1 (world z up, `R` maps body to world,
+Units are SI; frames follow docs/model.md §1 (world z up, `R` maps body to world,
 `Ω` in the body frame). Angles are in **radians** except where a key name
 ends in `_deg`.
 
@@ -52,7 +52,7 @@ only `start < end` (and `start >= 0`) is checked.
 
 )md";
 
-inline constexpr const char* kHeading = R"md(**Heading singularity** (SPEC §3.1, issue 14). Lee's desired attitude takes
+inline constexpr const char* kHeading = R"md(**Heading singularity** (docs/model.md §3.1, issue 14). Lee's desired attitude takes
 b2d = b3d × b1c / |b3d × b1c|, undefined where the desired thrust axis b3d
 is parallel to the heading axis b1c = (cos ψd, sin ψd, 0); near it the
 feed-forward Ωd grows like 1/|b3d × b1c| (a start at 16 m/s along the heading
@@ -64,7 +64,7 @@ windows.
 - `"fail"` (default): the run ends at the event, `status = failed`, the
   reason names `heading_singular`, its time and the margin; the trajectory up
   to the event is kept (exit 3). The default because it is the law as
-  specified: past the singularity SPEC §3.1 defines no closed loop, and a
+  specified: past the singularity docs/model.md §3.1 defines no closed loop, and a
   benchmark must not silently run a different controller; sweeps record the
   failure instead of grinding.
 - `"hold"`: at the event b1d (Rd's first column) is frozen as h and Rd is
@@ -97,13 +97,13 @@ z = { offset = 0.0, terms = [ { kind = "step", start = 1.0, amount = 1.0 } ] }
 
 inline constexpr const char* kProfilesEnd = R"md(Constraints: `start >= 0` for the timed kinds (step, ramp, smoothstep,
 rate); `end > start`. Starts and ends are breakpoints: they become time
-events (SPEC §4). All values are floats (`omega` in rad/s, `phase` in rad).
+events (docs/model.md §4). All values are floats (`omega` in rad/s, `phase` in rad).
 
 )md";
 
 inline constexpr const char* kAttitudeSign = R"md(The quaternion and axis/angle forms also fix the sign of the quaternion: with
 `sign_mode = "none"` or `"hysteresis"` it starts the continuous lift of `qe`
-(SPEC §10), so `q` and `−q` give the same `R` but opposite `h0` (and, for
+(docs/model.md §10), so `q` and `−q` give the same `R` but opposite `h0` (and, for
 `"none"`, opposite torques). Axis/angle means `q = (cos θ/2, sin θ/2 n)`:
 `angle_deg = 270` is a 270° error on the lift (η < 0; `"none"` turns the
 long way home), not the 90° of `angle_deg = −90`. The matrix and Euler forms
@@ -152,7 +152,7 @@ registry (`quadbench list`) when the main job reads the files.
 | `integrators` | array of integrator names | every registered one | the methods compared |
 
 Arrays are non-empty and without repeats (leave a key out for its default).
-The reference (SPEC §7) and the timed repeats (`reproduce --repeat`, 1 in
+The reference (docs/model.md §7) and the timed repeats (`reproduce --repeat`, 1 in
 `--quick`) are not the file's.
 
 ### `[benchmark.lyapunov]` — the Lyapunov analysis (`quadbench lyapunov`)
@@ -253,7 +253,7 @@ no line. A malformed override is refused naming `--set`.
 
 These are checked before the TOML parser (toml++ 3.3.0) runs, because it
 crashes, asserts or reaches undefined behaviour on some inputs
-(RELIABILITY.md, "Traps"). Each is refused with a line:column:
+(tests/RELIABILITY.md, "Traps"). Each is refused with a line:column:
 
 - files larger than 1 MiB; empty files; directories and other non-regular
   files (a FIFO would block); unreadable files;
@@ -291,7 +291,7 @@ inline constexpr const char* kNominalEnd = R"md(The plant (`ṗ, v̇, Ṙ, Ω̇`
 
 inline constexpr const char* kSweep = R"md(# Sweep files
 
-A sweep (`quadbench sweep FILE`, SPEC §14) runs one base scenario many times,
+A sweep (`quadbench sweep FILE`, docs/model.md §14) runs one base scenario many times,
 each sample changing some keys. A sample is nothing but `--set` strings:
 `quadbench run BASE --set <fixed_set…> --set <sample set…>` reproduces it
 exactly. The loader (`src/sweep/sweep_file.cpp`) is strict like the scenario

@@ -92,7 +92,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
   }
 
   if (scenario_.sensor) {
-    // The noise of sample k is a pure function of (seed, k) (SPEC §14's
+    // The noise of sample k is a pure function of (seed, k) (docs/model.md §14's
     // generator): n = σ·(N, N, N) from draws 0–5, rotation exp(n^).
     const Sensor& sensor = *scenario_.sensor;
     const double sigma = sensor.attitude_noise_deg * std::numbers::pi / 180.0;
@@ -132,7 +132,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
   using K = StateEventInfo::Kind;
   if (uses_geometric_thrust_axis()) {
     state_events_.push_back({K::thrust_singular, 0, "thrust_singular"});
-    // GTC's heading singularity (SPEC §3.1, issue 14): |b3d × b1c| falls
+    // GTC's heading singularity (docs/model.md §3.1, issue 14): |b3d × b1c| falls
     // to controller.heading_margin.  `fail` ends the run there; `hold`
     // holds b1d until the margin exceeds heading_release_margin (a second
     // located event: hysteresis, so the two cannot chatter).
@@ -142,7 +142,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
           {K::heading_singular, 0, "heading_singular", true,
            "the desired thrust axis b3d became parallel to the heading axis b1c (|b3d x b1c| = "
            "controller.heading_margin = " + format_number(c.heading_margin) +
-               "): Lee's desired attitude (SPEC 3.1) is undefined there and its feed-forward grows like "
+               "): Lee's desired attitude (docs/model.md section 3.1) is undefined there and its feed-forward grows like "
                "1/|b3d x b1c|; controller.heading_singularity = \"fail\""});
     } else {
       // hold: the held heading, the release, then the end of the turn back
@@ -164,7 +164,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
   // A custom law's thrust is known only from the whole law: its thrust
   // events cost (and count) a field evaluation.
   if (custom_ && (sat.thrust_min || sat.thrust_max)) events_need_field_ = true;
-  // SPEC §10: the lift's chart event (none, hysteresis) and the jump.
+  // docs/model.md §10: the lift's chart event (none, hysteresis) and the jump.
   if (sign_uses_lift()) state_events_.push_back({K::lift_chart, 0, "lift_chart"});
   if (uses_sign_rule() && scenario_.controller.sign_mode == SignMode::hysteresis)
     state_events_.push_back({K::hysteresis_jump, 0, kHysteresisJumpName});
@@ -275,7 +275,7 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
   State buffer;
   const State& x = sensed(x_true, segment, buffer);
   // The controller's model of the vehicle ([controller.nominal] or the
-  // plant's own values, SPEC §14 (c)), built once in the constructor.
+  // plant's own values, docs/model.md §14 (c)), built once in the constructor.
   const Vehicle& vehicle = controller_vehicle_;
   if (custom_) {
     const PositionTarget position = position_target(t, segment);
@@ -334,7 +334,7 @@ void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, boo
   e.thrust_cut = cut;
   const Vehicle& vehicle = scenario_.vehicle;
   if (scenario_.model == Model::full) {
-    // SPEC §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
+    // docs/model.md §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
     e.tangent.p_dot = x.v;
     e.tangent.v_dot = -vehicle.gravity * e3 + (thrust / vehicle.mass) * x.R.col(2);
   } else {
@@ -433,8 +433,8 @@ ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x_tr
   const int segment = mode.segment;
   // The thrust law of each controller without its attitude law (which the
   // thrust does not depend on): GTC and the geometric hybrid f = A·Re3 with
-  // A = −Kx ex − Kv ev + m g e3 + m ẍd (SPEC §3.1); the paper's hybrid the z
-  // row of Eq. 42 (SPEC §3.3).  Must equal ControlOutput::thrust/force_norm
+  // A = −Kx ex − Kv ev + m g e3 + m ẍd (docs/model.md §3.1); the paper's hybrid the z
+  // row of Eq. 42 (docs/model.md §3.3).  Must equal ControlOutput::thrust/force_norm
   // (test: ClosedLoop.ThrustCommandMatchesTheField).
   ThrustCommand c;
   const ControllerParams& k = scenario_.controller;
@@ -586,7 +586,7 @@ void ClosedLoop::state_event_functions(double t, const Evaluation& e, const Mode
 
 void ClosedLoop::sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const {
   for (std::size_t i = 0; i < state_events_.size(); ++i) {
-    // SPEC §10: g = h·η + δ (O(1), falling into the jump set) and the
+    // docs/model.md §10: g = h·η + δ (O(1), falling into the jump set) and the
     // chart's ⟨qe, lift⟩ − ½.
     if (state_events_[i].kind == StateEventInfo::Kind::hysteresis_jump)
       g[i] = s * qe.w() + scenario_.controller.hysteresis;
@@ -663,7 +663,7 @@ Mode ClosedLoop::initial_mode(double t0, const State& x, long* field_evals) cons
   if (sign_uses_lift()) {
     // The lift starts at qe(0) itself, in the sign of the file's quaternion
     // when it gave one (q and −q: the same R, opposite h0); h0 = sgn(η(0))
-    // (SPEC §10, sgn 0 := +1).
+    // (docs/model.md §10, sgn 0 := +1).
     State buffer;
     const State& xs = sensed(x, mode.segment, buffer);
     Eigen::Quaterniond qe = raw_error_quaternion(law_target(t0, xs, mode, field_evals), xs.R);
@@ -729,7 +729,7 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
       case StateEventInfo::Kind::lift_chart: {
         // At the root the comparison cannot decide: the event that fired
         // does.  The chart takes the lifted qe as its new reference (the
-        // field does not change); the jump sets h⁺ = sgn(η) (SPEC §10).
+        // field does not change); the jump sets h⁺ = sgn(η) (docs/model.md §10).
         const SignedError se = sign_error(t, x, next, field_evals);
         if (ev.kind == StateEventInfo::Kind::lift_chart) {
           next.sign.lift = {se.qe.w(), se.qe.x(), se.qe.y(), se.qe.z()};

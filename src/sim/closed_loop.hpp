@@ -3,7 +3,7 @@
 // One const object serves every integrator.  evaluate(t, x, mode) is a pure,
 // smooth function of its arguments between events: discontinuities (time
 // breakpoints, the thrust cut-off, input saturation) are carried by `Mode`
-// and changed only at located events (SPEC §4).  evaluate_naive(t, x) is
+// and changed only at located events (docs/model.md §4).  evaluate_naive(t, x) is
 // the paper's way (Algorithm 4): the mode is read off t and saturation is a
 // clip inside the field; it exists to measure what that costs.
 #pragma once
@@ -40,7 +40,7 @@ struct Mode {
   bool heading_return = false;
   double return_start = 0.0;
   double return_angle = 0.0;
-  QuaternionSign sign;           // QOATC's memory h and lift (SPEC §10)
+  QuaternionSign sign;           // QOATC's memory h and lift (docs/model.md §10)
   bool operator==(const Mode&) const = default;
 };
 
@@ -57,16 +57,16 @@ struct Evaluation {
   ControlOutput control;       // raw commands and errors
 };
 
-// A state event: a signed, O(1), smooth root function g(t, x) (RELIABILITY
-// root-finding traps), located by every integrator.
-// The name of the hysteresis jump in summaries (SPEC §10), wherever it is taken.
+// A state event: a signed, O(1), smooth root function g(t, x) (tests/RELIABILITY.md
+// "Traps": root finding), located by every integrator.
+// The name of the hysteresis jump in summaries (docs/model.md §10), wherever it is taken.
 inline constexpr const char* kHysteresisJumpName = "hysteresis_jump";
 
 struct StateEventInfo {
   enum class Kind {
     thrust_min, thrust_max, torque_upper, torque_lower, thrust_singular, heading_singular,
     heading_release, heading_returned,
-    hysteresis_jump,  // h·qe.w + δ, falling: h jumps to sgn(qe.w) (SPEC §10)
+    hysteresis_jump,  // h·qe.w + δ, falling: h jumps to sgn(qe.w) (docs/model.md §10)
     lift_chart,       // ⟨qe, lift⟩ − ½, falling: the lift is re-anchored (no change in the field)
   };
   StateEventInfo(Kind k, int a, std::string n, bool t = false, std::string w = {})
@@ -189,7 +189,7 @@ class ClosedLoop {
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
   // After a time event (the target or the sensed attitude may jump): the
   // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump
-  // taken there (SPEC §10's h⁺ = sgn(qe.w)).
+  // taken there (docs/model.md §10's h⁺ = sgn(qe.w)).
   void update_sign(double t, const State& x, Mode& mode, long* field_evals) const;
   bool sign_uses_lift() const;
   // The raw thrust command and |A| (GTC's desired force; 0 where a law has
@@ -221,7 +221,7 @@ class ClosedLoop {
   Mat3 inertia_inverse_ = Mat3::Identity();
   Eigen::PartialPivLU<Mat3> inertia_lu_;
   bool inertia_diagonal_ = false;
-  Vehicle controller_vehicle_;  // what the controller believes (SPEC §14 (c))
+  Vehicle controller_vehicle_;  // what the controller believes (docs/model.md §14 (c))
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
   std::vector<std::string> breakpoint_names_;

@@ -1,4 +1,4 @@
-// Dense output between two step points (SPEC §12): cubic Hermite from the
+// Dense output between two step points (docs/model.md §12): cubic Hermite from the
 // states and the field at both ends, so that outputs and event location cost
 // no field evaluation.
 //   R^n parts (and every entry of a flat state): cubic Hermite from

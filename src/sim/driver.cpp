@@ -100,7 +100,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   if (!located && loop.scenario().controller.sign_mode == SignMode::hysteresis &&
       loop.scenario().controller.type != ControllerType::gtc)
     throw std::invalid_argument(name + ": sign_mode = \"hysteresis\" needs located events (its memory h "
-                                       "jumps at a located state event, SPEC §10); events = naive has no mode");
+                                       "jumps at a located state event, docs/model.md §10); events = naive has no mode");
   const int n_events = located ? loop.num_state_events() : 0;
   if (n_events > kMaxStateEvents) throw std::logic_error("more state events than the driver holds");
 
@@ -382,7 +382,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
         const int h_before = mode.sign.h;
         mode = loop.after_state_events(t_root, x_root, mode, fired.data(), &counters.event_field_evals);
         if (mode.sign.h != h_before && !loop.hysteresis_jump_fired(fired.data())) {
-          // A jump made due by another event's discontinuity (SPEC §10):
+          // A jump made due by another event's discontinuity (docs/model.md §10):
           // recorded like the located one.
           result.events.push_back({kHysteresisJumpName, t_root, EventRecord::Kind::state, -1});
         }

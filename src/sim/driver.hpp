@@ -1,4 +1,4 @@
-// The one integration driver (SPEC §4, §12): output grid, time events (a
+// The one integration driver (docs/model.md §4, §12): output grid, time events (a
 // step is made to land on each breakpoint), state events (detected by a
 // sign change of the event functions over a step and located on the
 // method's interpolant by Illinois false position, to 1e-12 s, then one

@@ -1,5 +1,5 @@
 // What an integrator sees of the closed loop: the field at (t, x) in the
-// driver's current mode, with every evaluation counted by purpose (SPEC §12:
+// driver's current mode, with every evaluation counted by purpose (docs/model.md §12:
 // "every field evaluation is counted, whoever asked for it").  No
 // allocation, no virtual call: kernels call it directly in their stage loops.
 #pragma once
@@ -37,7 +37,7 @@ class FieldContext {
   // everything the event functions read — built in place in `slot`
   // (guaranteed elision into the placement new): an assignment would copy
   // the ~480-byte Evaluation member by member, 120–210 instructions per step
-  // by callgrind.  How a step's end evaluation is made (SPEC §12: the next
+  // by callgrind.  How a step's end evaluation is made (docs/model.md §12: the next
   // step's first stage, the interpolant's end slope, the event functions'
   // input); the driver completes it (ClosedLoop::complete_outputs) only
   // where it writes a row with derived columns there, so a step costs

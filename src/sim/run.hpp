@@ -1,5 +1,5 @@
 // What every integrator takes and returns: run settings, work counters,
-// events, the recorded trajectory and a status (SPEC §7; STYLE: "termination
+// events, the recorded trajectory and a status (docs/model.md §7; STYLE: "termination
 // is a result; failure is an exception").
 #pragma once
 
@@ -43,12 +43,12 @@ struct RunSettings {
 // place").  CVODE fills the same fields from its own counters.
 struct Counters {
   long steps = 0;             // accepted steps
-  // Field evaluations, by purpose (SPEC §12).  Every evaluation any part of
+  // Field evaluations, by purpose (docs/model.md §12).  Every evaluation any part of
   // a run makes is counted in exactly one of these:
   long rhs_evals = 0;          // the method's own: stages, the end-of-step (FSAL) one, Jacobians
   long event_field_evals = 0;  // event detection/location and mode classification
   long dense_output_evals = 0; // evaluations made only to interpolate (contd8's 3 stages per interpolated
-                               // step of rkmk853/dp853; 0 for every other method: SPEC §12)
+                               // step of rkmk853/dp853; 0 for every other method: docs/model.md §12)
   long output_evals = 0;       // derived output columns (f, M, desired and error attitude), apart
   // rhs_evals + event_field_evals + dense_output_evals: what integrating cost
   // (set by the driver at the end of a run; output_evals are not in it).
@@ -58,14 +58,14 @@ struct Counters {
   long event_evals = 0;       // state-event function evaluations (cheap ones included)
   long rejected_steps = 0;    // adaptive methods: steps refused by the error test
   // CVODE only (zero elsewhere), but newton_iterations, which lgvi also
-  // fills (its Newton iterations for F_k, SPEC §11; they evaluate no field).
+  // fills (its Newton iterations for F_k, docs/model.md §11; they evaluate no field).
   long newton_iterations = 0;
   long error_test_failures = 0;
   long nonlinear_conv_failures = 0;
   long jacobian_evals = 0;
   long rhs_evals_jacobian = 0;  // field evaluations spent on difference-quotient Jacobians
   long projections = 0;
-  // Controller conditions met while evaluating the field (RELIABILITY 19–20).
+  // Controller conditions met while evaluating the field (tests/RELIABILITY.md case 19–20).
   long thrust_singular = 0;
   long heading_hold = 0;  // evaluations with the heading held (controller.heading_singularity = "hold")
 
@@ -91,7 +91,7 @@ struct Sample {
   Vec3 xd = Vec3::Zero();                                   // desired position
   Vec3 vd = Vec3::Zero();                                   // desired velocity ẋd (the reference's, as the law used it)
   Eigen::Quaterniond qd = Eigen::Quaterniond::Identity();  // desired attitude used
-  Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q (lifted: SPEC §10)
+  Eigen::Quaterniond qe = Eigen::Quaterniond::Identity();  // error quaternion qd* ⊗ q (lifted: docs/model.md §10)
   double sign = 1.0;  // the s the attitude law applied to qe.xyz (h with hysteresis)
   // Not trajectory.csv columns; read by the sweep metrics (certification's
   // borderline test and the work-verdict mechanism, docs/sweeps.md):
@@ -140,7 +140,7 @@ struct RunResult {
   bool completed() const { return status == RunStatus::completed; }
 };
 
-// The output grid of SPEC §7: t0 + k·h for k = 0..m−1, then t_final,
+// The output grid of docs/model.md §7: t0 + k·h for k = 0..m−1, then t_final,
 // computed on demand (a run never stores it: its size is unbounded).
 class OutputGrid {
  public:

@@ -73,7 +73,7 @@ class Stepper {
 
 // What every one-step method keeps between steps (fixed-step kernels and
 // the adaptive pairs): the step's ends t0/t1, x0/x1 and the field at each.
-// The end evaluation of one step is the first stage of the next (SPEC §12):
+// The end evaluation of one step is the first stage of the next (docs/model.md §12):
 // begin_step() swaps the two buffers instead of copying the ~480-byte
 // Evaluation, and the new end is built in place (emplace_end).
 class OneStepMethod : public Stepper {

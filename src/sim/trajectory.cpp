@@ -135,7 +135,7 @@ Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x
   Mode next = loop.after_time_event(t, x, mode, field_evals);
   // A time event can carry the state into the jump set (the target or, with
   // [sensor], the measured attitude jumps there): the jump is taken at once
-  // and recorded as the state event it is (SPEC §10).
+  // and recorded as the state event it is (docs/model.md §10).
   if (next.sign.h != mode.sign.h)
     events.push_back({std::string(kHysteresisJumpName), t, EventRecord::Kind::state, -1});
   return next;

@@ -55,7 +55,7 @@ std::string trajectory_csv(const std::vector<Sample>& samples);
 // Streams trajectory.csv (issue 11): rows go to `path`.tmp.<pid> as the
 // driver produces them (through a 1 MiB buffer), so memory is bounded
 // whatever the number of rows; commit() flushes, fsyncs and renames it to
-// `path` (RELIABILITY 23).  Destroyed uncommitted, the temp file is removed.
+// `path` (tests/RELIABILITY.md case 23).  Destroyed uncommitted, the temp file is removed.
 // It keeps the last row for summary.json.  An I/O error (disk full) stops
 // further writes and is thrown by commit(), naming the file.
 class TrajectoryFile final : public SampleSink {

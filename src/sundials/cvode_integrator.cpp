@@ -45,7 +45,7 @@ struct NonlinearSolverGuard {
   }
 };
 
-// Projection onto SO(3) (SPEC §5 "cvode-bdf + project"): the polar factor
+// Projection onto SO(3) (docs/model.md §5 "cvode-bdf + project"): the polar factor
 // of R, the nearest rotation in the Frobenius norm.
 int projection_callback(realtype /*t*/, N_Vector ycur, N_Vector corr, realtype /*eps*/,
                         N_Vector /*err*/, void* user_data) {

@@ -27,7 +27,7 @@ int field_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   try {
     const State x = state_of(y);
     const FlatState dy = flat_derivative(x, (*data->field)(t, x));
-    // CVODE 6.4.1 does not treat NaN as a failure (RELIABILITY): say so.
+    // CVODE 6.4.1 does not treat NaN as a failure (tests/RELIABILITY.md, "Traps"): say so.
     if (!dy.allFinite()) {
       if (!data->nonfinite) data->nonfinite_time = t;
       data->nonfinite = true;

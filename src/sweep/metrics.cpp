@@ -17,7 +17,7 @@ void MetricsSink::write(const Sample& row) {
     t_first_ = row.t;
   } else {
     sign_switches_ += h != sign_prev_;
-    // ∫|Ω|dt, trapezoid rule over the output rows (SPEC §14's unwinding measure).
+    // ∫|Ω|dt, trapezoid rule over the output rows (docs/model.md §14's unwinding measure).
     rotation_ += 0.5 * (row.t - t_prev_) * (w + w_prev_);
   }
   t_prev_ = row.t;
@@ -41,7 +41,7 @@ void MetricsSink::write(const Sample& row) {
 SampleMetrics MetricsSink::finish(const RunResult& result) const {
   SampleMetrics m;
   m.status = result.completed() ? "completed" : "failed";
-  m.field_evals = result.counters.field_evals_total;  // every evaluation of the integration (SPEC §12)
+  m.field_evals = result.counters.field_evals_total;  // every evaluation of the integration (docs/model.md §12)
   m.rotation_traversed = rotation_;
   m.sign_switches = sign_switches_;
   m.peak_omega = peak_w_;

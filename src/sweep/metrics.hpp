@@ -1,5 +1,5 @@
 // Per-sample metrics of a sweep, computed streaming from the output rows
-// (SPEC §14: no stored trajectory), and the statistics of sweep.json:
+// (docs/model.md §14: no stored trajectory), and the statistics of sweep.json:
 // Wilson 95 % intervals and quantiles.
 #pragma once
 
@@ -68,7 +68,7 @@ inline constexpr std::array<std::string_view, 19> kMetricColumns{
     "peak_omega",      "peak_omega_d", "min_heading_margin", "sign_switches"};
 
 // The streaming metrics of one run: every row updates a few numbers.  No
-// allocation per row (SPEC §14: the sweep's hot path is the run itself).
+// allocation per row (docs/model.md §14: the sweep's hot path is the run itself).
 class MetricsSink final : public SampleSink {
  public:
   MetricsSink(const SuccessCriteria& success, bool full_model) : success_(success), full_(full_model) {}

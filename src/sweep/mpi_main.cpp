@@ -1,7 +1,7 @@
 // quadbench_mpi FILE [--samples N] [--seed S] [--threads N] [--out DIR]
 //                    [--keep-trajectories K] [--quiet]
 //
-// `quadbench sweep` over MPI ranks (SPEC §14): rank r runs samples
+// `quadbench sweep` over MPI ranks (docs/model.md §14): rank r runs samples
 // r, r + K, r + 2K, … (cyclic, so every rank gets a mix of grid cells and of
 // cheap and expensive samples) on its own thread pool; rank 0 gathers the
 // outcomes, puts them in index order and writes sweep.csv and sweep.json
@@ -27,7 +27,7 @@ namespace {
 using namespace quadbench;
 
 int run(int argc, char** argv, int rank, int size) {
-  CLI::App app{"quadbench_mpi: a quadbench sweep over MPI ranks (SPEC §14)"};
+  CLI::App app{"quadbench_mpi: a quadbench sweep over MPI ranks (docs/model.md §14)"};
   std::string file;
   std::optional<std::uint64_t> samples, seed;
   unsigned threads = 1;

@@ -1,4 +1,4 @@
-// Running a sweep (SPEC §14): one sample = one run of the base scenario with
+// Running a sweep (docs/model.md §14): one sample = one run of the base scenario with
 // the sample's --set strings; a thread pool runs any subset of the samples
 // (all of them, or one MPI rank's share) and returns the outcomes in the
 // order asked for; the writers turn the outcomes, in index order, into

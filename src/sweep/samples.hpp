@@ -1,4 +1,4 @@
-// Sample generation (SPEC §14): grid entries form a product, random entries
+// Sample generation (docs/model.md §14): grid entries form a product, random entries
 // are drawn per sample from the counter-based stream of (seed, index, draw).
 // A sample is nothing but `--set` strings applied to the base scenario by
 // the loader, exactly as `quadbench run BASE --set …` applies them, so a row

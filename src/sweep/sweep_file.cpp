@@ -46,7 +46,7 @@ class Reader {
     throw ConfigError(file_, line, col, key, problem);
   }
 
-  // Refuses keys of `t` not in `allowed` (SPEC §14: strict like scenarios).
+  // Refuses keys of `t` not in `allowed` (docs/model.md §14: strict like scenarios).
   void check_keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
     for (auto&& [k, v] : t) {
       const std::string name(k.str());

@@ -1,4 +1,4 @@
-// Sweep files (SPEC §14; format in scenarios/SCHEMA.md, "Sweep files"):
+// Sweep files (docs/model.md §14; format in scenarios/SCHEMA.md, "Sweep files"):
 // a base scenario, fixed --set overrides, [[vary]] entries and [success]
 // thresholds.  The loader is strict like the scenario loader: every unknown
 // key, bad distribution, varied key the scenario schema does not have and
@@ -50,7 +50,7 @@ struct VaryEntry {
 };
 
 // [success]: a sample succeeds when its run completed and every threshold
-// given holds (SPEC §14).  Absent thresholds are not checked.
+// given holds (docs/model.md §14).  Absent thresholds are not checked.
 struct SuccessCriteria {
   std::optional<double> position_error;      // m, |p − xd| at the final time
   std::optional<double> attitude_error_deg;  // deg, geodesic angle to Rd at the final time

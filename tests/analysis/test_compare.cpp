@@ -138,7 +138,7 @@ TEST(Compare, HelixWithTwoFixedStepMethodsAndCvode) {
     for (std::size_t i = 0; i < 3; ++i) {
       const CompareRow& row = *by[m][i];
       EXPECT_TRUE(row.completed);
-      EXPECT_EQ(row.counters.rhs_evals, 4 * row.counters.steps + 1) << m;  // SPEC §12: s·N + 1
+      EXPECT_EQ(row.counters.rhs_evals, 4 * row.counters.steps + 1) << m;  // docs/model.md §12: s·N + 1
       EXPECT_EQ(row.counters.steps, std::lround(10.0 / row.dt)) << m;
       if (i > 0) {
         EXPECT_LT(row.errors.pos_max, by[m][i - 1]->errors.pos_max / 10) << m;
@@ -252,7 +252,7 @@ TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
   EXPECT_GT(links, 5);
   EXPECT_TRUE(fs::exists(out / "compare" / "helix" / "compare.csv"));
   EXPECT_TRUE(fs::exists(out / "compare" / "hybrid_flip" / "compare.json"));
-  // The shipped sweeps (SPEC §14) and the thread-scaling measurement.
+  // The shipped sweeps (docs/model.md §14) and the thread-scaling measurement.
   EXPECT_NE(report.find("## Sweeps"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "sweeps" / "region_of_attraction_gtc" / "sweep.csv"));
   EXPECT_TRUE(fs::exists(out / "sweeps" / "unwinding_qoatc" / "sweep.json"));

@@ -1,4 +1,4 @@
-// Lyapunov functions (SPEC §8): the QOATC energy balance, GTC's decrease on
+// Lyapunov functions (docs/model.md §8): the QOATC energy balance, GTC's decrease on
 // the helix, the V̇ > 0 window of the paper's hybrid, the analytic
 // derivatives against finite differences along the flow, and the CLI.
 #include "methods/registry.hpp"
@@ -78,7 +78,7 @@ std::string first_line(const std::string& s) { return s.substr(0, s.find('\n'));
 }  // namespace
 
 TEST(Lyapunov, AttitudeRegulationEnergyBalanceAndMonotoneDecrease) {
-  // SPEC §3.2 / §6 S3b: V̇q = −kΩ|Ω|² exactly, so Vq(0) − Vq(T) = ∫ kΩ|Ω|² dt.
+  // docs/model.md §3.2 / §6 S3b: V̇q = −kΩ|Ω|² exactly, so Vq(0) − Vq(T) = ∫ kΩ|Ω|² dt.
   // A fine output grid (1 ms) makes composite Simpson's error negligible.
   const Analysed a = analyse("attitude_regulation", {"simulation.output_step=0.001"});
   ASSERT_TRUE(a.result.completed()) << a.result.reason;

@@ -1,5 +1,5 @@
 // The quadbench executable end to end: exit codes, messages, outputs written
-// atomically and only on success (RELIABILITY 1–13, 23, 25).
+// atomically and only on success (tests/RELIABILITY.md case 1–13, 23, 25).
 #include "methods/registry.hpp"
 #include "test_support.hpp"
 
@@ -86,7 +86,7 @@ TEST(Cli, UnknownIntegratorListsValidNames) {
 }
 
 TEST(Cli, InvalidToleranceRefusedBeforeCvode) {
-  // RELIABILITY 12.
+  // tests/RELIABILITY.md case 12.
   const Output o = run("run " + kScenarios + "helix.toml --rtol -1 --out /nonexistent/never");
   EXPECT_EQ(o.status, 2) << o.text;
   EXPECT_NE(o.text.find("simulation.rtol"), std::string::npos) << o.text;

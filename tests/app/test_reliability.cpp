@@ -1,4 +1,4 @@
-// The fault catalogue of ../shared/RELIABILITY.md, case by case: each test
+// The fault catalogue of tests/RELIABILITY.md, case by case: each test
 // is named Reliability.CaseNN_<what>[_FixedStep|_Cvode]; tests/RELIABILITY.md
 // maps every case (1–29) to its tests, here and elsewhere, and says what the
 // program does.  Integration cases (13–18) run the same check on the

@@ -65,7 +65,7 @@ RunResult run_peer(const std::string& name, const std::string& peer, double valu
   return info.run(*problem(name).loop, settings(name, info.fixed_step, value));
 }
 
-// CVODE Adams at 1e-12 (SPEC §7's reference), once per scenario.
+// CVODE Adams at 1e-12 (docs/model.md §7's reference), once per scenario.
 const RunResult& reference(const std::string& name) {
   static std::map<std::string, RunResult> cache;
   auto it = cache.find(name);
@@ -112,7 +112,7 @@ TEST_P(SameFixedStep, OdeintRk4IsQuadbenchRk4ToRoundOff) {
   ASSERT_TRUE(peer.completed()) << peer.reason;
   EXPECT_EQ(peer.counters.steps, ours.counters.steps);
   // odeint's do_step evaluates the start of every step; quadbench reuses the
-  // end-of-step evaluation as the next first stage (SPEC §12) and pays one
+  // end-of-step evaluation as the next first stage (docs/model.md §12) and pays one
   // extra evaluation per smooth segment (the last step's end): s·N + 1.
   EXPECT_EQ(ours.counters.rhs_evals,
             peer.counters.rhs_evals + static_cast<long>(ours.events.size()) + 1);
@@ -198,7 +198,7 @@ class EveryPeer : public ::testing::TestWithParam<std::string> {};
 TEST_P(EveryPeer, HonoursTimeEventsOnHybridFlip) {
   // Breakpoints at 1, 4, 8 s: the peer stops at each, switches the mode and
   // restarts.  While the thrust is cut (4 < t < 8) the flight is ballistic,
-  // which every method of order ≥ 2 integrates exactly (SPEC §4's check);
+  // which every method of order ≥ 2 integrates exactly (docs/model.md §4's check);
   // a solver stepping across t = 4 s or 8 s in the wrong mode fails it.
   const std::string peer = GetParam();
   const peers::PeerInfo& info = peers::find_peer(peer);

@@ -96,7 +96,7 @@ TEST(Control, GtcMomentContainsGyroscopicTermForSpinningBodyWithZeroError) {
 }
 
 TEST(Control, QoatcSameCommandForQAndMinusQWithSignFix) {
-  // RELIABILITY 21: q and −q are the same attitude; with the sign fix the
+  // tests/RELIABILITY.md case 21: q and −q are the same attitude; with the sign fix the
   // command is identical, including at a 180° error.
   Scenario s = quadbench::testing::attitude_regulation_scenario();
   AttitudeTarget target;
@@ -130,7 +130,7 @@ TEST(Control, QoatcSameCommandForQAndMinusQWithSignFix) {
 }
 
 TEST(Control, QoatcLyapunovIdentityHoldsPointwise) {
-  // SPEC §3.2: Vq = 2kq(1 − s qe.w) + ½ΩᵀJΩ has V̇q = −kΩ|Ω|² (constant qd,
+  // docs/model.md §3.2: Vq = 2kq(1 − s qe.w) + ½ΩᵀJΩ has V̇q = −kΩ|Ω|² (constant qd,
   // no saturation).  Check the derivative along the field at random states.
   const Scenario s = quadbench::testing::attitude_regulation_scenario();
   const ClosedLoop loop(s);
@@ -154,7 +154,7 @@ TEST(Control, QoatcLyapunovIdentityHoldsPointwise) {
 }
 
 TEST(Control, ThrustSingularGivesFiniteCommandsAndACondition) {
-  // RELIABILITY 19: A = 0 (a commanded free fall that exactly cancels gravity).
+  // tests/RELIABILITY.md case 19: A = 0 (a commanded free fall that exactly cancels gravity).
   const Scenario s = quadbench::testing::helix_scenario();
   PositionTarget ref;
   ref.x[2] = Vec3(0.0, 0.0, -s.vehicle.gravity);  // ẍd = −g e3 ⇒ A = 0 at zero error
@@ -167,7 +167,7 @@ TEST(Control, ThrustSingularGivesFiniteCommandsAndACondition) {
 }
 
 TEST(Control, HeadingParallelToThrustIsFiniteOnlyWithTheHeldAxis) {
-  // RELIABILITY 20, SPEC §3.1: b3d = e1 = b1c.  Request a horizontal force
+  // tests/RELIABILITY.md case 20, docs/model.md §3.1: b3d = e1 = b1c.  Request a horizontal force
   // along x.  Lee's construction is undefined there (the heading_singular
   // event stops or holds before it); the margin says so, and with the
   // heading held (`hold`) Rd is a rotation with b3d = e1 and b1d = h.

@@ -51,7 +51,7 @@ foreach(method rk4 rkmk45)
   set(final_${method} ${CMAKE_MATCH_2})
 endforeach()
 # The law leaves a visible final error (no feed-forward): the built-in
-# GTC's falls below 1e-8 m on the helix (SPEC §3.1), so a smaller one would
+# GTC's falls below 1e-8 m on the helix (docs/model.md §3.1), so a smaller one would
 # mean the custom law never ran.  The two integrators solve the same field:
 # their positions agree far below that error.  (if(LESS) compares as
 # floating point.)

@@ -1,5 +1,5 @@
-// The one driver's dense output and event location (SPEC §12) and the
-// adaptive Dormand–Prince pair rkmk45/dp45 (SPEC §13).
+// The one driver's dense output and event location (docs/model.md §12) and the
+// adaptive Dormand–Prince pair rkmk45/dp45 (docs/model.md §13).
 #include "methods/registry.hpp"
 #include "integrators/dormand_prince.hpp"
 #include "integrators/integrator.hpp"
@@ -177,7 +177,7 @@ TEST(DormandPrince, ErrorFollowsTheToleranceAndStaysOnSO3) {
   }
 }
 
-// SPEC §13's target: rkmk45 at rtol = atol = 1e-9 on helix: max position
+// docs/model.md §13's target: rkmk45 at rtol = atol = 1e-9 on helix: max position
 // error ≤ 1e-6 m and |RᵀR − I| ≤ 1e-12.
 TEST(DormandPrince, Rkmk45MeetsTheHelixTarget) {
   const RunResult r = run(scenario("helix", {"simulation.rtol=1e-9", "simulation.atol=1e-9"}), "rkmk45");

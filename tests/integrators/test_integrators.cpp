@@ -1,4 +1,4 @@
-// The integrator family (SPEC §5): one typed suite over every fixed-step
+// The integrator family (docs/model.md §5): one typed suite over every fixed-step
 // method — exact solutions, tableaux, observed orders, manifold drift, work
 // accounting — plus events (located vs naive) and agreement with CVODE.
 #include "methods/registry.hpp"
@@ -181,7 +181,7 @@ TEST_P(FixedStepMethod, WorkIsCountedPerStage) {
     // An iteration decides: at least one evaluation per step.
     EXPECT_GT(r.counters.rhs_evals, r.counters.steps);
   } else {
-    // SPEC §12: s·N + 1 (the end-of-step evaluation is the next first stage).
+    // docs/model.md §12: s·N + 1 (the end-of-step evaluation is the next first stage).
     EXPECT_EQ(r.counters.rhs_evals, static_cast<long>(m.stages) * r.counters.steps + 1);
   }
   EXPECT_EQ(r.counters.field_evals_total, r.counters.rhs_evals);
@@ -427,7 +427,7 @@ TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
       ASSERT_EQ(r.events.size(), ref.events.size());
       for (std::size_t i = 0; i < r.events.size(); ++i) {
         EXPECT_EQ(r.events[i].name, ref.events[i].name);
-        // Located by the driver on ARKODE's cubic interpolant (SPEC §12):
+        // Located by the driver on ARKODE's cubic interpolant (docs/model.md §12):
         // 1.9e-10 s from CVODE at 1e-12, measured; the state itself is only
         // 1e-10-accurate here.
         EXPECT_NEAR(r.events[i].t, ref.events[i].t, 1e-9) << r.events[i].name;
@@ -446,7 +446,7 @@ TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
 
 namespace {
 
-// SPEC §12's cost rule with outputs inside the steps: helix at dt 0.04 with
+// docs/model.md §12's cost rule with outputs inside the steps: helix at dt 0.04 with
 // rows every 0.01 s (three interpolated rows per step).
 TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
   const MethodSpec m = GetParam();
@@ -469,7 +469,7 @@ TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
 }
 
 // The interpolant on helix at dt 0.04: the error on the output grid is
-// within 2× of the error at the step points (SPEC §12), for the order-3+
+// within 2× of the error at the step points (docs/model.md §12), for the order-3+
 // methods whose step error is not far below the interpolant's.
 TEST_P(FixedStepMethod, InterpolatedRowsAreAsAccurateAsStepPoints) {
   const MethodSpec m = GetParam();

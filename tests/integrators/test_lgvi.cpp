@@ -1,4 +1,4 @@
-// The Lie group variational integrator `lgvi` (SPEC §11): order 2 on the
+// The Lie group variational integrator `lgvi` (docs/model.md §11): order 2 on the
 // helix, R on SO(3) to round-off, the free rigid body's spatial angular
 // momentum kept to round-off and its energy bounded without drift over 1e5
 // steps, the feedback iteration counted, events honoured, and the two named

@@ -1,5 +1,5 @@
-// io/json.hpp: one rule for non-finite numbers in every JSON file (README
-// "Outputs"): "nan", "inf", "-inf" as strings, null only for "does not
+// io/json.hpp: one rule for non-finite numbers in every JSON file (docs/outputs.md
+// "Non-finite numbers"): "nan", "inf", "-inf" as strings, null only for "does not
 // apply"; and the ordered struct macro writes members in the listed order.
 #include "analysis/summary.hpp"
 #include "io/json.hpp"

@@ -172,7 +172,7 @@ TEST(Lie, LogInvertsExpAtHardPoints) {
 }
 
 TEST(Lie, LogNearPiHasNoNaNAndRightAngle) {
-  // RELIABILITY 21: exp(π e1) and quaternions with w = 1e-12.
+  // tests/RELIABILITY.md case 21: exp(π e1) and quaternions with w = 1e-12.
   const Mat3 R = lie::exp(kPi * Vec3::UnitX());
   const Vec3 w = lie::log(R);
   EXPECT_TRUE(w.allFinite());

@@ -1,5 +1,5 @@
 // Tests of the scenario loader (src/scenario/loader.cpp): the canonical files
-// load and round-trip, and every bad input of RELIABILITY.md cases 1–10 and
+// load and round-trip, and every bad input of tests/RELIABILITY.md cases 1–10 and
 // 22 is refused with a message naming the key, the problem and (where there
 // is one) the line.
 #include "scenario/loader.hpp"
@@ -370,7 +370,7 @@ TEST(ScenarioLoader, AttitudeForms) {
   expect_error(error_of(with(kBase, line, "attitude = [1, 0, 0, 0]")), "initial.attitude", "expected a table");
 }
 
-// ===================================================== RELIABILITY 1 ==
+// ===================================================== tests/RELIABILITY.md case 1 ==
 
 TEST(ScenarioLoader, Case01MissingRequiredKey) {
   const std::string text = with(kBase, "mass = 0.5\n", "");
@@ -390,7 +390,7 @@ TEST(ScenarioLoader, Case01MissingRequiredKey) {
                "missing required key");
 }
 
-// ===================================================== RELIABILITY 2 ==
+// ===================================================== tests/RELIABILITY.md case 2 ==
 
 TEST(ScenarioLoader, Case02WrongTypeNoDefault) {
   const int line = line_of(kBase, "max_steps = 1000");
@@ -419,7 +419,7 @@ TEST(ScenarioLoader, Case02WrongTypeNoDefault) {
                "expected a number or a table");
 }
 
-// ===================================================== RELIABILITY 3 ==
+// ===================================================== tests/RELIABILITY.md case 3 ==
 
 TEST(ScenarioLoader, Case03NonFiniteAndNonPhysical) {
   const int mline = line_of(kBase, "mass = 0.5");
@@ -520,7 +520,7 @@ TEST(ScenarioLoader, ModelAndControllerCrossChecks) {
                "not applicable to controller type \"hybrid_paper\"", line_of(hp, "heading = 0.0"));
 }
 
-// ===================================================== RELIABILITY 4 ==
+// ===================================================== tests/RELIABILITY.md case 4 ==
 
 TEST(ScenarioLoader, Case04OverflowingLiteralsGiveParseErrorWithPosition) {
   const std::string big = with(kBase, "mass = 0.5", "mass = 1e400");
@@ -536,7 +536,7 @@ TEST(ScenarioLoader, Case04OverflowingLiteralsGiveParseErrorWithPosition) {
   EXPECT_HAS(e.problem(), "64 bits");
 }
 
-// ===================================================== RELIABILITY 5 ==
+// ===================================================== tests/RELIABILITY.md case 5 ==
 
 TEST(ScenarioLoader, Case05DuplicateKey) {
   const std::string text = with(kBase, "mass = 0.5\n", "mass = 0.5\nmass = 0.6\n");
@@ -548,7 +548,7 @@ TEST(ScenarioLoader, Case05DuplicateKey) {
   EXPECT_HAS(t.problem(), "vehicle");
 }
 
-// ===================================================== RELIABILITY 6 ==
+// ===================================================== tests/RELIABILITY.md case 6 ==
 
 TEST(ScenarioLoader, Case06DeepNestingIsACleanError) {
   const std::string ten_thousand = "a = " + std::string(10000, '[') + std::string(10000, ']') + "\n";
@@ -571,7 +571,7 @@ TEST(ScenarioLoader, Case06DeepNestingIsACleanError) {
   EXPECT_HAS(e.problem(), "invalid table header");
 }
 
-// ===================================================== RELIABILITY 7 ==
+// ===================================================== tests/RELIABILITY.md case 7 ==
 
 TEST(ScenarioLoader, Case07HugeDottedKeyRefusedByCap) {
   std::string key = "a";
@@ -604,7 +604,7 @@ TEST(ScenarioLoader, Case07HugeDottedKeyRefusedByCap) {
   EXPECT_HAS(e.problem(), "larger than 1 MiB");
 }
 
-// ===================================================== RELIABILITY 8 ==
+// ===================================================== tests/RELIABILITY.md case 8 ==
 
 TEST(ScenarioLoader, Case08TomlppTrapsRefusedBeforeParsing) {
   // [@x] trips an assertion in toml++ 3.3 (parse_key) without NDEBUG.
@@ -642,7 +642,7 @@ TEST(ScenarioLoader, Case08TomlppTrapsRefusedBeforeParsing) {
   EXPECT_NO_THROW(qb::parse_scenario(ok, "t"));
 }
 
-// ===================================================== RELIABILITY 9 ==
+// ===================================================== tests/RELIABILITY.md case 9 ==
 
 TEST(ScenarioLoader, Case09UnreadableOrNonTextFiles) {
   EXPECT_HAS(error_of("").problem(), "file is empty");
@@ -689,7 +689,7 @@ TEST(ScenarioLoader, BomAndCrlfParse) {
   EXPECT_EQ(e.line(), line_of(kBase, "mass = 0.5"));
 }
 
-// ===================================================== RELIABILITY 10 ==
+// ===================================================== tests/RELIABILITY.md case 10 ==
 
 TEST(ScenarioLoader, Case10UnknownKeysRefused) {
   const std::string text = with(kBase, "kR = 0.6", "k_R = 0.6");
@@ -713,7 +713,7 @@ TEST(ScenarioLoader, Case10UnknownKeysRefused) {
                "controller.omega_feedforward", "not applicable to controller type \"qoatc\"");
 }
 
-// ===================================================== RELIABILITY 22 ==
+// ===================================================== tests/RELIABILITY.md case 22 ==
 
 TEST(ScenarioLoader, Case22NonUnitQuaternionAndReflectionRefused) {
   const std::string line = "attitude = { euler_deg = [0.0, 0.0, 0.0] }";
@@ -821,7 +821,7 @@ TEST(ScenarioLoader, MessageFormat) {
   EXPECT_EQ(full.column(), 7);
 }
 
-// ===================================================== SPEC §10 sign rule ==
+// ===================================================== docs/model.md §10 sign rule ==
 
 TEST(ScenarioLoader, SignModeAndItsOldSpelling) {
   const std::string memo = "sign_mode = \"memoryless\"";
@@ -892,7 +892,7 @@ TEST(ScenarioLoader, QuaternionFormKeepsItsSign) {
   EXPECT_EQ((*a.initial.attitude_quaternion)[1], 1.0);
   EXPECT_EQ((*b.initial.attitude_quaternion)[1], -1.0);
   // The axis/angle form carries q = (cos θ/2, sin θ/2 n) too: 270° about x
-  // is the rotation of −90° with the quaternion's sign opposite (SPEC §10's
+  // is the rotation of −90° with the quaternion's sign opposite (docs/model.md §10's
   // lift starts at η < 0).
   const qb::Scenario c = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={axis=[1,0,0],angle_deg=270}"});
   const qb::Scenario d = qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={axis=[1,0,0],angle_deg=-90}"});

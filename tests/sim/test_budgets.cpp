@@ -131,7 +131,7 @@ class ChatteringStepper final : public Stepper {
 }  // namespace
 
 TEST(Budgets, ChatteringEventsEndTheRunAsZeno) {
-  // thrust_max at the raw thrust of the state with v_z = 0 (SPEC §4).
+  // thrust_max at the raw thrust of the state with v_z = 0 (docs/model.md §4).
   Scenario s = load_scenario(kScenarios + "helix.toml", {"initial.velocity=[0.0,0.0,0.1]"});
   const double g = s.vehicle.gravity, m = s.vehicle.mass, pi = 3.141592653589793;
   // A_z at t = 0: −kx (0 − 0.6) − kv (v_z − 0) + m g + m (−0.6 π²); R = I.

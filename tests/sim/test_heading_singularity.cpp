@@ -1,4 +1,4 @@
-// GTC's heading singularity (SPEC §3.1, issue 14): the located state event
+// GTC's heading singularity (docs/model.md §3.1, issue 14): the located state event
 // `heading_singular`, the `fail` and `hold` policies, on the reproducer
 // scenarios/helix_fast_start.toml (the S1 helix started at 16 m/s), for
 // every registered integrator.
@@ -94,7 +94,7 @@ TEST(HeadingSingularity, CheapEventFunctionsEqualTheFieldsBitForBit) {
 }
 
 TEST(HeadingSingularity, FailEndsEveryIntegratorAtTheSameNamedEvent) {
-  // SPEC §3.1: past |b3d × b1c| = 0 Lee's law has no solution.  Every method
+  // docs/model.md §3.1: past |b3d × b1c| = 0 Lee's law has no solution.  Every method
   // must stop at the located event with a named failure, keep its partial
   // trajectory, and agree on the time: the adaptive ones at rtol 1e-12
   // within 1e-9 s, the fixed-step ones (dt = 1e-3) within their accuracy.

@@ -1,4 +1,4 @@
-// Hysteretic quaternion feedback (SPEC §10; Mayhew, Sanfelice & Teel 2011):
+// Hysteretic quaternion feedback (docs/model.md §10; Mayhew, Sanfelice & Teel 2011):
 // the memory h in the mode, its located jump `hysteresis_jump`, the
 // continuous lift of qe, the Lyapunov function V = 2kq(1 − hη) + ½ΩᵀJΩ on
 // attitude_hysteresis (S6), the well-posed hybrid_flip_geometric, and the
@@ -58,7 +58,7 @@ TEST(Hysteresis, ExactlyOneJumpForCvodeAt1em12) {
   ASSERT_TRUE(r.result.completed()) << r.result.reason;
   const std::vector<double> j = jump_times(r.result);
   ASSERT_EQ(j.size(), 1u);
-  // SPEC §10: t ≈ 0.385 s.
+  // docs/model.md §10: t ≈ 0.385 s.
   EXPECT_NEAR(j.front(), 0.385, 0.005);
   // The 2 s reference run steps differently near its end: the same root to 1e-12 s.
   EXPECT_NEAR(j.front(), reference_jump_time(), 1e-12);
@@ -69,7 +69,7 @@ TEST(Hysteresis, ExactlyOneJumpForCvodeAt1em12) {
     if (s.t != j.front()) continue;
     EXPECT_NEAR(-s.sign * s.qe.w(), -0.4, 1e-10);  // h⁻ = −h⁺
   }
-  // Ends near the identity (SPEC §10).
+  // Ends near the identity (docs/model.md §10).
   EXPECT_GT(std::abs(r.result.samples.back().qe.w()), 1.0 - 1e-6);
 }
 

@@ -1,4 +1,4 @@
-// Closed-loop runs with CVODE on the canonical scenarios (SPEC §3, §4, §6):
+// Closed-loop runs with CVODE on the canonical scenarios (docs/model.md §3, §4, §6):
 // the figures a correct implementation shows, events, failures, determinism.
 #include "methods/registry.hpp"
 #include "sim/trajectory_csv.hpp"
@@ -71,7 +71,7 @@ TEST(Simulation, HelixTracksToBelow1em7) {
   EXPECT_DOUBLE_EQ(end.t, 10.0);
   EXPECT_NEAR((r.result.samples.front().x.p - helix_reference(0.0)).norm(), 0.6, 1e-15);
   EXPECT_LT((end.x.p - helix_reference(10.0)).norm(), 1e-7);
-  // At the file's own 1e-12 the tracking error is below SPEC §3.1's 1e-8 m.
+  // At the file's own 1e-12 the tracking error is below docs/model.md §3.1's 1e-8 m.
   const ScenarioRun tight = run_scenario("helix");
   EXPECT_LT((tight.result.samples.back().x.p - helix_reference(10.0)).norm(), 1e-8);
   // Exponential decay: each 2 s the error falls by more than 10× (up to 8 s;
@@ -101,14 +101,14 @@ TEST(Simulation, HybridFlipHoversFallsBallisticallyAndRecovers) {
   ASSERT_EQ(s4.t, 4.0);
   ASSERT_EQ(s8.t, 8.0);
   EXPECT_LT((s4.x.p - Vec3(0, 0, 1)).norm(), 1e-4);
-  // SPEC §4: while thrust is off the flight is ballistic.
+  // docs/model.md §4: while thrust is off the flight is ballistic.
   const double T = 4.0, g = 9.81;
   const Vec3 p_expected = s4.x.p + T * s4.x.v - 0.5 * g * T * T * Vec3::UnitZ();
   const Vec3 v_expected = s4.x.v - g * T * Vec3::UnitZ();
   EXPECT_LT((s8.x.p - p_expected).norm() / p_expected.norm(), 1e-8);
   EXPECT_LT((s8.x.v - v_expected).norm() / v_expected.norm(), 1e-8);
-  EXPECT_NEAR(s4.x.p.z() - s8.x.p.z(), 78.48, 0.01);  // ½ g 4² (SPEC §9.6)
-  // Roll at thrust return ≈ −47° (SPEC §6 S4).
+  EXPECT_NEAR(s4.x.p.z() - s8.x.p.z(), 78.48, 0.01);  // ½ g 4² (docs/paper.md §6)
+  // Roll at thrust return ≈ −47° (docs/model.md §6 S4).
   const lie::EulerZYX e8 = lie::euler_zyx_from_matrix(s8.x.R);
   EXPECT_NEAR(e8.roll * 180 / 3.141592653589793, -47.0, 1.0);
   // Back near 1 m by t = 9 s, and far sideways at the end.
@@ -122,7 +122,7 @@ TEST(Simulation, HybridFlipHoversFallsBallisticallyAndRecovers) {
   EXPECT_NE(r.result.events[1].name.find("thrust_off"), std::string::npos);
   EXPECT_NE(r.result.events[2].name.find("thrust_on"), std::string::npos);
   // The rows are strictly increasing in time: the event at an output time
-  // gives one row (RELIABILITY 16).
+  // gives one row (tests/RELIABILITY.md case 16).
   for (std::size_t i = 1; i < r.result.samples.size(); ++i)
     ASSERT_LT(r.result.samples[i - 1].t, r.result.samples[i].t) << i;
   // Thrust is exactly zero strictly inside the window, and back after it.
@@ -205,7 +205,7 @@ TEST(Simulation, AttitudeStepSaturatesTorqueAsLocatedEvents) {
 }
 
 TEST(Simulation, NonFiniteFieldFailsWithTimeAndKeepsPartialTrajectory) {
-  // RELIABILITY 13: an overflowing gain makes the field non-finite.
+  // tests/RELIABILITY.md case 13: an overflowing gain makes the field non-finite.
   const ScenarioRun r = run_scenario("helix", {"controller.kx=[1e300, 1e300, 1e300]"});
   EXPECT_FALSE(r.result.completed());
   EXPECT_NE(r.result.reason.find("nonfinite"), std::string::npos) << r.result.reason;
@@ -224,7 +224,7 @@ TEST(Simulation, StepBudgetGivesBoundedFailureWithFlagName) {
 }
 
 TEST(Simulation, EventAtStartIsNotReportedButItsModeHolds) {
-  // RELIABILITY 15: a cut-off that starts at t0 is already in force at t0+.
+  // tests/RELIABILITY.md case 15: a cut-off that starts at t0 is already in force at t0+.
   const ScenarioRun r = run_scenario("hybrid_flip", {"cutoff.start=0.0", "cutoff.end=0.5",
                                              "simulation.t_final=1.0"});
   ASSERT_TRUE(r.result.completed()) << r.result.reason;
@@ -271,7 +271,7 @@ TEST(Simulation, ProjectionKeepsRotationOnSO3) {
 }
 
 TEST(Simulation, RerunsAreByteIdentical) {
-  // RELIABILITY 25.
+  // tests/RELIABILITY.md case 25.
   const ScenarioRun a = run_scenario("gtc_flip");
   const ScenarioRun b = run_scenario("gtc_flip");
   EXPECT_EQ(trajectory_csv(a.result.samples), trajectory_csv(b.result.samples));

@@ -1,4 +1,4 @@
-# ctest script (SPEC §14, issue 12): a 2-rank quadbench_mpi sweep writes the
+# ctest script (docs/model.md §14, issue 12): a 2-rank quadbench_mpi sweep writes the
 # same sweep.csv as the threaded `quadbench sweep`, certification included
 # (tests/sweep/coarse_certify.toml re-runs failures, borderline samples and
 # an audit on each rank).

@@ -1,4 +1,4 @@
-// Sweeps (SPEC §14): the counter-based generator, uniform SO(3), the strict
+// Sweeps (docs/model.md §14): the counter-based generator, uniform SO(3), the strict
 // sweep-file loader, metrics, and the CLI: sweep.csv identical at any thread
 // count, a row reproduced alone by `quadbench run --set`, failing samples as
 // rows with their reason.
@@ -157,7 +157,7 @@ TEST(SweepRandom, UniformAndNormalMoments) {
 
 TEST(SweepRandom, UniformSo3AnglePassesKolmogorovSmirnov) {
   // The rotation angle θ of a Haar-uniform rotation has density
-  // (1 − cos θ)/π on [0, π], CDF F(θ) = (θ − sin θ)/π (SPEC §14).
+  // (1 − cos θ)/π on [0, π], CDF F(θ) = (θ − sin θ)/π (docs/model.md §14).
   const int n = 20000;
   std::vector<double> theta;
   theta.reserve(n);
@@ -390,7 +390,7 @@ TEST(SweepMetrics, StreamingMetricsOfARun) {
 TEST(SweepNominal, ControllerKeepsNominalMassWhilePlantVaries) {
   // hybrid_flip_geometric_tuned has no integral action: with the plant 20 %
   // heavier than the controller's model (controller.nominal.mass = 0.5 kg)
-  // hover settles Δm·g/kx,z = 0.1·9.81/4 = 0.24525 m low (SPEC §14 (c)).
+  // hover settles Δm·g/kx,z = 0.1·9.81/4 = 0.24525 m low (docs/model.md §14 (c)).
   // Without [controller.nominal] the controller follows the plant: no offset.
   const fs::path d = temp_dir("nominal");
   const std::string base = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/hybrid_flip_geometric_tuned.toml";
