@@ -57,6 +57,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -66,7 +67,17 @@ class LieGroupVariational final : public StepKernel {
  public:
   static constexpr double kNewtonTolerance = 1e-14;  // residual of (1), relative to |g|
   static constexpr int kNewtonMaxIterations = 20;
-  static constexpr double kVelocityTolerance = 1e-12;  // per sweep, relative to 1 + |Ω|, 1 + |v|
+  // Per sweep, relative to 1 + |Ω|, 1 + |v|: four units of round-off, i.e. (2)–(3)
+  // solved to round-off.  The step returns the state x^(j) the last sweep
+  // evaluated, whose distance from the fixed point is about that sweep's
+  // change; that error has the sign of the predictor's (M_{k+1} ≈ M_k), so
+  // it adds up over the T/h steps rather than averaging out, and a fixed
+  // tolerance makes the global error grow like tolerance·T²/h as h → 0.
+  // Worse, once the predictor's own error, O(h²), falls below a fixed
+  // tolerance the predictor is accepted unchanged and the step is no longer
+  // the solution of (2)–(3): order 1 instead of 2.  At four units of
+  // round-off what is left is below the rounding of the update itself.
+  static constexpr double kVelocityTolerance = 4.0 * std::numeric_limits<double>::epsilon();
   static constexpr int kVelocityMaxIterations = 50;
   Outcome advance(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
                   Evaluation& e1, std::string& reason) const override {
