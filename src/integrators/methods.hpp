@@ -286,19 +286,32 @@ class CrouchGrossman final : public StepKernel {
   bool keeps_rotation() const override { return true; }
 
  private:
-  // y = x·exp(h w_0 F_0)···exp(h w_{N−1} F_{N−1}) on SO(3), x + Σ_j h w_j F_j
-  // on the rest (summed in j order).
+  // y = x·exp(h w_0 F_0)···exp(h w_{N−1} F_{N−1}) on SO(3), x + Δ on the
+  // rest, Δ = Σ_j h w_j F_j summed in j order first and added to x once (the
+  // group sums' rounding, weighted_increment).  Adding the terms to x one by
+  // one rounds at the size of x once per term; b = (13/51, −2/3, 24/17)
+  // makes those roundings large against Δ, and where the increments repeat
+  // from step to step (the ballistic phase of hybrid_flip: v̇ = −g e3) they
+  // round the same way every step and add up over the T/h steps instead of
+  // averaging out: the error curve turned upward as h → 0.
   template <std::size_t N, class Weight>
   static void compose(const State& x, double h, Weight w, const std::array<Tangent, S>& F, State& y) {
-    y.p = x.p;
-    y.v = x.v;
-    y.w = x.w;
+    Vec3 dp, dv, dw;
     static_for<N>([&](auto j) {
       const double s = h * w(j);
-      y.p += s * F[j].p_dot;
-      y.v += s * F[j].v_dot;
-      y.w += s * F[j].w_dot;
+      if constexpr (j == 0) {
+        dp = s * F[j].p_dot;
+        dv = s * F[j].v_dot;
+        dw = s * F[j].w_dot;
+      } else {
+        dp += s * F[j].p_dot;
+        dv += s * F[j].v_dot;
+        dw += s * F[j].w_dot;
+      }
     });
+    y.p = x.p + dp;
+    y.v = x.v + dv;
+    y.w = x.w + dw;
     if constexpr (N == 1) {
       y.R.noalias() = x.R * lie::exp((h * w(0)) * F[0].omega);
     } else {
