@@ -495,13 +495,16 @@ def work_verdict_section(R, table, results):
         rows = []
         for r in sw["settings"]:
             rows.append([r["setting"], "%d" % r["misclassified"], wilson({"rate": r["rate"], "wilson95": r["wilson95"]}),
-                         "%d / %d" % (r["false_successes"], r["false_failures"]), qb.fmt(r["mean_field_evals"]),
+                         "%d / %d" % (r["false_successes"], r["false_failures"]), str(r["sign_switches_differ"]),
+                         qb.fmt(r["max_rotation_traversed_difference"]), qb.fmt(r["mean_field_evals"]),
                          qb.fmt(r["samples_per_minute"])])
         R.add(table(["setting", "misclassified", "rate [Wilson 95 %]", "false successes / false failures",
-                     "field evaluations a sample", "samples/min (%d threads)" % W["threads"]], rows))
+                     "sign switches differ", "max Δ rotation traversed (rad)", "field evaluations a sample",
+                     "samples/min (%d threads)" % W["threads"]], rows))
         R.add()
         ch = sw.get("cheapest_trustworthy")
-        R.add("Cheapest setting with no misclassification (fewest field evaluations a sample): **%s**. The sweep "
+        R.add("Cheapest trustworthy setting — no misclassification, no sample whose sign switches differ, rotation "
+              "traversed within 1e-3 rad of the reference's — by field evaluations a sample: **%s**. The sweep "
               "as shipped (`%s`), certified, gives %d verdicts that differ from the reference (%d samples re-run, "
               "%d verdicts changed)." %
               (ch or "none", "; ".join(sw["shipped_set"]) or "its base scenario's integrator",

@@ -69,6 +69,12 @@ std::vector<std::uint64_t> study_indices(const sweep::SweepSpec& spec, bool quic
   return indices;
 }
 
+// A setting is trustworthy for a sweep when, on the same samples as the
+// reference, it misclassifies none, changes no sample's sign-switch count
+// and moves no sample's rotation traversed by more than this (rad, 0.06°:
+// the report quotes it to three digits in degrees).
+constexpr double kRotationTolerance = 1e-3;
+
 // The three cycles of the certification-cost timing (uncertified, then
 // certified, in turn): the medians are reported with the spread.
 constexpr int kTimingRounds = 3;
@@ -313,14 +319,18 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
     for (std::size_t k = 0; k < fast_settings().size(); ++k) {
       const FastSetting& s = fast_settings()[k];
       const Timed fast = run_timed(uncertified_with(spec, setting_set(s)), indices, threads);
-      std::uint64_t wrong = 0, false_success = 0, false_failure = 0;
-      double evals = 0.0;
+      std::uint64_t wrong = 0, false_success = 0, false_failure = 0, switches_differ = 0;
+      double evals = 0.0, rotation_difference = 0.0;
       std::vector<double> ev;
       json changed_indices = json::array();
       for (std::size_t i = 0; i < n; ++i) {
         const bool f = fast.outcomes[i].metrics.success, r = reference.outcomes[i].metrics.success;
-        evals += static_cast<double>(fast.outcomes[i].metrics.field_evals);
-        ev.push_back(static_cast<double>(fast.outcomes[i].metrics.field_evals));
+        const sweep::SampleMetrics& fm = fast.outcomes[i].metrics;
+        const sweep::SampleMetrics& rm = reference.outcomes[i].metrics;
+        evals += static_cast<double>(fm.field_evals);
+        ev.push_back(static_cast<double>(fm.field_evals));
+        switches_differ += fm.sign_switches != rm.sign_switches ? 1 : 0;
+        rotation_difference = std::max(rotation_difference, std::abs(fm.rotation_traversed - rm.rotation_traversed));
         if (f == r) continue;
         ++wrong;
         (f ? false_success : false_failure) += 1;
@@ -336,6 +346,11 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
       row["misclassified"] = wrong;
       row["false_successes"] = false_success;
       row["false_failures"] = false_failure;
+      // The study's discrete count and its continuous measure, against the
+      // reference's: a verdict can be right while the numbers reported
+      // beside it (hysteresis_noise's sign switches) are not.
+      row["sign_switches_differ"] = switches_differ;
+      row["max_rotation_traversed_difference"] = rotation_difference;
       row["rate"] = static_cast<double>(wrong) / static_cast<double>(std::max<std::uint64_t>(n, 1));
       row["wilson95"] = {w.low, w.high};
       row["mean_field_evals"] = mean_evals;
@@ -344,9 +359,11 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
       row["samples_per_minute"] = 60.0 * static_cast<double>(n) / std::max(fast.wall, 1e-12);
       row["changed_samples"] = changed_indices;
       rows.push_back(row);
-      // The cheapest trustworthy setting: no misclassification, fewest field
+      // The cheapest trustworthy setting (kRotationTolerance), fewest field
       // evaluations a sample (a count, so the choice is reproducible).
-      if (wrong == 0 && (!cheapest || mean_evals < cheapest_cost)) {
+      const bool trustworthy = wrong == 0 && switches_differ == 0 && rotation_difference <= kRotationTolerance;
+      row["trustworthy"] = trustworthy;
+      if (trustworthy && (!cheapest || mean_evals < cheapest_cost)) {
         cheapest = k;
         cheapest_cost = mean_evals;
       }

@@ -12,6 +12,7 @@
 //   3. Validator   — the schema: strict keys (unknown → refused, with a
 //                    "did you mean"), required keys, types, finiteness,
 //                    physical constraints, cross-checks between tables.
+#include "scenario/scenario_template.hpp"
 #include "scenario/loader.hpp"
 
 #include "scenario/experiment_toml.hpp"
@@ -958,6 +959,29 @@ Scenario parse_scenario(std::string_view text, const std::string& source_name,
   sc.source_path = source_name;
   Experiment e = parse_experiment(doc, source_name, touched);
   if (experiment) *experiment = std::move(e);
+  return sc;
+}
+
+struct ScenarioTemplate::Document {
+  toml::table doc;
+};
+
+ScenarioTemplate::ScenarioTemplate(std::string_view text, std::string source_name)
+    : source_name_(std::move(source_name)) {
+  const std::size_t start = prescan_toml(text, source_name_);
+  doc_ = std::make_unique<const Document>(Document{parse_toml(text.substr(start), source_name_, source_name_)});
+}
+
+ScenarioTemplate::~ScenarioTemplate() = default;
+
+// The steps of parse_scenario after the parse, on a copy of the document.
+Scenario ScenarioTemplate::with(const std::vector<std::string>& overrides) const {
+  toml::table doc = doc_->doc;
+  std::set<std::string> touched;
+  for (const auto& o : overrides) apply_override(doc, o, source_name_, touched);
+  Scenario sc = Validator(source_name_, touched).run(doc);
+  sc.source_path = source_name_;
+  (void)parse_experiment(doc, source_name_, touched);
   return sc;
 }
 

@@ -9,6 +9,7 @@
 #include "sim/trajectory_csv.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
+#include "scenario/scenario_template.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/interrupt.hpp"
 
@@ -54,7 +55,8 @@ SingleRun run_once(const SweepSpec& spec, const SampleDraw& draw, const std::vec
   sets.insert(sets.end(), extra.begin(), extra.end());
   Scenario scenario;
   try {
-    scenario = parse_scenario(spec.scenario_text, spec.scenario_path, sets);
+    scenario = spec.scenario_template ? spec.scenario_template->with(sets)
+                                      : parse_scenario(spec.scenario_text, spec.scenario_path, sets);
   } catch (const ConfigError& e) {
     out.metrics.status = "invalid";
     out.metrics.reason = e.what();

@@ -2,6 +2,7 @@
 
 #include "io/format.hpp"
 #include "methods/registry.hpp"
+#include "scenario/scenario_template.hpp"
 #include "sweep/samples.hpp"
 
 #include <toml++/toml.h>
@@ -277,6 +278,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   try {
     spec.scenario_text = read_config_file(spec.scenario_path);
     spec.base = parse_scenario(spec.scenario_text, spec.scenario_path, spec.fixed_set);
+    spec.scenario_template = std::make_shared<const ScenarioTemplate>(spec.scenario_text, spec.scenario_path);
   } catch (const ConfigError& e) {
     r.fail(set_node && e.line() == 0 ? set_node : scn, set_node && e.line() == 0 ? "sweep.set" : "sweep.scenario",
            e.what());

@@ -9,9 +9,14 @@
 #include "scenario/loader.hpp"
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
+
+namespace quadbench {
+class ScenarioTemplate;  // scenario/scenario_template.hpp
+}
 
 namespace quadbench::sweep {
 
@@ -94,7 +99,9 @@ struct SweepSpec {
   std::string file;            // the sweep file as given
   std::string name, description;
   std::string scenario_path;   // base scenario, resolved against the sweep file's folder
-  std::string scenario_text;   // its bytes, read once (parse_scenario per sample)
+  std::string scenario_text;   // its bytes, read once
+  // The text parsed once; each sample applies its overrides to a copy.
+  std::shared_ptr<const ScenarioTemplate> scenario_template;
   std::vector<std::string> fixed_set;
   std::vector<VaryEntry> vary;
   std::uint64_t samples = 0;   // total samples

@@ -81,7 +81,9 @@ TEST(SweepCertify, CoarseStepCertifiedGivesTheVerifiersVerdicts) {
     disagreements += differs;
     EXPECT_EQ(c[i].cert.verdict_changed, differs) << "sample " << i;
     EXPECT_EQ(c[i].cert.fast_success, f[i].metrics.success) << "sample " << i;
-    if (c[i].cert.checked) EXPECT_EQ(c[i].metrics.final_pos_err, v[i].metrics.final_pos_err) << "sample " << i;
+    if (c[i].cert.checked) {
+      EXPECT_EQ(c[i].metrics.final_pos_err, v[i].metrics.final_pos_err) << "sample " << i;
+    }
   }
   // The test is only a test if the coarse step gets some verdicts wrong.
   EXPECT_GT(disagreements, 0u);
