@@ -21,6 +21,7 @@ add_library(quadbench_core
   analysis/metrics.cpp
   analysis/compare.cpp
   analysis/main_job.cpp
+  analysis/catalogue.cpp
   scenario/experiment.cpp
   scenario/prescan.cpp
   scenario/toml_errors.cpp
@@ -42,6 +43,10 @@ target_include_directories(quadbench_core PUBLIC
 # The name it has for a consumer (docs/library.md).
 set_target_properties(quadbench_core PROPERTIES EXPORT_NAME core)
 add_library(quadbench::core ALIAS quadbench_core)
+# The Python module (python/) links it into a shared object.
+if(QUADBENCH_PYTHON)
+  set_target_properties(quadbench_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 # A static library's PRIVATE dependencies stay in its link interface (the
 # consumer's config finds them again); the warning flags are this build's.
 target_link_libraries(quadbench_core

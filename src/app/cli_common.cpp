@@ -1,5 +1,6 @@
 #include "methods/registry.hpp"
 #include "app/cli.hpp"
+#include "analysis/catalogue.hpp"
 
 #include "io/format.hpp"
 #include "scenario/experiment.hpp"
@@ -13,29 +14,14 @@ namespace fs = std::filesystem;
 
 namespace quadbench::cli {
 
-std::string resolve_scenario(const std::string& arg) {
-  if (fs::exists(arg) || arg.find('/') != std::string::npos || arg.ends_with(".toml")) return arg;
-  for (const fs::path& dir : {fs::path("scenarios"), fs::path(QUADBENCH_SOURCE_DIR) / "scenarios"}) {
-    const fs::path candidate = dir / (arg + ".toml");
-    if (fs::exists(candidate)) return candidate.string();
-  }
-  return arg;  // the loader reports the missing file
-}
+// The source tree's scenarios/, where a bare name is looked up after ./scenarios.
+const fs::path kSourceScenarios = fs::path(QUADBENCH_SOURCE_DIR) / "scenarios";
 
-fs::path scenarios_dir() {
-  if (fs::is_directory("scenarios")) return "scenarios";
-  return fs::path(QUADBENCH_SOURCE_DIR) / "scenarios";
-}
+std::string resolve_scenario(const std::string& arg) { return quadbench::resolve_scenario(arg, kSourceScenarios); }
 
-std::vector<fs::path> scenario_files() {
-  std::vector<fs::path> files;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(scenarios_dir(), ec)) {
-    if (entry.path().extension() == ".toml") files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
+fs::path scenarios_dir() { return quadbench::scenarios_dir(kSourceScenarios); }
+
+std::vector<fs::path> scenario_files() { return quadbench::scenario_files(scenarios_dir()); }
 
 namespace {
 std::string toml_string(const std::string& s) {

@@ -1,5 +1,7 @@
 #include "sim/trajectory_csv.hpp"
 
+#include "sim/trajectory_columns.hpp"
+
 #include "io/csv.hpp"
 #include "lie/so3.hpp"
 
@@ -50,43 +52,73 @@ void put_int(std::string& out, int v) {
 
 }  // namespace
 
+const std::array<TrajectoryColumn, kTrajectoryColumnCount>& trajectory_columns() {
+  static const std::array<TrajectoryColumn, kTrajectoryColumnCount> columns = {{
+      {"t"},   {"px"},  {"py"},  {"pz"},  {"vx"},  {"vy"},  {"vz"},  {"qw"},  {"qx"},  {"qy"},
+      {"qz"},  {"r11"}, {"r12"}, {"r13"}, {"r21"}, {"r22"}, {"r23"}, {"r31"}, {"r32"}, {"r33"},
+      {"wx"},  {"wy"},  {"wz"},  {"f"},   {"Mx"},  {"My"},  {"Mz"},  {"mode", true}, {"thrust_cut", true},
+      {"sat_f", true}, {"sat_mx", true}, {"sat_my", true}, {"sat_mz", true}, {"thrust_fallback", true},
+      {"xd"},  {"yd"},  {"zd"},  {"vxd"}, {"vyd"}, {"vzd"}, {"qdw"}, {"qdx"}, {"qdy"}, {"qdz"},
+      {"qew"}, {"qex"}, {"qey"}, {"qez"}, {"h"},
+  }};
+  return columns;
+}
+
+void trajectory_values(const Sample& s, const ContinuousSigns::Row& r, double* out) {
+  // q from R, qd and qe in the hemisphere continuous with the previous
+  // row, so the plotted components do not jump between q and −q.
+  double* o = out;
+  *o++ = s.t;
+  for (int i = 0; i < 3; ++i) *o++ = s.x.p[i];
+  for (int i = 0; i < 3; ++i) *o++ = s.x.v[i];
+  *o++ = r.q.w();
+  *o++ = r.q.x();
+  *o++ = r.q.y();
+  *o++ = r.q.z();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) *o++ = s.x.R(i, j);
+  for (int i = 0; i < 3; ++i) *o++ = s.x.w[i];
+  *o++ = s.thrust;
+  for (int i = 0; i < 3; ++i) *o++ = s.torque[i];
+  *o++ = s.mode.segment;
+  *o++ = s.thrust_cut ? 1 : 0;
+  *o++ = s.mode.thrust_saturation;
+  for (int i = 0; i < 3; ++i) *o++ = s.mode.torque_saturation[static_cast<std::size_t>(i)];
+  *o++ = s.mode.thrust_fallback ? 1 : 0;
+  for (int i = 0; i < 3; ++i) *o++ = s.xd[i];
+  for (int i = 0; i < 3; ++i) *o++ = s.vd[i];
+  for (const Eigen::Quaterniond* qq : {&r.qd, &r.qe}) {
+    *o++ = qq->w();
+    *o++ = qq->x();
+    *o++ = qq->y();
+    *o++ = qq->z();
+  }
+  *o++ = r.h;
+}
+
 const char* TrajectoryFormatter::header() {
-  return "t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,r11,r12,r13,r21,r22,r23,r31,r32,r33,wx,wy,wz,f,Mx,My,Mz,"
-         "mode,thrust_cut,sat_f,sat_mx,sat_my,sat_mz,thrust_fallback,xd,yd,zd,vxd,vyd,vzd,qdw,qdx,qdy,qdz,qew,qex,"
-         "qey,qez,h\n";
+  static const std::string text = [] {
+    std::string h;
+    for (const TrajectoryColumn& c : trajectory_columns()) {
+      h += c.name;
+      h += ',';
+    }
+    h.back() = '\n';
+    return h;
+  }();
+  return text.c_str();
 }
 
 void TrajectoryFormatter::append(std::string& out, const Sample& s) {
-  // q from R, qd and qe in the hemisphere continuous with the previous
-  // row, so the plotted components do not jump between q and −q.
-  const ContinuousSigns::Row r = signs_.next(s);
-  const Eigen::Quaterniond& q = r.q;
-  put_number(out, s.t);
-  for (int i = 0; i < 3; ++i) put_number(out, s.x.p[i]);
-  for (int i = 0; i < 3; ++i) put_number(out, s.x.v[i]);
-  put_number(out, q.w());
-  put_number(out, q.x());
-  put_number(out, q.y());
-  put_number(out, q.z());
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) put_number(out, s.x.R(i, j));
-  for (int i = 0; i < 3; ++i) put_number(out, s.x.w[i]);
-  put_number(out, s.thrust);
-  for (int i = 0; i < 3; ++i) put_number(out, s.torque[i]);
-  put_int(out, s.mode.segment);
-  put_int(out, s.thrust_cut ? 1 : 0);
-  put_int(out, s.mode.thrust_saturation);
-  for (int i = 0; i < 3; ++i) put_int(out, s.mode.torque_saturation[static_cast<std::size_t>(i)]);
-  put_int(out, s.mode.thrust_fallback ? 1 : 0);
-  for (int i = 0; i < 3; ++i) put_number(out, s.xd[i]);
-  for (int i = 0; i < 3; ++i) put_number(out, s.vd[i]);
-  for (const Eigen::Quaterniond* qq : {&r.qd, &r.qe}) {
-    put_number(out, qq->w());
-    put_number(out, qq->x());
-    put_number(out, qq->y());
-    put_number(out, qq->z());
+  double values[kTrajectoryColumnCount];
+  trajectory_values(s, signs_.next(s), values);
+  const auto& columns = trajectory_columns();
+  for (std::size_t i = 0; i < kTrajectoryColumnCount; ++i) {
+    if (columns[i].integer)
+      put_int(out, static_cast<int>(values[i]));
+    else
+      put_number(out, values[i]);
   }
-  put_number(out, r.h);
   out.back() = '\n';
 }
 
