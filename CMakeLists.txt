@@ -23,6 +23,23 @@ option(QUADBENCH_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" O
 # The dev-fast preset turns these off: core, CLI and unit tests only.
 option(QUADBENCH_BUILD_MPI "Build quadbench_mpi when an MPI is found" ON)
 option(QUADBENCH_INSTALL_TEST "Test cmake --install with examples/custom_controller" ON)
+# The Python module (python/, docs/python.md): ON when Debian's pybind11 and
+# /usr/bin/python3 with numpy are found.
+# Debian's interpreter, not a pyenv or venv one first on PATH: numpy, pandas
+# and pytest are its apt packages.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module QUIET)
+if(Python_FOUND)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG QUIET)
+endif()
+if(pybind11_FOUND)
+  option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" ON)
+else()
+  option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" OFF)
+endif()
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -57,6 +74,10 @@ add_subdirectory(src)
 if(QUADBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# (Guarded like bench/: tests/fuzz copies a checkout without python/.)
+if(QUADBENCH_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
 endif()
 if(QUADBENCH_FUZZ)
   add_subdirectory(tests/fuzz)
