@@ -190,5 +190,4 @@ def test_catalogue(cli):
     keys = qb.schema()
     names = {k["name"] for k in keys}
     assert "vehicle.mass" in names and "simulation.integrator" in names
-    assert all(k["doc"] for k in keys if k["type"] != "table") or True
     assert qb.schema(markdown=True) == open("scenarios/SCHEMA.md").read()
