@@ -11,6 +11,14 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cmake --preset release >/dev/null
 cmake --build --preset release
+# `import quadbench` for Debian's python3 from any directory (docs/python.md):
+# a .pth in its site directory naming this checkout's python/ (where the
+# build put the extension).  The last checkout to run this owns the name.
+site=$(/usr/bin/python3 -c 'import site; print(site.getsitepackages()[0])')
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+$SUDO mkdir -p "$site"
+echo "$(pwd)/python" | $SUDO tee "$site/quadbench.pth" >/dev/null
 quick=0
 for a in "$@"; do [ "$a" = "--quick" ] && quick=1; done
 if [ "$quick" = "0" ] && [ -x build/release/bench/quadbench_perf ]; then
