@@ -4,10 +4,12 @@
 // evaluation f(t + h, y_{n+1}) made on acceptance and reused as the next
 // step's first stage (12 evaluations per accepted step, 11 per rejected),
 // and its 7th-order continuous extension contd8, which needs 3 more stages.
-// The coefficients are dop853.f's, as transcribed in SciPy
-// (scipy/integrate/_ivp/dop853_coefficients.py) and checked against
-// dop853.f's PARAMETER lists; Σ a_ij = c_i, Σ b_i c_i^k = 1/(k+1) for
-// k ≤ 7 and Σ er_i = Σ (b_i − bhh_i) = 0 hold to 1e-15.
+// The coefficients are dop853.f's, as transcribed in SciPy's
+// dop853_coefficients.py
+// (https://github.com/scipy/scipy/blob/main/scipy/integrate/_ivp/dop853_coefficients.py)
+// and checked against dop853.f's PARAMETER lists; Σ a_ij = c_i,
+// Σ b_i c_i^k = 1/(k+1) for k ≤ 7 and Σ er_i = Σ (b_i − bhh_i) = 0 hold to
+// 1e-15.
 //
 // Group form (rkmk853): the increments live in the algebra, as in rkmk45
 // (integrators/rk_increment.hpp):

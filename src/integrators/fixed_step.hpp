@@ -78,7 +78,7 @@ class FixedStepIntegrator final : public Integrator {
   std::unique_ptr<StepKernel> kernel_;
 };
 
-// A registered fixed-step method's kernel (integrators/registry.cpp);
+// A registered fixed-step method's kernel (methods/registry.cpp);
 // nullptr for an unknown or adaptive name.
 std::unique_ptr<StepKernel> make_step_kernel(const std::string& name);
 

@@ -1,6 +1,6 @@
 // The integrators other code picks by role rather than by property.  Their
 // names are spelled here once (no other file under src/ spells an
-// integrator's name but the registry, integrators/registry.cpp, whose lines
+// integrator's name but the registry, methods/registry.cpp, whose lines
 // for these three use the constants); model/ holds them so that the
 // scenario's default needs no arrow up to integrators/.
 #pragma once

@@ -6,10 +6,10 @@
 // it is stored in Scenario (a chain of pointers to members).  The loader
 // (scenario/loader.cpp) takes its allowed-key lists, "did you mean" hints,
 // type and range checks from this table, and `quadbench schema --markdown`
-// writes scenarios/SCHEMA.md from it (tests/test_schema.cpp fails when the
-// file differs).  Keys whose value is more than a scalar (inertia, profiles,
-// windows, the initial attitude) keep bespoke parsing in the loader; their
-// names, docs and places in the allowed lists still come from here.
+// writes scenarios/SCHEMA.md from it (tests/scenario/test_schema.cpp fails
+// when the file differs).  Keys whose value is more than a scalar
+// (inertia, profiles, windows, the initial attitude) keep bespoke parsing in
+// the loader; their names, docs and allowed-list entries still come here.
 #pragma once
 
 #include "model/scenario.hpp"

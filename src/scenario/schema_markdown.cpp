@@ -1,6 +1,7 @@
 // scenarios/SCHEMA.md from the schema table (schema.cpp) and the prose that
 // is not about one key (schema_prose.hpp).  `quadbench schema --markdown`
-// prints it; tests/test_schema.cpp compares it with the checked-in file.
+// prints it; tests/scenario/test_schema.cpp compares it with the checked-in
+// file.
 #include "io/format.hpp"
 #include "scenario/schema.hpp"
 #include "scenario/schema_prose.hpp"

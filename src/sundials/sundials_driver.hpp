@@ -1,4 +1,4 @@
-// What CVODE and ARKODE share (internal to src/cvode/): the C callbacks, the
+// What CVODE and ARKODE share (internal to src/sundials/): the C callbacks, the
 // RAII guards, and SundialsStepper, which puts a SUNDIALS solver behind the
 // one driver's Stepper interface (sim/stepper.hpp).  The solver runs in
 // one-step mode with a stop time at every event, the driver reads outputs
