@@ -126,7 +126,7 @@ class LieGroupVariational final : public StepKernel {
     const Mat3 D = lie::cayley_increment(c);
 
     // The explicit parts of (2)–(3).
-    x1.R.noalias() = x.R * D;  // Eigen's product: 6 instructions a step fewer here than lie::add_right_product
+    x1.R.noalias() = x.R * D;  // R_k + R_k D (x1 is not x: StepKernel::step)
     x1.R += x.R;
     x1.p = x.p + h * e0.tangent.p_dot + (0.5 * h * h) * e0.tangent.v_dot;
     const Vec3 Pi_half = Pi + (0.5 * h) * M0;

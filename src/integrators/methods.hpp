@@ -419,7 +419,9 @@ class EulerPaper final : public StepKernel {
             State& next) const override {
     const Tangent& F = f0;
     next.w = x.w + h * F.w_dot;
-    lie::add_right_product(x.R, lie::cayley_increment((0.5 * h) * next.w), next.R);
+    const Mat3 D = lie::cayley_increment((0.5 * h) * next.w);
+    next.R.noalias() = x.R * D;  // R + R·(cay − I); next is not x (StepKernel::step)
+    next.R += x.R;
     next.v = x.v + h * F.v_dot;
     next.p = x.p + h * next.v;
   }

@@ -104,32 +104,6 @@ inline Mat3 exp(const Vec3& w) {
   return E;
 }
 
-// out = R + R·D, an update of R by a small increment D (D = cay(c) − I,
-// R(q) − I) that rounds only the increment.  Each column of R·D is formed as
-// R's columns scaled by D's entries, rows 0–1 as one SSE2 pair; Eigen's
-// fixed-size `R * D` goes entry by entry (and `R += R * D` through a
-// temporary).  The same bits as Eigen's `R * D + R`: rows 0–1 of each entry
-// summed left to right and row 2 as R(2,0)D(0,j) + (R(2,1)D(1,j) +
-// R(2,2)D(2,j)), the order Eigen's product takes
-// (Lie.AddRightProductIsEigensBitForBit), so no result moved.  Steps,
-// callgrind: cg3 (right_multiply) hybrid_flip 6,351 → 6,342 instructions,
-// euler-paper 2,239 → 2,232; lgvi's step took 6 more with it than with
-// Eigen's product and keeps Eigen's, and the same for R·exp(û) gained
-// nothing in the group kernels (GCC had already interleaved Eigen's product
-// there), so it is not used there.  R is read whole before out is written,
-// so out may be R (not D).
-inline void add_right_product(const Mat3& R, const Mat3& D, Mat3& out) {
-  using Pair = Eigen::Array2d;
-  const Pair top_of_R[3] = {R.col(0).head<2>().array(), R.col(1).head<2>().array(), R.col(2).head<2>().array()};
-  const double bottom_of_R[3] = {R(2, 0), R(2, 1), R(2, 2)};
-  for (int j = 0; j < 3; ++j) {
-    const Pair top = top_of_R[0] * D(0, j) + top_of_R[1] * D(1, j) + top_of_R[2] * D(2, j) + top_of_R[j];
-    const double bottom = bottom_of_R[0] * D(0, j) + (bottom_of_R[1] * D(1, j) + bottom_of_R[2] * D(2, j)) + bottom_of_R[j];
-    out.col(j).head<2>() = top.matrix();
-    out(2, j) = bottom;
-  }
-}
-
 // The Cayley map less the identity: cay(c) − I = (I + ĉ)(I − ĉ)⁻¹ − I
 // = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,
 // with one division and no square root or trigonometry.  Returned without
@@ -196,13 +170,14 @@ inline Mat3 rotation_increment(const Quat& q) {
   return D;
 }
 
-// R ← R·R(q) for a unit quaternion q, as R + R·(R(q) − I): the product
-// of exponentials of Crouch–Grossman and commutator-free methods,
-// R·exp(û₁)···exp(ûₙ), is applied as the product of the factors'
-// quaternions (quat_exp; 16 multiplications each), then one matrix product,
-// where R·exp(·) per factor costs a 3×3 exponential and a matrix product
-// (~150 instructions, callgrind).
-inline void right_multiply(Mat3& R, const Quat& q) { add_right_product(R, rotation_increment(q), R); }
+// R ← R·R(q) for a unit quaternion q, as R + R·(R(q) − I), which rounds
+// only the small increment (Eigen forms the product into a temporary, so R
+// may be both operand and result).  The product of exponentials of
+// Crouch–Grossman and commutator-free methods, R·exp(û₁)···exp(ûₙ), is
+// applied as the product of the factors' quaternions (quat_exp; 16
+// multiplications each), then this one matrix product, because R·exp(·)
+// per factor costs a 3×3 exponential and a matrix product each.
+inline void right_multiply(Mat3& R, const Quat& q) { R += R * rotation_increment(q); }
 
 // log: SO(3) → so(3) as a vector with |w| ∈ [0, π].
 // Near 0 uses θ/sin θ ≈ 1 + θ²/6; near π (where the skew part vanishes and

@@ -10,7 +10,6 @@
 #include <vector>
 
 using namespace quadbench;
-using quadbench::testing::same_bits;
 using lie::Mat3;
 using lie::Vec3;
 
@@ -109,47 +108,6 @@ TEST(Lie, QuaternionExponentialIsExpAndComposesProducts) {
   R = R0;
   for (int k = 0; k < 100000; ++k) lie::right_multiply(R, lie::quat_exp(u1) * lie::quat_exp(u2));
   EXPECT_LT(lie::orthonormality_error(R), 1e-12);
-}
-
-// add_right_product keeps the bits of the Eigen expressions it replaced
-// (R * D + R, R += R * D), so a change of how it is computed moves no
-// result; increments from exp's three coefficient branches' range, out
-// distinct from R and out = R.
-TEST(Lie, AddRightProductIsEigensBitForBit) {
-  std::uint64_t state = 0x9E3779B97F4A7C15ull;
-  const auto uniform = [&state] {  // splitmix64 → [−1, 1)
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return 2.0 * static_cast<double>(z >> 11) * 0x1.0p-53 - 1.0;
-  };
-  long compared = 0;
-  for (const double scale : {0.0, 1e-9, 1e-4, 0.03, 0.3, 0.99, 1.5, 3.0}) {
-    for (int i = 0; i < 2000; ++i) {
-      const Vec3 c = scale * Vec3(uniform(), uniform(), uniform());
-      const Mat3 R = lie::exp(3.0 * Vec3(uniform(), uniform(), uniform()));
-      const Mat3 D = lie::cayley_increment(c);
-      Mat3 updated;
-      updated.noalias() = R * D;
-      updated += R;
-      Mat3 out;
-      lie::add_right_product(R, D, out);
-      ASSERT_TRUE(same_bits(out, updated)) << "R + R·(cay(c) − I), c = " << c.transpose();
-      Mat3 in_place = R;
-      lie::add_right_product(in_place, D, in_place);
-      ASSERT_TRUE(same_bits(in_place, updated)) << "in place, c = " << c.transpose();
-
-      const lie::Quat q = lie::quat_exp(c);
-      Mat3 eigen_multiplied = R;
-      eigen_multiplied += eigen_multiplied * lie::rotation_increment(q);
-      Mat3 multiplied = R;
-      lie::right_multiply(multiplied, q);
-      ASSERT_TRUE(same_bits(multiplied, eigen_multiplied)) << "R ← R·R(q), c = " << c.transpose();
-      ++compared;
-    }
-  }
-  EXPECT_EQ(compared, 16000);
 }
 
 TEST(Lie, LogInvertsExpAtHardPoints) {
