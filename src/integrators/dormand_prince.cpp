@@ -64,9 +64,9 @@ class DormandPrinceStepper final : public rk::AdaptiveRkStepper<Group, kStages, 
 
   // Stages 2–7; the 7th is at y⁺ = y ⊕ U (a_7j = b_j), so its field is the
   // next step's first stage (FSAL).  Each stage sum is one expression over
-  // the row's nonzero a_ij (static_sums.hpp), as in the fixed-step kernels:
-  // a hybrid_flip run at tol 3e-7 took 2.7 % fewer instructions for dp45
-  // than with runtime loops over the rows, 0.2 % for rkmk45 (callgrind).
+  // the row's nonzero a_ij (static_sums.hpp), as in the fixed-step kernels,
+  // not a runtime loop over the row (bench/FIELD_SPEEDUP.md,
+  // 'integrators/dormand_prince.cpp').
   double trial(double h, double t_end) {
     Increment U;
     static_for<kStages - 2>([&](auto s) {

@@ -69,10 +69,10 @@ class FixedStepper final : public OneStepMethod {
   if (outcome == Outcome::failed) return false;
   // No finiteness check of x1 here: the driver checks every step's end
   // state before it reads anything of the step (driver.cpp, "nonfinite"), so
-  // a check here was the same 18 numbers tested twice a step (~48
-  // instructions, callgrind).  At a NaN/Inf state the field is evaluated once
-  // (counted) before the driver reports it; the field has no loop or integer
-  // conversion a NaN could derail, it just propagates.
+  // a check here would test the same 18 numbers twice a step.  At a NaN/Inf
+  // state the field is evaluated once (counted) before the driver reports
+  // it; the field has no loop or integer conversion a NaN could derail, it
+  // just propagates.
   if (outcome == Outcome::done) f.evaluate_into(t1, x1, e1);
   return true;
 }

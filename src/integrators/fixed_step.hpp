@@ -26,8 +26,7 @@ namespace quadbench {
 // is the field at (t, x) — every kernel's first stage (c1 = 0, Y1 = x) —
 // which the driver already has: the previous step's end evaluation (docs/model.md
 // §12), so a kernel evaluates stages 2..s only.  x1 is written in place (a
-// returned State is copied once more, ~20 instructions a step) and must not
-// be x.
+// returned State would be copied once more every step) and must not be x.
 class StepKernel {
  public:
   virtual ~StepKernel() = default;

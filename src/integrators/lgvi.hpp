@@ -15,7 +15,7 @@
 // from (Evaluation::torque, docs/model.md §2), F^x/m = v̇ (attitude-only scenarios
 // have ṗ = v̇ = 0 and keep p, v).  Reading M there rather than rebuilding it
 // as JΩ̇ + Ω × JΩ saves two products with J and a cross product per sweep
-// (~110 instructions, callgrind) and the rounding of J·J⁻¹.
+// and the rounding of J·J⁻¹.
 //
 // (1) is implicit in F_k; it is solved by Newton in Cayley coordinates,
 // F = cay(f) = (I + f^)(I − f^)⁻¹ = I + 2(f^ + f^²)/(1 + |f|²), for which
@@ -84,11 +84,11 @@ class LieGroupVariational final : public StepKernel {
     const double h = t1 - t;
     const Mat3& J = f.loop().scenario().vehicle.inertia;
     // Newton's start from J⁻¹ of the closed loop (computed once per run) and
-    // its 3×3 solves by Cramer's rule (newton_increment): the LU
-    // factorisations of 2J and of each Newton Jacobian were a third of
-    // lgvi's step overhead (callgrind, hybrid_flip).  J and the Jacobian
-    // (≈ 2J) are well conditioned, and the iteration stops on the residual
-    // of (1), not on a solve.
+    // its 3×3 solves by Cramer's rule (newton_increment), because the LU
+    // factorisations of 2J and of each Newton Jacobian were a large part of
+    // lgvi's step overhead (bench/FIELD_SPEEDUP.md, 'lgvi').  J and the
+    // Jacobian (≈ 2J) are well conditioned, and the iteration stops on the
+    // residual of (1), not on a solve.
     const Mat3& J_inv = f.loop().inertia_inverse();
     const Vec3 Pi = J * x.w;
     const Vec3& M0 = e0.torque;
@@ -121,8 +121,8 @@ class LieGroupVariational final : public StepKernel {
     f.counters().newton_iterations += it;
     // F = I + D with D = O(h): R_k + R_k D and Π + DᵀΠ round only the
     // small increment, which keeps R on SO(3) and RΠ to round-off over
-    // long runs (the product R_k F rounds O(1) terms every step: 2.8e-12
-    // off SO(3) after 1e5 free-body steps against 1e-13 this way, measured).
+    // long runs; the product R_k F rounds O(1) terms every step and drifts
+    // off SO(3) faster (bench/FIELD_SPEEDUP.md, 'lgvi').
     const Mat3 D = lie::cayley_increment(c);
 
     // The explicit parts of (2)–(3).
@@ -135,23 +135,20 @@ class LieGroupVariational final : public StepKernel {
 
     // (2)–(3) under feedback: fixed-point sweeps from the predictor.
     //
-    // Every sweep is a stage evaluation (without the output columns:
-    // hybrid_flip 1,610 instructions against 2,035 whole, callgrind); the
-    // last one is the step's end evaluation (events, the next step's M_k),
-    // which the driver completes where it writes a row there.
+    // Every sweep is a stage evaluation (without the output columns,
+    // FieldContext::evaluate_into); the last one is the step's end
+    // evaluation (events, the next step's M_k), which the driver completes
+    // where it writes a row there.
     //
     // Ω_{k+1} = J⁻¹Π_base + (h/2)J⁻¹M_{k+1} (Π_base = F_kᵀ(Π_k + (h/2)M_k)):
     // the first term is one solve a step, by J's LU factorisation
     // (ClosedLoop::inertia_solve), because a product with the rounded J⁻¹
-    // biases JΩ against Π by the same sign every step (the torque-free
-    // body's spatial momentum drifted 1.6e-12 in 1e5 steps that way, 1e-13
-    // with the solve; one step of iterative refinement of the product left
-    // 8.5e-13).  The torque's O(h) term is a product with J⁻¹ (zero for the
-    // torque-free body, so its momentum is untouched): solving
+    // biases JΩ against Π by the same sign every step, and the torque-free
+    // body's spatial momentum drifts (bench/FIELD_SPEEDUP.md, 'lgvi').  The
+    // torque's O(h) term is a product with J⁻¹ (zero for the torque-free
+    // body, so its momentum is untouched), because solving
     // J⁻¹(Π_base + (h/2)M) in every sweep put a chain of dependent divisions
-    // between each field evaluation and the next (this change, with
-    // Newton's below: lgvi/hybrid_flip +24 % over stages × field before, +7 %
-    // after, the two builds timed alternately).
+    // between each field evaluation and the next.
     const Vec3 w_base = f.loop().inertia_solve(Pi_base);
     const Mat3 half_h_J_inv = (0.5 * h) * J_inv;
     x1.w = w_base + half_h_J_inv * M0;
@@ -160,7 +157,7 @@ class LieGroupVariational final : public StepKernel {
     int sweep = 1;
     for (; sweep <= kVelocityMaxIterations; ++sweep) {
       if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
-      f.evaluate_into(t1, x1, e1);  // built in place: a copy of the Evaluation is ~150 instructions
+      f.evaluate_into(t1, x1, e1);  // built in place, not copied (FieldContext::evaluate_into)
       const Vec3 w_next = w_base + half_h_J_inv * e1.torque;
       const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
       const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
@@ -207,10 +204,9 @@ class LieGroupVariational final : public StepKernel {
   // 3×3 matrix with columns a0, a1, a2, A⁻¹ has the rows a1 × a2, a2 × a0,
   // a0 × a1 over det A = a0 · (a1 × a2).  Written out rather than Eigen's
   // `jacobian.inverse() * phi` (the Jacobian built as a product of matrices,
-  // then its cofactor inverse and a product with Φ): 58 instructions fewer a
-  // Newton iteration (callgrind, hybrid_flip, where every step makes one;
-  // what is left, ~200, is SSE2 scalar arithmetic, the same count with
-  // GCC's SLP vectoriser off).
+  // then its cofactor inverse and a product with Φ), because that did more
+  // arithmetic per Newton iteration and every hybrid_flip step makes one
+  // (bench/FIELD_SPEEDUP.md, 'lgvi').
   // Jc = J·c (cayley_residual has it).
   static Vec3 newton_increment(const Mat3& J, const Vec3& c, const Vec3& Jc, const Vec3& g, const Vec3& phi) {
     const Vec3 a0 = J.col(0) + c.cross(J.col(0)) - Vec3(0.0, Jc.z(), -Jc.y()) - c.x() * g;

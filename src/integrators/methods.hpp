@@ -48,15 +48,14 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 // The kernels' step() functions are [[gnu::flatten]]: everything they call
 // but the field is inlined into them.  GCC's inliner otherwise leaves small
 // pieces out of line as a kernel grows (the group increments' sums,
-// all_finite, Eigen's 3-vector assignments: 48 calls and ~960 instructions
-// per cf4 step, callgrind), and the calls cost more than the arithmetic they
-// wrap.
+// all_finite, Eigen's 3-vector assignments), and the calls cost more than
+// the arithmetic they wrap (bench/FIELD_SPEEDUP.md, 'methods.hpp').
 //
 // static_for (static_sums.hpp) loops over a compile-time tableau's
-// entries, so `if constexpr` drops the zero weights
-// and every coefficient is a constant (the runtime loops over a copied
-// tableau were ~90 of rkmk4's step instructions, callgrind).  The group
-// methods accumulate term by term with it (weighted_increment);
+// entries, so `if constexpr` drops the zero weights and every coefficient
+// is a constant, not a load from a copied tableau (bench/FIELD_SPEEDUP.md,
+// 'methods.hpp').  The group methods accumulate term by term with it
+// (weighted_increment);
 // ExplicitRungeKutta instead needs its nonzero indices as a pack
 // (nonzero_terms), to write x + Σ as one Eigen expression per block (one
 // pass); summing into the stage term by term would make a pass per term,
@@ -74,9 +73,9 @@ inline constexpr Tableau<3> kCrouchGrossman3Tableau{
 // The arithmetic is that of the 18-number packing, entry by entry, but done
 // on the state's own blocks: a stage's rate is its tangent (ṗ, v̇, Ω̇) and
 // Ṙ = R·hat(Ω), so nothing is packed into 18 numbers and unpacked again
-// (pack, unpack and the tangent copies were ~100 instructions of an Euler
-// step, callgrind).  The tableau is a template argument, so the zero weights
-// are skipped at compile time and each stage sum is one expression per block
+// (bench/FIELD_SPEEDUP.md, 'methods.hpp').  The tableau is a template
+// argument, so the zero weights are skipped at compile time and each stage
+// sum is one expression per block
 // (x + c₁k₁ + c₂k₂ + …, left to right: the rounding of summing term by term,
 // hence the same bytes, in one pass instead of one per term).
 template <const auto& Tab>
@@ -102,8 +101,8 @@ class ExplicitRungeKutta final : public StepKernel {
 
  private:
   // A stage's rate in the state's shape.  No default member initialisers
-  // (Tangent's and State's zero-fill 12 and 18 numbers each; a step's four
-  // were ~50 of rk4's instructions, callgrind).
+  // (Tangent's and State's zero-fill 12 and 18 numbers each, and every
+  // entry here is written before it is read).
   struct Rate {
     Vec3 p, v, w;
     Mat3 R;
@@ -179,9 +178,9 @@ struct GroupIncrement {
 
 // d = Σ_{j<N} (h·w(j))·rate(j) over the nonzero weights w(j) (constexpr), in
 // j order; a rate is a Tangent whose `omega` is the algebra part's rate.  The
-// first term is assigned rather than added to zero (the zero-fill and its 12
-// additions were ~40 instructions a sum; the values are the same but for the
-// sign of an exact zero).
+// first term is assigned rather than added to zero, which saves the
+// zero-fill and its 12 additions; the values are the same but for the sign
+// of an exact zero.
 template <int N, class Weight, class RateOf>
 inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& d) {
   bool first = true;
@@ -261,8 +260,9 @@ class RungeKuttaMuntheKaas final : public StepKernel {
 //   Y_i = y·exp(h a_i1 F_1)···exp(h a_i,i−1 F_i−1),  y⁺ = y·exp(h b_1 F_1)···exp(h b_S F_S).
 //   cg3: 3 stages, order 3; 3 evaluations, 6 exponentials per step.
 // A product of two or more exponentials is formed as the product of their
-// unit quaternions and applied by one matrix product (lie::right_multiply):
-// cg3's six R·exp(·) were 15 % of its step on hybrid_flip (callgrind).
+// unit quaternions and applied by one matrix product (lie::right_multiply),
+// because cg3's six R·exp(·) were a large part of its step
+// (bench/FIELD_SPEEDUP.md, 'methods.hpp').
 template <const auto& Tab>
 class CrouchGrossman final : public StepKernel {
   static constexpr int S = static_cast<int>(Tab.b.size());
@@ -410,9 +410,9 @@ class CommutatorFree4 final : public StepKernel {
 // R → q → R: q + (h/2)·q⊗(0, Ω) = q⊗(1, hΩ/2), and |q⊗p| = |p| for a unit
 // q, so normalise(·) = q⊗p̂ with p̂ = (1, hΩ/2)/|(1, hΩ/2)|, whose rotation is
 // the Cayley map cay(hΩ/2); hence R⁺ = R·cay(hΩ/2) = R + R·(cay − I).  The
-// same number in exact arithmetic; the round trip (Shepperd's conversion,
-// two normalisations, the quaternion product, the matrix of q) was 110
-// instructions a step, a twentieth of hybrid_flip's field (callgrind).
+// same number in exact arithmetic, without the round trip's Shepperd
+// conversion, two normalisations, quaternion product and matrix of q
+// (bench/FIELD_SPEEDUP.md, 'methods.hpp').
 class EulerPaper final : public StepKernel {
  public:
   [[gnu::flatten]] void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,

@@ -10,7 +10,7 @@
 // pack(x), added.  The form is a template parameter, so each stage
 // combination, error norm and interpolant works on exactly the numbers its
 // form integrates (12 or 18; an 18-number increment with six unused zeros
-// made rkmk45's vector work half as large again, measured by callgrind).
+// would make rkmk45's vector work half as large again).
 #pragma once
 
 #include "lie/so3.hpp"

@@ -5,7 +5,7 @@
 // expression, so each stage rate is read once per packet and the sum is
 // stored once (the pairs' runtime loops, U.setZero() then U += (h·a_ij)·K_j
 // per nonzero a_ij, loaded and stored the 12 or 18 numbers of U once per
-// term: measured by callgrind, see dormand_prince.cpp).
+// term; bench/FIELD_SPEEDUP.md, 'integrators/dormand_prince.cpp').
 #pragma once
 
 #include <array>

@@ -41,15 +41,15 @@ inline Vec3 vee(const Mat3& m) {
 // Rodrigues: exp(hat(w)) = I + a·W + b·W², a = sin θ/θ, b = (1 − cos θ)/θ²,
 // and W² = w·wᵀ − θ²·I.  Below θ = 1 both coefficients come from their
 // Taylor series in t = θ², which also avoids 0/0 at θ = 0 and needs neither
-// the square root nor sin/cos (libm's sincos was a third of rkmk45's cost
-// per exponential, callgrind): the group integrators take one exponential
-// per stage and per interpolated row.  A stage's increment is small, so
-// below θ = 0.1 five terms suffice (k = 0..4; the first omitted ones,
-// t⁵/11! ≤ 2.5e-18 and t⁵/12! ≤ 2.1e-19, are below a fiftieth of an ulp),
-// summed by Estrin's scheme — three dependent multiply-adds instead of
-// Horner's eight: the exponential sits on the critical path between a stage
-// and its field evaluation, and its latency fell from ~68 to ~48 ns with
-// the product R·exp (measured, R = R·exp(u) chained, this machine).  Up to
+// the square root nor sin/cos, because the group integrators take one
+// exponential per stage and per interpolated row and libm's sincos was a
+// large part of one (see bench/FIELD_SPEEDUP.md, 'lie/so3.hpp').  A stage's
+// increment is small, so below θ = 0.1 five terms suffice (k = 0..4; the
+// first omitted ones, t⁵/11! ≤ 2.5e-18 and t⁵/12! ≤ 2.1e-19, are below a
+// fiftieth of an ulp), summed by Estrin's scheme — three dependent
+// multiply-adds instead of Horner's eight — because the exponential sits on
+// the critical path between a stage and its field evaluation, so its
+// latency, not its operation count, is what a step waits for.  Up to
 // θ = 1, nine terms by Horner (1/19!, 1/20! omitted: below 1e-17
 // relative); above, the closed forms, which lose at most a few ulp.
 inline Mat3 exp(const Vec3& w) {
@@ -108,8 +108,9 @@ inline Mat3 exp(const Vec3& w) {
 // = k(ĉ + ĉ²), k = 2/(1 + |c|²), ĉ² = c·cᵀ − |c|²·I — a rotation for any c,
 // with one division and no square root or trigonometry.  Returned without
 // the identity so that a caller updates R + R·D, which rounds only the small
-// increment (lgvi, docs/model.md §11: off SO(3) by 1e-13 after 1e5 free-body steps
-// where R·F gave 2.8e-12).  cay(c) is also the rotation of the unit
+// increment, where R·cay(c) rounds O(1) terms every step (lgvi,
+// docs/model.md §11; the drift of both is in bench/FIELD_SPEEDUP.md,
+// 'lgvi').  cay(c) is also the rotation of the unit
 // quaternion (1, c)/|(1, c)|, the seed's Algorithm 4 update (euler-paper).
 inline Mat3 cayley_increment(const Vec3& c) {
   const double x = c.x(), y = c.y(), z = c.z();
@@ -219,8 +220,8 @@ inline double geodesic_angle(const Mat3& A, const Mat3& B) { return log(A.transp
 
 namespace detail {
 // The nearest rotation to M by SVD (M = UΣVᵀ → UVᵀ, the last column of U
-// flipped when det(UVᵀ) < 0): valid for every M, ~870 instructions
-// (callgrind: rk4-proj's step less rk4's).
+// flipped when det(UVᵀ) < 0): valid for every M, and the slow path of
+// project_to_so3.
 inline Mat3 project_to_so3_svd(const Mat3& M) {
   Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 U = svd.matrixU();
@@ -236,8 +237,8 @@ inline Mat3 project_to_so3_svd(const Mat3& M) {
 // (|MᵀM − I| ~ 1e-10 after an rk4 step), where Björck & Bowie's iteration
 // (SIAM J. Numer. Anal. 8, 1971) X ← X(I + ½N), N = I − XᵀX, converges
 // quadratically to the same polar factor (|N| → ¾|N|²): one or two
-// iterations, 293 instructions (callgrind) where the SVD took ~870 — nearly
-// half of rk4-proj's step overhead.  det(M) ≤ 0, |N| ≥ 0.1 or a
+// iterations, far cheaper than the SVD, and rk4-proj projects every step
+// (bench/FIELD_SPEEDUP.md, 'lie/so3.hpp').  det(M) ≤ 0, |N| ≥ 0.1 or a
 // non-finite entry go to the SVD, which is exact for every M; the two agree
 // to round-off (test Lie.ProjectionByIterationAgreesWithTheSvd).
 inline Mat3 project_to_so3(const Mat3& M) {

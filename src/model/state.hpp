@@ -51,10 +51,10 @@ inline State unpack(const Eigen::MatrixBase<Derived>& y) {
   return x;
 }
 
-// Ṙ = R·hat(Ω): row i is (row i of R) × Ω — the same products and
-// differences as the matrix product with hat(Ω)'s zeros left out (72
-// instructions instead of 97 per call, callgrind; every flat method and peer
-// calls it once per stage).
+// Ṙ = R·hat(Ω) (docs/model.md §1): row i is (row i of R) × Ω — the same
+// products and differences as the matrix product with hat(Ω)'s zeros left
+// out, because every flat method and peer calls it once per stage
+// (bench/FIELD_SPEEDUP.md, 'model/state.hpp').
 inline Eigen::Matrix3d rotation_rate(const Eigen::Matrix3d& R, const Eigen::Vector3d& w) {
   Eigen::Matrix3d dR;
   for (int i = 0; i < 3; ++i) {
@@ -79,10 +79,10 @@ inline FlatState flat_derivative(const State& x, const Tangent& d) {
 
 // True when all 18 numbers are finite.  x·0 is ±0 for a finite x and NaN for
 // ±∞ or NaN, so the sum is 0 exactly when every entry is finite: one
-// branch-free pass (Eigen's allFinite() on the four blocks costs ~70
-// instructions with a branch per entry; this is checked after every step).
-// The three vectors are combined entry-wise before the one horizontal sum
-// (48 instructions where a sum per block took 60).
+// branch-free pass where Eigen's allFinite() on the four blocks branches per
+// entry, because this is checked after every step.  The three vectors are
+// combined entry-wise before the one horizontal sum, not summed per block
+// (bench/FIELD_SPEEDUP.md, 'model/state.hpp').
 inline bool all_finite(const State& x) {
   const double z = (x.p.array() * 0.0 + x.v.array() * 0.0 + x.w.array() * 0.0).sum() + (x.R.array() * 0.0).sum();
   return z == 0.0;

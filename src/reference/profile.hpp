@@ -51,11 +51,10 @@ class Schedule {
 // sin and cos of the last angle asked for, so that the sine and cosine terms
 // of one evaluation of a reference share them when their arguments are the
 // same number (the helix's y = 0.4 sin πt and z = 0.6 cos πt: one libm
-// sincos, ~125 instructions, instead of two — callgrind).  Compared bit for
-// bit: ±0 are different angles here (sin(−0) = −0).  A reference without
-// such a pair pays ~10 instructions an evaluation for the memo (hybrid_flip
-// 2,000 → 2,008, gtc_flip 2,171 → 2,180; helix 2,664 → 2,536); choosing at
-// construction whether to use one measured worse (GCC's inlining moved).
+// sincos instead of two).  Compared bit for bit: ±0 are different angles
+// here (sin(−0) = −0).  A reference without such a pair pays a little for
+// the memo, and choosing at construction whether to use one was worse
+// (bench/FIELD_SPEEDUP.md, 'reference/profile.hpp').
 class TrigMemo {
  public:
   void sin_cos(double a, double& s, double& c) {

@@ -28,21 +28,20 @@ class FieldContext {
   Evaluation evaluate(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/true); }
   // A stage's evaluation: only the tangent is returned, so the controller
   // skips what only output columns read (ClosedLoop::evaluate: GTC's qe and
-  // qd, the paper hybrid's Rd, eR and eΩ; helix 2,343 instructions against
-  // 2,556 for the whole evaluation, hybrid_flip 1,610 against 2,035,
-  // callgrind).  The same numbers; counted like any other evaluation.
+  // qd, the paper hybrid's Rd, eR and eΩ; the saving is in
+  // bench/FIELD_SPEEDUP.md, 'sim/field.hpp').  The same numbers as
+  // evaluate()'s tangent; counted like any other evaluation.
   Tangent operator()(double t, const State& x) const { return counted_evaluation(t, x, /*with_outputs=*/false).tangent; }
   // A stage evaluation (operator()'s, the output columns skipped) kept whole
   // in its other members — the applied torque and thrust, the conditions,
   // everything the event functions read — built in place in `slot`
-  // (guaranteed elision into the placement new): an assignment would copy
-  // the ~480-byte Evaluation member by member, 120–210 instructions per step
-  // by callgrind.  How a step's end evaluation is made (docs/model.md §12: the next
-  // step's first stage, the interpolant's end slope, the event functions'
-  // input); the driver completes it (ClosedLoop::complete_outputs) only
-  // where it writes a row with derived columns there, so a step costs
-  // stages × the stage evaluation (helix 2,343 instructions against 2,556
-  // whole, hybrid_flip 1,610 against 2,035).
+  // (guaranteed elision into the placement new), because an assignment
+  // would copy the Evaluation member by member every step.  How a step's
+  // end evaluation is made (docs/model.md §12: the next step's first stage,
+  // the interpolant's end slope, the event functions' input); the driver
+  // completes it (ClosedLoop::complete_outputs) only where it writes a row
+  // with derived columns there, so a step costs stages × the stage
+  // evaluation, not the whole one.
   void evaluate_into(double t, const State& x, Evaluation& slot) const {
     static_assert(std::is_trivially_destructible_v<Evaluation>);
     ::new (&slot) Evaluation(counted_evaluation(t, x, /*with_outputs=*/false));

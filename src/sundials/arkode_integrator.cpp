@@ -39,7 +39,7 @@ class ArkodeErkStepper final : public sundials::SundialsStepper {
     check(ERKStepSetTableNum(mem_, ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
     // A cubic Hermite interpolant for outputs and event location: the
     // default higher degree costs extra field evaluations per query
-    // (measured on helix at 1e-5: 3430 → 1431 evaluations for the same error).
+    // (bench/FIELD_SPEEDUP.md, 'sundials/arkode_integrator.cpp').
     check(ERKStepSetInterpolantDegree(mem_, 3), "ERKStepSetInterpolantDegree");
   }
   // ERKStepReInit resets the counters and the step-size history, like CVodeReInit.
