@@ -556,9 +556,9 @@ def scaling_text(R, table, results):
     target = 1e5
     R.add("Speedup %s× on %d threads (issue 12's target: ≥ 1.7× on 2 threads — %s); outcomes of the two runs "
           "byte-identical: %s. Throughput %s trajectories/min on %d threads against issue 12's target of "
-          "%s/min (%s): at RK4 dt = 0.01 s a 10 s trajectory is 4,001 field evaluations of GTC with its "
-          "feed-forward jets, and the target asks for under 0.3 µs per evaluation per core; docs/sweeps.md's "
-          "*Throughput* section gives the measured instruction count behind the gap." %
+          "%s/min (%s), certified as the sweep runs in the main job (the certified throughput and the "
+          "certification's cost, measured in interleaved rounds, are in the work–verdict paragraph above; "
+          "docs/sweeps.md, *Throughput*)." %
           (qb.fmt(s["speedup"]), many["threads"], "met" if many["threads"] >= 2 and s["speedup"] >= 1.7 else
            "not met" if many["threads"] >= 2 else "not measurable on 1 core", "yes" if s["identical_outcomes"]
            else "NO", qb.fmt(many["samples_per_minute"]), many["threads"], qb.fmt(target),

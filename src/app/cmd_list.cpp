@@ -1,5 +1,5 @@
 // quadbench list [--json]: the scenarios and the integrators.  --json is
-// the registry's export (integrators/registry.cpp) that scripts/qbplot.py
+// the registry's export (methods/registry.cpp) that scripts/qbplot.py
 // and the tests read instead of spelling names; `quadbench reproduce`
 // writes it to results/list.json.
 #include "methods/registry.hpp"

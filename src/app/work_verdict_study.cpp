@@ -358,11 +358,11 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
       row["wall_seconds"] = fast.wall;
       row["samples_per_minute"] = 60.0 * static_cast<double>(n) / std::max(fast.wall, 1e-12);
       row["changed_samples"] = changed_indices;
+      const bool trustworthy = wrong == 0 && switches_differ == 0 && rotation_difference <= kRotationTolerance;
+      row["trustworthy"] = trustworthy;
       rows.push_back(row);
       // The cheapest trustworthy setting (kRotationTolerance), fewest field
       // evaluations a sample (a count, so the choice is reproducible).
-      const bool trustworthy = wrong == 0 && switches_differ == 0 && rotation_difference <= kRotationTolerance;
-      row["trustworthy"] = trustworthy;
       if (trustworthy && (!cheapest || mean_evals < cheapest_cost)) {
         cheapest = k;
         cheapest_cost = mean_evals;

@@ -131,13 +131,7 @@ std::string joined(const std::vector<std::string>& v) {
 TEST(Comments, HoldNoMeasurementsAndNameOnlyPathsThatExist) {
   const fs::path root = QUADBENCH_SOURCE_DIR;
   ASSERT_TRUE(fs::is_directory(root / "src")) << root;
-  // src/app/ is being edited on another branch; its two stale paths are
-  // fixed there (integrators/registry.cpp is methods/registry.cpp,
-  // tests/test_schema.cpp is tests/scenario/test_schema.cpp).
-  const std::set<std::pair<std::string, std::string>> allowed = {
-      {"app/cmd_list.cpp", "integrators/registry.cpp"},
-      {"app/cmd_schema.cpp", "tests/test_schema.cpp"},
-  };
+  const std::set<std::pair<std::string, std::string>> allowed = {};
   const auto violations = comment_violations(root, allowed);
   EXPECT_TRUE(violations.empty()) << "src/ comments (measurements belong in bench/FIELD_SPEEDUP.md):\n"
                                   << joined(violations);
