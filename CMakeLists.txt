@@ -35,7 +35,9 @@ if(Python_FOUND)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 2.10 CONFIG QUIET)
 endif()
-if(pybind11_FOUND)
+# Not in the sanitizer build: an ASan-instrumented extension cannot be loaded
+# into Debian's uninstrumented interpreter.
+if(pybind11_FOUND AND NOT QUADBENCH_SANITIZE)
   option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" ON)
 else()
   option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" OFF)
