@@ -466,6 +466,55 @@ def cells_table(R, table, S):
     R.add(table(["cell", "samples", "success [Wilson 95 %]", "sign switches", "rotation traversed (rad)",
                  "final attitude error (deg)"], rows))
     R.add()
+    sign_rule_findings(R, table, S)
+
+
+def sign_rule_findings(R, table, S):
+    """For a sweep with a grid over controller.sign_mode and one other grid key:
+    per value of that key and per rule, how often the applied sign switched more
+    than once (chattering), with Wilson intervals, from sweep.csv."""
+    rule_key = "controller.sign_mode"
+    grids = [g["columns"][0] for g in S.grids()]
+    others = [k for k in grids if k != rule_key]
+    if rule_key not in grids or len(others) != 1 or "sign_switches" not in S.cols:
+        return
+    other = others[0]
+    rules = [str(v) for v in next(g for g in S.grids() if g["columns"][0] == rule_key)["values"]]
+    values = sorted({float(v) for v in S.cols[other]})
+    rule_col = np.array([str(v) for v in S.cols[rule_key]])
+    sw = S.cols["sign_switches"]
+    rot = S.cols["rotation_traversed"]
+    rows = []
+    for x in values:
+        row = [qb.fmt(x)]
+        for rule in rules:
+            m = (rule_col == rule) & np.isclose(S.cols[other], x)
+            n = int(m.sum())
+            k = int((sw[m] > 1).sum())
+            row.append("%d of %d (%s)" % (k, n, wilson({"rate": k / n if n else None,
+                                                         "wilson95": list(wilson95(k, n))})))
+            row.append(qb.fmt(float(np.median(rot[m]))) if n else "—")
+        rows.append(row)
+    headers = [other]
+    for rule in rules:
+        headers += ["%s: > 1 sign switch [Wilson 95 %%]" % rule, "%s: median ∫|Ω|dt (rad)" % rule]
+    R.add("More than one switch of the applied sign means the rule chattered (one switch is the turn through "
+          "180° itself); per %s:" % other)
+    R.add()
+    R.add(table(headers, rows))
+    R.add()
+
+
+def wilson95(k, n):
+    """Wilson score interval at 95 %% (as sweep.json's, src/sweep/metrics.cpp)."""
+    if n == 0:
+        return (0.0, 1.0)
+    z = 1.959963984540054
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
 
 
 TABLE = None
