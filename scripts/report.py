@@ -973,6 +973,10 @@ def perf_section(R, results):
         with open(fragment, encoding="utf-8") as f:
             R.add(f.read().rstrip())
         R.add()
+        R.add("Error floors as h → 0 on hybrid_flip (lgvi's velocity iteration and cg3's state update, both "
+              "fixed; what is left, one rounding of the state a step, common to every fixed-step method): "
+              "docs/integrators.md, \"Error floors as h → 0\", with the measurements.")
+        R.add()
         return
     data = qb.read_json(path)
     R.add("## Performance")
