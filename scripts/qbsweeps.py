@@ -469,31 +469,46 @@ def cells_table(R, table, S):
     sign_rule_findings(R, table, S)
 
 
-def sign_rule_findings(R, table, S):
-    """For a sweep with a grid over controller.sign_mode and one other grid key:
-    per value of that key and per rule, how often the applied sign switched more
-    than once (chattering), with Wilson intervals, from sweep.csv."""
+def chatter_rates(S):
+    """[(value, {rule: (k, n, median rotation)})]: per value of the other grid key, per
+    sign rule, the samples whose applied sign switched more than once; None when the
+    sweep has no grid over controller.sign_mode and exactly one other grid key."""
     rule_key = "controller.sign_mode"
     grids = [g["columns"][0] for g in S.grids()]
     others = [k for k in grids if k != rule_key]
     if rule_key not in grids or len(others) != 1 or "sign_switches" not in S.cols:
-        return
+        return None
     other = others[0]
     rules = [str(v) for v in next(g for g in S.grids() if g["columns"][0] == rule_key)["values"]]
-    values = sorted({float(v) for v in S.cols[other]})
     rule_col = np.array([str(v) for v in S.cols[rule_key]])
-    sw = S.cols["sign_switches"]
-    rot = S.cols["rotation_traversed"]
-    rows = []
-    for x in values:
-        row = [qb.fmt(x)]
+    out = []
+    for x in sorted({float(v) for v in S.cols[other]}):
+        per = {}
         for rule in rules:
             m = (rule_col == rule) & np.isclose(S.cols[other], x)
             n = int(m.sum())
-            k = int((sw[m] > 1).sum())
+            per[rule] = (int((S.cols["sign_switches"][m] > 1).sum()), n,
+                         float(np.median(S.cols["rotation_traversed"][m])) if n else math.nan)
+        out.append((x, per))
+    return other, rules, out
+
+
+def sign_rule_findings(R, table, S):
+    """For a sweep with a grid over controller.sign_mode and one other grid key:
+    per value of that key and per rule, how often the applied sign switched more
+    than once (chattering), with Wilson intervals, from sweep.csv."""
+    found = chatter_rates(S)
+    if found is None:
+        return
+    other, rules, data = found
+    rows = []
+    for x, per in data:
+        row = [qb.fmt(x)]
+        for rule in rules:
+            k, n, med = per[rule]
             row.append("%d of %d (%s)" % (k, n, wilson({"rate": k / n if n else None,
                                                          "wilson95": list(wilson95(k, n))})))
-            row.append(qb.fmt(float(np.median(rot[m]))) if n else "—")
+            row.append(qb.fmt(med) if n else "—")
         rows.append(row)
     headers = [other]
     for rule in rules:

@@ -1137,11 +1137,100 @@ def heading_section(R, results):
 
 
 # ---------------------------------------------------------------------------
+# The first screen: findings and contents
+
+def anchor(heading):
+    """The anchor GitHub gives a Markdown heading (lower case; letters, digits,
+    spaces, hyphens and underscores kept; spaces to hyphens)."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def rate2(rate, interval):
+    """A rate and its Wilson interval to two decimals of a per cent."""
+    return "%.2f %% [%.2f %%, %.2f %%]" % (100 * rate, 100 * interval[0], 100 * interval[1])
+
+
+def headline_findings(results):
+    """One line per study, each computed from the files under `results`."""
+    out = []
+    roa = os.path.join(results, "sweeps", "region_of_attraction_gtc")
+    if os.path.isfile(os.path.join(roa, "sweep.json")):
+        j = qb.read_json(os.path.join(roa, "sweep.json"))
+        o, c = j["overall"], j.get("certification", {})
+        kinds = c.get("failure_kinds", {})
+        line = ("**Region of attraction of GTC** (uniformly random initial attitudes, %d samples): %s recover, "
+                "certified" % (o["samples"], rate2(o["rate"], o["wilson95"])))
+        if c.get("enabled"):
+            line += (" (%d samples re-run by %s at %s, %d verdicts changed; failures: %s)" %
+                     (c["checked"], c["verifier"]["integrator"], qb.fmt(c["verifier"]["rtol"]),
+                      c["verdict_changes"]["total"], ", ".join("%s %d" % kv for kv in sorted(kinds.items()))
+                      or "none"))
+        sp = os.path.join(roa, "singular.json")
+        if os.path.isfile(sp):
+            s = qb.read_json(sp)
+            if s["count"]:
+                line += ("; the %d that fail meet the heading singularity under policy \"%s\", and %d of them "
+                         "recover under \"hold\"" % (s["count"], s["policy"], s["hold_recovered"]))
+        out.append(line + ". [Sweeps](#sweeps)")
+    W = qbsweeps.load_work_verdict(results)
+    if W:
+        for sw in W["sweeps"]:
+            if sw["sweep"] != "region_of_attraction_gtc":
+                continue
+            rk4 = [r for r in sw["settings"] if r["setting"] == "rk4 dt 0.01"]
+            line = "**Integrator error can flip a Monte Carlo verdict.** On %d of its samples," % sw["samples"]
+            if rk4:
+                r = rk4[0]
+                line += (" RK4 at dt = 0.01 s gets %d verdicts wrong (%s);" %
+                         (r["misclassified"], rate2(r["rate"], r["wilson95"])))
+            line += (" the cheapest setting the work–verdict table trusts (every verdict right, no sign-switch "
+                     "count changed, rotation traversed within 1e-3 rad) is %s, which the study now runs; "
+                     "certification costs %s of the sweep's wall time (median of interleaved rounds). "
+                     "[Work–verdict](#%s)" %
+                     (sw.get("cheapest_trustworthy") or "none", qbsweeps.pct(sw["certified"]["median_overhead"]),
+                      anchor("Work–verdict: how coarse may a sweep's integrator be?")))
+            out.append(line)
+    for S in qbsweeps.load_sweeps(results):
+        found = qbsweeps.chatter_rates(S)
+        if not found or not found[0].startswith("sensor."):
+            continue
+        other, rules, data = found
+        parts = []
+        for rule in rules:
+            parts.append("%s %s" % (rule, "/".join(
+                qbsweeps.pct(per[rule][0] / per[rule][1]) if per[rule][1] else "—" for _, per in data)))
+        out.append("**Sign rules under attitude noise** (`%s`, %s = %s): more than one sign switch in %s of "
+                   "the draws. [%s](#%s)" % (S.name, other.split(".")[-1],
+                                             "/".join(qb.fmt(x) for x, _ in data), "; ".join(parts), S.name,
+                                             anchor(S.name)))
+    if os.path.isfile(os.path.join(results, "PERF.md")):
+        out.append("**Which integrator wins where**, against Boost.Odeint, GSL and SciPy at equal accuracy: "
+                   "[Performance](#%s)." % anchor("Performance: quadbench against its peers"))
+    out.append("**What the paper gets wrong** and what quadbench does instead: "
+               "[Paper inconsistencies](#%s) and docs/paper.md." % anchor("Paper inconsistencies the project resolves"))
+    return out
+
+
+def front_matter(text, results):
+    """Findings and a table of contents, inserted before the first section."""
+    heads = [l[3:].strip() for l in text.splitlines() if l.startswith("## ")]
+    block = ["## Findings", ""]
+    block += ["- " + f for f in headline_findings(results)]
+    block += ["", "## Contents", ""]
+    block += ["- [%s](#%s)" % (h, anchor(h)) for h in heads]
+    block += [""]
+    i = text.find("\n## ")
+    if i < 0:
+        return text
+    return text[:i + 1] + "\n".join(block) + "\n" + text[i + 1:]
+
 
 def verify_links(results, text):
     links = re.findall(r"!?\[[^\]]*\]\(([^)\s]+)\)", text)
+    heads = {anchor(l.lstrip("#")) for l in text.splitlines() if l.startswith("#")}
     bad = sorted({l for l in links if not re.match(r"^[a-z]+://", l)
-                  and (os.path.isabs(l) or not os.path.isfile(os.path.join(results, l)))})
+                  and (l[1:] not in heads if l.startswith("#") else
+                       (os.path.isabs(l) or not os.path.isfile(os.path.join(results, l))))})
     return links, bad
 
 
@@ -1180,7 +1269,7 @@ def main(argv):
         for s in R.skipped:
             R.add("- " + s)
         R.add()
-    text = R.text()
+    text = front_matter(R.text(), args.results)
     out = os.path.join(args.results, "REPORT.md")
     with open(out + ".tmp", "w", encoding="utf-8") as f:
         f.write(text)
