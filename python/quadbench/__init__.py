@@ -269,7 +269,7 @@ class Sweep:
         return pd.DataFrame(self.columns)
 
     def __repr__(self):
-        name = self.json.get("sweep", {}).get("name", "?") if isinstance(self.json.get("sweep"), dict) else "?"
+        name = self.json.get("sweep", "?")
         ok = int(_np.sum(self.columns["success"].astype(bool))) if "success" in self.columns else "?"
         return f"<quadbench.Sweep {name}: {len(self)} samples, {ok} successful>"
 
