@@ -1183,11 +1183,15 @@ def headline_findings(results):
                 r = rk4[0]
                 line += (" RK4 at dt = 0.01 s gets %d verdicts wrong (%s);" %
                          (r["misclassified"], rate2(r["rate"], r["wilson95"])))
+            runs_it = bool(sw.get("cheapest_trustworthy_set")) and all(
+                x in sw["shipped_set"] for x in sw["cheapest_trustworthy_set"])
             line += (" the cheapest setting the work–verdict table trusts (every verdict right, no sign-switch "
-                     "count changed, rotation traversed within 1e-3 rad) is %s, which the study now runs; "
+                     "count changed, rotation traversed within 1e-3 rad) is %s, %s; "
                      "certification costs %s of the sweep's wall time (median of interleaved rounds). "
                      "[Work–verdict](#%s)" %
-                     (sw.get("cheapest_trustworthy") or "none", qbsweeps.pct(sw["certified"]["median_overhead"]),
+                     (sw.get("cheapest_trustworthy") or "none",
+                      "which the study runs" if runs_it else "which the study does not run yet",
+                      qbsweeps.pct(sw["certified"]["median_overhead"]),
                       anchor("Work–verdict: how coarse may a sweep's integrator be?")))
             out.append(line)
     for S in qbsweeps.load_sweeps(results):
