@@ -1183,8 +1183,18 @@ def headline_findings(results):
                 r = rk4[0]
                 line += (" RK4 at dt = 0.01 s gets %d verdicts wrong (%s);" %
                          (r["misclassified"], rate2(r["rate"], r["wilson95"])))
-            runs_it = bool(sw.get("cheapest_trustworthy_set")) and all(
-                x in sw["shipped_set"] for x in sw["cheapest_trustworthy_set"])
+            def settings(strings):
+                """{key: value} of --set strings, numbers compared as numbers (1e-5 == 1e-05)."""
+                out = {}
+                for x in strings:
+                    k, _, v = x.partition("=")
+                    try:
+                        out[k.strip()] = float(v)
+                    except ValueError:
+                        out[k.strip()] = v.strip()
+                return out
+            trusted, shipped = settings(sw.get("cheapest_trustworthy_set") or []), settings(sw["shipped_set"])
+            runs_it = bool(trusted) and all(shipped.get(k) == v for k, v in trusted.items())
             line += (" the cheapest setting the work–verdict table trusts (every verdict right, no sign-switch "
                      "count changed, rotation traversed within 1e-3 rad) is %s, %s; "
                      "certification costs %s of the sweep's wall time (median of interleaved rounds). "
