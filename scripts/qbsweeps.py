@@ -586,7 +586,8 @@ def work_verdict_section(R, table, results):
         m = sw.get("mechanism_rk4_dt_0.01")
         if m and m.get("changed"):
             R.add("What the trajectories whose verdict RK4 at dt = 0.01 s changes (%d samples) demand of a step, "
-                  "from the verifier's run of each: peak |Ω| median %s rad/s (max %s) against %s over all "
+                  "from the verifier's run of each (peaks and minima over its output rows, so bounds on the "
+                  "trajectory's own): peak |Ω| median %s rad/s (max %s) against %s over all "
                   "samples; peak |Ωd| median %s rad/s (max %s) against %s; smallest |b3d × b1c| median %s "
                   "(min %s). Peak |Ωd|·dt per sample: %s." %
                   (m["changed"], qb.fmt(m["peak_omega_changed"].get("median")),
