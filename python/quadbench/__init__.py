@@ -24,8 +24,8 @@ from . import _core
 from ._errors import ScenarioError
 
 __all__ = [
-    "run", "sweep", "integrators", "scenarios", "schema", "columns",
-    "Run", "Sweep", "Event", "ScenarioError",
+    "run", "lyapunov", "sweep", "integrators", "scenarios", "schema", "columns",
+    "Run", "Lyapunov", "Sweep", "Event", "ScenarioError",
 ]
 
 #: One event of a run, as summary.json's ``events``.
@@ -239,6 +239,39 @@ def run(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None
     path, text, source = _scenario_source(scenario)
     o = _overrides(integrator, dt, rtol, atol, events, output_step, project, set)
     return Run(_with_toml(lambda: _core.run(path, text, source, o), text))
+
+
+class Lyapunov:
+    """A Lyapunov analysis: what ``quadbench lyapunov`` writes.
+
+    ``columns``: lyapunov.csv's columns (``t``, each V and its V̇) as numpy
+    arrays; ``json``: lyapunov.json as a dict (decay rates per event interval,
+    bounds, the hysteresis balance); ``csv``: lyapunov.csv's text, byte for
+    byte; ``status`` and ``reason`` of the run analysed.
+    """
+
+    def __init__(self, csv_text, json_text, status, reason):
+        self.csv = csv_text
+        self.json = _json.loads(json_text)
+        self.status = status
+        self.reason = reason
+        reader = _csv.reader(_io.StringIO(csv_text))
+        header = next(reader)
+        rows = list(reader)
+        self.columns = {name: _np.array([float(r[i]) for r in rows]) for i, name in enumerate(header)}
+
+    def __repr__(self):
+        names = [c for c in self.columns if c != "t" and not c.startswith("Vdot")]
+        return f"<quadbench.Lyapunov {self.status}: {len(self.columns.get('t', []))} rows, {', '.join(names)}>"
+
+
+def lyapunov(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None, set=None,
+             output_step=None, project=False):
+    """Runs a scenario and its Lyapunov analysis as ``quadbench lyapunov``
+    does, with :func:`run`'s arguments, and returns a :class:`Lyapunov`."""
+    path, text, source = _scenario_source(scenario)
+    o = _overrides(integrator, dt, rtol, atol, events, output_step, project, set)
+    return Lyapunov(*_with_toml(lambda: _core.lyapunov(path, text, source, o), text))
 
 
 # --------------------------------------------------------------- sweeps --

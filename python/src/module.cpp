@@ -9,6 +9,7 @@
 // the core's interrupt flag (sim/interrupt.hpp), the run stops at its next
 // step, the worker is joined and KeyboardInterrupt is raised.
 #include "analysis/catalogue.hpp"
+#include "analysis/lyapunov.hpp"
 #include "analysis/summary.hpp"
 #include "integrators/integrator.hpp"
 #include "io/json.hpp"
@@ -221,6 +222,41 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   return out;
 }
 
+// `quadbench lyapunov` (src/app/cmd_lyapunov.cpp) in memory: the run with
+// its rows kept, then the analysis; returns the texts of lyapunov.csv and
+// lyapunov.json, the status and the reason.
+py::tuple lyapunov(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
+                   const std::vector<std::string>& overrides) {
+  Scenario scenario;
+  {
+    py::gil_scoped_release nogil;
+    scenario = load(path, text, source_name, overrides);
+  }
+  const IntegratorInfo* info = nullptr;
+  try {
+    info = &find_integrator(scenario.simulation.integrator);
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioFailure{e.what(), scenario.source_path, "simulation.integrator", e.what(), 0, 0};
+  }
+  const ClosedLoop loop(scenario);
+  const RunSettings settings = RunSettings::from(scenario.simulation);  // no sink: the rows are kept
+  RunResult result;
+  std::string csv, json;
+  std::optional<ScenarioFailure> refused;
+  run_interruptibly([&] {
+    try {
+      result = info->make()->run(loop, settings);
+      const LyapunovAnalysis analysis = analyse_lyapunov(loop, result);
+      csv = lyapunov_csv(analysis);
+      json = json_text(lyapunov_json(scenario, result, analysis));
+    } catch (const std::invalid_argument& e) {
+      refused = ScenarioFailure{scenario.source_path + ": " + e.what(), scenario.source_path, "", e.what(), 0, 0};
+    }
+  });
+  if (refused) throw *refused;
+  return py::make_tuple(csv, json, status_name(result.status), result.reason);
+}
+
 // A sweep as `quadbench sweep FILE` runs it (src/app/cmd_sweep.cpp): the
 // same samples on the same pool (sweep::run_samples), in chunks so that
 // `progress(done, total)` can be called between them; returns the texts of
@@ -341,6 +377,7 @@ PYBIND11_MODULE(_core, m) {
   });
 
   m.def("run", &run, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
+  m.def("lyapunov", &lyapunov, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
   m.def("sweep", &run_sweep, py::arg("file"), py::arg("samples"), py::arg("seed"), py::arg("threads"),
         py::arg("certify"), py::arg("progress"));
   m.def("columns", [] {

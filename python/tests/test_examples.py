@@ -36,3 +36,15 @@ def test_region_of_attraction_example(tmp_path):
     for (lo, hi, n, k, _, _), b in zip(rows, s.json["overall"]["bins"]):
         assert (n, k) == (b["samples"], b["successes"])
     assert np.sum(s.columns["checked"]) >= s.json["certification"]["checked"] > 0
+
+
+def test_lyapunov_example(tmp_path):
+    out = tmp_path / "ly.png"
+    a, rates = load("lyapunov").main("helix", str(out))
+    assert out.stat().st_size > 0
+    # GTC on the helix converges: every function decays, at the rates
+    # lyapunov.json fits.
+    assert set(rates) == set(a.json["functions"]) and rates
+    for name, rate in rates.items():
+        assert rate > 0, name
+        assert a.columns[name][-1] < a.columns[name][0], name
