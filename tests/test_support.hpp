@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace quadbench::testing {
 
@@ -98,6 +99,15 @@ inline CommandOutput run_command(const std::string& command) {
 // Runs the quadbench executable with `args`.
 inline CommandOutput run_quadbench(const std::string& args) {
   return run_command(std::string(QUADBENCH_BINARY) + " " + args);
+}
+
+// A fresh, empty scratch folder <tmp>/quadbench_<prefix>_<name>_<pid>.
+inline std::filesystem::path scratch_dir(const std::string& prefix, const std::string& name) {
+  const std::filesystem::path d =
+      std::filesystem::temp_directory_path() / ("quadbench_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
 }
 
 inline std::string slurp(const std::filesystem::path& p) {

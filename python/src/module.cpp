@@ -177,15 +177,26 @@ Scenario load(const std::string& path, const std::optional<std::string>& text, c
   }
 }
 
-// One run: the loader, the registry's integrator and the driver, exactly as
-// `quadbench run` (src/app/cmd_run.cpp) but with the rows in memory.
-py::dict run(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
-             const std::vector<std::string>& overrides) {
+// The loader, the registry's integrator and the driver, as `quadbench run`
+// (src/app/cmd_run.cpp) does them, the integration with the GIL released;
+// `after` (optional) runs on
+// the same thread right after the integration, with the loop and the result.
+// `make_sink` (optional) gives the rows' sink once the scenario is loaded;
+// without one the rows are kept in the result.
+struct Simulated {
   Scenario scenario;
+  RunResult result;
+};
+using SinkFactory = std::function<SampleSink*(const Scenario&)>;
+Simulated simulate(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
+                   const std::vector<std::string>& overrides, const SinkFactory& make_sink,
+                   const std::function<void(const ClosedLoop&, const RunResult&)>& after = {}) {
+  Simulated out;
   {
     py::gil_scoped_release nogil;
-    scenario = load(path, text, source_name, overrides);
+    out.scenario = load(path, text, source_name, overrides);
   }
+  const Scenario& scenario = out.scenario;
   const IntegratorInfo* info = nullptr;
   try {
     info = &find_integrator(scenario.simulation.integrator);
@@ -194,30 +205,42 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   }
   const ClosedLoop loop(scenario);
   RunSettings settings = RunSettings::from(scenario.simulation);
-  ColumnSink sink(static_cast<std::size_t>(OutputGrid(settings.t0, settings.t_final, settings.output_step).size()) +
-                  16);
-  settings.sink = &sink;
-  RunResult result;
+  settings.sink = make_sink ? make_sink(scenario) : nullptr;
   std::optional<ScenarioFailure> refused;
   run_interruptibly([&] {
     try {
-      result = info->make()->run(loop, settings);
+      out.result = info->make()->run(loop, settings);
+      if (after) after(loop, out.result);
     } catch (const std::invalid_argument& e) {
       refused = ScenarioFailure{scenario.source_path + ": " + e.what(), scenario.source_path, "", e.what(), 0, 0};
     }
   });
   if (refused) throw *refused;
+  return out;
+}
 
+// One run, with the rows in memory (a ColumnSink over one buffer, sized by
+// the scenario's output grid, which is known once the scenario is loaded).
+py::dict run(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
+             const std::vector<std::string>& overrides) {
+  std::optional<ColumnSink> sink;
+  SinkFactory make_sink = [&](const Scenario& scenario) -> SampleSink* {
+    const RunSettings grid = RunSettings::from(scenario.simulation);
+    sink.emplace(static_cast<std::size_t>(OutputGrid(grid.t0, grid.t_final, grid.output_step).size()) + 16);
+    return &*sink;
+  };
+  const Simulated s = simulate(path, text, source_name, overrides, make_sink);
+  const RunResult& result = s.result;
   py::list events;
   for (const EventRecord& e : result.events)
     events.append(py::make_tuple(e.name, e.t, e.kind == EventRecord::Kind::time ? "time" : "state", e.direction));
   py::dict out;
-  out["summary"] = json_text(summary_json(scenario, result, sink.last(), sink.rows()));
+  out["summary"] = json_text(summary_json(s.scenario, result, sink->last(), sink->rows()));
   out["events"] = events;
   out["status"] = status_name(result.status);
   out["reason"] = result.reason;
-  out["data"] = sink.release();
-  out["name"] = scenario.name;
+  out["data"] = sink->release();
+  out["name"] = s.scenario.name;
   out["integrator"] = result.integrator;
   return out;
 }
@@ -227,34 +250,13 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
 // lyapunov.json, the status and the reason.
 py::tuple lyapunov(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
                    const std::vector<std::string>& overrides) {
-  Scenario scenario;
-  {
-    py::gil_scoped_release nogil;
-    scenario = load(path, text, source_name, overrides);
-  }
-  const IntegratorInfo* info = nullptr;
-  try {
-    info = &find_integrator(scenario.simulation.integrator);
-  } catch (const std::invalid_argument& e) {
-    throw ScenarioFailure{e.what(), scenario.source_path, "simulation.integrator", e.what(), 0, 0};
-  }
-  const ClosedLoop loop(scenario);
-  const RunSettings settings = RunSettings::from(scenario.simulation);  // no sink: the rows are kept
-  RunResult result;
   std::string csv, json;
-  std::optional<ScenarioFailure> refused;
-  run_interruptibly([&] {
-    try {
-      result = info->make()->run(loop, settings);
-      const LyapunovAnalysis analysis = analyse_lyapunov(loop, result);
-      csv = lyapunov_csv(analysis);
-      json = json_text(lyapunov_json(scenario, result, analysis));
-    } catch (const std::invalid_argument& e) {
-      refused = ScenarioFailure{scenario.source_path + ": " + e.what(), scenario.source_path, "", e.what(), 0, 0};
-    }
+  const Simulated s = simulate(path, text, source_name, overrides, {}, [&](const ClosedLoop& loop, const RunResult& r) {
+    const LyapunovAnalysis analysis = analyse_lyapunov(loop, r);
+    csv = lyapunov_csv(analysis);
+    json = json_text(lyapunov_json(loop.scenario(), r, analysis));
   });
-  if (refused) throw *refused;
-  return py::make_tuple(csv, json, status_name(result.status), result.reason);
+  return py::make_tuple(csv, json, status_name(s.result.status), s.result.reason);
 }
 
 // A sweep as `quadbench sweep FILE` runs it (src/app/cmd_sweep.cpp): the

@@ -95,7 +95,9 @@ bool within_factor(double v, double c, double m) { return v >= c / m && v <= c *
 const char* failure_kind_of(const SampleMetrics& m) {
   if (m.status == "invalid") return "invalid";
   if (m.status == "error") return "error";
-  if (m.cause == FailureCause::terminal_event && m.terminal_event == "heading_singular") return "singular";
+  // A terminal state event is a singular point the law declares fatal
+  // (StateEventInfo::terminal: heading_singular under "fail").
+  if (m.cause == FailureCause::terminal_event) return "singular";
   if (m.cause == FailureCause::budget) return "budget";
   return "controller";
 }

@@ -29,12 +29,7 @@ using quadbench::testing::slurp;
 const std::string kBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix_recovery.toml";
 const std::string kCoarse = std::string(QUADBENCH_SOURCE_DIR) + "/tests/sweep/coarse_certify.toml";
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("quadbench_certify_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return quadbench::testing::scratch_dir("certify", name); }
 
 // The region-of-attraction study's samples (seed 1, one uniform_so3 entry:
 // sample i draws what the shipped study's sample i draws) with the given

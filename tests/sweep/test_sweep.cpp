@@ -35,12 +35,7 @@ using quadbench::testing::slurp;
 const std::string kBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix_recovery.toml";
 const std::string kAttitudeBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/attitude_regulation.toml";
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("quadbench_sweep_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const std::string& name) { return quadbench::testing::scratch_dir("sweep", name); }
 
 fs::path write_file(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
