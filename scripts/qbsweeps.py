@@ -422,7 +422,7 @@ def certification_text(R, S):
     R.add()
 
 
-def singular_text(R, S):
+def singular_text(R, table, S):
     path = os.path.join(S.dir, "singular.json")
     if not os.path.isfile(path):
         return
@@ -438,7 +438,7 @@ def singular_text(R, S):
           "= \"%s\"`, not a failure to recover. Beside each, the verifier's run of the same sample under "
           "`\"hold\"`: %d of %d recover." % (s["policy"], s["hold_recovered"], s["count"]))
     R.add()
-    R.add(table_of(["sample", "initial angle (deg)", "policy fail", "policy hold", "hold: final |ex| (m)"], rows))
+    R.add(table(["sample", "initial angle (deg)", "policy fail", "policy hold", "hold: final |ex| (m)"], rows))
     R.add()
 
 
@@ -530,13 +530,6 @@ def wilson95(k, n):
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
     return (max(0.0, c - h), min(1.0, c + h))
-
-
-TABLE = None
-
-
-def table_of(headers, rows):
-    return TABLE(headers, rows)
 
 
 def work_verdict_section(R, table, results):
@@ -633,8 +626,6 @@ def scaling_text(R, table, results):
 
 
 def section(R, table, results):
-    global TABLE
-    TABLE = table
     sweeps = load_sweeps(results)
     if not sweeps:
         R.skip("Sweeps", "no sweeps/*/sweep.json")
@@ -667,7 +658,7 @@ def section(R, table, results):
                qb.fmt(t["samples_per_minute"]), S.name, S.name))
         R.add()
         certification_text(R, S)
-        singular_text(R, S)
+        singular_text(R, table, S)
         if o.get("bins"):
             bins_table(R, table, S)
         rotation_table(R, table, S)
