@@ -35,12 +35,14 @@ if(Python_FOUND)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 2.10 CONFIG QUIET)
 endif()
+# (QUADBENCH_PYTHON, without _MODULE, is bench/'s interpreter for the SciPy
+# peer and the figure scripts.)
 # Not in the sanitizer build: an ASan-instrumented extension cannot be loaded
 # into Debian's uninstrumented interpreter.
 if(pybind11_FOUND AND NOT QUADBENCH_SANITIZE)
-  option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" ON)
+  option(QUADBENCH_PYTHON_MODULE "Build the quadbench Python module (python/)" ON)
 else()
-  option(QUADBENCH_PYTHON "Build the quadbench Python module (python/)" OFF)
+  option(QUADBENCH_PYTHON_MODULE "Build the quadbench Python module (python/)" OFF)
 endif()
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
@@ -78,7 +80,7 @@ if(QUADBENCH_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 # (Guarded like bench/: tests/fuzz copies a checkout without python/.)
-if(QUADBENCH_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+if(QUADBENCH_PYTHON_MODULE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
   add_subdirectory(python)
 endif()
 if(QUADBENCH_FUZZ)

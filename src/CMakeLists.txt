@@ -44,7 +44,7 @@ target_include_directories(quadbench_core PUBLIC
 set_target_properties(quadbench_core PROPERTIES EXPORT_NAME core)
 add_library(quadbench::core ALIAS quadbench_core)
 # The Python module (python/) links it into a shared object.
-if(QUADBENCH_PYTHON)
+if(QUADBENCH_PYTHON_MODULE)
   set_target_properties(quadbench_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 # A static library's PRIVATE dependencies stay in its link interface (the
