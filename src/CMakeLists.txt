@@ -7,6 +7,8 @@ add_library(quadbench_core
   analysis/summary.cpp
   reference/profile.cpp
   control/controllers.cpp
+  control/law.cpp
+  control/registry.cpp
   sim/closed_loop.cpp
   sim/trajectory.cpp
   sim/driver.cpp
@@ -34,6 +36,10 @@ add_library(quadbench_core
   sweep/metrics.cpp
   sweep/runner.cpp
 )
+# The built-in control laws, one file each (control/registry.cpp lists
+# them): a new law's file joins the build without an edit here.
+file(GLOB QUADBENCH_CONTROL_LAWS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/control/laws/*.cpp)
+target_sources(quadbench_core PRIVATE ${QUADBENCH_CONTROL_LAWS})
 # Headers are included by their path under src/ ("sim/closed_loop.hpp"),
 # from the source tree and, installed, from <prefix>/include/quadbench.
 include(GNUInstallDirs)

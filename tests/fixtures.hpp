@@ -39,7 +39,7 @@ inline Scenario helix_scenario() {
   s.name = "helix";
   s.model = Model::full;
   s.vehicle = nominal_vehicle();
-  s.controller.type = ControllerType::gtc;
+  s.controller.type = "gtc";
   s.controller.kx = Vec3::Constant(4.0);
   s.controller.kv = Vec3::Constant(2.0);
   s.controller.kR = 0.6;
@@ -69,7 +69,7 @@ inline Scenario attitude_regulation_scenario() {
   s.name = "attitude_regulation";
   s.model = Model::attitude;
   s.vehicle = nominal_vehicle();
-  s.controller.type = ControllerType::qoatc;
+  s.controller.type = "qoatc";
   s.controller.kq = 0.025;
   s.controller.kOmega = 0.007;
   s.controller.sign_mode = SignMode::memoryless;

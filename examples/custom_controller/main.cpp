@@ -12,12 +12,19 @@
 //
 //   custom_controller SCENARIO.toml [A_MAX]
 //
+// The law is registered as controller.type = "saturated_pd" (with the keys
+// and Lyapunov functions it declares), so a scenario file can select it by
+// name (helix_saturated_pd.toml beside this file).  A scenario of another
+// controller type is flown by this law in place of its own (ClosedLoop's
+// second constructor), with the same result for the same gains.
+//
 // prints, for rk4 (the scenario's dt) and rkmk45 (its rtol/atol), the
 // maximum and final position error |p − xd| and the maximum angle between
 // R and the law's Rd over the output grid, then how closely the two
 // integrators agree.
 #include "analysis/metrics.hpp"
 #include "control/controller.hpp"
+#include "control/registry.hpp"
 #include "lie/so3.hpp"
 #include "methods/registry.hpp"
 #include "scenario/loader.hpp"
@@ -31,6 +38,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -93,9 +101,25 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const quadbench::Scenario scenario = quadbench::load_scenario(argv[1]);
     const double a_max = argc == 3 ? std::stod(argv[2]) : 3.0;
-    const quadbench::ClosedLoop loop(scenario, std::make_shared<SaturatedGeometricPD>(a_max));
+    const auto law = std::make_shared<const SaturatedGeometricPD>(a_max);
+    // What the law declares (control/law.hpp): the full vehicle, the keys
+    // it reads, the Lyapunov functions on its position errors.  It owns no
+    // state events: the cut-off and saturation still apply by mode.
+    quadbench::ControlLawInfo info;
+    info.name = "saturated_pd";
+    info.summary = "PD position loop with a smoothly saturated tilt, geometric attitude PD";
+    info.doc = "examples/custom_controller/main.cpp";
+    info.model = quadbench::Model::full;
+    info.keys = {"kx", "kv", "kR", "reference.position.heading"};
+    info.lyapunov = {quadbench::LyapunovFunction::V1, quadbench::LyapunovFunction::V2};
+    info.make = [law](const quadbench::Scenario&) { return quadbench::law_from_controller(law); };
+    quadbench::register_controller(std::move(info));
+
+    const quadbench::Scenario scenario = quadbench::load_scenario(argv[1]);
+    const quadbench::ClosedLoop loop = scenario.controller.type == "saturated_pd"
+                                           ? quadbench::ClosedLoop(scenario)
+                                           : quadbench::ClosedLoop(scenario, law);
     std::printf("%s with a saturated geometric PD (a_max = %g m/s^2)\n", scenario.name.c_str(), a_max);
     std::printf("%-8s %-10s %8s %12s %16s %16s %16s\n", "method", "status", "steps", "field_evals",
                 "max_pos_err_m", "final_pos_err_m", "max_att_err_deg");

@@ -24,18 +24,8 @@ const Vec3 e3 = Vec3::UnitZ();
 
 int index(LyapunovFunction f) { return static_cast<int>(f); }
 
-bool uses_position(const Scenario& s) {
-  return s.model == Model::full && s.controller.type != ControllerType::qoatc;
-}
-
-const char* controller_name(ControllerType t) {
-  switch (t) {
-    case ControllerType::gtc: return "gtc";
-    case ControllerType::qoatc: return "qoatc";
-    case ControllerType::hybrid_paper: return "hybrid_paper";
-    case ControllerType::hybrid_geometric: return "hybrid_geometric";
-  }
-  return "unknown";
+bool is_position_function(LyapunovFunction f) {
+  return f == LyapunovFunction::V1 || f == LyapunovFunction::V2;
 }
 
 // 1 − cos θ of a rotation P without the cancellation of ½(3 − tr P) near
@@ -82,33 +72,13 @@ const char* lyapunov_derivative_name(LyapunovFunction f) {
   return "?";
 }
 
-std::vector<LyapunovFunction> applicable_lyapunov_functions(const Scenario& scenario) {
-  using F = LyapunovFunction;
-  std::vector<F> out;
-  if (uses_position(scenario)) {
-    // Paper Eqs. 45–52: the position functions, on the full 3-vector errors
-    // (for the printed hybrid only z is fed back, so x/y show the drift).
-    out.push_back(F::V1);
-    out.push_back(F::V2);
-  }
-  switch (scenario.controller.type) {
-    case ControllerType::gtc:
-      out.push_back(F::V_gtc);
-      out.push_back(F::W_gtc);
-      break;
-    case ControllerType::qoatc:
-    case ControllerType::hybrid_paper:
-      out.push_back(F::V_q);
-      break;
-    case ControllerType::hybrid_geometric:
-      // Thrust and Rd come from GTC but the torque is the QOATC law toward
-      // qd = quat(Rd): W_gtc's decrease rests on GTC's torque (J ėΩ =
-      // −kR eR − kΩ eΩ), which this loop does not apply, so W_gtc / V_gtc
-      // would only measure a mismatch of laws.  The function the attitude
-      // law is built on is V_q toward quat(Rd) (with its exact Ωd, Ω̇d).
-      out.push_back(F::V_q);
-      break;
-  }
+std::vector<LyapunovFunction> applicable_lyapunov_functions(const ClosedLoop& loop) {
+  // The law's own list (ControlLawInfo::lyapunov, control/laws/*.cpp says
+  // why each applies); the position functions (paper Eqs. 45–52, on the
+  // full 3-vector errors) need the full model.
+  std::vector<LyapunovFunction> out;
+  for (LyapunovFunction f : loop.law_info().lyapunov)
+    if (!is_position_function(f) || loop.scenario().model == Model::full) out.push_back(f);
   return out;
 }
 
@@ -206,7 +176,7 @@ void check_lee_coupling(const ControllerParams& c, const Vehicle& vehicle, Cross
 
 LyapunovModel::LyapunovModel(const ClosedLoop& loop, EventHandling events, double c1, double c2)
     : loop_(loop), events_(events), c1_(c1), c2_(c2),
-      functions_(applicable_lyapunov_functions(loop.scenario())) {}
+      functions_(applicable_lyapunov_functions(loop)) {}
 
 LyapunovValues LyapunovModel::evaluate(double t, const State& x, const Mode& mode) const {
   using F = LyapunovFunction;
@@ -478,10 +448,11 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
   const std::vector<Sample>& samples = result.samples;
   const EventHandling events = result.settings.events;
   LyapunovAnalysis a;
-  const std::vector<LyapunovFunction> fns = applicable_lyapunov_functions(s);
+  const std::vector<LyapunovFunction> fns = applicable_lyapunov_functions(loop);
+  const ControlLawInfo& law = loop.law_info();
 
   double c1 = 0.0, c2 = 0.0;
-  if (s.controller.type == ControllerType::gtc) {
+  if (law.lyapunov_cross_terms) {
     double psi0 = 0.0;
     if (!samples.empty()) {
       const LyapunovModel probe(loop, events, 0.0, 0.0);
@@ -492,10 +463,9 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
     c2 = a.cross_terms->c2;
   } else if (s.controller.c1 || s.controller.c2) {
     a.notes.push_back(std::string("controller.c1/c2 are set but unused: no function of controller type \"") +
-                      controller_name(s.controller.type) + "\" has cross terms");
+                      law.name + "\" has cross terms");
   }
-  if (s.controller.type == ControllerType::hybrid_paper || s.controller.type == ControllerType::qoatc ||
-      s.controller.type == ControllerType::hybrid_geometric) {
+  if (law.sign_rule) {
     if (s.controller.sign_mode == SignMode::none)
       a.notes.push_back("sign_mode = none: V_q = 2kq(1 - qe.w) on the continuous lift of qe (docs/model.md §10); past "
                         "180 deg the law unwinds and V_q rises to its maximum 4kq before it falls");
@@ -571,7 +541,7 @@ LyapunovAnalysis analyse_lyapunov(const ClosedLoop& loop, const RunResult& resul
     segments.back().t_end = samples.back().t;
   }
   for (FunctionAnalysis& fa : a.functions) analyse_function(fa, a.t, segments);
-  if (s.controller.type == ControllerType::qoatc && s.controller.sign_mode == SignMode::hysteresis &&
+  if (law.hysteresis_decrease_check && s.controller.sign_mode == SignMode::hysteresis &&
       !s.vehicle.saturation.any() && events == EventHandling::located)
     a.hysteresis = check_hysteresis(loop, model, result, a);
   return a;
@@ -612,7 +582,7 @@ nlohmann::ordered_json lyapunov_json(const Scenario& scenario, const RunResult& 
   json j;
   j["scenario"] = scenario.name;
   j["scenario_file"] = scenario.source_path;
-  j["controller"] = controller_name(scenario.controller.type);
+  j["controller"] = scenario.controller.type;
   j["integrator"] = result.integrator;
   const RunSettings& st = result.settings;
   j["settings"] = {{"t0", st.t0},

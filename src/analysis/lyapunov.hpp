@@ -42,22 +42,19 @@
 
 namespace quadbench {
 
-enum class LyapunovFunction { V1 = 0, V2, V_gtc, W_gtc, V_q };
-inline constexpr int kNumLyapunovFunctions = 5;
+// LyapunovFunction and kNumLyapunovFunctions: control/law.hpp (a law lists
+// the functions that apply to it).
 
 // Column names in lyapunov.csv: "V1"/"Vdot1", "V2"/"Vdot2", "V_gtc"/"Vdot_gtc",
 // "W_gtc"/"Vdot_W_gtc", "V_q"/"Vdot_q".
 const char* lyapunov_name(LyapunovFunction f);
 const char* lyapunov_derivative_name(LyapunovFunction f);
 
-// Which functions apply to a scenario (docs/model.md §8):
-//   gtc              → V1, V2, V_gtc, W_gtc
-//   qoatc            → V_q (attitude only: no position functions)
-//   hybrid_paper     → V1, V2, V_q
-//   hybrid_geometric → V1, V2, V_q
-// (see applicable_lyapunov_functions in lyapunov.cpp for why the geometric
-// hybrid gets V_q rather than W_gtc).  Position functions need the full model.
-std::vector<LyapunovFunction> applicable_lyapunov_functions(const Scenario& scenario);
+// Which functions apply to the loop's law (docs/model.md §8): the list its
+// registry entry declares (ControlLawInfo::lyapunov) — gtc V1, V2, V_gtc,
+// W_gtc; qoatc V_q; hybrid_paper and hybrid_geometric V1, V2, V_q — less
+// the position functions V1, V2 when the model is attitude only.
+std::vector<LyapunovFunction> applicable_lyapunov_functions(const ClosedLoop& loop);
 
 // ------------------------------------------------------ GTC cross terms --
 //

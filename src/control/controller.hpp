@@ -4,9 +4,12 @@
 #pragma once
 
 #include "control/controllers.hpp"
+#include "control/law.hpp"
 #include "model/scenario.hpp"
 #include "model/state.hpp"
 #include "reference/profile.hpp"
+
+#include <memory>
 
 namespace quadbench {
 
@@ -46,11 +49,23 @@ struct ControllerInput {
 // between events: integrators assume it, and sweeps call one controller
 // from several threads at once.  The built-in laws' own state events (GTC's
 // thrust-axis and heading singularities, QOATC's sign rule) do not apply to
-// a custom law.
+// a custom law.  To select it from a scenario file by controller.type,
+// register it (control/registry.hpp) with a factory that returns
+// law_from_controller(…) (examples/custom_controller).
 class Controller {
  public:
   virtual ~Controller() = default;
   virtual ControlOutput compute(const ControllerInput& in) const = 0;
 };
+
+// `controller` as a ControlLaw: compute() hands it the references at t and
+// writes the bookkeeping above from its output; every evaluation is whole,
+// and its thrust comes from the whole law.
+std::shared_ptr<const ControlLaw> law_from_controller(std::shared_ptr<const Controller> controller);
+// The entry of a Controller given in code in place of the scenario's law
+// (ClosedLoop's second constructor): named after the scenario's
+// controller.type, on its model, owning no events, keys or Lyapunov
+// functions.
+ControlLawInfo controller_law_info(const Scenario& scenario);
 
 }  // namespace quadbench

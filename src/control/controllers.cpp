@@ -222,40 +222,13 @@ PositionLoop position_loop(const ControllerParams& c, const Vehicle& vehicle, co
 
 // eΩ = Ω − RᵀRd Ωd (Ωd in the body frame: R(qe)ᵀ Ωd = Rᵀ Rd Ωd) and eR =
 // attitude_error(RᵀRd), each when asked, from one Q = Rᵀ Rd: the one place
-// they are computed, by the laws and by complete_control_outputs, so a
+// they are computed, by the laws and by quaternion_law_outputs, so a
 // completed stage evaluation is the whole one bit for bit.
 void attitude_errors(const AttitudeTarget& target, const State& x, bool omega_error, bool rotation_error,
                      ControlOutput& out) {
   const Mat3 Q = x.R.transpose() * target.R;
   if (omega_error) out.eOmega = x.w - Q * target.omega;
   if (rotation_error) out.eR = attitude_error(Q);
-}
-
-// Whether a quaternion law damps Ω − RᵀRd Ωd (eΩ, so its stage evaluation
-// computes eΩ) rather than Ω itself: QOATC always (docs/model.md §3.2), the geometric
-// hybrid as configured, the paper hybrid never (Eq. 43 as printed).  The
-// laws pass it as use_omega_feedforward and complete_control_outputs reads
-// it, so what a stage evaluation skipped is decided in one place.
-bool damps_omega_error(const ControllerParams& c) {
-  switch (c.type) {
-    case ControllerType::qoatc:
-      return true;
-    case ControllerType::hybrid_paper:
-      return false;
-    case ControllerType::hybrid_geometric:
-      return c.omega_feedforward;
-    case ControllerType::gtc:  // GTC's law is on SO(3) and always computes eΩ
-      return true;
-  }
-  throw std::logic_error("unknown controller type");
-}
-
-// GTC's output-only columns: qd = quat(Rd) when Rd is the position loop's
-// (an override target carries its own qd) and qe = qd* ⊗ q — two Shepperd
-// conversions and a product, which GTC's law (on SO(3)) does not read.
-void gtc_output_quaternions(bool rd_from_position_loop, const State& x, ControlOutput& out) {
-  if (rd_from_position_loop) out.desired.q = state_quaternion(out.desired.R);
-  out.qe = raw_error_quaternion(out.desired.q, x.R);
 }
 
 // QOATC (docs/model.md §3.2, §10) toward `target`, which may be out.desired itself.
@@ -276,6 +249,19 @@ void attitude_law(double kq, double kOmega, SignMode sign_mode, const Quaternion
 }
 
 }  // namespace
+
+// GTC's output-only columns: qd = quat(Rd) when Rd is the position loop's
+// (an override target carries its own qd) and qe = qd* ⊗ q — two Shepperd
+// conversions and a product, which GTC's law (on SO(3)) does not read.
+void gtc_output_quaternions(bool rd_from_position_loop, const State& x, ControlOutput& out) {
+  if (rd_from_position_loop) out.desired.q = state_quaternion(out.desired.R);
+  out.qe = raw_error_quaternion(out.desired.q, x.R);
+}
+
+void quaternion_law_outputs(bool damps_omega_error, const State& x, ControlOutput& out) {
+  // eΩ where the law damps Ω itself (then only the outputs read it).
+  attitude_errors(out.desired, x, /*omega_error=*/!damps_omega_error, /*rotation_error=*/true, out);
+}
 
 // b1c = (cos ψd, sin ψd, 0) (docs/model.md §3.1).  ψd = 0, the heading of every
 // shipped full-vehicle scenario, skips the libm call: sin(±0) = ±0 and
@@ -354,22 +340,6 @@ ControlOutput control_gtc(const ControllerParams& c, const Vehicle& vehicle,
   return out;
 }
 
-void complete_control_outputs(const ControllerParams& c, bool attitude_override, const State& x,
-                              ControlOutput& out) {
-  switch (c.type) {
-    case ControllerType::gtc:
-      gtc_output_quaternions(/*rd_from_position_loop=*/!attitude_override, x, out);
-      return;
-    case ControllerType::qoatc:
-    case ControllerType::hybrid_paper:
-    case ControllerType::hybrid_geometric:
-      // eΩ where the law damps Ω itself (then only the outputs read it).
-      attitude_errors(out.desired, x, /*omega_error=*/!damps_omega_error(c), /*rotation_error=*/true, out);
-      return;
-  }
-  throw std::logic_error("unknown controller type");
-}
-
 void quaternion_attitude_law(double kq, double kOmega, SignMode sign_mode, const QuaternionSign& sign,
                              bool gyro_compensation, const Mat3& inertia, const AttitudeTarget& target,
                              const State& x, bool use_omega_feedforward, ControlOutput& out, bool with_outputs) {
@@ -384,7 +354,7 @@ ControlOutput control_qoatc(const ControllerParams& c, const Vehicle& vehicle,
   ControlOutput out;
   // docs/model.md §3.2: damping on Ω − Ωd_body (zero Ωd for a constant reference).
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/damps_omega_error(c), out, with_outputs);
+                          attitude_ref, x, /*use_omega_feedforward=*/true, out, with_outputs);
   return out;
 }
 
@@ -400,7 +370,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
                c.kv.z() * out.ev.z();
   // Eq. 43 as printed: damping on Ω itself, no Ωd, no gyro compensation.
   quaternion_attitude_law(c.kq, c.kOmega, c.sign_mode, sign, /*gyro_compensation=*/false, vehicle.inertia,
-                          attitude_ref, x, /*use_omega_feedforward=*/damps_omega_error(c), out, with_outputs);
+                          attitude_ref, x, /*use_omega_feedforward=*/false, out, with_outputs);
   return out;
 }
 
@@ -416,7 +386,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   take_position_loop(p, x, ref, out);
   // docs/model.md §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
-               damps_omega_error(c), out, with_outputs);
+               /*use_omega_feedforward=*/c.omega_feedforward, out, with_outputs);
   return out;
 }
 

@@ -161,15 +161,19 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
                                        const QuaternionSign& sign = QuaternionSign{},
                                        bool with_outputs = true);
 
-// What control_*(…, with_outputs = false) left at its defaults, filled in:
-// afterwards `out` is bit for bit the with_outputs = true result at the same
-// state `x` (the state the law saw, i.e. sensed), through the same
-// functions (Simulation.CompletedStageEvaluationIsTheWholeOne).  The paper
-// hybrid's Rd comes from the reference's trigonometry, not from `out`: the
-// caller sets out.desired.R first (ClosedLoop::complete_outputs).
-// `attitude_override`: GTC inside its override window (qd is the target's).
-void complete_control_outputs(const ControllerParams& c, bool attitude_override, const State& x,
-                              ControlOutput& out);
+// What control_*(…, with_outputs = false) left at its defaults, filled in
+// (ControlLaw::complete_outputs): afterwards `out` is bit for bit the
+// with_outputs = true result at the same state `x` (the state the law saw,
+// i.e. sensed), through the same functions.
+// GTC: qd = quat(Rd) when Rd is the position loop's (an override target
+// carries its own qd) and qe = qd* ⊗ q, which GTC's law on SO(3) does not
+// read.
+void gtc_output_quaternions(bool rd_from_position_loop, const State& x, ControlOutput& out);
+// The quaternion laws: eR, and eΩ when the law damps Ω itself rather than
+// Ω − RᵀRd Ωd (`damps_omega_error` false: the paper hybrid, Eq. 43 as
+// printed; the geometric hybrid without omega_feedforward).  The paper
+// hybrid's caller sets out.desired.R first (its stage evaluation skips it).
+void quaternion_law_outputs(bool damps_omega_error, const State& x, ControlOutput& out);
 
 // QOATC torque toward a target (docs/model.md §3.2), shared by QOATC and the hybrids.
 // damping_reference: Ωd expressed in the body frame (R(qe)ᵀ Ωd), or zero.

@@ -82,13 +82,6 @@ struct AttitudeReference {
 
 // ------------------------------------------------------------- controller --
 
-enum class ControllerType {
-  gtc,               // docs/model.md §3.1, full vehicle
-  qoatc,             // docs/model.md §3.2, attitude only
-  hybrid_paper,      // docs/model.md §3.3, as printed in the paper (Algorithm 4)
-  hybrid_geometric,  // docs/model.md §3.4, the project's underactuated-consistent hybrid
-};
-
 enum class Feedforward { exact, none };
 
 // What GTC's desired attitude does at its heading singularity (docs/model.md §3.1:
@@ -128,7 +121,9 @@ struct TimeWindow {
 };
 
 struct ControllerParams {
-  ControllerType type = ControllerType::gtc;
+  // controller.type: the name of a law in the controller registry
+  // (control/registry.hpp), which says which of the members below it reads.
+  std::string type;
   // Position loop (GTC, hybrids), diagonal per axis.
   Vec3 kx = Vec3::Zero();
   Vec3 kv = Vec3::Zero();

@@ -15,6 +15,8 @@
 #include "scenario/scenario_template.hpp"
 #include "scenario/loader.hpp"
 
+#include "control/registry.hpp"
+
 #include "scenario/experiment_toml.hpp"
 
 #include "io/format.hpp"
@@ -244,19 +246,19 @@ class Validator {
     // [controller] (first: which keys are legal elsewhere depends on its type)
     const Tbl ct = table(doc, "controller", true).value();
     const toml::node* type_node = read_controller(ct, sc);
-    const ControllerType ctype = sc.controller.type;
-    const std::string type = choice_name("controller.type", static_cast<std::size_t>(ctype));
+    const ControlLawInfo& law = controller_info(sc.controller.type);
+    const std::string& type = law.name;
     const std::string model = choice_name("scenario.model", static_cast<std::size_t>(sc.model));
-    if (ctype == ControllerType::qoatc && sc.model != Model::attitude)
+    if (law.model == Model::attitude && sc.model != Model::attitude)
       fail(type_node, "controller.type",
-           "controller type \"qoatc\" controls attitude only and needs scenario.model = \"attitude\" (got \"" +
+           "controller type \"" + type + "\" controls attitude only and needs scenario.model = \"attitude\" (got \"" +
                model + "\")");
-    if (ctype != ControllerType::qoatc && sc.model != Model::full)
+    if (law.model == Model::full && sc.model != Model::full)
       fail(type_node, "controller.type",
            "controller type \"" + type + "\" needs scenario.model = \"full\" (got \"" + model + "\")");
 
     read_vehicle(table(doc, "vehicle", true).value(), sc);
-    read_reference(doc, type, sc);
+    read_reference(doc, law, sc);
     read_initial(table(doc, "initial", true).value(), sc);
     if (auto cut = table(doc, "cutoff", false)) sc.thrust_cutoff = window(*cut);
     read_simulation(table(doc, "simulation", true).value(), sc);
@@ -364,9 +366,11 @@ class Validator {
         if (k.non_empty && v.text.empty()) fail(&n, shown, "must not be empty");
         break;
       case sk::Type::choice: {
-        const std::vector<std::string> options(k.choices.begin(), k.choices.end());
+        const std::vector<std::string> options =
+            k.live_choices ? k.live_choices() : std::vector<std::string>(k.choices.begin(), k.choices.end());
         const std::string c = choice(n, shown, options);
         v.choice = static_cast<std::size_t>(std::find(options.begin(), options.end(), c) - options.begin());
+        v.text = c;
         break;
       }
       case sk::Type::vec3: {
@@ -455,10 +459,10 @@ class Validator {
 
   // Reads every key of table `t` that applies to `controllers`, in schema
   // order: plain ones through read_key, the others through `bespoke`.
-  void read_keys(const Tbl& t, Scenario& sc, unsigned controllers = sk::kAllControllers, const std::string& why = "",
+  void read_keys(const Tbl& t, Scenario& sc, const ControlLawInfo* law = nullptr, const std::string& why = "",
                  const Bespoke& bespoke = nullptr) const {
     for (const sk::Key& k : sk::keys()) {
-      if (k.parent() != t.path || !(k.controllers & controllers) || k.selects) continue;
+      if (k.parent() != t.path || (law && !sk::applies_to(k, *law)) || k.selects) continue;
       if (bespoke && bespoke(k)) continue;
       if (sk::is_generic(k.type) && k.need != sk::Need::conditional) read_key(t, k, sc, why);
     }
@@ -541,13 +545,13 @@ class Validator {
   const toml::node* read_controller(const Tbl& ct, Scenario& sc) const {
     const toml::node* type_node = read_key(ct, sk::key("controller.type"), sc);
     ControllerParams& c = sc.controller;
-    const unsigned bit = sk::controller_bit(c.type);
-    const std::string type = choice_name("controller.type", static_cast<std::size_t>(c.type));
-    check_selected_keys(ct, "controller", sk::children("controller", bit),
+    const ControlLawInfo& law = controller_info(c.type);
+    const std::string& type = law.name;
+    check_selected_keys(ct, "controller", sk::children("controller", &law),
                         "not applicable to controller type \"" + type + "\"");
     const std::string why = " (required for controller type \"" + type + "\")";
     const toml::node* margin = nullptr;
-    read_keys(ct, sc, bit, why, [&](const sk::Key& k) {
+    read_keys(ct, sc, &law, why, [&](const sk::Key& k) {
       const std::string_view leaf = k.leaf();
       if (leaf == "sign_mode") {
         read_sign_rule(ct, why, sc);
@@ -627,7 +631,7 @@ class Validator {
   void read_sensor(const Tbl& st, Scenario& sc) const {
     check_keys(st, sk::children(st.path));
     sc.sensor.emplace();
-    read_keys(st, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+    read_keys(st, sc, nullptr, "", [&](const sk::Key& k) {
       if (k.leaf() != "sample_rate") return false;
       const toml::node* rate = read_key(st, k, sc);
       // Every sample is a time event: bound their number like the rows.
@@ -643,7 +647,7 @@ class Validator {
   // ---------------------------------------------------------- vehicle --
   void read_vehicle(const Tbl& vt, Scenario& sc) const {
     check_keys(vt, sk::children(vt.path));
-    read_keys(vt, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+    read_keys(vt, sc, nullptr, "", [&](const sk::Key& k) {
       if (k.type == sk::Type::inertia) {
         sc.vehicle.inertia = inertia(*req(vt, k.leaf()), std::string(k.name));
       } else if (k.type == sk::Type::table) {
@@ -736,7 +740,7 @@ class Validator {
     read_key(t, kind_key, pt, &sk::Key::term, "", true);
     const std::string kind(kind_key.choices[static_cast<std::size_t>(pt.kind)]);
     const unsigned bit = sk::kind_bit(pt.kind);
-    check_selected_keys(t, "term", sk::children("term", sk::kAllControllers, bit),
+    check_selected_keys(t, "term", sk::children("term", nullptr, bit),
                         "not a key of a \"" + kind + "\" term");
     const std::string why = " (required for a \"" + kind + "\" term)";
     for (const sk::Key& k : sk::keys())
@@ -745,14 +749,14 @@ class Validator {
     return pt;
   }
 
-  void read_reference(const Tbl& doc, const std::string& type, Scenario& sc) const {
+  void read_reference(const Tbl& doc, const ControlLawInfo& law, Scenario& sc) const {
+    const std::string& type = law.name;
     const bool full = sc.model == Model::full;
-    const ControllerType ct = sc.controller.type;
     const bool has_override = sc.controller.attitude_override.has_value();
-    const bool needs_attitude = ct == ControllerType::qoatc || ct == ControllerType::hybrid_paper ||
-                                ((ct == ControllerType::gtc || ct == ControllerType::hybrid_geometric) && has_override);
+    const bool needs_attitude = law.attitude_reference == AttitudeReferenceUse::always ||
+                                (law.attitude_reference == AttitudeReferenceUse::with_override && has_override);
     const sk::Key& heading_key = sk::key("reference.position.heading");
-    const bool heading = (heading_key.controllers & sk::controller_bit(ct)) != 0;
+    const bool heading = sk::applies_to(heading_key, law);
 
     const Tbl rt = table(doc, "reference", true).value();
     check_keys(rt, sk::children(rt.path));
@@ -775,8 +779,8 @@ class Validator {
       if (!heading) {
         if (const toml::node* h = opt(pt, heading_key.leaf())) {
           std::vector<std::string> users;
-          for (std::size_t i = 0; i < sk::key("controller.type").choices.size(); ++i)
-            if (heading_key.controllers & (1u << i)) users.push_back(choice_name("controller.type", i));
+          for (const ControlLawInfo& other : controller_registry())
+            if (sk::applies_to(heading_key, other)) users.push_back(other.name);
           std::string who;
           for (std::size_t i = 0; i < users.size(); ++i)
             who += (i == 0 ? "" : i + 1 == users.size() ? " and " : ", ") + users[i];
@@ -791,7 +795,7 @@ class Validator {
                     std::string(heading_key.name));
     }
     if (needs_attitude) {
-      const std::string why = (ct == ControllerType::qoatc || ct == ControllerType::hybrid_paper)
+      const std::string why = law.attitude_reference == AttitudeReferenceUse::always
                                   ? " (needed by controller type \"" + type + "\")"
                                   : " (needed because controller.attitude_override is set)";
       const Tbl at = table(rt, "attitude", true, why).value();
@@ -806,7 +810,7 @@ class Validator {
     // The conditional keys of [initial] (position, velocity) are the
     // full model's.
     const bool full = sc.model == Model::full;
-    read_keys(it, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+    read_keys(it, sc, nullptr, "", [&](const sk::Key& k) {
       if (k.need == sk::Need::conditional) {
         if (full) {
           read_key(it, k, sc, &sk::Key::store, " (needed when scenario.model = \"full\")", true);
@@ -917,7 +921,7 @@ class Validator {
     check_keys(st, sk::children(st.path));
     SimulationSettings& s = sc.simulation;
     const toml::node* tf = nullptr;
-    read_keys(st, sc, sk::kAllControllers, "", [&](const sk::Key& k) {
+    read_keys(st, sc, nullptr, "", [&](const sk::Key& k) {
       const std::string_view leaf = k.leaf();
       if (leaf == "t_final") {
         tf = read_key(st, k, sc);

@@ -2,6 +2,7 @@
 // the order of SCHEMA.md and of every "allowed here" list the loader prints.
 #include "scenario/schema.hpp"
 
+#include "control/registry.hpp"
 #include "scenario/experiment_toml.hpp"
 
 #include <algorithm>
@@ -29,6 +30,13 @@ constexpr Range kPositive{.min = {.value = 0.0, .open = true}};
 constexpr Range kNonNegative{.min = {.value = 0.0}};
 constexpr Range kOpenUnit{.min = {.value = 0.0, .open = true}, .max = {.value = 1.0, .open = true}};
 constexpr Range kUpToTFinal{.min = {.value = 0.0, .open = true}, .max = {.value = {}, .open = false, .ref = "t_final"}, .separate = true};
+
+// controller.type's choices when a file is read: every registered law.
+std::vector<std::string> controller_names() {
+  std::vector<std::string> names;
+  for (const ControlLawInfo& law : controller_registry()) names.push_back(law.name);
+  return names;
+}
 
 std::vector<Key> make_table() {
   // clang-format off
@@ -68,29 +76,28 @@ std::vector<Key> make_table() {
   // ---------------------------------------------------------- [controller]
   {.name = "controller", .type = Type::table, .need = Need::required, .doc = "the control law and its gains"},
   {.name = "controller.type", .type = Type::choice, .need = Need::required,
-   .choices = {"gtc", "qoatc", "hybrid_paper", "hybrid_geometric"},
-   .doc = "the control law (docs/model.md §3.1–§3.4); decides which other keys exist", .selects = true,
-   .store = in<&S::controller, &C::type>()},
+   .doc = "the control law (docs/model.md §3.1–§3.4, docs/controllers.md); decides which other keys exist",
+   .selects = true, .live_choices = controller_names, .store = in<&S::controller, &C::type>()},
   {.name = "controller.kx", .type = Type::vec3, .need = Need::required, .range = kPositive,
-   .controllers = kGtc | kHybridPaper | kHybridGeometric, .unit = "N/m",
+   .law_specific = true, .unit = "N/m",
    .doc = "diagonal position gains, per world axis", .store = in<&S::controller, &C::kx>()},
   {.name = "controller.kv", .type = Type::vec3, .need = Need::required, .range = kPositive,
-   .controllers = kGtc | kHybridPaper | kHybridGeometric, .unit = "N·s/m",
+   .law_specific = true, .unit = "N·s/m",
    .doc = "diagonal velocity gains, per world axis", .store = in<&S::controller, &C::kv>()},
-  {.name = "controller.kR", .type = Type::number, .need = Need::required, .range = kPositive, .controllers = kGtc,
+  {.name = "controller.kR", .type = Type::number, .need = Need::required, .range = kPositive, .law_specific = true,
    .unit = "N·m", .doc = "geometric attitude gain (GTC)", .store = in<&S::controller, &C::kR>()},
   {.name = "controller.kq", .type = Type::number, .need = Need::required, .range = kPositive,
-   .controllers = kQoatc | kHybridPaper | kHybridGeometric, .unit = "N·m",
+   .law_specific = true, .unit = "N·m",
    .doc = "quaternion attitude gain", .store = in<&S::controller, &C::kq>()},
   {.name = "controller.kOmega", .type = Type::number, .need = Need::required, .range = kPositive,
    .unit = "N·m·s", .doc = "angular-velocity gain", .store = in<&S::controller, &C::kOmega>()},
   {.name = "controller.feedforward", .type = Type::choice, .need = Need::required, .choices = {"exact", "none"},
-   .controllers = kGtc,
+   .law_specific = true,
    .doc = "`\"exact\"` (Ωd, Ω̇d computed exactly, docs/model.md §3.1) or `\"none\"` (Eq. 19 as printed)",
    .store = in<&S::controller, &C::feedforward>()},
   {.name = "controller.sign_mode", .type = Type::choice, .need = Need::conditional,
    .when = "yes, or its old spelling `sign_fix`", .choices = {"none", "memoryless", "hysteresis"},
-   .controllers = kQoatc | kHybridPaper | kHybridGeometric,
+   .law_specific = true,
    .doc = "QOATC's sign `s` in `M = −kq s qe.xyz − …` (docs/model.md §3.2, §10): `\"memoryless\"` `s = sign(qe.w)` (the "
           "paper's sign fix, discontinuous at a 180° error), `\"none\"` `s = 1` (unwinds), `\"hysteresis\"` `s = h`, "
           "a memory in the mode that jumps to `sgn(qe.w)` when `h·qe.w ≤ −δ` (Mayhew, Sanfelice & Teel 2011; the "
@@ -99,21 +106,21 @@ std::vector<Key> make_table() {
   {.name = "controller.hysteresis", .type = Type::number, .need = Need::conditional,
    .when = "with `sign_mode = \"hysteresis\"`", .range = {.min = {.value = 0.0, .open = true},
    .max = {.value = 1.0, .open = true}, .symbol = "delta"},
-   .controllers = kQoatc | kHybridPaper | kHybridGeometric, .unit = "1",
+   .law_specific = true, .unit = "1",
    .doc = "the width δ; allowed (checked, unused) with the other rules, so one file serves all three through "
           "`--set controller.sign_mode=…`",
    .store = in<&S::controller, &C::hysteresis>()},
   {.name = "controller.sign_fix", .type = Type::boolean, .need = Need::conditional, .when = "instead of `sign_mode`",
-   .controllers = kQoatc | kHybridPaper | kHybridGeometric,
+   .law_specific = true,
    .doc = "the old spelling of `sign_mode`, still read: `true` = `\"memoryless\"`, `false` = `\"none\"`. Give one of "
           "the two; a `--set` of either spelling replaces the other in the file (so `--set "
           "controller.sign_fix=false` works on a file that says `sign_mode`); both in the file, or both from "
           "`--set`, is refused. Every shipped file says `sign_mode`"},
   {.name = "controller.gyro_compensation", .type = Type::boolean, .need = Need::required,
-   .controllers = kQoatc | kHybridGeometric,
+   .law_specific = true,
    .doc = "add `Ω × JΩ` to the torque", .store = in<&S::controller, &C::gyro_compensation>()},
   {.name = "controller.omega_feedforward", .type = Type::boolean, .need = Need::required,
-   .controllers = kHybridGeometric,
+   .law_specific = true,
    .doc = "use `Ωd` in the damping term (docs/model.md §3.4)", .store = in<&S::controller, &C::omega_feedforward>()},
   {.name = "controller.c1", .type = Type::number, .range = kPositive, .unit = "kg/s",
    .doc = "cross term of the Lyapunov function (docs/model.md §8); absent → the Lyapunov module chooses",
@@ -121,7 +128,7 @@ std::vector<Key> make_table() {
   {.name = "controller.c2", .type = Type::number, .range = kPositive, .unit = "N·m·s",
    .doc = "cross term of the Lyapunov function (docs/model.md §8); absent → the Lyapunov module chooses",
    .store = in<&S::controller, &C::c2>()},
-  {.name = "controller.attitude_override", .type = Type::window, .controllers = kGtc | kHybridGeometric, .unit = "s",
+  {.name = "controller.attitude_override", .type = Type::window, .law_specific = true, .unit = "s",
    .doc = "while `start < t < end` the attitude reference of `[reference.attitude]` replaces the attitude the "
           "controller computes (Algorithm 1's flip phase)"},
   {.name = "controller.nominal", .type = Type::table,
@@ -133,20 +140,20 @@ std::vector<Key> make_table() {
   {.name = "controller.nominal.inertia", .type = Type::inertia, .unit = "kg·m²",
    .doc = "as `vehicle.inertia`; replaces it in the control law (gyroscopic and feed-forward terms)"},
   {.name = "controller.heading_singularity", .type = Type::choice, .choices = {"fail", "hold"},
-   .controllers = kGtc | kHybridGeometric,
+   .law_specific = true,
    .doc = "what happens at the heading singularity (below)",
    .store = in<&S::controller, &C::heading_singularity>()},
   {.name = "controller.heading_margin", .type = Type::number, .range = kOpenUnit,
-   .controllers = kGtc | kHybridGeometric, .unit = "1",
+   .law_specific = true, .unit = "1",
    .doc = "ε: the state event `heading_singular` fires when \\|b3d × b1c\\| falls to ε",
    .store = in<&S::controller, &C::heading_margin>()},
   {.name = "controller.heading_release_margin", .type = Type::number,
    .range = {.min = {.value = {}, .open = true, .ref = "heading_margin"}, .max = {.value = 1.0, .open = true}},
-   .controllers = kGtc | kHybridGeometric, .unit = "1",
+   .law_specific = true, .unit = "1",
    .doc = "under `\"hold\"`, the event `heading_release` returns to Lee's heading when \\|b3d × b1c\\| rises to it",
    .default_text = "5 × `heading_margin`", .store = in<&S::controller, &C::heading_release_margin>()},
   {.name = "controller.heading_return_seconds", .type = Type::number, .range = kPositive,
-   .controllers = kGtc | kHybridGeometric, .unit = "s",
+   .law_specific = true, .unit = "s",
    .doc = "under `\"hold\"`, how long Rd takes to turn back from the held heading to Lee's after `heading_release`",
    .store = in<&S::controller, &C::heading_return_seconds>()},
 
@@ -161,7 +168,7 @@ std::vector<Key> make_table() {
   {.name = "reference.position.z", .type = Type::profile, .need = Need::required, .unit = "m",
    .doc = "desired z (world frame)", .profile = [](S& s) -> ScalarProfile& { return s.position_reference.axis[2]; }},
   {.name = "reference.position.heading", .type = Type::profile, .need = Need::conditional,
-   .when = "yes where it applies; **refused** for the others", .controllers = kGtc | kHybridGeometric, .unit = "rad",
+   .when = "yes where it applies; **refused** for the others", .law_specific = true, .unit = "rad",
    .doc = "GTC's heading `ψd`", .profile = [](S& s) -> ScalarProfile& { return s.position_reference.yaw; }},
   {.name = "reference.attitude", .type = Type::table, .need = Need::conditional,
    .when = "for `qoatc` and `hybrid_paper`, and for `gtc`/`hybrid_geometric` when `controller.attitude_override` "
@@ -313,7 +320,15 @@ std::string_view Key::leaf() const {
 }
 
 std::span<const Key> keys() {
-  static const std::vector<Key> table = make_table();
+  static const std::vector<Key> table = [] {
+    std::vector<Key> t = make_table();
+    // The built-in laws, for SCHEMA.md (the registry keeps their names).
+    for (Key& k : t)
+      if (k.live_choices)
+        for (const ControlLawInfo& law : controller_registry())
+          if (law.built_in) k.choices.emplace_back(law.name);
+    return t;
+  }();
   return table;
 }
 
@@ -323,10 +338,16 @@ const Key& key(std::string_view dotted) {
   throw std::logic_error("scenario schema has no key \"" + std::string(dotted) + "\"");
 }
 
-std::vector<std::string> children(std::string_view parent, unsigned controllers, unsigned kinds) {
+bool applies_to(const Key& k, const ControlLawInfo& law) {
+  if (!k.law_specific) return true;
+  // A controller.* key by its last name part, another (the heading) whole.
+  return law.reads(k.parent() == "controller" ? k.leaf() : k.name);
+}
+
+std::vector<std::string> children(std::string_view parent, const ControlLawInfo* law, unsigned kinds) {
   std::vector<std::string> out;
   for (const Key& k : keys())
-    if (k.parent() == parent && (k.controllers & controllers) && (k.kinds & kinds)) out.emplace_back(k.leaf());
+    if (k.parent() == parent && (!law || applies_to(k, *law)) && (k.kinds & kinds)) out.emplace_back(k.leaf());
   return out;
 }
 

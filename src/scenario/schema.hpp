@@ -12,6 +12,7 @@
 // the loader; their names, docs and allowed-list entries still come here.
 #pragma once
 
+#include "control/law.hpp"
 #include "model/scenario.hpp"
 
 #include <optional>
@@ -44,14 +45,6 @@ constexpr bool is_generic(Type t) {
   return t == Type::number || t == Type::integer || t == Type::boolean || t == Type::string || t == Type::choice ||
          t == Type::vec3;
 }
-
-// Controller types a key applies to: bit i is ControllerType value i.
-inline constexpr unsigned kGtc = 1u << static_cast<unsigned>(ControllerType::gtc);
-inline constexpr unsigned kQoatc = 1u << static_cast<unsigned>(ControllerType::qoatc);
-inline constexpr unsigned kHybridPaper = 1u << static_cast<unsigned>(ControllerType::hybrid_paper);
-inline constexpr unsigned kHybridGeometric = 1u << static_cast<unsigned>(ControllerType::hybrid_geometric);
-inline constexpr unsigned kAllControllers = kGtc | kQoatc | kHybridPaper | kHybridGeometric;
-constexpr unsigned controller_bit(ControllerType t) { return 1u << static_cast<unsigned>(t); }
 
 // Profile-term kinds a term key applies to: bit i is ProfileTerm::Kind value i.
 constexpr unsigned kind_bit(ProfileTerm::Kind k) { return 1u << static_cast<unsigned>(k); }
@@ -110,12 +103,19 @@ struct Key {
   std::string_view when{};  // Need::conditional: when it is required / refused (for SCHEMA.md)
   std::vector<std::string_view> choices{};
   Range range{};
-  unsigned controllers = kAllControllers;  // controller.* keys
+  // A key of some laws only: it applies to the laws that list it
+  // (ControlLawInfo::keys: a controller.* key by its last name part,
+  // reference.position.heading by its whole name).
+  bool law_specific = false;
   unsigned kinds = kAllKinds;              // term.* keys
   std::string_view unit{};
   std::string_view doc{};
   bool non_empty = false;  // strings: "" refused
   bool selects = false;    // the key whose value decides which siblings apply (controller.type, term.kind)
+  // Choices known only when a file is read (controller.type: the registry's
+  // laws, which code outside src/ may add to); `choices` then holds the
+  // built-in ones, for SCHEMA.md.
+  std::vector<std::string> (*live_choices)() = nullptr;
   std::string_view default_text{};  // SCHEMA.md's default when it is not the stored default's value
   Access<Scenario> store{};
   Access<ProfileTerm> term{};                   // term.* keys
@@ -132,9 +132,12 @@ std::span<const Key> keys();
 // loader/schema mismatch, a bug, never bad input).
 const Key& key(std::string_view dotted);
 
+// Whether key `k` exists under `law` (Key::law_specific).
+bool applies_to(const Key& k, const ControlLawInfo& law);
+
 // The names (last parts) of the direct children of table `parent`, in schema
-// order; with `controllers`/`kinds`, only those that apply.
-std::vector<std::string> children(std::string_view parent, unsigned controllers = kAllControllers,
+// order; with `law`/`kinds`, only those that apply.
+std::vector<std::string> children(std::string_view parent, const ControlLawInfo* law = nullptr,
                                   unsigned kinds = kAllKinds);
 
 // scenarios/SCHEMA.md, generated from the table and the prose around it.

@@ -4,6 +4,8 @@
 // file.
 #include "io/format.hpp"
 #include "scenario/schema.hpp"
+
+#include "control/registry.hpp"
 #include "scenario/schema_prose.hpp"
 
 #include <string>
@@ -121,6 +123,20 @@ std::string applies_text(unsigned mask, const Key& selector) {
   return (mask & all) == all ? "all" : join(names, ", ");
 }
 
+// "gtc, hybrid_geometric": the built-in laws a key applies to ("all").
+std::string laws_text(const Key& k) {
+  std::vector<std::string> names;
+  bool all = true;
+  for (const ControlLawInfo& law : controller_registry()) {
+    if (!law.built_in) continue;
+    if (applies_to(k, law))
+      names.push_back(code(law.name));
+    else
+      all = false;
+  }
+  return all ? "all" : join(names, ", ");
+}
+
 // The key table of `parent`'s direct children.  `selector` (controller.type,
 // term.kind) adds a column naming the values each key applies to.
 std::string key_table(std::string_view parent, const Key* selector = nullptr) {
@@ -131,7 +147,7 @@ std::string key_table(std::string_view parent, const Key* selector = nullptr) {
   for (const Key& k : keys()) {
     if (k.parent() != parent || k.selects) continue;
     out += "| " + code(k.leaf()) + " | ";
-    if (selector) out += applies_text(parent == "term" ? k.kinds : k.controllers, *selector) + " | ";
+    if (selector) out += (parent == "term" ? applies_text(k.kinds, *selector) : laws_text(k)) + " | ";
     out += type_text(k) + " | " + std::string(k.unit) + " | " + need_text(k) + " | " + default_text(k) + " | " +
            constraint_text(k) + " | " + std::string(k.doc) + " |\n";
   }
@@ -165,17 +181,17 @@ std::string_view kind_formula(ProfileTerm::Kind kind) {
 }
 
 std::string controller_types_table() {
-  const Key& type = key("controller.type");
   std::string out = "| `type` | required keys | required or refused by other keys | optional keys |\n"
                     "|---|---|---|---|\n";
-  for (std::size_t i = 0; i < type.choices.size(); ++i) {
+  for (const ControlLawInfo& law : controller_registry()) {
+    if (!law.built_in) continue;
     std::vector<std::string> req, cond, opt;
     for (const Key& k : keys()) {
-      if (k.parent() != "controller" || k.selects || !(k.controllers & (1u << i))) continue;
+      if (k.parent() != "controller" || k.selects || !applies_to(k, law)) continue;
       (k.need == Need::required ? req : k.need == Need::conditional ? cond : opt).push_back(code(k.leaf()));
     }
-    out += "| " + code("\"" + std::string(type.choices[i]) + "\"") + " | " + join(req, ", ") + " | " +
-           join(cond, ", ") + " | " + join(opt, ", ") + " |\n";
+    out += "| " + code("\"" + law.name + "\"") + " | " + join(req, ", ") + " | " + join(cond, ", ") + " | " +
+           join(opt, ", ") + " |\n";
   }
   return out + "\n";
 }

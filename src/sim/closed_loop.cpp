@@ -1,5 +1,6 @@
 #include "sim/closed_loop.hpp"
 
+#include "control/registry.hpp"
 #include "io/format.hpp"
 #include "lie/so3.hpp"
 #include "random/counter.hpp"
@@ -26,6 +27,17 @@ ClosedLoop::ClosedLoop(const Scenario& scenario) : ClosedLoop(scenario, nullptr)
 
 ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controller> controller)
     : scenario_(scenario), custom_(std::move(controller)) {
+  if (custom_) {
+    law_ = law_from_controller(custom_);
+    law_info_ = controller_law_info(scenario_);
+  } else {
+    law_info_ = controller_info(scenario_.controller.type);
+    law_ = law_info_.make(scenario_);
+  }
+  law_info_.make = nullptr;  // built: the copy keeps the facts only
+  if (law_info_.thrust_axis && !law_->has_thrust_command())
+    throw std::invalid_argument("controller type \"" + law_info_.name +
+                                "\" owns the thrust-axis events but has no thrust command (control/law.hpp)");
   const char* axis_names[3] = {"x", "y", "z"};
   const char* angle_names[3] = {"roll", "pitch", "yaw"};
   const auto& pos = scenario_.position_reference;
@@ -161,9 +173,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
     }
     events_need_field_ = true;
   }
-  // A custom law's thrust is known only from the whole law: its thrust
-  // events cost (and count) a field evaluation.
-  if (custom_ && (sat.thrust_min || sat.thrust_max)) events_need_field_ = true;
+  // A law without a thrust command has its thrust only from the whole
+  // law: its thrust events cost (and count) a field evaluation.
+  if (!law_->has_thrust_command() && (sat.thrust_min || sat.thrust_max)) events_need_field_ = true;
   // docs/model.md §10: the lift's chart event (none, hysteresis) and the jump.
   if (sign_uses_lift()) state_events_.push_back({K::lift_chart, 0, "lift_chart"});
   if (uses_sign_rule() && scenario_.controller.sign_mode == SignMode::hysteresis)
@@ -176,9 +188,9 @@ bool ClosedLoop::hysteresis_jump_fired(const int* fired) const {
   return false;
 }
 
-// QOATC's sign rule and GTC's thrust-axis events belong to the built-in
-// laws: a custom controller has neither.
-bool ClosedLoop::uses_sign_rule() const { return !custom_ && scenario_.controller.type != ControllerType::gtc; }
+// The sign rule's and the thrust axis's events belong to the laws that
+// declare them (ControlLawInfo).
+bool ClosedLoop::uses_sign_rule() const { return law_info_.sign_rule; }
 
 bool ClosedLoop::sign_uses_lift() const {
   return uses_sign_rule() && scenario_.controller.sign_mode != SignMode::memoryless;
@@ -193,17 +205,22 @@ const State& ClosedLoop::sensed(const State& x, int segment, State& buffer) cons
 
 Eigen::Quaterniond ClosedLoop::law_target(double t, const State& sensed_x, const Mode& mode,
                                           long* field_evals) const {
-  if (scenario_.controller.type != ControllerType::hybrid_geometric || override_active(mode.segment))
-    return attitude_target(t, mode.segment).q;
-  // qd = quat(Rd) from GTC's position loop (without the derivatives, which
-  // do not change Rd): most of a field evaluation, counted as one.
-  if (field_evals) ++*field_evals;
+  // Rd as the field builds it: the thrust-axis fallback and the held
+  // heading of the mode (not its saturation, which Rd does not read).
   ThrustMode applied;
   applied.direction_fallback = mode.thrust_fallback;
-  heading_mode(t, mode, applied);  // Rd as the field builds it (held heading included)
-  return geometric_attitude(scenario_.controller, controller_vehicle_, position_target(t, mode.segment),
-                            sensed_x, applied, /*exact=*/false)
-      .desired.q;
+  heading_mode(t, mode, applied);
+  return law_->sign_rule_target({.t = t,
+                                 .segment = mode.segment,
+                                 .x = sensed_x,
+                                 .applied = applied,
+                                 .sign = mode.sign,
+                                 .attitude_override = override_active(mode.segment),
+                                 .with_outputs = false,
+                                 .references = *this,
+                                 .vehicle = controller_vehicle_,
+                                 .params = scenario_.controller},
+                                field_evals);
 }
 
 SignedError ClosedLoop::sign_error(double t, const State& x, const Mode& mode, long* field_evals) const {
@@ -222,8 +239,7 @@ void ClosedLoop::update_sign(double t, const State& x, Mode& mode, long* field_e
 }
 
 bool ClosedLoop::uses_geometric_thrust_axis() const {
-  return !custom_ && scenario_.model == Model::full && (scenario_.controller.type == ControllerType::gtc ||
-                                            scenario_.controller.type == ControllerType::hybrid_geometric);
+  return law_info_.thrust_axis && scenario_.model == Model::full;
 }
 
 double ClosedLoop::singular_force() const {
@@ -271,49 +287,19 @@ AttitudeTarget ClosedLoop::attitude_target(double t, int segment, bool need_matr
 ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bool attitude_override,
                                   const ThrustMode& applied, const QuaternionSign& sign,
                                   bool with_outputs) const {
-  const ControllerParams& c = scenario_.controller;
   State buffer;
-  const State& x = sensed(x_true, segment, buffer);
   // The controller's model of the vehicle ([controller.nominal] or the
   // plant's own values, docs/model.md §14 (c)), built once in the constructor.
-  const Vehicle& vehicle = controller_vehicle_;
-  if (custom_) {
-    const PositionTarget position = position_target(t, segment);
-    const AttitudeTarget attitude = attitude_target(t, segment);
-    ControlOutput out = custom_->compute({t, x, position, attitude, vehicle, c, applied});
-    // The errors the outputs and metrics read, from the scenario's
-    // reference and the law's Rd (control/controller.hpp).
-    out.ex = x.p - position.x[0];
-    out.ev = x.v - position.x[1];
-    out.qe = raw_error_quaternion(out.desired.q, x.R);
-    out.qe_sign = 1.0;
-    return out;
-  }
-  switch (c.type) {
-    case ControllerType::gtc: {
-      if (attitude_override) {
-        const AttitudeTarget att = attitude_target(t, segment);
-        return control_gtc(c, vehicle, position_target(t, segment), x, applied, &att, with_outputs);
-      }
-      return control_gtc(c, vehicle, position_target(t, segment), x, applied, nullptr, with_outputs);
-    }
-    case ControllerType::qoatc:
-      return control_qoatc(c, vehicle, attitude_target(t, segment), x, sign, with_outputs);
-    case ControllerType::hybrid_paper:
-      // Eq. 43 damps Ω itself, so Rd feeds only eR and eΩ (output columns).
-      return control_hybrid_paper(c, vehicle, position_target(t, segment),
-                                  attitude_target(t, segment, /*need_matrix=*/with_outputs), x, sign, with_outputs);
-    case ControllerType::hybrid_geometric: {
-      if (attitude_override) {
-        const AttitudeTarget att = attitude_target(t, segment);
-        return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, &att, sign,
-                                        with_outputs);
-      }
-      return control_hybrid_geometric(c, vehicle, position_target(t, segment), x, applied, nullptr, sign,
-                                      with_outputs);
-    }
-  }
-  throw std::logic_error("unknown controller type");
+  return law_->compute({.t = t,
+                        .segment = segment,
+                        .x = sensed(x_true, segment, buffer),
+                        .applied = applied,
+                        .sign = sign,
+                        .attitude_override = attitude_override,
+                        .with_outputs = with_outputs,
+                        .references = *this,
+                        .vehicle = controller_vehicle_,
+                        .params = scenario_.controller});
 }
 
 Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
@@ -365,7 +351,7 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
                .thrust = 0.0,
                .torque = Vec3::Zero(),
                .thrust_cut = false,
-               .has_outputs = with_outputs || custom_ != nullptr,  // a custom law computes them all
+               .has_outputs = with_outputs || !law_->skips_outputs_in_stages(),
                .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign,
                                   with_outputs)};
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
@@ -383,12 +369,18 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
   if (e.has_outputs) return;
   State buffer;
-  const State& x = sensed(x_true, mode.segment, buffer);  // what the law saw (control())
-  // The paper hybrid's stage evaluation skips Rd (control(): need_matrix);
-  // it comes from the reference's sines and cosines, not from anything kept.
-  if (scenario_.controller.type == ControllerType::hybrid_paper)
-    e.control.desired.R = attitude_target(t, mode.segment).R;
-  complete_control_outputs(scenario_.controller, override_active(mode.segment), x, e.control);
+  const ThrustMode unused;  // what the outputs add does not depend on the thrust mode
+  law_->complete_outputs({.t = t,
+                          .segment = mode.segment,
+                          .x = sensed(x_true, mode.segment, buffer),  // what the law saw (control())
+                          .applied = unused,
+                          .sign = mode.sign,
+                          .attitude_override = override_active(mode.segment),
+                          .with_outputs = true,
+                          .references = *this,
+                          .vehicle = controller_vehicle_,
+                          .params = scenario_.controller},
+                         e.control);
   e.has_outputs = true;
 }
 
@@ -429,44 +421,26 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   return assemble(x, thrust, torque, cut, ctl);
 }
 
-ClosedLoop::ThrustCommand ClosedLoop::thrust_command(double t, const State& x_true, const Mode& mode) const {
+ThrustCommand ClosedLoop::thrust_command(double t, const State& x_true, const Mode& mode) const {
   const int segment = mode.segment;
-  // The thrust law of each controller without its attitude law (which the
-  // thrust does not depend on): GTC and the geometric hybrid f = A·Re3 with
-  // A = −Kx ex − Kv ev + m g e3 + m ẍd (docs/model.md §3.1); the paper's hybrid the z
-  // row of Eq. 42 (docs/model.md §3.3).  Must equal ControlOutput::thrust/force_norm
-  // (test: ClosedLoop.ThrustCommandMatchesTheField).
-  ThrustCommand c;
-  const ControllerParams& k = scenario_.controller;
-  const Vehicle& vehicle = scenario_.vehicle;
-  if (custom_) {  // the raw command of the whole law (callers count it)
+  if (!law_->has_thrust_command()) {  // the raw command of the whole law (callers count it)
+    ThrustCommand c;
     c.thrust = control(t, x_true, segment, override_active(segment), ThrustMode{}, mode.sign, true).thrust;
     return c;
   }
-  if (scenario_.model != Model::full || k.type == ControllerType::qoatc) return c;
   State buffer;
-  const State& x = sensed(x_true, segment, buffer);  // what the controller sees
-  const PositionTarget ref = position_target(t, segment);
-  const Vec3 ex = x.p - ref.x[0];
-  const Vec3 ev = x.v - ref.x[1];
-  if (k.type == ControllerType::hybrid_paper) {
-    c.thrust = vehicle.mass * (ref.x[2].z() + vehicle.gravity * x.R(2, 2)) - k.kx.z() * ex.z() -
-               k.kv.z() * ev.z();
-    return c;
-  }
-  const Vec3 A = -k.kx.cwiseProduct(ex) - k.kv.cwiseProduct(ev) + vehicle.mass * vehicle.gravity * e3 +
-                 vehicle.mass * ref.x[2];
-  c.thrust = A.dot(x.R.col(2));
-  c.force_norm = A.norm();
-  // b3d and b1c exactly as the controller forms them (controllers.hpp), so
-  // that the margin equals ControlOutput::heading_margin bit for bit.
-  c.b3 = desired_thrust_axis(A, c.force_norm, x.R.col(2),
-                             mode.thrust_fallback || c.force_norm < kThrustSingularNewtons);
-  c.b1c = heading_axis(ref.heading.d[0]);
-  c.heading_margin = heading_margin(c.b3, c.b1c);
-  // |A| overflowed: no b3d, no margin (as in the controller's position loop).
-  if (!std::isfinite(c.force_norm)) c.heading_margin = std::numeric_limits<double>::quiet_NaN();
-  return c;
+  ThrustMode applied;
+  applied.direction_fallback = mode.thrust_fallback;
+  return law_->thrust_command({.t = t,
+                               .segment = segment,
+                               .x = sensed(x_true, segment, buffer),  // what the controller sees
+                               .applied = applied,
+                               .sign = mode.sign,
+                               .attitude_override = override_active(segment),
+                               .with_outputs = false,
+                               .references = *this,
+                               .vehicle = scenario_.vehicle,
+                               .params = scenario_.controller});
 }
 
 void ClosedLoop::heading_mode(double t, const Mode& mode, ThrustMode& applied) const {
@@ -614,8 +588,10 @@ Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals
   // The raw thrust and |A| do not depend on the mode (thrust_command); the
   // torque depends on the applied thrust through GTC's feed-forward, so it
   // is read last, in the mode with the thrust flags already decided.
-  if (custom_ && !sat.any()) return mode;
-  if (custom_ && field_evals) ++*field_evals;  // a custom law's thrust is a whole evaluation
+  if (!law_->has_thrust_command()) {
+    if (!sat.any()) return mode;
+    if (field_evals) ++*field_evals;  // the law's thrust is a whole evaluation
+  }
   ThrustCommand command = thrust_command(t, x, mode);
   if (uses_geometric_thrust_axis()) {
     const bool fallback = command.force_norm < singular_force();

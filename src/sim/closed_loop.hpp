@@ -10,6 +10,7 @@
 
 #include "control/controller.hpp"
 #include "control/controllers.hpp"
+#include "control/law.hpp"
 #include "model/scenario.hpp"
 #include "model/state.hpp"
 #include "reference/profile.hpp"
@@ -85,14 +86,25 @@ struct StateEventInfo {
   bool resets_own_function() const { return kind == Kind::hysteresis_jump || kind == Kind::lift_chart; }
 };
 
-class ClosedLoop {
+// The closed loop is the law's ReferenceSource (control/law.hpp): the law
+// reads the references from its compiled profiles.
+class ClosedLoop final : public ReferenceSource {
  public:
+  // The law of controller.type, from the registry (control/registry.hpp).
   explicit ClosedLoop(const Scenario& scenario);
   // With a law of your own (control/controller.hpp) in place of the
-  // scenario's controller.type; null: the built-in law.  Shared, because a
-  // ClosedLoop may be copied (and is read from several threads in sweeps).
+  // scenario's controller.type; null: the registry's law.  It owns no
+  // events and no Lyapunov functions (register a ControlLawInfo for
+  // those).  Shared, because a ClosedLoop may be copied (and is read from
+  // several threads in sweeps).
   ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controller> controller);
+  ClosedLoop(const ClosedLoop&) = default;
+  ClosedLoop& operator=(const ClosedLoop&) = default;
+  ~ClosedLoop() = default;
   const Controller* custom_controller() const { return custom_.get(); }
+  // The law in control and what it declares (its registry entry, or for a
+  // custom Controller an entry that owns nothing).
+  const ControlLawInfo& law_info() const { return law_info_; }
 
   const Scenario& scenario() const { return scenario_; }
   // J⁻¹ of the plant, computed once (the field's Ω̇ = J⁻¹(M − Ω × JΩ)).
@@ -171,6 +183,11 @@ class ClosedLoop {
   // same targets the controller saw (the Lyapunov functions).
   PositionTarget position_target(double t, int segment) const;
   AttitudeTarget attitude_target(double t, int segment, bool need_matrix = true) const;
+  // ReferenceSource: the same, for the law.
+  PositionTarget position(double t, int segment) const override { return position_target(t, segment); }
+  AttitudeTarget attitude(double t, int segment, bool need_matrix = true) const override {
+    return attitude_target(t, segment, need_matrix);
+  }
   bool thrust_cut(int segment) const;
   bool override_active(int segment) const;
 
@@ -192,14 +209,8 @@ class ClosedLoop {
   // taken there (docs/model.md §10's h⁺ = sgn(qe.w)).
   void update_sign(double t, const State& x, Mode& mode, long* field_evals) const;
   bool sign_uses_lift() const;
-  // The raw thrust command and |A| (GTC's desired force; 0 where a law has
-  // none), without the attitude law: what the thrust events read.
-  struct ThrustCommand {
-    double thrust = 0.0;
-    double force_norm = 0.0;
-    double heading_margin = 1.0;  // |b3d × b1c| (GTC's heading events)
-    Vec3 b3 = Vec3::UnitZ(), b1c = Vec3::UnitX();  // b3d and b1c behind it
-  };
+  // The law's raw thrust command and |A| without its attitude law (the
+  // whole law where it has no thrust command): what the thrust events read.
   ThrustCommand thrust_command(double t, const State& x, const Mode& mode) const;
   void thrust_event_values(double t, const ThrustCommand& c, const Mode& mode, double* g) const;
   // hold: enter at (t, x), holding the b1 column of the Rd in use; leave,
@@ -228,7 +239,9 @@ class ClosedLoop {
   // [sensor]: the measurement rotation in effect in each segment (empty
   // without a sensor), drawn once here so the field only reads it.
   std::vector<Mat3> sensor_noise_;
-  std::shared_ptr<const Controller> custom_;  // null: the built-in law of controller.type
+  std::shared_ptr<const Controller> custom_;  // null: the registry's law of controller.type
+  std::shared_ptr<const ControlLaw> law_;
+  ControlLawInfo law_info_;
 };
 
 }  // namespace quadbench

@@ -97,8 +97,7 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   if (!(settings.output_step > 0.0) || !std::isfinite(settings.output_step))
     throw std::invalid_argument(name + ": output_step must be finite and > 0");
   const bool located = settings.events == EventHandling::located;
-  if (!located && loop.scenario().controller.sign_mode == SignMode::hysteresis &&
-      loop.scenario().controller.type != ControllerType::gtc)
+  if (!located && loop.scenario().controller.sign_mode == SignMode::hysteresis && loop.law_info().sign_rule)
     throw std::invalid_argument(name + ": sign_mode = \"hysteresis\" needs located events (its memory h "
                                        "jumps at a located state event, docs/model.md §10); events = naive has no mode");
   const int n_events = located ? loop.num_state_events() : 0;

@@ -64,3 +64,29 @@ endif()
 if(NOT CMAKE_MATCH_1 LESS 1e-6 OR CMAKE_MATCH_2 LESS 100)
   message(FATAL_ERROR "rk4 and rkmk45 disagree: ${CMAKE_MATCH_1} m over ${CMAKE_MATCH_2} rows")
 endif()
+# The same law selected by name from a scenario file (controller.type =
+# "saturated_pd", registered by the example): the loader accepts exactly its
+# declared keys, and the two integrators' rows equal those of the run above,
+# where the law replaced helix.toml's GTC with the same gains.
+execute_process(COMMAND ${OUT}/build/custom_controller ${EXAMPLE_DIR}/helix_saturated_pd.toml RESULT_VARIABLE rc
+                OUTPUT_VARIABLE by_name ERROR_VARIABLE err)
+message(STATUS "custom_controller helix_saturated_pd.toml:\n${by_name}${err}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "custom_controller on the law's own scenario file exited with ${rc}")
+endif()
+foreach(method rk4 rkmk45)
+  string(REGEX MATCH "\n${method} +completed[^\n]*" row_override "${out}")
+  string(REGEX MATCH "\n${method} +completed[^\n]*" row_by_name "${by_name}")
+  if(NOT row_by_name OR NOT row_by_name STREQUAL row_override)
+    message(FATAL_ERROR "${method}: selected by name '${row_by_name}', in place of GTC '${row_override}'")
+  endif()
+endforeach()
+# A key the law does not declare is refused with the file, line and key.
+file(READ ${EXAMPLE_DIR}/helix_saturated_pd.toml text)
+string(REPLACE "kOmega = 0.1" "kOmega = 0.1\nfeedforward = \"exact\"" text "${text}")
+file(WRITE ${OUT}/undeclared_key.toml "${text}")
+execute_process(COMMAND ${OUT}/build/custom_controller ${OUT}/undeclared_key.toml RESULT_VARIABLE rc
+                OUTPUT_VARIABLE ignored ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "undeclared_key.toml:[0-9]+.*controller.feedforward.*not applicable to controller type \"saturated_pd\"")
+  message(FATAL_ERROR "an undeclared key was not refused as expected (exit ${rc}):\n${err}")
+endif()

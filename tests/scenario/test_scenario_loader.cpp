@@ -202,7 +202,7 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
 TEST(ScenarioLoader, HelixRoundTrip) {
   const qb::Scenario s = qb::load_scenario(scenario_path("helix"));
   EXPECT_EQ(s.model, qb::Model::full);
-  EXPECT_EQ(s.controller.type, qb::ControllerType::gtc);
+  EXPECT_EQ(s.controller.type, "gtc");
   EXPECT_EQ(s.controller.kx, qb::Vec3(4, 4, 4));
   EXPECT_EQ(s.controller.kv, qb::Vec3(2, 2, 2));
   EXPECT_DOUBLE_EQ(s.controller.kR, 0.6);
@@ -245,7 +245,7 @@ TEST(ScenarioLoader, HelixRoundTrip) {
 TEST(ScenarioLoader, AttitudeRegulationInitialAttitude) {
   const qb::Scenario s = qb::load_scenario(scenario_path("attitude_regulation"));
   EXPECT_EQ(s.model, qb::Model::attitude);
-  EXPECT_EQ(s.controller.type, qb::ControllerType::qoatc);
+  EXPECT_EQ(s.controller.type, "qoatc");
   EXPECT_DOUBLE_EQ(s.controller.kq, 0.025);
   EXPECT_DOUBLE_EQ(s.controller.kOmega, 0.007);
   EXPECT_EQ(s.controller.sign_mode, qb::SignMode::memoryless);
@@ -261,7 +261,7 @@ TEST(ScenarioLoader, AttitudeRegulationInitialAttitude) {
 
 TEST(ScenarioLoader, HybridFlipCutoffAndReferences) {
   const qb::Scenario s = qb::load_scenario(scenario_path("hybrid_flip"));
-  EXPECT_EQ(s.controller.type, qb::ControllerType::hybrid_paper);
+  EXPECT_EQ(s.controller.type, "hybrid_paper");
   EXPECT_EQ(s.controller.kx, qb::Vec3(7, 5, 100));
   EXPECT_EQ(s.controller.kv, qb::Vec3(5, 5, 9));
   ASSERT_TRUE(s.thrust_cutoff);
@@ -281,7 +281,7 @@ TEST(ScenarioLoader, HybridFlipCutoffAndReferences) {
   EXPECT_DOUBLE_EQ(s.simulation.t_final, 15.0);
 
   const qb::Scenario g = qb::load_scenario(scenario_path("hybrid_flip_geometric"));
-  EXPECT_EQ(g.controller.type, qb::ControllerType::hybrid_geometric);
+  EXPECT_EQ(g.controller.type, "hybrid_geometric");
   EXPECT_TRUE(g.controller.gyro_compensation);
   EXPECT_TRUE(g.controller.omega_feedforward);
   ASSERT_TRUE(g.controller.attitude_override);

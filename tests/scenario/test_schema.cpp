@@ -3,6 +3,7 @@
 // --markdown` generates from it, every key is documented, and every shipped
 // scenario loads under it.
 #include "scenario/loader.hpp"
+#include "control/registry.hpp"
 #include "scenario/schema.hpp"
 
 #include <gtest/gtest.h>
@@ -84,7 +85,7 @@ TEST(Schema, AllowedListsComeFromTheTable) {
                                                          "cutoff", "simulation", "sensor", "benchmark",
                                                          "expect", "report"}));
   // Which keys a controller type has: the "not applicable" refusal lists them.
-  const std::vector<std::string> gtc = sk::children("controller", sk::kGtc);
+  const std::vector<std::string> gtc = sk::children("controller", &qb::controller_info("gtc"));
   EXPECT_NE(std::find(gtc.begin(), gtc.end(), "kR"), gtc.end());
   EXPECT_EQ(std::find(gtc.begin(), gtc.end(), "kq"), gtc.end());
   const qb::ConfigError e = [&] {
@@ -100,7 +101,7 @@ TEST(Schema, AllowedListsComeFromTheTable) {
     if (k != "type") own += (own.empty() ? "" : ", ") + k;
   EXPECT_EQ(e.problem(), "not applicable to controller type \"gtc\" (its keys: " + own + ")");
   // A term's keys follow its kind.
-  EXPECT_EQ(sk::children("term", sk::kAllControllers, sk::kind_bit(qb::ProfileTerm::Kind::step)),
+  EXPECT_EQ(sk::children("term", nullptr, sk::kind_bit(qb::ProfileTerm::Kind::step)),
             (std::vector<std::string>{"kind", "start", "amount"}));
 }
 
