@@ -1,16 +1,20 @@
-"""Shared helpers for scripts/figures.py and scripts/report.py.
+"""Shared helpers of scripts/figures.py, scripts/report.py and the study modules
+(scripts/qbstudies.py lists them).
 
 CSV/JSON loading of the `quadbench` outputs, quaternion/rotation -> Euler
 angles (docs/model.md §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
-integrators with their nominal orders and the scenarios' report layout (from
-list.json), the stable figure names and the matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
-by `require_matplotlib`).
+integrators with their nominal orders and families and the scenarios' report
+layout (from list.json), the stable figure names, the number format and the
+matplotlib styling; the figure manifest (Figures), the report being written
+(Report), Markdown tables, and a run's gains (Ctx).  Standard library + numpy
+(+ matplotlib, imported lazily by `require_matplotlib`).
 """
 
 import csv
 import json
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -536,3 +540,171 @@ def compact_png(path, colors=128):
     tmp = path + ".tmp.png"
     q.save(tmp, optimize=True)
     os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------
+# What every study module shares: the figure manifest, the report being
+# written, Markdown tables, the gains of a run (scripts/qbstudies.py lists
+# the modules; each has figures(F, plt, results) and section(R, table, results)).
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+LIMIT_STYLE = {"color": "C3", "linestyle": ":", "linewidth": 0.9}
+DESIRED_STYLE = {"color": "k", "linestyle": "--", "linewidth": 0.9}
+
+
+class Figures:
+    """Collects the manifest entries of the figures written."""
+
+    def __init__(self, results, plt):
+        self.results = results
+        self.plt = plt
+        self.dir = os.path.join(results, "figures")
+        os.makedirs(self.dir, exist_ok=True)
+        self.entries = []
+
+    def save(self, fig, name, group, scenario, caption):
+        path = fig_path(self.results, name)
+        fig.savefig(path + ".tmp.png", dpi=DPI)
+        self.plt.close(fig)
+        compact_png(path + ".tmp.png")
+        os.replace(path + ".tmp.png", path)
+        self.add(name, group, scenario, caption)
+
+    def add(self, name, group, scenario, caption):
+        self.entries.append({"name": name, "group": group, "scenario": scenario, "caption": caption,
+                             "order": len(self.entries)})
+        log("wrote %s" % fig_path(self.results, name))
+
+    def adopt(self, name, group, scenario, caption):
+        """Register a PNG another script drew at fig_path(name)."""
+        self.plt.close("all")
+        compact_png(fig_path(self.results, name))
+        self.add(name, group, scenario, caption)
+
+    def write_manifest(self):
+        path = os.path.join(self.dir, "figures.json")
+        # Remove the figures of a previous manifest that this run did not redraw.
+        if os.path.isfile(path):
+            try:
+                old = {e["name"] for e in read_json(path).get("figures", [])}
+            except (ValueError, KeyError, TypeError):
+                old = set()
+            for name in sorted(old - {e["name"] for e in self.entries}):
+                stale = fig_path(self.results, name)
+                if os.path.isfile(stale):
+                    os.remove(stale)
+                    log("removed stale %s" % stale)
+        entries = sorted(self.entries, key=lambda e: e["name"])
+        with open(path + ".tmp", "w", encoding="utf-8") as f:
+            json.dump({"figures": entries}, f, indent=1, sort_keys=True)
+            f.write("\n")
+        os.replace(path + ".tmp", path)
+        log("wrote %s (%d figures)" % (path, len(entries)))
+
+
+def table(headers, rows):
+    """A Markdown table; `|` and newlines in cells escaped."""
+    def cell(v):
+        return str(v).replace("|", "\\|").replace("\n", " ")
+    out = ["| " + " | ".join(cell(h) for h in headers) + " |",
+           "|" + "|".join("---" for _ in headers) + "|"]
+    out += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def ftime(t):
+    """A time in s, as many digits as it has (11.45, not 11.5)."""
+    return "%g" % round(t, 9) if finite(t) else "—"
+
+
+def anchor(heading):
+    """The anchor GitHub gives a Markdown heading (lower case; letters, digits,
+    spaces, hyphens and underscores kept; spaces to hyphens)."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+class Report:
+    """REPORT.md being written: its parts, what was skipped, the figure manifest,
+    and the inputs several sections read (the default runs, the comparisons)."""
+
+    def __init__(self, results, quick):
+        self.results = results
+        self.quick = quick
+        self.parts = []
+        self.skipped = []
+        mpath = os.path.join(results, "figures", "figures.json")
+        self.figures = []
+        if os.path.isfile(mpath):
+            self.figures = read_json(mpath).get("figures", [])
+        else:
+            self.skip("figures", "no figures/figures.json (run scripts/figures.py first)")
+        self.embedded = set()
+        self.runs = {}  # scenario -> Trajectory of runs/<scenario>/, in scenario order
+        rdir = os.path.join(results, "runs")
+        for s in sorted(os.listdir(rdir) if os.path.isdir(rdir) else [], key=scenario_key):
+            T = load_trajectory(results, s)
+            if T is not None:
+                self.runs[s] = T
+        self.compares = {C.scenario: C for C in load_compares(results)}
+
+    def add(self, text=""):
+        self.parts.append(text)
+
+    def skip(self, what, why):
+        self.skipped.append("%s: %s" % (what, why))
+        skip(what, why)
+
+    def embed(self, group, scenario=None, names=None):
+        """Embed the manifest's figures of a group (and scenario) whose PNG exists."""
+        for e in sorted(self.figures, key=lambda e: (e.get("order", 0), e["name"])):
+            if e["group"] != group or (scenario is not None and e["scenario"] != scenario):
+                continue
+            if names is not None and e["name"] not in names:
+                continue
+            if e["name"] in self.embedded:
+                continue
+            if not os.path.isfile(fig_path(self.results, e["name"])):
+                self.skip("figure %s" % e["name"], "listed in figures.json but missing")
+                continue
+            self.embedded.add(e["name"])
+            self.add("![%s](%s)\n\n*%s*\n" % (e["name"], fig_link(e["name"]), e["caption"]))
+
+    def text(self):
+        return "\n".join(self.parts).rstrip() + "\n"
+
+
+def err_text(C, row, column):
+    """A Compare row's error in `column`, "< u" when below the reference uncertainty."""
+    v = row.get(column)
+    if not finite(v):
+        return "—"
+    if not C.resolved(row, column):
+        u = C.u(column)
+        return "< %s" % fmt(u) if u is not None else fmt(v)
+    return fmt(v)
+
+
+class Ctx:
+    """Gains and vehicle of a run, from its scenario TOML (SPEC values when unreadable)."""
+
+    def __init__(self, traj):
+        doc = scenario_toml(traj.summary, REPO) or {}
+        ctl = doc.get("controller", {})
+        veh = doc.get("vehicle", {})
+        self.from_toml = bool(doc)
+        self.kq = float(ctl.get("kq", 0.025))
+        self.kOmega = float(ctl.get("kOmega", 0.007))
+        J = veh.get("inertia", [0.558e-2, 0.557e-2, 1.05e-2])
+        self.J = np.diag(J) if not isinstance(J[0], list) else np.array(J, dtype=float)
+        self.g = float(veh.get("gravity", 9.81))
+        cut = doc.get("cutoff")
+        self.cutoff = (float(cut["start"]), float(cut["end"])) if cut else None
+
+
+def simpson(t, y):
+    """Composite Simpson on a uniform grid with an even number of intervals (else trapezoid)."""
+    h = np.diff(t)
+    if len(t) >= 3 and (len(t) - 1) % 2 == 0 and np.allclose(h, h[0], rtol=1e-9, atol=1e-12):
+        return float(h[0] / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum()))
+    return float(np.sum(0.5 * h * (y[1:] + y[:-1])))

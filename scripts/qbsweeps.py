@@ -9,7 +9,8 @@ file gets the figures its design calls for without an edit here:
   - an initial-angle grid     -> rotation traversed vs initial angle, one series
                                  per value of the other grid entries;
   - two numeric grid entries  -> a success map over the grid.
-figures.py calls figures(F, results, plt); report.py calls section(R, results).
+A study module (scripts/qbstudies.py): figures(F, plt, results), section(R, results),
+headlines(results).
 """
 
 import math
@@ -625,7 +626,8 @@ def scaling_text(R, table, results):
     R.add()
 
 
-def section(R, table, results):
+def section(R, results):
+    table = qb.table
     sweeps = load_sweeps(results)
     if not sweeps:
         R.skip("Sweeps", "no sweeps/*/sweep.json")
@@ -673,3 +675,81 @@ def section(R, table, results):
         R.embed("sweeps", S.name)
     work_verdict_section(R, table, results)
     scaling_text(R, table, results)
+
+
+# ---------------------------------------------------------------------------
+# The first screen
+
+def rate2(rate, interval):
+    """A rate and its Wilson interval to two decimals of a per cent."""
+    return "%.2f %% [%.2f %%, %.2f %%]" % (100 * rate, 100 * interval[0], 100 * interval[1])
+
+
+def headlines(results):
+    """The Findings lines of the sweeps, each computed from the files under `results`."""
+    out = []
+    roa = os.path.join(results, "sweeps", "region_of_attraction_gtc")
+    if os.path.isfile(os.path.join(roa, "sweep.json")):
+        j = qb.read_json(os.path.join(roa, "sweep.json"))
+        o, c = j["overall"], j.get("certification", {})
+        kinds = c.get("failure_kinds", {})
+        line = ("**Region of attraction of GTC** (uniformly random initial attitudes, %d samples): %s recover, "
+                "certified" % (o["samples"], rate2(o["rate"], o["wilson95"])))
+        if c.get("enabled"):
+            line += (" (%d samples re-run by %s at %s, %d verdicts changed; failures: %s)" %
+                     (c["checked"], c["verifier"]["integrator"], qb.fmt(c["verifier"]["rtol"]),
+                      c["verdict_changes"]["total"], ", ".join("%s %d" % kv for kv in sorted(kinds.items()))
+                      or "none"))
+        sp = os.path.join(roa, "singular.json")
+        if os.path.isfile(sp):
+            s = qb.read_json(sp)
+            if s["count"]:
+                line += ("; the %d that fail meet the heading singularity under policy \"%s\", and %d of them "
+                         "recover under \"hold\"" % (s["count"], s["policy"], s["hold_recovered"]))
+        out.append(line + ". [Sweeps](#sweeps)")
+    W = load_work_verdict(results)
+    if W:
+        for sw in W["sweeps"]:
+            if sw["sweep"] != "region_of_attraction_gtc":
+                continue
+            rk4 = [r for r in sw["settings"] if r["setting"] == "rk4 dt 0.01"]
+            line = "**Integrator error can flip a Monte Carlo verdict.** On %d of its samples," % sw["samples"]
+            if rk4:
+                r = rk4[0]
+                line += (" RK4 at dt = 0.01 s gets %d verdicts wrong (%s);" %
+                         (r["misclassified"], rate2(r["rate"], r["wilson95"])))
+            def settings(strings):
+                """{key: value} of --set strings, numbers compared as numbers (1e-5 == 1e-05)."""
+                out = {}
+                for x in strings:
+                    k, _, v = x.partition("=")
+                    try:
+                        out[k.strip()] = float(v)
+                    except ValueError:
+                        out[k.strip()] = v.strip()
+                return out
+            trusted, shipped = settings(sw.get("cheapest_trustworthy_set") or []), settings(sw["shipped_set"])
+            runs_it = bool(trusted) and all(shipped.get(k) == v for k, v in trusted.items())
+            line += (" the cheapest setting the work–verdict table trusts (every verdict right, no sign-switch "
+                     "count changed, rotation traversed within 1e-3 rad) is %s, %s; "
+                     "certification costs %s of the sweep's wall time (median of interleaved rounds). "
+                     "[Work–verdict](#%s)" %
+                     (sw.get("cheapest_trustworthy") or "none",
+                      "which the study runs" if runs_it else "which the study does not run yet",
+                      pct(sw["certified"]["median_overhead"]),
+                      qb.anchor("Work–verdict: how coarse may a sweep's integrator be?")))
+            out.append(line)
+    for S in load_sweeps(results):
+        found = chatter_rates(S)
+        if not found or not found[0].startswith("sensor."):
+            continue
+        other, rules, data = found
+        parts = []
+        for rule in rules:
+            parts.append("%s %s" % (rule, "/".join(
+                pct(per[rule][0] / per[rule][1]) if per[rule][1] else "—" for _, per in data)))
+        out.append("**Sign rules under attitude noise** (`%s`, %s = %s): more than one sign switch in %s of "
+                   "the draws. [%s](#%s)" % (S.name, other.split(".")[-1],
+                                             "/".join(qb.fmt(x) for x, _ in data), "; ".join(parts), S.name,
+                                             qb.anchor(S.name)))
+    return out
