@@ -26,10 +26,11 @@ import numpy as np
 INTEGRATORS = []
 NOMINAL_ORDER = {}
 FAMILY = {}
+ADAPTIVE = set()
 
 
 def load_registry(results):
-    """Fill INTEGRATORS, NOMINAL_ORDER, FAMILY, SCENARIOS and LAYOUT from RESULTS/list.json."""
+    """Fill INTEGRATORS, NOMINAL_ORDER, FAMILY, ADAPTIVE, SCENARIOS and LAYOUT from RESULTS/list.json."""
     path = os.path.join(results, "list.json")
     if not os.path.exists(path):
         skip("integrator order and nominal orders", "no %s; run quadbench list --json > %s" % (path, path))
@@ -40,6 +41,8 @@ def load_registry(results):
     NOMINAL_ORDER.update({e["name"]: e["order"] for e in entries if not e["adaptive"]})
     FAMILY.clear()
     FAMILY.update({e["name"]: e["family"] for e in entries})
+    ADAPTIVE.clear()
+    ADAPTIVE.update(e["name"] for e in entries if e["adaptive"])
     laid_out = [e for e in read_json(path)["scenarios"] if e.get("report")]
     LAYOUT.clear()
     LAYOUT.update({e["name"]: e["report"] for e in laid_out})
