@@ -52,119 +52,22 @@ def series(C, rows, x):
     return [a for a, _ in pts], [b for _, b in pts]
 
 
-# The work–precision figure's rows: which integrators each one draws, by the
-# registry's `family` and `adaptive` (list.json).  A family no row takes gets
-# a row of its own, titled by its name.
-WORK_PRECISION_ROWS = [
-    ("fixed step, flat and quaternion",
-     lambda family, adaptive: not adaptive and family in ("flat", "quaternion")),
-    ("fixed step, Lie group", lambda family, adaptive: not adaptive and family == "group"),
-    ("adaptive Runge–Kutta pairs, flat and Lie group",
-     lambda family, adaptive: adaptive and family in ("flat", "group")),
-    ("SUNDIALS, CVODE and ARKODE", lambda family, adaptive: family in ("cvode", "arkode")),
-]
-ROW_COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9"]  # no grey (C7): grey is context
-CONTEXT_STYLE = {"color": "0.82", "linewidth": 0.8, "zorder": 1}
-
-
-def work_precision_rows(names):
-    """[(title, [integrators])] of the rows that have integrators among `names`, in
-    WORK_PRECISION_ROWS's order, then one row per family no row takes."""
-    rows = [(title, [n for n in names if takes(qb.FAMILY.get(n, "not in list.json"), n in qb.ADAPTIVE)])
-            for title, takes in WORK_PRECISION_ROWS]
-    taken = {n for _, members in rows for n in members}
-    for n in names:
-        if n not in taken:
-            family = qb.FAMILY.get(n, "not in list.json")
-            title = "%s, %s" % ("adaptive" if n in qb.ADAPTIVE else "fixed step", family)
-            row = next((r for r in rows if r[0] == title), None)
-            if row is None:
-                rows.append((title, []))
-                row = rows[-1]
-            row[1].append(n)
-            taken.add(n)
-    return [(title, members) for title, members in rows if members]
-
-
-def label_line_ends(ax, ends, fontsize=7.0):
-    """Name each line at its last point, right of it, in its colour; labels that would
-    overlap are moved apart vertically (a thin leader then joins label and point).
-    `ends` is [(x, y, text, colour)] in data coordinates of a log-log axis whose
-    limits and position are final."""
-    if not ends:
-        return
-    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    box = ax.get_window_extent()
-    height = 1.25 * fontsize / 72.0 * ax.figure.dpi / box.height  # one text line, in axes fractions
-    char = 0.6 * fontsize / 72.0 * ax.figure.dpi / box.width
-    frac = lambda v, a, b: (math.log10(v) - math.log10(a)) / (math.log10(b) - math.log10(a))
-    labels = sorted(({"x": frac(x, x0, x1) + 0.012, "y": frac(y, y0, y1), "at": (x, y), "text": t, "colour": c}
-                     for x, y, t, c in ends), key=lambda l: (l["y"], l["x"]))
-    for l in labels:
-        l["y0"], l["w"] = l["y"], char * len(l["text"])
-
-    def overlapping(a, b):
-        return a["x"] < b["x"] + b["w"] and b["x"] < a["x"] + a["w"] and abs(a["y"] - b["y"]) < height
-
-    for _ in range(len(labels)):  # push upwards until no two labels overlap
-        moved = False
-        for i, l in enumerate(labels):
-            for m in labels[:i]:
-                if overlapping(l, m):
-                    l["y"] = m["y"] + height
-                    moved = True
-        labels.sort(key=lambda l: (l["y"], l["x"]))
-        if not moved:
-            break
-    for l in labels:
-        moved = abs(l["y"] - l["y0"]) > 0.3 * height
-        ax.annotate(l["text"], xy=l["at"], xycoords="data", xytext=(l["x"], l["y"]), textcoords="axes fraction",
-                    fontsize=fontsize, color=l["colour"], ha="left", va="center", annotation_clip=False, zorder=4,
-                    bbox={"boxstyle": "square,pad=0.05", "facecolor": "white", "edgecolor": "none", "alpha": 0.75},
-                    arrowprops={"arrowstyle": "-", "color": l["colour"], "linewidth": 0.5,
-                                "shrinkA": 0, "shrinkB": 2} if moved else None)
-
-
 def fig_work_precision(F, C):
     rows = C.located()
     if not rows:
         qb.skip("work-precision of %s" % C.scenario, "no completed located rows")
         return
     names = C.integrators(rows)
-    panels = work_precision_rows(names)
-    xs_of = ("wall_s", "field_evals_total")
-    curves = {(n, x): series(C, [r for r in rows if r["integrator"] == n], x) for n in names for x in xs_of}
+    panels = qb.work_precision_rows(names)
+    columns = [("wall_s", "wall time (s)"), ("field_evals_total", "right-hand-side evaluations")]
+    curves = {(n, x): series(C, [r for r in rows if r["integrator"] == n], x) for n in names for x, _ in columns}
     allys = [y for (_, _), (_, ys) in curves.items() for y in ys]
-    fig, axes = plt.subplots(len(panels), 2, figsize=(10, 0.9 + 2.5 * len(panels)), sharex="col", sharey=True,
-                             squeeze=False)
-    for col, x in enumerate(xs_of):
-        xs = [v for (_, xx), (vs, _) in curves.items() if xx == x for v in vs]
-        for row, (title, members) in enumerate(panels):
-            ax = axes[row, col]
-            for n in names:
-                if n not in members:
-                    ax.loglog(*curves[(n, x)], **CONTEXT_STYLE)
-            for k, n in enumerate(members):  # later lines thinner: one drawn over another leaves a rim
-                ax.loglog(*curves[(n, x)], marker=qb.integrator_style(n)["marker"], markersize=max(4.5 - 0.4 * k, 2.5),
-                          linewidth=max(2.0 - 0.3 * k, 0.8), color=ROW_COLOURS[k % len(ROW_COLOURS)], zorder=3)
-            uncertainty_band(ax, C.u(), allys)
-            if col == 0:
-                ax.set_title(title, loc="left", fontsize=8)
-        if xs:  # room on the right for the labels at the line ends
-            lo, hi = math.log10(min(xs)), math.log10(max(xs))
-            span = max(hi - lo, 0.5)
-            axes[0, col].set_xlim(10 ** (lo - 0.04 * span), 10 ** (hi + 0.30 * span))
-    axes[-1, 0].set_xlabel("wall time (s)")
-    axes[-1, 1].set_xlabel("right-hand-side evaluations")
-    fig.supylabel(C.metric_label, fontsize=8)
-    fig.suptitle("%s: work–precision, one row per family (events located; faint: the other rows' methods; grey "
-                 "band: reference uncertainty %s %s)" % (C.scenario, qb.fmt(C.u()), C.metric_unit), fontsize=9)
-    fig.tight_layout()
-    for col, x in enumerate(xs_of):
-        for row, (_, members) in enumerate(panels):
-            label_line_ends(axes[row, col], [(curves[(n, x)][0][-1], curves[(n, x)][1][-1], n,
-                                               ROW_COLOURS[k % len(ROW_COLOURS)])
-                                              for k, n in enumerate(members) if curves[(n, x)][0]])
+    fig = qb.work_precision_grid(
+        plt, panels, curves, columns, C.metric_label,
+        "%s: work–precision, one row per family (events located; faint: the other rows' methods; grey "
+        "band: reference uncertainty %s %s)" % (C.scenario, qb.fmt(C.u()), C.metric_unit),
+        markers={n: qb.integrator_style(n)["marker"] for n in names},
+        decorate=lambda ax: uncertainty_band(ax, C.u(), allys))
     F.save(fig, "%s_work_precision" % C.scenario, "integrators", C.scenario,
            "%s: %s vs wall time (left) and vs right-hand-side evaluations (right), events located; one row per "
            "family of integrators (%s), each method named at its finest setting, the other rows' methods faint "

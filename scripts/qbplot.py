@@ -546,6 +546,131 @@ def compact_png(path, colors=128):
 
 
 # ---------------------------------------------------------------------------
+# Work–precision small multiples (figures.py's and bench/peers/perf_figure.py's)
+
+# The work–precision figure's rows: which integrators each one draws, by the
+# registry's `family` and `adaptive` (list.json).  A family no row takes gets
+# a row of its own, titled by its name.
+WORK_PRECISION_ROWS = [
+    ("fixed step, flat and quaternion",
+     lambda family, adaptive: not adaptive and family in ("flat", "quaternion")),
+    ("fixed step, Lie group", lambda family, adaptive: not adaptive and family == "group"),
+    ("adaptive Runge–Kutta pairs, flat and Lie group",
+     lambda family, adaptive: adaptive and family in ("flat", "group")),
+    ("SUNDIALS, CVODE and ARKODE", lambda family, adaptive: family in ("cvode", "arkode")),
+]
+ROW_COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9"]  # no grey (C7): grey is context
+CONTEXT_STYLE = {"color": "0.82", "linewidth": 0.8, "zorder": 1}
+
+
+def work_precision_rows(names, other=None):
+    """[(title, [integrators])] of the rows that have integrators among `names`, in
+    WORK_PRECISION_ROWS's order, then the rows of those no row takes, titled
+    other(name) (default: adaptive or fixed step, and the family)."""
+    unknown = "not in list.json"
+    other = other or (lambda n: "%s, %s" % ("adaptive" if n in ADAPTIVE else "fixed step", FAMILY.get(n, unknown)))
+    rows = [(title, [n for n in names if n in FAMILY and takes(FAMILY[n], n in ADAPTIVE)])
+            for title, takes in WORK_PRECISION_ROWS]
+    taken = {n for _, members in rows for n in members}
+    for n in names:
+        if n not in taken:
+            title = other(n)
+            row = next((r for r in rows if r[0] == title), None)
+            if row is None:
+                rows.append((title, []))
+                row = rows[-1]
+            row[1].append(n)
+            taken.add(n)
+    return [(title, members) for title, members in rows if members]
+
+
+def label_line_ends(ax, ends, fontsize=7.0):
+    """Name each line at its last point, right of it, in its colour; labels that would
+    overlap are moved apart vertically (a thin leader then joins label and point).
+    `ends` is [(x, y, text, colour)] in data coordinates of a log-log axis whose
+    limits and position are final."""
+    if not ends:
+        return
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    box = ax.get_window_extent()
+    height = 1.25 * fontsize / 72.0 * ax.figure.dpi / box.height  # one text line, in axes fractions
+    char = 0.6 * fontsize / 72.0 * ax.figure.dpi / box.width
+    frac = lambda v, a, b: (math.log10(v) - math.log10(a)) / (math.log10(b) - math.log10(a))
+    labels = sorted(({"x": frac(x, x0, x1) + 0.012, "y": frac(y, y0, y1), "at": (x, y), "text": t, "colour": c}
+                     for x, y, t, c in ends), key=lambda l: (l["y"], l["x"]))
+    for l in labels:
+        l["y0"], l["w"] = l["y"], char * len(l["text"])
+
+    def overlapping(a, b):
+        return a["x"] < b["x"] + b["w"] and b["x"] < a["x"] + a["w"] and abs(a["y"] - b["y"]) < height
+
+    for _ in range(len(labels)):  # push upwards until no two labels overlap
+        moved = False
+        for i, l in enumerate(labels):
+            for m in labels[:i]:
+                if overlapping(l, m):
+                    l["y"] = m["y"] + height
+                    moved = True
+        labels.sort(key=lambda l: (l["y"], l["x"]))
+        if not moved:
+            break
+    for l in labels:
+        moved = abs(l["y"] - l["y0"]) > 0.3 * height
+        ax.annotate(l["text"], xy=l["at"], xycoords="data", xytext=(l["x"], l["y"]), textcoords="axes fraction",
+                    fontsize=fontsize, color=l["colour"], ha="left", va="center", annotation_clip=False, zorder=4,
+                    bbox={"boxstyle": "square,pad=0.05", "facecolor": "white", "edgecolor": "none", "alpha": 0.75},
+                    arrowprops={"arrowstyle": "-", "color": l["colour"], "linewidth": 0.5,
+                                "shrinkA": 0, "shrinkB": 2} if moved else None)
+
+
+def work_precision_grid(plt, rows, curves, columns, ylabel, title, markers=None, linestyles=None, decorate=None,
+                        width=10.0, row_height=2.5):
+    """Work–precision as small multiples: one row of axes per entry of `rows`
+    ([(title, [name])], from work_precision_rows), one column per entry of `columns`
+    ([(key, x label)]); curves[(name, key)] = (xs, ys), drawn log-log.  In its row a
+    method has its own colour (ROW_COLOURS, in the row's order) and is named at its
+    last point; the methods of the other rows are drawn faint (CONTEXT_STYLE).
+    markers/linestyles: {name: marker or linestyle}; decorate(ax) adds per-axes
+    furniture (bands, target lines).  Returns the figure."""
+    markers, linestyles = markers or {}, linestyles or {}
+    names = [n for _, members in rows for n in members]
+    colour = {n: ROW_COLOURS[k % len(ROW_COLOURS)] for _, members in rows for k, n in enumerate(members)}
+    width_of = {n: max(2.0 - 0.3 * k, 0.8) for _, members in rows for k, n in enumerate(members)}
+    size_of = {n: max(4.5 - 0.4 * k, 2.5) for _, members in rows for k, n in enumerate(members)}
+    fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 0.9 + row_height * len(rows)), sharex="col",
+                             sharey=True, squeeze=False)
+    for col, (x, _) in enumerate(columns):
+        xs = [v for (_, xx), (vs, _) in curves.items() if xx == x for v in vs]
+        for row, (row_title, members) in enumerate(rows):
+            ax = axes[row, col]
+            for n in names:
+                if n not in members:
+                    ax.loglog(*curves[(n, x)], linestyle=linestyles.get(n, "-"), **CONTEXT_STYLE)
+            for n in members:  # later lines thinner: one drawn over another leaves a rim
+                ax.loglog(*curves[(n, x)], marker=markers.get(n, "o"), markersize=size_of[n],
+                          linewidth=width_of[n], linestyle=linestyles.get(n, "-"), color=colour[n], zorder=3)
+            if decorate:
+                decorate(ax)
+            if col == 0:
+                ax.set_title(row_title, loc="left", fontsize=8)
+        if xs:  # room on the right for the labels at the line ends
+            lo, hi = math.log10(min(xs)), math.log10(max(xs))
+            span = max(hi - lo, 0.5)
+            axes[0, col].set_xlim(10 ** (lo - 0.04 * span), 10 ** (hi + 0.30 * span))
+    for col, (_, xlabel) in enumerate(columns):
+        axes[-1, col].set_xlabel(xlabel)
+    fig.supylabel(ylabel, fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    extra = title.count("\n")  # tight_layout leaves room for one line of suptitle
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.16 * extra / fig.get_figheight()) if extra else None)
+    for col, (x, _) in enumerate(columns):
+        for row, (_, members) in enumerate(rows):
+            label_line_ends(axes[row, col], [(curves[(n, x)][0][-1], curves[(n, x)][1][-1], n, colour[n])
+                                             for n in members if curves[(n, x)][0]])
+    return fig
+
+
+# ---------------------------------------------------------------------------
 # What every study module shares: the figure manifest, the report being
 # written, Markdown tables, the gains of a run (scripts/qbstudies.py lists
 # the modules; each has figures(F, plt, results) and section(R, table, results)).

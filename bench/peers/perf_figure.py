@@ -6,7 +6,9 @@
 
 Figures: results/figures/perf_work_precision_<scenario>.png, max position
 error against median wall time (left) and against field evaluations
-(right), quadbench's methods solid, peers dashed, targets dotted.
+(right), one row per family of quadbench's integrators (list.json next to
+perf.json) and one per peer library, peers dashed, targets dotted; drawn by
+scripts/qbplot.py's work_precision_grid, as the main job's figures are.
 PERF.md: machine, micro timings against the issue's targets, the
 equal-accuracy table (cheapest setting per method and target, its time and
 its ratio to the fastest quadbench method), and findings computed from the
@@ -55,53 +57,59 @@ def fmt_ratio(r):
 
 # ---------------------------------------------------------------- figure --
 
-def figure(scenario, out_dir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+SCRIPTS = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "scripts")
+PEER_MARKERS = {"boost.odeint": "s", "gsl": "^", "scipy": "D"}
+
+
+def figure(scenario, out_dir, registry_dir=None):
+    """Small multiples (scripts/qbplot.py's work_precision_grid): one row per family of
+    quadbench's integrators (from registry_dir/list.json, `quadbench list --json`;
+    without it one row for all of them) and one per peer library, each method
+    named at its finest setting, the other rows faint behind."""
+    sys.path.insert(0, SCRIPTS)
+    import qbplot as qb
+    _, plt = qb.require_matplotlib("perf_figure.py")
+    if registry_dir:
+        qb.load_registry(registry_dir)
 
     runs = [r for r in scenario["runs"] if r["completed"] and r["err_pos_max"] is not None]
-    names = []
+    names, library = [], {}
     for r in scenario["runs"]:
         if r["name"] not in names:
             names.append(r["name"])
-    colors = list(plt.get_cmap("tab20").colors) + list(plt.get_cmap("Dark2").colors)
-    markers = {"quadbench": "o", "boost.odeint": "s", "gsl": "^", "scipy": "D"}
-    fig, axes = plt.subplots(1, 2, figsize=(14, 7.5), sharey=True)
+            library[r["name"]] = "quadbench" if r["quadbench"] else r["library"]
     floor = scenario["reference"]["uncertainty_pos_m"]
-    for k, name in enumerate(names):
+    columns = [("wall_s", "median wall time of a whole run (s)"),
+               ("rhs_evals", "field evaluations per run (dense-output partial steps included)")]
+    curves = {}
+    for name in names:
         pts = [r for r in runs if r["name"] == name]
-        if not pts:
-            continue
-        q = pts[0]["quadbench"]
-        style = dict(color=colors[k % len(colors)], linestyle="-" if q else "--",
-                     marker=markers.get(pts[0]["library"], "x"), markersize=3.5, linewidth=1.4 if q else 1.1,
-                     label=name + ("" if q else f" ({pts[0]['library']})"))
         errs = [max(r["err_pos_max"], floor * 0.5, 1e-16) for r in pts]
-        axes[0].loglog([r["wall_s"] for r in pts], errs, **style)
-        axes[1].loglog([max(r["rhs_evals"], 1) for r in pts], errs, **style)
-    for ax in axes:
+        curves[(name, "wall_s")] = ([r["wall_s"] for r in pts], errs)
+        curves[(name, "rhs_evals")] = ([max(r["rhs_evals"], 1) for r in pts], errs)
+    drawn = [n for n in names if curves[(n, "wall_s")][0]]
+    rows = qb.work_precision_rows(drawn, other=lambda n: "quadbench" if library[n] == "quadbench"
+                                  else "peer: %s" % library[n])
+
+    def decorate(ax):
         for t in [1e-4, 1e-6, 1e-8]:
             ax.axhline(t, color="0.4", linestyle=":", linewidth=0.8)
         ax.axhline(floor, color="red", linestyle="-.", linewidth=0.8)
-        ax.grid(True, which="major", alpha=0.3)
-    axes[0].text(0.01, floor, " reference uncertainty", color="red", fontsize=8, va="bottom",
-                 transform=axes[0].get_yaxis_transform())
-    axes[0].set_xlabel("median wall time of a whole run (s)")
-    axes[1].set_xlabel("field evaluations per run (dense-output partial steps included)")
-    axes[0].set_ylabel("max position error on the output grid (m)")
-    axes[0].set_title(f"{scenario['name']}: error vs time")
-    axes[1].set_title(f"{scenario['name']}: error vs evaluations")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=8, ncol=7, loc="lower center", frameon=False)
-    fig.suptitle(f"Work–precision, {scenario['name']} (quadbench solid; peers dashed: ■ odeint, ▲ GSL, ◆ SciPy; "
-                 f"reference CVODE Adams {scenario['reference']['tol']:g})", fontsize=11)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+
+    fig = qb.work_precision_grid(
+        plt, rows, curves, columns, "max position error on the output grid (m)",
+        f"Work–precision, {scenario['name']}: one row per family of quadbench's integrators and one per peer "
+        f"library (dashed), the other rows faint\ndotted: the targets 1e-4, 1e-6, 1e-8 m; red: the reference "
+        f"uncertainty (reference CVODE Adams {scenario['reference']['tol']:g})",
+        markers={n: PEER_MARKERS.get(library[n], "o") for n in drawn},
+        linestyles={n: "-" if library[n] == "quadbench" else "--" for n in drawn},
+        decorate=decorate, row_height=2.2)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, f"perf_work_precision_{scenario['name']}.png")
-    fig.savefig(path + ".tmp.png", dpi=110)
-    os.replace(path + ".tmp.png", path)
+    fig.savefig(path + ".tmp.png", dpi=qb.DPI)
     plt.close(fig)
+    qb.compact_png(path + ".tmp.png")
+    os.replace(path + ".tmp.png", path)
     return path
 
 
@@ -427,7 +435,7 @@ def main(argv=None):
     figures = {}
     if args.figures_dir:
         for sc in doc["scenarios"]:
-            figures[sc["name"]] = figure(sc, args.figures_dir)
+            figures[sc["name"]] = figure(sc, args.figures_dir, os.path.dirname(os.path.abspath(args.perf)))
             print("wrote", figures[sc["name"]])
     if args.md_out:
         if not figures:
