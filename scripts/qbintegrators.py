@@ -64,15 +64,15 @@ def fig_work_precision(F, C):
     allys = [y for (_, _), (_, ys) in curves.items() for y in ys]
     fig = qb.work_precision_grid(
         plt, panels, curves, columns, C.metric_label,
-        "%s: work–precision, one row per family (events located; faint: the other rows' methods; grey "
-        "band: reference uncertainty %s %s)" % (C.scenario, qb.fmt(C.u()), C.metric_unit),
+        "%s: work–precision by family (events located; faint: the other rows; grey band: reference "
+        "uncertainty %s %s)" % (C.scenario, qb.fmt(C.u()), C.metric_unit),
         markers={n: qb.integrator_style(n)["marker"] for n in names},
         decorate=lambda ax: uncertainty_band(ax, C.u(), allys))
     F.save(fig, "%s_work_precision" % C.scenario, "integrators", C.scenario,
            "%s: %s vs wall time (left) and vs right-hand-side evaluations (right), events located; one row per "
            "family of integrators (%s), each method named at its finest setting, the other rows' methods faint "
            "behind for comparison; the grey band is the reference uncertainty, below which errors are not "
-           "resolved." % (C.scenario, C.metric_label, "; ".join(title for title, _ in panels)))
+           "resolved." % (C.scenario, C.metric_label, "; ".join(title for title, _ in panels)), octree=True)
 
 
 def fig_order(F, C):

@@ -530,16 +530,19 @@ def fmt(v, digits=3):
     return "%se%d" % (mant, int(exp))
 
 
-def compact_png(path, colors=128):
+def compact_png(path, colors=128, octree=False):
     """Re-save a PNG with a 128-colour palette (about 3x smaller; line plots lose
     nothing visible).  Pillow comes with matplotlib (it writes matplotlib's PNGs);
-    without it the file is left as it is."""
+    without it the file is left as it is.  octree: Pillow's fast octree instead of
+    median cut, which can merge the colour of a thin line few pixels carry into a
+    grey (the work–precision grids, whose thin lines are told apart by colour)."""
     try:
         from PIL import Image
     except ImportError:
         return
     with Image.open(path) as im:
-        q = im.convert("RGB").quantize(colors=colors)
+        q = im.convert("RGB").quantize(colors=colors, method=getattr(Image, "Quantize", Image).FASTOCTREE) if octree else \
+            im.convert("RGB").quantize(colors=colors)
     tmp = path + ".tmp.png"
     q.save(tmp, optimize=True)
     os.replace(tmp, path)
@@ -604,16 +607,24 @@ def label_line_ends(ax, ends, fontsize=7.0):
     def overlapping(a, b):
         return a["x"] < b["x"] + b["w"] and b["x"] < a["x"] + a["w"] and abs(a["y"] - b["y"]) < height
 
-    for _ in range(len(labels)):  # push upwards until no two labels overlap
-        moved = False
-        for i, l in enumerate(labels):
-            for m in labels[:i]:
-                if overlapping(l, m):
-                    l["y"] = m["y"] + height
-                    moved = True
-        labels.sort(key=lambda l: (l["y"], l["x"]))
-        if not moved:
-            break
+    def settle(step):  # push labels up (step > 0) or down until no two overlap
+        for _ in range(len(labels)):
+            moved = False
+            order = sorted(labels, key=lambda l: (l["y"] * step, l["x"]))
+            for i, l in enumerate(order):
+                for m in order[:i]:
+                    if overlapping(l, m):
+                        l["y"] = m["y"] + step
+                        moved = True
+            if not moved:
+                return
+
+    settle(height)
+    top = 1.0 - 0.5 * height
+    if max(l["y"] for l in labels) > top:  # the stack left the axes at the top: build it down from there
+        for l in labels:
+            l["y"] = min(l["y"], top)
+        settle(-height)
     for l in labels:
         moved = abs(l["y"] - l["y0"]) > 0.3 * height
         ax.annotate(l["text"], xy=l["at"], xycoords="data", xytext=(l["x"], l["y"]), textcoords="axes fraction",
@@ -635,7 +646,7 @@ def work_precision_grid(plt, rows, curves, columns, ylabel, title, markers=None,
     markers, linestyles = markers or {}, linestyles or {}
     names = [n for _, members in rows for n in members]
     colour = {n: ROW_COLOURS[k % len(ROW_COLOURS)] for _, members in rows for k, n in enumerate(members)}
-    width_of = {n: max(2.0 - 0.3 * k, 0.8) for _, members in rows for k, n in enumerate(members)}
+    width_of = {n: max(2.0 - 0.25 * k, 1.0) for _, members in rows for k, n in enumerate(members)}
     size_of = {n: max(4.5 - 0.4 * k, 2.5) for _, members in rows for k, n in enumerate(members)}
     fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 0.9 + row_height * len(rows)), sharex="col",
                              sharey=True, squeeze=False)
@@ -691,11 +702,11 @@ class Figures:
         os.makedirs(self.dir, exist_ok=True)
         self.entries = []
 
-    def save(self, fig, name, group, scenario, caption):
+    def save(self, fig, name, group, scenario, caption, octree=False):
         path = fig_path(self.results, name)
         fig.savefig(path + ".tmp.png", dpi=DPI)
         self.plt.close(fig)
-        compact_png(path + ".tmp.png")
+        compact_png(path + ".tmp.png", octree=octree)
         os.replace(path + ".tmp.png", path)
         self.add(name, group, scenario, caption)
 

@@ -108,7 +108,7 @@ def figure(scenario, out_dir, registry_dir=None):
     path = os.path.join(out_dir, f"perf_work_precision_{scenario['name']}.png")
     fig.savefig(path + ".tmp.png", dpi=qb.DPI)
     plt.close(fig)
-    qb.compact_png(path + ".tmp.png")
+    qb.compact_png(path + ".tmp.png", octree=True)
     os.replace(path + ".tmp.png", path)
     return path
 
