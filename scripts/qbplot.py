@@ -1,16 +1,20 @@
-"""Shared helpers for scripts/figures.py and scripts/report.py.
+"""Shared helpers of scripts/figures.py, scripts/report.py and the study modules
+(scripts/qbstudies.py lists them).
 
 CSV/JSON loading of the `quadbench` outputs, quaternion/rotation -> Euler
 angles (docs/model.md §1: Z-Y-X, R = Rz(yaw) Ry(pitch) Rx(roll)), the list of
-integrators with their nominal orders and the scenarios' report layout (from
-list.json), the stable figure names and the matplotlib styling.  Standard library + numpy (+ matplotlib, imported lazily
-by `require_matplotlib`).
+integrators with their nominal orders and families and the scenarios' report
+layout (from list.json), the stable figure names, the number format and the
+matplotlib styling; the figure manifest (Figures), the report being written
+(Report), Markdown tables, and a run's gains (Ctx).  Standard library + numpy
+(+ matplotlib, imported lazily by `require_matplotlib`).
 """
 
 import csv
 import json
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -22,10 +26,11 @@ import numpy as np
 INTEGRATORS = []
 NOMINAL_ORDER = {}
 FAMILY = {}
+ADAPTIVE = set()
 
 
 def load_registry(results):
-    """Fill INTEGRATORS, NOMINAL_ORDER, FAMILY, SCENARIOS and LAYOUT from RESULTS/list.json."""
+    """Fill INTEGRATORS, NOMINAL_ORDER, FAMILY, ADAPTIVE, SCENARIOS and LAYOUT from RESULTS/list.json."""
     path = os.path.join(results, "list.json")
     if not os.path.exists(path):
         skip("integrator order and nominal orders", "no %s; run quadbench list --json > %s" % (path, path))
@@ -36,6 +41,8 @@ def load_registry(results):
     NOMINAL_ORDER.update({e["name"]: e["order"] for e in entries if not e["adaptive"]})
     FAMILY.clear()
     FAMILY.update({e["name"]: e["family"] for e in entries})
+    ADAPTIVE.clear()
+    ADAPTIVE.update(e["name"] for e in entries if e["adaptive"])
     laid_out = [e for e in read_json(path)["scenarios"] if e.get("report")]
     LAYOUT.clear()
     LAYOUT.update({e["name"]: e["report"] for e in laid_out})
@@ -523,16 +530,320 @@ def fmt(v, digits=3):
     return "%se%d" % (mant, int(exp))
 
 
-def compact_png(path, colors=128):
+def compact_png(path, colors=128, octree=False):
     """Re-save a PNG with a 128-colour palette (about 3x smaller; line plots lose
     nothing visible).  Pillow comes with matplotlib (it writes matplotlib's PNGs);
-    without it the file is left as it is."""
+    without it the file is left as it is.  octree: Pillow's fast octree instead of
+    median cut, which can merge the colour of a thin line few pixels carry into a
+    grey (the work–precision grids, whose thin lines are told apart by colour)."""
     try:
         from PIL import Image
     except ImportError:
         return
     with Image.open(path) as im:
-        q = im.convert("RGB").quantize(colors=colors)
+        q = im.convert("RGB").quantize(colors=colors, method=getattr(Image, "Quantize", Image).FASTOCTREE) if octree else \
+            im.convert("RGB").quantize(colors=colors)
     tmp = path + ".tmp.png"
     q.save(tmp, optimize=True)
     os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------
+# Work–precision small multiples (figures.py's and bench/peers/perf_figure.py's)
+
+# The work–precision figure's rows: which integrators each one draws, by the
+# registry's `family` and `adaptive` (list.json).  A family no row takes gets
+# a row of its own, titled by its name.
+WORK_PRECISION_ROWS = [
+    ("fixed step, flat and quaternion",
+     lambda family, adaptive: not adaptive and family in ("flat", "quaternion")),
+    ("fixed step, Lie group", lambda family, adaptive: not adaptive and family == "group"),
+    ("adaptive Runge–Kutta pairs, flat and Lie group",
+     lambda family, adaptive: adaptive and family in ("flat", "group")),
+    ("SUNDIALS, CVODE and ARKODE", lambda family, adaptive: family in ("cvode", "arkode")),
+]
+ROW_COLOURS = ["C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9"]  # no grey (C7): grey is context
+CONTEXT_STYLE = {"color": "0.82", "linewidth": 0.8, "zorder": 1}
+
+
+def work_precision_rows(names, other=None):
+    """[(title, [integrators])] of the rows that have integrators among `names`, in
+    WORK_PRECISION_ROWS's order, then the rows of those no row takes, titled
+    other(name) (default: adaptive or fixed step, and the family)."""
+    unknown = "not in list.json"
+    other = other or (lambda n: "%s, %s" % ("adaptive" if n in ADAPTIVE else "fixed step", FAMILY.get(n, unknown)))
+    rows = [(title, [n for n in names if n in FAMILY and takes(FAMILY[n], n in ADAPTIVE)])
+            for title, takes in WORK_PRECISION_ROWS]
+    taken = {n for _, members in rows for n in members}
+    for n in names:
+        if n not in taken:
+            title = other(n)
+            row = next((r for r in rows if r[0] == title), None)
+            if row is None:
+                rows.append((title, []))
+                row = rows[-1]
+            row[1].append(n)
+            taken.add(n)
+    return [(title, members) for title, members in rows if members]
+
+
+def label_line_ends(ax, ends, fontsize=7.0):
+    """Name each line at its last point, right of it, in its colour; labels that would
+    overlap are moved apart vertically (a thin leader then joins label and point).
+    `ends` is [(x, y, text, colour)] in data coordinates of a log-log axis whose
+    limits and position are final."""
+    if not ends:
+        return
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    box = ax.get_window_extent()
+    height = 1.25 * fontsize / 72.0 * ax.figure.dpi / box.height  # one text line, in axes fractions
+    char = 0.6 * fontsize / 72.0 * ax.figure.dpi / box.width
+    frac = lambda v, a, b: (math.log10(v) - math.log10(a)) / (math.log10(b) - math.log10(a))
+    labels = sorted(({"x": frac(x, x0, x1) + 0.012, "y": frac(y, y0, y1), "at": (x, y), "text": t, "colour": c}
+                     for x, y, t, c in ends), key=lambda l: (l["y"], l["x"]))
+    for l in labels:
+        l["y0"], l["w"] = l["y"], char * len(l["text"])
+
+    def overlapping(a, b):
+        return a["x"] < b["x"] + b["w"] and b["x"] < a["x"] + a["w"] and abs(a["y"] - b["y"]) < height
+
+    def settle(step):  # push labels up (step > 0) or down until no two overlap
+        for _ in range(len(labels)):
+            moved = False
+            order = sorted(labels, key=lambda l: (l["y"] * step, l["x"]))
+            for i, l in enumerate(order):
+                for m in order[:i]:
+                    if overlapping(l, m):
+                        l["y"] = m["y"] + step
+                        moved = True
+            if not moved:
+                return
+
+    settle(height)
+    top = 1.0 - 0.5 * height
+    if max(l["y"] for l in labels) > top:  # the stack left the axes at the top: build it down from there
+        for l in labels:
+            l["y"] = min(l["y"], top)
+        settle(-height)
+    for l in labels:
+        moved = abs(l["y"] - l["y0"]) > 0.3 * height
+        ax.annotate(l["text"], xy=l["at"], xycoords="data", xytext=(l["x"], l["y"]), textcoords="axes fraction",
+                    fontsize=fontsize, color=l["colour"], ha="left", va="center", annotation_clip=False, zorder=4,
+                    bbox={"boxstyle": "square,pad=0.05", "facecolor": "white", "edgecolor": "none", "alpha": 0.75},
+                    arrowprops={"arrowstyle": "-", "color": l["colour"], "linewidth": 0.5,
+                                "shrinkA": 0, "shrinkB": 2} if moved else None)
+
+
+def work_precision_grid(plt, rows, curves, columns, ylabel, title, markers=None, linestyles=None, decorate=None,
+                        width=10.0, row_height=2.5):
+    """Work–precision as small multiples: one row of axes per entry of `rows`
+    ([(title, [name])], from work_precision_rows), one column per entry of `columns`
+    ([(key, x label)]); curves[(name, key)] = (xs, ys), drawn log-log.  In its row a
+    method has its own colour (ROW_COLOURS, in the row's order) and is named at its
+    last point; the methods of the other rows are drawn faint (CONTEXT_STYLE).
+    markers/linestyles: {name: marker or linestyle}; decorate(ax) adds per-axes
+    furniture (bands, target lines).  Returns the figure."""
+    markers, linestyles = markers or {}, linestyles or {}
+    names = [n for _, members in rows for n in members]
+    colour = {n: ROW_COLOURS[k % len(ROW_COLOURS)] for _, members in rows for k, n in enumerate(members)}
+    width_of = {n: max(2.0 - 0.25 * k, 1.0) for _, members in rows for k, n in enumerate(members)}
+    size_of = {n: max(4.5 - 0.4 * k, 2.5) for _, members in rows for k, n in enumerate(members)}
+    fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 0.9 + row_height * len(rows)), sharex="col",
+                             sharey=True, squeeze=False)
+    for col, (x, _) in enumerate(columns):
+        xs = [v for (_, xx), (vs, _) in curves.items() if xx == x for v in vs]
+        for row, (row_title, members) in enumerate(rows):
+            ax = axes[row, col]
+            for n in names:
+                if n not in members:
+                    ax.loglog(*curves[(n, x)], linestyle=linestyles.get(n, "-"), **CONTEXT_STYLE)
+            for n in members:  # later lines thinner: one drawn over another leaves a rim
+                ax.loglog(*curves[(n, x)], marker=markers.get(n, "o"), markersize=size_of[n],
+                          linewidth=width_of[n], linestyle=linestyles.get(n, "-"), color=colour[n], zorder=3)
+            if decorate:
+                decorate(ax)
+            if col == 0:
+                ax.set_title(row_title, loc="left", fontsize=8)
+        if xs:  # room on the right for the labels at the line ends
+            lo, hi = math.log10(min(xs)), math.log10(max(xs))
+            span = max(hi - lo, 0.5)
+            axes[0, col].set_xlim(10 ** (lo - 0.04 * span), 10 ** (hi + 0.30 * span))
+    for col, (_, xlabel) in enumerate(columns):
+        axes[-1, col].set_xlabel(xlabel)
+    fig.supylabel(ylabel, fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    extra = title.count("\n")  # tight_layout leaves room for one line of suptitle
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.16 * extra / fig.get_figheight()) if extra else None)
+    for col, (x, _) in enumerate(columns):
+        for row, (_, members) in enumerate(rows):
+            label_line_ends(axes[row, col], [(curves[(n, x)][0][-1], curves[(n, x)][1][-1], n, colour[n])
+                                             for n in members if curves[(n, x)][0]])
+    return fig
+
+
+# ---------------------------------------------------------------------------
+# What every study module shares: the figure manifest, the report being
+# written, Markdown tables, the gains of a run (scripts/qbstudies.py lists
+# the modules; each has figures(F, plt, results) and section(R, table, results)).
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+LIMIT_STYLE = {"color": "C3", "linestyle": ":", "linewidth": 0.9}
+DESIRED_STYLE = {"color": "k", "linestyle": "--", "linewidth": 0.9}
+
+
+class Figures:
+    """Collects the manifest entries of the figures written."""
+
+    def __init__(self, results, plt):
+        self.results = results
+        self.plt = plt
+        self.dir = os.path.join(results, "figures")
+        os.makedirs(self.dir, exist_ok=True)
+        self.entries = []
+
+    def save(self, fig, name, group, scenario, caption, octree=False):
+        path = fig_path(self.results, name)
+        fig.savefig(path + ".tmp.png", dpi=DPI)
+        self.plt.close(fig)
+        compact_png(path + ".tmp.png", octree=octree)
+        os.replace(path + ".tmp.png", path)
+        self.add(name, group, scenario, caption)
+
+    def add(self, name, group, scenario, caption):
+        self.entries.append({"name": name, "group": group, "scenario": scenario, "caption": caption,
+                             "order": len(self.entries)})
+        log("wrote %s" % fig_path(self.results, name))
+
+    def adopt(self, name, group, scenario, caption):
+        """Register a PNG another script drew at fig_path(name)."""
+        self.plt.close("all")
+        compact_png(fig_path(self.results, name))
+        self.add(name, group, scenario, caption)
+
+    def write_manifest(self):
+        path = os.path.join(self.dir, "figures.json")
+        # Remove the figures of a previous manifest that this run did not redraw.
+        if os.path.isfile(path):
+            try:
+                old = {e["name"] for e in read_json(path).get("figures", [])}
+            except (ValueError, KeyError, TypeError):
+                old = set()
+            for name in sorted(old - {e["name"] for e in self.entries}):
+                stale = fig_path(self.results, name)
+                if os.path.isfile(stale):
+                    os.remove(stale)
+                    log("removed stale %s" % stale)
+        entries = sorted(self.entries, key=lambda e: e["name"])
+        with open(path + ".tmp", "w", encoding="utf-8") as f:
+            json.dump({"figures": entries}, f, indent=1, sort_keys=True)
+            f.write("\n")
+        os.replace(path + ".tmp", path)
+        log("wrote %s (%d figures)" % (path, len(entries)))
+
+
+def table(headers, rows):
+    """A Markdown table; `|` and newlines in cells escaped."""
+    def cell(v):
+        return str(v).replace("|", "\\|").replace("\n", " ")
+    out = ["| " + " | ".join(cell(h) for h in headers) + " |",
+           "|" + "|".join("---" for _ in headers) + "|"]
+    out += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def ftime(t):
+    """A time in s, as many digits as it has (11.45, not 11.5)."""
+    return "%g" % round(t, 9) if finite(t) else "—"
+
+
+def anchor(heading):
+    """The anchor GitHub gives a Markdown heading (lower case; letters, digits,
+    spaces, hyphens and underscores kept; spaces to hyphens)."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+class Report:
+    """REPORT.md being written: its parts, what was skipped, the figure manifest,
+    and the inputs several sections read (the default runs, the comparisons)."""
+
+    def __init__(self, results, quick):
+        self.results = results
+        self.quick = quick
+        self.parts = []
+        self.skipped = []
+        mpath = os.path.join(results, "figures", "figures.json")
+        self.figures = []
+        if os.path.isfile(mpath):
+            self.figures = read_json(mpath).get("figures", [])
+        else:
+            self.skip("figures", "no figures/figures.json (run scripts/figures.py first)")
+        self.embedded = set()
+        self.runs = {}  # scenario -> Trajectory of runs/<scenario>/, in scenario order
+        rdir = os.path.join(results, "runs")
+        for s in sorted(os.listdir(rdir) if os.path.isdir(rdir) else [], key=scenario_key):
+            T = load_trajectory(results, s)
+            if T is not None:
+                self.runs[s] = T
+        self.compares = {C.scenario: C for C in load_compares(results)}
+
+    def add(self, text=""):
+        self.parts.append(text)
+
+    def skip(self, what, why):
+        self.skipped.append("%s: %s" % (what, why))
+        skip(what, why)
+
+    def embed(self, group, scenario=None, names=None):
+        """Embed the manifest's figures of a group (and scenario) whose PNG exists."""
+        for e in sorted(self.figures, key=lambda e: (e.get("order", 0), e["name"])):
+            if e["group"] != group or (scenario is not None and e["scenario"] != scenario):
+                continue
+            if names is not None and e["name"] not in names:
+                continue
+            if e["name"] in self.embedded:
+                continue
+            if not os.path.isfile(fig_path(self.results, e["name"])):
+                self.skip("figure %s" % e["name"], "listed in figures.json but missing")
+                continue
+            self.embedded.add(e["name"])
+            self.add("![%s](%s)\n\n*%s*\n" % (e["name"], fig_link(e["name"]), e["caption"]))
+
+    def text(self):
+        return "\n".join(self.parts).rstrip() + "\n"
+
+
+def err_text(C, row, column):
+    """A Compare row's error in `column`, "< u" when below the reference uncertainty."""
+    v = row.get(column)
+    if not finite(v):
+        return "—"
+    if not C.resolved(row, column):
+        u = C.u(column)
+        return "< %s" % fmt(u) if u is not None else fmt(v)
+    return fmt(v)
+
+
+class Ctx:
+    """Gains and vehicle of a run, from its scenario TOML (SPEC values when unreadable)."""
+
+    def __init__(self, traj):
+        doc = scenario_toml(traj.summary, REPO) or {}
+        ctl = doc.get("controller", {})
+        veh = doc.get("vehicle", {})
+        self.from_toml = bool(doc)
+        self.kq = float(ctl.get("kq", 0.025))
+        self.kOmega = float(ctl.get("kOmega", 0.007))
+        J = veh.get("inertia", [0.558e-2, 0.557e-2, 1.05e-2])
+        self.J = np.diag(J) if not isinstance(J[0], list) else np.array(J, dtype=float)
+        self.g = float(veh.get("gravity", 9.81))
+        cut = doc.get("cutoff")
+        self.cutoff = (float(cut["start"]), float(cut["end"])) if cut else None
+
+
+def simpson(t, y):
+    """Composite Simpson on a uniform grid with an even number of intervals (else trapezoid)."""
+    h = np.diff(t)
+    if len(t) >= 3 and (len(t) - 1) % 2 == 0 and np.allclose(h, h[0], rtol=1e-9, atol=1e-12):
+        return float(h[0] / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum()))
+    return float(np.sum(0.5 * h * (y[1:] + y[:-1])))
