@@ -93,6 +93,15 @@ ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base,
 
 double CompareRow::primary_error() const { return primary_is_attitude ? errors.att_max : errors.pos_max; }
 
+std::string compare_settings_problem(const CompareSpec& spec, double t_final) {
+  for (double v : spec.dts)
+    if (!(v > 0.0) || !(v <= t_final))
+      return "dt: every step must be > 0 and <= t_final (got " + format_number(v) + ")";
+  for (double v : spec.tols)
+    if (!(v >= 1e-15) || !(v <= 1.0)) return "tol: every tolerance must be in [1e-15, 1] (got " + format_number(v) + ")";
+  return {};
+}
+
 int comparison_run_count(const CompareSpec& spec) {
   int n = 2;  // reference and cross-check
   for (const auto& name : selected_integrators(spec)) {

@@ -29,8 +29,10 @@ struct ReferenceSpec {
 
 struct CompareSpec {
   std::vector<std::string> integrators;  // empty: every registered integrator
-  std::vector<double> dts;               // fixed-step methods
-  std::vector<double> tols;              // adaptive methods: rtol = atol = tol
+  // Fixed-step methods' steps and adaptive methods' tolerances (rtol = atol
+  // = tol); the defaults are `quadbench compare`'s and qb.compare's.
+  std::vector<double> dts{0.02, 0.01, 0.005, 0.0025};
+  std::vector<double> tols{1e-4, 1e-6, 1e-8, 1e-10};
   std::vector<EventHandling> events{EventHandling::located};
   int repeat = 1;                        // wall time is the median of `repeat` runs
   ReferenceSpec reference;
@@ -103,6 +105,12 @@ std::string setting_label(bool fixed_step, double value);
 // The median (the mean of the two middle values for an even count); +inf
 // for none.  Wall times are reported as medians of repeats.
 double median(std::vector<double> values);
+
+// What is wrong with the steps and tolerances of `spec` for a scenario
+// ending at t_final ("dt: every step must be > 0 and <= t_final (got 0)"),
+// empty when nothing is: each step in (0, t_final], each tolerance in
+// [1e-15, 1].
+std::string compare_settings_problem(const CompareSpec& spec, double t_final);
 
 // Number of runs run_comparison will make (for progress estimates).
 int comparison_run_count(const CompareSpec& spec);

@@ -16,8 +16,8 @@ namespace {
 struct CompareOptions {
   std::string scenario;
   std::vector<std::string> integrators;
-  std::vector<double> dts{0.02, 0.01, 0.005, 0.0025};
-  std::vector<double> tols{1e-4, 1e-6, 1e-8, 1e-10};
+  std::vector<double> dts = CompareSpec{}.dts;
+  std::vector<double> tols = CompareSpec{}.tols;
   std::string events = "located";
   int repeat = 1;
   std::vector<std::string> sets;
@@ -40,12 +40,8 @@ int execute_compare(const CompareOptions& o) {
   } else {
     throw Exit{kExitBadInput, "--events: expected located, naive or both (got '" + o.events + "')"};
   }
-  for (double v : o.dts)
-    if (!(v > 0.0) || !(v <= scenario.simulation.t_final))
-      throw Exit{kExitBadInput, "--dt: every step must be > 0 and <= t_final (got " + format_number(v) + ")"};
-  for (double v : o.tols)
-    if (!(v >= 1e-15) || !(v <= 1.0))
-      throw Exit{kExitBadInput, "--tol: every tolerance must be in [1e-15, 1] (got " + format_number(v) + ")"};
+  if (const std::string problem = compare_settings_problem(spec, scenario.simulation.t_final); !problem.empty())
+    throw Exit{kExitBadInput, "--" + problem};
   int total = 0;
   try {
     total = comparison_run_count(spec);
