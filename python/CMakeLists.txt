@@ -20,11 +20,18 @@ install(TARGETS quadbench_python LIBRARY DESTINATION ${QUADBENCH_PYTHON_INSTALL_
 install(DIRECTORY quadbench/ DESTINATION ${QUADBENCH_PYTHON_INSTALL_DIR}/quadbench
         FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 
+# examples/custom_controller built in this tree too (its out-of-tree build
+# is Install.CustomControllerExample's), for test_custom_controller.py:
+# examples/python/custom_controller.py must print its numbers.
+add_executable(quadbench_custom_controller_example ${PROJECT_SOURCE_DIR}/examples/custom_controller/main.cpp)
+set_target_properties(quadbench_custom_controller_example PROPERTIES OUTPUT_NAME custom_controller)
+target_link_libraries(quadbench_custom_controller_example PRIVATE quadbench_core quadbench_warnings)
+
 if(QUADBENCH_BUILD_TESTS)
   add_test(NAME Python.pytest
            COMMAND ${Python_EXECUTABLE} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(Python.pytest PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};QUADBENCH_CLI=$<TARGET_FILE:quadbench>;PYTHONDONTWRITEBYTECODE=1"
+    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};QUADBENCH_CLI=$<TARGET_FILE:quadbench>;QUADBENCH_CUSTOM_CONTROLLER=$<TARGET_FILE:quadbench_custom_controller_example>;PYTHONDONTWRITEBYTECODE=1"
     TIMEOUT 900)
 endif()

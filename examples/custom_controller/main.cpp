@@ -97,7 +97,9 @@ int main(int argc, char** argv) {
     const double a_max = argc == 3 ? std::stod(argv[2]) : 3.0;
     const quadbench::ClosedLoop loop(scenario, std::make_shared<SaturatedGeometricPD>(a_max));
     std::printf("%s with a saturated geometric PD (a_max = %g m/s^2)\n", scenario.name.c_str(), a_max);
-    std::printf("%-8s %-10s %8s %12s %16s %16s %16s\n", "method", "status", "steps", "field_evals",
+    // The errors with 17 significant digits (round-trip exact), so that
+    // examples/python/custom_controller.py's can be compared with them.
+    std::printf("%-8s %-10s %8s %12s %23s %23s %23s\n", "method", "status", "steps", "field_evals",
                 "max_pos_err_m", "final_pos_err_m", "max_att_err_deg");
     int status = 0;
     std::vector<quadbench::RunResult> runs;
@@ -113,7 +115,7 @@ int main(int argc, char** argv) {
         att = std::max(att, quadbench::attitude_error(s));
       }
       const double final_pos = r.samples.empty() ? std::nan("") : quadbench::position_error(r.samples.back());
-      std::printf("%-8s %-10s %8ld %12ld %16.9e %16.9e %16.9e\n", name, quadbench::status_name(r.status),
+      std::printf("%-8s %-10s %8ld %12ld %23.16e %23.16e %23.16e\n", name, quadbench::status_name(r.status),
                   r.counters.steps, r.counters.field_evals_total, pos, final_pos, att * 180.0 / std::numbers::pi);
       if (!r.completed()) {
         std::fprintf(stderr, "%s: %s\n", name, r.reason.c_str());
