@@ -25,7 +25,7 @@ from ._errors import ScenarioError
 
 __all__ = [
     "run", "lyapunov", "sweep", "integrators", "scenarios", "schema", "columns",
-    "Run", "Lyapunov", "Sweep", "Event", "ScenarioError",
+    "Run", "Lyapunov", "Sweep", "Event", "ScenarioError", "LawState", "LawReference",
 ]
 
 #: One event of a run, as summary.json's ``events``.
@@ -159,6 +159,8 @@ class Run:
         self._data = data
         self.name = raw["name"]
         self.integrator = raw["integrator"]
+        #: With ``controller=fn``: how many times fn was called (else None).
+        self.controller_calls = raw.get("controller_calls")
         self.status = raw["status"]
         self.reason = raw["reason"]
         self.summary = _json.loads(raw["summary"])
@@ -222,8 +224,98 @@ class Run:
                 f"<table><tr><th>event</th><th>t</th><th>kind</th><th>direction</th></tr>{rows}</table></div>")
 
 
+# ------------------------------------------------------ a law in Python --
+
+class _Fields:
+    """A few named numpy arrays or numbers (what ``repr`` shows)."""
+    __slots__ = ()
+
+    def __repr__(self):
+        parts = ", ".join(f"{n}={getattr(self, n, None)!r}" for n in self.__slots__)
+        return f"{type(self).__name__}({parts})"
+
+
+class LawState(_Fields):
+    """The measured state handed to a Python law (``ControllerInput::x``):
+    ``p``, ``v`` (3,) world frame, ``R`` (3, 3) body → world, ``w`` (3,)
+    body frame.  Read-only arrays, overwritten at every call (copy what you
+    keep)."""
+    __slots__ = ("p", "v", "R", "w")
+
+    def __init__(self):
+        self.p, self.v, self.w = _np.zeros(3), _np.zeros(3), _np.zeros(3)
+        self.R = _np.zeros((3, 3))
+
+
+class _Position(_Fields):
+    __slots__ = ("x", "heading")
+
+
+class _Attitude(_Fields):
+    __slots__ = ("R", "q", "omega", "omega_dot")
+
+
+class _Vehicle(_Fields):
+    __slots__ = ("mass", "gravity", "inertia")
+
+
+class _Params(_Fields):
+    __slots__ = ("kx", "kv", "kR", "kOmega", "kq")
+
+
+class _Applied(_Fields):
+    __slots__ = ("follows_command", "value")
+
+
+class LawReference(_Fields):
+    """What a Python law is given besides the state: ``ControllerInput``'s
+    other members, with their C++ names.
+
+    ``position.x`` (5, 3): xd and its derivatives, ``position.x[k]`` the
+    k-th (k = 0..4); ``position.heading`` (5,): ψd and its derivatives;
+    ``attitude``: the scenario's Euler-angle attitude reference, ``R``
+    (3, 3), ``q`` (w, x, y, z), ``omega`` Ωd, ``omega_dot`` Ω̇d;
+    ``vehicle``: ``mass``, ``gravity``, ``inertia`` (3, 3), the vehicle the
+    controller believes in ([controller.nominal] or the plant's);
+    ``params``: the scenario's gains ``kx``, ``kv`` (3,), ``kR``,
+    ``kOmega``, ``kq``; ``applied``: the thrust mode, ``follows_command``
+    (False inside the cut-off or at a thrust limit) and ``value`` (the
+    thrust the plant then gets).  Arrays are read-only and overwritten at
+    every call."""
+    __slots__ = ("position", "attitude", "vehicle", "params", "applied")
+
+    def __init__(self):
+        self.position = _Position()
+        self.position.x = _np.zeros((5, 3))
+        self.position.heading = _np.zeros(5)
+        self.attitude = _Attitude()
+        self.attitude.R = _np.zeros((3, 3))
+        self.attitude.q = _np.zeros(4)
+        self.attitude.omega = _np.zeros(3)
+        self.attitude.omega_dot = _np.zeros(3)
+        self.vehicle = _Vehicle()
+        self.params = _Params()
+        self.applied = _Applied()
+
+
+def _law(controller):
+    """The callable behind ``controller=``: fn itself, or an object's
+    ``compute`` method (the C++ Controller's name)."""
+    if controller is None:
+        return None
+    if isinstance(controller, type):
+        raise TypeError(f"controller: pass an instance of {controller.__name__}, not the class")
+    compute = getattr(controller, "compute", None)
+    if callable(compute):
+        return compute
+    if callable(controller):
+        return controller
+    raise TypeError(f"controller: expected a callable fn(t, state, reference) or an object with a "
+                    f"compute(t, state, reference) method, got {type(controller).__name__}")
+
+
 def run(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None, set=None,
-        output_step=None, project=False):
+        output_step=None, project=False, controller=None):
     """Runs a scenario as ``quadbench run`` does and returns a :class:`Run`.
 
     ``scenario``: a path, a shipped scenario's name ("hybrid_flip") or a
@@ -235,10 +327,23 @@ def run(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None
     (``'vehicle.mass=0.6'``).  Bad input raises :class:`ScenarioError`;
     a failed run is returned with ``status == "failed"``.  The GIL is
     released while integrating; Ctrl-C raises KeyboardInterrupt.
+
+    ``controller``: a law of your own in place of the scenario's
+    ``controller.type``, ``fn(t, state, reference)`` or an object with
+    that ``compute`` method, returning ``(f, M)``, ``(f, M, Rd)`` or a dict
+    with keys ``f``, ``M`` and optionally ``Rd``, ``eR``, ``eOmega``
+    (``state``: :class:`LawState`, ``reference``: :class:`LawReference`;
+    docs/python.md "A law of your own").  An exception raised by it stops
+    the run and is re-raised here; a non-finite f, M or Rd makes the run
+    fail with that as its reason.
     """
     path, text, source = _scenario_source(scenario)
     o = _overrides(integrator, dt, rtol, atol, events, output_step, project, set)
-    return Run(_with_toml(lambda: _core.run(path, text, source, o), text))
+    law = _law(controller)
+    if law is None:
+        return Run(_with_toml(lambda: _core.run(path, text, source, o), text))
+    state, reference = LawState(), LawReference()
+    return Run(_with_toml(lambda: _core.run(path, text, source, o, law, state, reference), text))
 
 
 class Lyapunov:

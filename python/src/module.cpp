@@ -11,8 +11,10 @@
 #include "analysis/catalogue.hpp"
 #include "analysis/lyapunov.hpp"
 #include "analysis/summary.hpp"
+#include "control/controller.hpp"
 #include "integrators/integrator.hpp"
 #include "io/json.hpp"
+#include "lie/so3.hpp"
 #include "methods/registry.hpp"
 #include "scenario/loader.hpp"
 #include "scenario/schema.hpp"
@@ -33,13 +35,17 @@
 #include <condition_variable>
 #include <csignal>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 #include <functional>
+#include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -117,6 +123,295 @@ void run_interruptibly(const std::function<void()>& work, const std::function<vo
   if (error) std::rethrow_exception(error);
 }
 
+// A control law written in Python (qb.run(..., controller=fn), docs/python.md
+// "A law of your own"): compute() takes the GIL, writes the input into numpy
+// arrays made once (state.p/v/R/w and reference.position/attitude/applied;
+// reference.vehicle and reference.params on the first call, they do not
+// change during a run), calls fn(t, state, reference) and reads
+// (f, M[, Rd]) or a dict back.
+//
+// An exception raised by fn, a return it cannot read, or a non-finite f, M or
+// Rd cannot be thrown through the integrators (CVODE's frames are C): the
+// first one is kept, and from then on compute() returns NaN without calling
+// Python, so the state turns non-finite at the next step and the run fails
+// there.  After the run, simulate() re-raises the exception (with its
+// traceback and a note saying where) or marks the run failed with the
+// non-finite value as the reason (a saturated mode could clip a NaN command
+// into a finite one, so the status does not rely on the driver noticing).
+class PythonController final : public Controller {
+ public:
+  PythonController(py::object law, py::object state, py::object reference)
+      : law_(std::move(law)), state_(std::move(state)), reference_(std::move(reference)) {
+    py::object position = reference_.attr("position");
+    py::object attitude = reference_.attr("attitude");
+    p_ = buffer(state_.attr("p"), 3);
+    v_ = buffer(state_.attr("v"), 3);
+    R_ = buffer(state_.attr("R"), 9);
+    w_ = buffer(state_.attr("w"), 3);
+    xd_ = buffer(position.attr("x"), 15);
+    heading_ = buffer(position.attr("heading"), 5);
+    Rd_ = buffer(attitude.attr("R"), 9);
+    qd_ = buffer(attitude.attr("q"), 4);
+    omega_d_ = buffer(attitude.attr("omega"), 3);
+    omega_dot_d_ = buffer(attitude.attr("omega_dot"), 3);
+    applied_ = reference_.attr("applied");
+  }
+
+  ControlOutput compute(const ControllerInput& in) const override {
+    py::gil_scoped_acquire gil;
+    ControlOutput out;
+    if (failed_) return poisoned();
+    ++calls_;
+    try {
+      write_input(in);
+      const py::object result = law_(in.t, state_, reference_);
+      read_output(result, out);
+    } catch (py::error_already_set& e) {
+      keep(std::move(e), in.t);
+      return poisoned();
+    } catch (py::builtin_exception& e) {  // a return value read_output refused (TypeError, ValueError)
+      e.set_error();
+      keep(py::error_already_set(), in.t);
+      return poisoned();
+    } catch (const std::exception& e) {
+      PyErr_SetString(PyExc_RuntimeError, e.what());
+      keep(py::error_already_set(), in.t);
+      return poisoned();
+    }
+    if (!finite(out)) {
+      failed_ = true;
+      failure_time_ = in.t;
+      nonfinite_ = describe_nonfinite(out, in.t);
+      return poisoned();
+    }
+    return out;
+  }
+
+  // After the run (GIL held): re-raises fn's exception, or fails `result`
+  // with the non-finite return as its reason.
+  void finish(RunResult& result) const {
+    if (error_) {
+      py::error_already_set e = std::move(*error_);
+      error_.reset();
+      throw e;
+    }
+    if (!nonfinite_.empty()) {
+      result.status = RunStatus::failed;
+      result.cause = FailureCause::solver;
+      result.failure_time = failure_time_;
+      result.reason = result.reason.empty() || result.reason == nonfinite_ ? nonfinite_
+                                                                            : nonfinite_ + "; " + result.reason;
+    }
+  }
+  long calls() const { return calls_; }
+
+ private:
+  // The float64 buffer of a C-contiguous array of `size` elements that the
+  // package made (python/quadbench/__init__.py, _LawState/_LawReference).
+  // Made read-only for Python (the law cannot write into what the next
+  // call overwrites); this class writes through the pointer.
+  static double* buffer(const py::object& a, py::ssize_t size) {
+    auto arr = py::cast<py::array_t<double>>(a);
+    if (arr.ptr() != a.ptr() || arr.size() != size || !(arr.flags() & py::array::c_style))
+      throw std::logic_error("quadbench: a law buffer is not a C-contiguous float64 array of the right size");
+    double* data = arr.mutable_data();
+    arr.attr("flags").attr("writeable") = false;
+    return data;
+  }
+
+  void write_input(const ControllerInput& in) const {
+    const State& x = in.x;
+    for (int i = 0; i < 3; ++i) {
+      p_[i] = x.p[i];
+      v_[i] = x.v[i];
+      w_[i] = x.w[i];
+      omega_d_[i] = in.attitude.omega[i];
+      omega_dot_d_[i] = in.attitude.omega_dot[i];
+      for (int j = 0; j < 3; ++j) {
+        R_[3 * i + j] = x.R(i, j);
+        Rd_[3 * i + j] = in.attitude.R(i, j);
+      }
+    }
+    for (int k = 0; k < 5; ++k) {
+      for (int i = 0; i < 3; ++i) xd_[3 * k + i] = in.position.x[static_cast<std::size_t>(k)][i];
+      heading_[k] = in.position.heading.d[static_cast<std::size_t>(k)];
+    }
+    qd_[0] = in.attitude.q.w();
+    qd_[1] = in.attitude.q.x();
+    qd_[2] = in.attitude.q.y();
+    qd_[3] = in.attitude.q.z();
+    // Python objects only when the value changes (the thrust mode is
+    // constant between events).
+    if (first_ || in.applied.follows_command != follows_command_) {
+      follows_command_ = in.applied.follows_command;
+      applied_.attr("follows_command") = py::bool_(follows_command_);
+    }
+    if (first_ || !(in.applied.value == applied_value_)) {
+      applied_value_ = in.applied.value;
+      applied_.attr("value") = py::float_(applied_value_);
+    }
+    if (first_) {
+      write_constants(in);
+      first_ = false;
+    }
+  }
+
+  void write_constants(const ControllerInput& in) const {
+    py::object vehicle = reference_.attr("vehicle");
+    vehicle.attr("mass") = in.vehicle.mass;
+    vehicle.attr("gravity") = in.vehicle.gravity;
+    vehicle.attr("inertia") = matrix(in.vehicle.inertia);
+    py::object params = reference_.attr("params");
+    params.attr("kx") = vector(in.params.kx);
+    params.attr("kv") = vector(in.params.kv);
+    params.attr("kR") = in.params.kR;
+    params.attr("kOmega") = in.params.kOmega;
+    params.attr("kq") = in.params.kq;
+    // Read-only: they are the same for every call of the run.
+    for (const char* name : {"kx", "kv"}) params.attr(name).attr("flags").attr("writeable") = false;
+    vehicle.attr("inertia").attr("flags").attr("writeable") = false;
+  }
+
+  static py::array_t<double> vector(const Vec3& v) {
+    py::array_t<double> a(3);
+    for (int i = 0; i < 3; ++i) a.mutable_data()[i] = v[i];
+    return a;
+  }
+  static py::array_t<double> matrix(const Mat3& m) {
+    py::array_t<double> a({3, 3});
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) a.mutable_data()[3 * i + j] = m(i, j);
+    return a;
+  }
+
+  // `n` doubles from a sequence or array (any float-convertible items).
+  static void read_doubles(const py::handle& obj, double* out, py::ssize_t n, const char* what) {
+    if (py::isinstance<py::array>(obj)) {
+      const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+      if (!a || a.size() != n)
+        throw py::value_error(std::string("the controller's ") + what + " must have " + std::to_string(n) +
+                              " numbers");
+      std::memcpy(out, a.data(), static_cast<std::size_t>(n) * sizeof(double));
+      return;
+    }
+    if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj))
+      throw py::type_error(std::string("the controller's ") + what + " must be a sequence of " +
+                           std::to_string(n) + " numbers");
+    const py::sequence s = py::reinterpret_borrow<py::sequence>(obj);
+    if (n == 9 && py::len(s) == 3) {  // the rows of a 3×3
+      for (py::ssize_t i = 0; i < 3; ++i) read_doubles(s[static_cast<std::size_t>(i)], out + 3 * i, 3, what);
+      return;
+    }
+    if (py::len(s) != static_cast<std::size_t>(n))
+      throw py::value_error(std::string("the controller's ") + what + " must have " + std::to_string(n) +
+                            " numbers, got " + std::to_string(py::len(s)));
+    for (py::ssize_t i = 0; i < n; ++i) out[i] = number(s[static_cast<std::size_t>(i)], what);
+  }
+
+  // A float from any number (Python's float(x) rules); TypeError otherwise.
+  static double number(const py::handle& x, const char* what) {
+    const double v = PyFloat_AsDouble(x.ptr());
+    if (v == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      throw py::type_error(std::string("the controller's ") + what + " must be numbers, got " +
+                           std::string(py::str(py::type::handle_of(x).attr("__name__"))));
+    }
+    return v;
+  }
+
+  static void read_output(const py::object& result, ControlOutput& out) {
+    py::object f, M, Rd, eR, eOmega;
+    if (py::isinstance<py::dict>(result)) {
+      const py::dict d = py::reinterpret_borrow<py::dict>(result);
+      for (auto item : d) {
+        const std::string key = py::str(item.first);
+        if (key == "f") f = py::reinterpret_borrow<py::object>(item.second);
+        else if (key == "M") M = py::reinterpret_borrow<py::object>(item.second);
+        else if (key == "Rd") Rd = py::reinterpret_borrow<py::object>(item.second);
+        else if (key == "eR") eR = py::reinterpret_borrow<py::object>(item.second);
+        else if (key == "eOmega") eOmega = py::reinterpret_borrow<py::object>(item.second);
+        else throw py::value_error("the controller returned a dict with the unknown key '" + key +
+                                   "' (expected f, M, Rd, eR, eOmega)");
+      }
+      if (!f || !M) throw py::value_error("the controller returned a dict without 'f' and 'M'");
+    } else if (py::isinstance<py::tuple>(result) || py::isinstance<py::list>(result)) {
+      const py::sequence s = py::reinterpret_borrow<py::sequence>(result);
+      const std::size_t n = py::len(s);
+      if (n != 2 && n != 3)
+        throw py::value_error("the controller must return (f, M) or (f, M, Rd), got " + std::to_string(n) +
+                              " items");
+      f = s[0];
+      M = s[1];
+      if (n == 3) Rd = s[2];
+    } else {
+      throw py::type_error("the controller must return (f, M), (f, M, Rd) or a dict, got " +
+                           std::string(py::str(py::type::handle_of(result).attr("__name__"))));
+    }
+    out.thrust = number(f, "f");
+    read_doubles(M, out.torque.data(), 3, "M");
+    if (Rd && !Rd.is_none()) {
+      double r[9];
+      read_doubles(Rd, r, 9, "Rd");
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) out.desired.R(i, j) = r[3 * i + j];
+      // The quaternion the trajectory's qd columns and qe hold, as the
+      // C++ example computes it (examples/custom_controller).
+      if (out.desired.R.allFinite()) out.desired.q = lie::quat_from_matrix(out.desired.R);
+    }
+    if (eR && !eR.is_none()) read_doubles(eR, out.eR.data(), 3, "eR");
+    if (eOmega && !eOmega.is_none()) read_doubles(eOmega, out.eOmega.data(), 3, "eOmega");
+  }
+
+  static bool finite(const ControlOutput& o) {
+    return std::isfinite(o.thrust) && o.torque.allFinite() && o.desired.R.allFinite() && o.eR.allFinite() &&
+           o.eOmega.allFinite();
+  }
+
+  static std::string describe_nonfinite(const ControlOutput& o, double t) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "controller: the Python law returned a non-finite value at t = " << t << " (f = " << o.thrust
+      << ", M = [" << o.torque[0] << ", " << o.torque[1] << ", " << o.torque[2] << "]"
+      << (o.desired.R.allFinite() ? "" : ", Rd non-finite") << ")";
+    return s.str();
+  }
+
+  void keep(py::error_already_set e, double t) const {
+    failed_ = true;
+    failure_time_ = t;
+    note(e, t);
+    error_.emplace(std::move(e));
+  }
+
+  void note(py::error_already_set& e, double t) const {
+    std::ostringstream s;
+    s.precision(17);
+    s << "quadbench: raised by the controller at t = " << t << "; the run was stopped there";
+    const py::object& value = e.value();
+    if (py::hasattr(value, "add_note")) value.attr("add_note")(s.str());
+  }
+
+  static ControlOutput poisoned() {
+    ControlOutput out;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.thrust = nan;
+    out.torque.setConstant(nan);
+    return out;
+  }
+
+  py::object law_, state_, reference_, applied_;
+  double *p_, *v_, *R_, *w_, *xd_, *heading_, *Rd_, *qd_, *omega_d_, *omega_dot_d_;
+  // Written under the GIL only (compute() holds it throughout).
+  mutable bool first_ = true;
+  mutable bool follows_command_ = true;
+  mutable double applied_value_ = 0.0;
+  mutable bool failed_ = false;
+  mutable double failure_time_ = 0.0;
+  mutable long calls_ = 0;
+  mutable std::string nonfinite_;
+  mutable std::optional<py::error_already_set> error_;
+};
+
 // Receives a run's rows into one column-major buffer of doubles (column c
 // of row i at data[c * capacity + i]), handed to numpy without a copy.
 class ColumnSink final : public SampleSink {
@@ -188,9 +483,11 @@ struct Simulated {
   RunResult result;
 };
 using SinkFactory = std::function<SampleSink*(const Scenario&)>;
+// `law` (optional): a Python law in place of the scenario's controller.
 Simulated simulate(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
                    const std::vector<std::string>& overrides, const SinkFactory& make_sink,
-                   const std::function<void(const ClosedLoop&, const RunResult&)>& after = {}) {
+                   const std::function<void(const ClosedLoop&, const RunResult&)>& after = {},
+                   const std::shared_ptr<const PythonController>& law = nullptr) {
   Simulated out;
   {
     py::gil_scoped_release nogil;
@@ -203,11 +500,20 @@ Simulated simulate(const std::string& path, const std::optional<std::string>& te
   } catch (const std::invalid_argument& e) {
     throw ScenarioFailure{e.what(), scenario.source_path, "simulation.integrator", e.what(), 0, 0};
   }
-  const ClosedLoop loop(scenario);
+  const ClosedLoop loop = law ? ClosedLoop(scenario, law) : ClosedLoop(scenario);
   RunSettings settings = RunSettings::from(scenario.simulation);
   settings.sink = make_sink ? make_sink(scenario) : nullptr;
   std::optional<ScenarioFailure> refused;
   run_interruptibly([&] {
+    // With a Python law the worker takes the GIL at every field evaluation:
+    // its thread state is made once here (and the GIL released again), so
+    // that each compute() only swaps it in.
+    std::optional<py::gil_scoped_acquire> thread_state;
+    std::optional<py::gil_scoped_release> released;
+    if (law) {
+      thread_state.emplace();
+      released.emplace();
+    }
     try {
       out.result = info->make()->run(loop, settings);
       if (after) after(loop, out.result);
@@ -216,20 +522,26 @@ Simulated simulate(const std::string& path, const std::optional<std::string>& te
     }
   });
   if (refused) throw *refused;
+  if (law) law->finish(out.result);
   return out;
 }
 
 // One run, with the rows in memory (a ColumnSink over one buffer, sized by
 // the scenario's output grid, which is known once the scenario is loaded).
+// `law`, `state`, `reference`: a Python law and the objects it is handed
+// (None: the scenario's controller).
 py::dict run(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
-             const std::vector<std::string>& overrides) {
+             const std::vector<std::string>& overrides, const py::object& law, const py::object& state,
+             const py::object& reference) {
+  std::shared_ptr<const PythonController> python_law;
+  if (!law.is_none()) python_law = std::make_shared<const PythonController>(law, state, reference);
   std::optional<ColumnSink> sink;
   SinkFactory make_sink = [&](const Scenario& scenario) -> SampleSink* {
     const RunSettings grid = RunSettings::from(scenario.simulation);
     sink.emplace(static_cast<std::size_t>(OutputGrid(grid.t0, grid.t_final, grid.output_step).size()) + 16);
     return &*sink;
   };
-  const Simulated s = simulate(path, text, source_name, overrides, make_sink);
+  const Simulated s = simulate(path, text, source_name, overrides, make_sink, {}, python_law);
   const RunResult& result = s.result;
   py::list events;
   for (const EventRecord& e : result.events)
@@ -242,6 +554,7 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   out["data"] = sink->release();
   out["name"] = s.scenario.name;
   out["integrator"] = result.integrator;
+  out["controller_calls"] = python_law ? py::object(py::int_(python_law->calls())) : py::object(py::none());
   return out;
 }
 
@@ -378,7 +691,8 @@ PYBIND11_MODULE(_core, m) {
     }
   });
 
-  m.def("run", &run, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
+  m.def("run", &run, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"),
+        py::arg("law") = py::none(), py::arg("state") = py::none(), py::arg("reference") = py::none());
   m.def("lyapunov", &lyapunov, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
   m.def("sweep", &run_sweep, py::arg("file"), py::arg("samples"), py::arg("seed"), py::arg("threads"),
         py::arg("certify"), py::arg("progress"));
