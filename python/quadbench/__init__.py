@@ -24,8 +24,8 @@ from . import _core
 from ._errors import ScenarioError
 
 __all__ = [
-    "run", "lyapunov", "sweep", "integrators", "scenarios", "schema", "columns",
-    "Run", "Lyapunov", "Sweep", "Event", "ScenarioError", "LawState", "LawReference",
+    "run", "lyapunov", "sweep", "compare", "integrators", "scenarios", "schema", "columns",
+    "Run", "Lyapunov", "Sweep", "Compare", "Event", "ScenarioError", "LawState", "LawReference",
 ]
 
 #: One event of a run, as summary.json's ``events``.
@@ -428,6 +428,103 @@ def sweep(file, *, samples=None, seed=None, threads=None, certify=True, progress
     samples finish.  Nothing is written."""
     threads = _core.default_threads() if threads is None else int(threads)
     return Sweep(*_core.sweep(_os.fspath(file), samples, seed, threads, bool(certify), progress))
+
+
+# -------------------------------------------------------------- compare --
+
+def _csv_columns(text):
+    """A CSV's columns as numpy arrays: int64 where every cell is an
+    integer, float64 where every cell is a number or empty (empty: NaN),
+    str otherwise (and for a column with no value at all)."""
+    reader = _csv.reader(_io.StringIO(text))
+    header = next(reader)
+    rows = list(reader)
+    out = {}
+    for i, name in enumerate(header):
+        values = [r[i] for r in rows]
+        out[name] = _parse_cells(values)
+    return out
+
+
+def _parse_cells(values):
+    if values and all(v == "" for v in values):
+        return _np.array(values, dtype=str)
+    if all(v != "" for v in values):
+        try:
+            return _np.array([int(v) for v in values], dtype=_np.int64)
+        except ValueError:
+            pass
+    try:
+        return _np.array([float(v) if v != "" else _math.nan for v in values], dtype=_np.float64)
+    except ValueError:
+        return _np.array(values, dtype=str)
+
+
+class Compare:
+    """A comparison: what ``quadbench compare`` writes.
+
+    ``columns``: compare.csv's columns as numpy arrays (one row per run;
+    numbers float64 with NaN for an empty cell, counters int64, names and
+    status str); ``rows``: the same as a list of dicts; ``timeseries``:
+    timeseries.csv's columns; ``json``: compare.json as a dict (reference,
+    uncertainty, fitted orders); ``csv`` and ``timeseries_csv``: the files'
+    text, byte for byte apart from the wall times; ``reference_available``
+    and ``reason`` (why there is no reference); ``to_pandas()``,
+    ``timeseries_to_pandas()``.
+    """
+
+    def __init__(self, csv_text, timeseries_text, json_text, interrupted, reference_available, reason):
+        self.csv = csv_text
+        self.timeseries_csv = timeseries_text
+        self.json = _json.loads(json_text)
+        self.interrupted = interrupted
+        self.reference_available = reference_available
+        self.reason = reason
+        self.columns = _csv_columns(csv_text)
+        self.timeseries = _csv_columns(timeseries_text)
+
+    def __len__(self):
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    @property
+    def rows(self):
+        names = list(self.columns)
+        return [{n: self.columns[n][i].item() for n in names} for i in range(len(self))]
+
+    def to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.columns)
+
+    def timeseries_to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.timeseries)
+
+    def __repr__(self):
+        ref = "reference available" if self.reference_available else f"no reference ({self.reason})"
+        return f"<quadbench.Compare {self.json.get('scenario', '?')}: {len(self)} runs, {ref}>"
+
+
+def compare(scenario, *, integrators=None, dt=None, tol=None, events="located", repeat=1, set=None,
+            progress=None):
+    """Runs ``quadbench compare`` in memory and returns a :class:`Compare`.
+
+    ``scenario``: as :func:`run`'s; ``integrators``: names (a list or a
+    comma-separated string; None: every integrator); ``dt``: the
+    fixed-step methods' steps, ``tol``: the adaptive methods' tolerances
+    (rtol = atol), lists (None: the CLI's defaults); ``events``:
+    "located", "naive" or "both"; ``repeat``: runs per setting (wall time
+    is their median); ``set``: as :func:`run`'s.  ``progress(done, total,
+    what)`` is called as runs finish.  Nothing is written.
+    """
+    path, text, source = _scenario_source(scenario)
+    o = _overrides(set=set)
+    if isinstance(integrators, str):
+        integrators = [s for s in integrators.split(",") if s]
+    names = [str(n) for n in integrators] if integrators is not None else []
+    dts = None if dt is None else [float(v) for v in _np.atleast_1d(dt)]
+    tols = None if tol is None else [float(v) for v in _np.atleast_1d(tol)]
+    return Compare(*_with_toml(lambda: _core.compare(path, text, source, o, names, dts, tols, str(events),
+                                                     int(repeat), progress), text))
 
 
 # -------------------------------------------------------------- catalog --

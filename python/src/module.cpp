@@ -9,6 +9,7 @@
 // the core's interrupt flag (sim/interrupt.hpp), the run stops at its next
 // step, the worker is joined and KeyboardInterrupt is raised.
 #include "analysis/catalogue.hpp"
+#include "analysis/compare.hpp"
 #include "analysis/lyapunov.hpp"
 #include "analysis/summary.hpp"
 #include "control/controller.hpp"
@@ -625,6 +626,65 @@ py::tuple run_sweep(const std::string& file, std::optional<std::uint64_t> sample
   return py::make_tuple(sweep::sweep_csv(spec, outcomes), json_text(sweep::sweep_json(spec, outcomes, t)));
 }
 
+// `quadbench compare` (src/app/cmd_compare.cpp) in memory: the same spec,
+// checks and run_comparison; returns the texts of compare.csv,
+// timeseries.csv and compare.json, whether it was interrupted, and the
+// reference's availability and reason.  `progress(done, total, what)` is
+// called as runs finish.
+py::tuple compare(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
+                  const std::vector<std::string>& overrides, const std::vector<std::string>& integrators,
+                  const std::optional<std::vector<double>>& dts, const std::optional<std::vector<double>>& tols,
+                  const std::string& events, int repeat, const std::optional<py::function>& progress) {
+  Scenario scenario;
+  {
+    py::gil_scoped_release nogil;
+    scenario = load(path, text, source_name, overrides);
+  }
+  CompareSpec spec;
+  spec.integrators = integrators;
+  if (dts) spec.dts = *dts;
+  if (tols) spec.tols = *tols;
+  if (repeat < 1 || repeat > 1000) throw py::value_error("repeat: expected 1 to 1000 (got " + std::to_string(repeat) + ")");
+  spec.repeat = repeat;
+  if (events == "located") {
+    spec.events = {EventHandling::located};
+  } else if (events == "naive") {
+    spec.events = {EventHandling::naive};
+  } else if (events == "both") {
+    spec.events = {EventHandling::located, EventHandling::naive};
+  } else {
+    throw py::value_error("events: expected located, naive or both (got '" + events + "')");
+  }
+  if (const std::string problem = compare_settings_problem(spec, scenario.simulation.t_final); !problem.empty())
+    throw py::value_error(problem);
+  int total = 0;
+  try {
+    total = comparison_run_count(spec);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(std::string("integrators: ") + e.what());
+  }
+  CompareResult result;
+  int done = 0;
+  std::optional<py::error_already_set> progress_error;
+  run_interruptibly([&] {
+    result = run_comparison(scenario, spec, [&](const std::string& what) {
+      ++done;
+      if (!progress || progress_error) return;
+      py::gil_scoped_acquire gil;
+      try {
+        (*progress)(done, total, what);
+      } catch (py::error_already_set& e) {
+        // Not called again; raised once the comparison is over (it cannot
+        // be stopped from here short of the interrupt flag, which is Ctrl-C's).
+        progress_error.emplace(std::move(e));
+      }
+    });
+  });
+  if (progress_error) throw *progress_error;
+  return py::make_tuple(compare_csv(result), timeseries_csv(result), json_text(compare_json(result, spec)),
+                        result.interrupted, result.reference.available, result.reference.reason);
+}
+
 const char* type_name(schema::Type t) {
   switch (t) {
     case schema::Type::number: return "number";
@@ -693,6 +753,9 @@ PYBIND11_MODULE(_core, m) {
 
   m.def("run", &run, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"),
         py::arg("law") = py::none(), py::arg("state") = py::none(), py::arg("reference") = py::none());
+  m.def("compare", &compare, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"),
+        py::arg("integrators"), py::arg("dts"), py::arg("tols"), py::arg("events"), py::arg("repeat"),
+        py::arg("progress"));
   m.def("lyapunov", &lyapunov, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
   m.def("sweep", &run_sweep, py::arg("file"), py::arg("samples"), py::arg("seed"), py::arg("threads"),
         py::arg("certify"), py::arg("progress"));
