@@ -373,7 +373,8 @@ class PythonController final : public Controller {
     s.precision(17);
     s << "controller: the Python law returned a non-finite value at t = " << t << " (f = " << o.thrust
       << ", M = [" << o.torque[0] << ", " << o.torque[1] << ", " << o.torque[2] << "]"
-      << (o.desired.R.allFinite() ? "" : ", Rd non-finite") << ")";
+      << (o.desired.R.allFinite() ? "" : ", Rd non-finite") << (o.eR.allFinite() ? "" : ", eR non-finite")
+      << (o.eOmega.allFinite() ? "" : ", eOmega non-finite") << ")";
     return s.str();
   }
 

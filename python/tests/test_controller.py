@@ -216,3 +216,14 @@ def test_keyboard_interrupt_during_python_law_run():
     assert raised - fired[0] < 0.2, raised - fired[0]
     assert qb.run(HELIX, integrator="rk4", dt=0.01, set={"simulation.t_final": 0.1},
                   controller=gtc_like_law()).completed
+
+
+def test_nonfinite_rd_fails_the_run():
+    def law(t, x, ref):
+        Rd = np.eye(3)
+        if t > 0.2:
+            Rd[0, 0] = math.inf
+        return ref.vehicle.mass * ref.vehicle.gravity, np.zeros(3), Rd
+
+    r = qb.run(HELIX, integrator="rk4", dt=0.01, controller=law)
+    assert r.status == "failed" and "Rd non-finite" in r.reason, r.reason
