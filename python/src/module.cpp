@@ -33,10 +33,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdlib>
-#include <cmath>
 #include <cstring>
 #include <exception>
 #include <filesystem>

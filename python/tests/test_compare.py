@@ -63,3 +63,26 @@ def test_compare_bad_options():
         qb.compare("helix", integrators="no-such-method")
     with pytest.raises(qb.ScenarioError):
         qb.compare("helix", integrators="rk4", set={"vehicle.mass": -1.0})
+
+
+def test_keyboard_interrupt_during_compare():
+    import _thread
+    import threading
+    import time
+
+    def interrupt():
+        time.sleep(0.5)
+        fired.append(time.perf_counter())
+        _thread.interrupt_main()
+
+    fired = []
+    timer = threading.Thread(target=interrupt)
+    timer.start()
+    # The reference alone (Adams at 1e-12 over 1e4 s) outlasts the test.
+    with pytest.raises(KeyboardInterrupt):
+        qb.compare("helix", integrators="rk4", dt=[0.01],
+                   set={"simulation.t_final": 1e4, "simulation.output_step": 1.0})
+    raised = time.perf_counter()
+    timer.join()
+    assert raised - fired[0] < 0.2, raised - fired[0]
+    assert qb.compare("helix", integrators="rk4", dt=[0.01]).reference_available
