@@ -24,8 +24,8 @@ from . import _core
 from ._errors import ScenarioError
 
 __all__ = [
-    "run", "lyapunov", "sweep", "integrators", "scenarios", "schema", "columns",
-    "Run", "Lyapunov", "Sweep", "Event", "ScenarioError",
+    "run", "lyapunov", "sweep", "compare", "integrators", "scenarios", "schema", "columns",
+    "Run", "Lyapunov", "Sweep", "Compare", "Event", "ScenarioError", "LawState", "LawReference",
 ]
 
 #: One event of a run, as summary.json's ``events``.
@@ -159,6 +159,8 @@ class Run:
         self._data = data
         self.name = raw["name"]
         self.integrator = raw["integrator"]
+        #: With ``controller=fn``: how many times fn was called (else None).
+        self.controller_calls = raw.get("controller_calls")
         self.status = raw["status"]
         self.reason = raw["reason"]
         self.summary = _json.loads(raw["summary"])
@@ -222,8 +224,98 @@ class Run:
                 f"<table><tr><th>event</th><th>t</th><th>kind</th><th>direction</th></tr>{rows}</table></div>")
 
 
+# ------------------------------------------------------ a law in Python --
+
+class _Fields:
+    """A few named numpy arrays or numbers (what ``repr`` shows)."""
+    __slots__ = ()
+
+    def __repr__(self):
+        parts = ", ".join(f"{n}={getattr(self, n, None)!r}" for n in self.__slots__)
+        return f"{type(self).__name__}({parts})"
+
+
+class LawState(_Fields):
+    """The measured state handed to a Python law (``ControllerInput::x``):
+    ``p``, ``v`` (3,) world frame, ``R`` (3, 3) body → world, ``w`` (3,)
+    body frame.  Read-only arrays, overwritten at every call (copy what you
+    keep)."""
+    __slots__ = ("p", "v", "R", "w")
+
+    def __init__(self):
+        self.p, self.v, self.w = _np.zeros(3), _np.zeros(3), _np.zeros(3)
+        self.R = _np.zeros((3, 3))
+
+
+class _Position(_Fields):
+    __slots__ = ("x", "heading")
+
+
+class _Attitude(_Fields):
+    __slots__ = ("R", "q", "omega", "omega_dot")
+
+
+class _Vehicle(_Fields):
+    __slots__ = ("mass", "gravity", "inertia")
+
+
+class _Params(_Fields):
+    __slots__ = ("kx", "kv", "kR", "kOmega", "kq")
+
+
+class _Applied(_Fields):
+    __slots__ = ("follows_command", "value")
+
+
+class LawReference(_Fields):
+    """What a Python law is given besides the state: ``ControllerInput``'s
+    other members, with their C++ names.
+
+    ``position.x`` (5, 3): xd and its derivatives, ``position.x[k]`` the
+    k-th (k = 0..4); ``position.heading`` (5,): ψd and its derivatives;
+    ``attitude``: the scenario's Euler-angle attitude reference, ``R``
+    (3, 3), ``q`` (w, x, y, z), ``omega`` Ωd, ``omega_dot`` Ω̇d;
+    ``vehicle``: ``mass``, ``gravity``, ``inertia`` (3, 3), the vehicle the
+    controller believes in ([controller.nominal] or the plant's);
+    ``params``: the scenario's gains ``kx``, ``kv`` (3,), ``kR``,
+    ``kOmega``, ``kq``; ``applied``: the thrust mode, ``follows_command``
+    (False inside the cut-off or at a thrust limit) and ``value`` (the
+    thrust the plant then gets).  Arrays are read-only and overwritten at
+    every call."""
+    __slots__ = ("position", "attitude", "vehicle", "params", "applied")
+
+    def __init__(self):
+        self.position = _Position()
+        self.position.x = _np.zeros((5, 3))
+        self.position.heading = _np.zeros(5)
+        self.attitude = _Attitude()
+        self.attitude.R = _np.zeros((3, 3))
+        self.attitude.q = _np.zeros(4)
+        self.attitude.omega = _np.zeros(3)
+        self.attitude.omega_dot = _np.zeros(3)
+        self.vehicle = _Vehicle()
+        self.params = _Params()
+        self.applied = _Applied()
+
+
+def _law(controller):
+    """The callable behind ``controller=``: fn itself, or an object's
+    ``compute`` method (the C++ Controller's name)."""
+    if controller is None:
+        return None
+    if isinstance(controller, type):
+        raise TypeError(f"controller: pass an instance of {controller.__name__}, not the class")
+    compute = getattr(controller, "compute", None)
+    if callable(compute):
+        return compute
+    if callable(controller):
+        return controller
+    raise TypeError(f"controller: expected a callable fn(t, state, reference) or an object with a "
+                    f"compute(t, state, reference) method, got {type(controller).__name__}")
+
+
 def run(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None, set=None,
-        output_step=None, project=False):
+        output_step=None, project=False, controller=None):
     """Runs a scenario as ``quadbench run`` does and returns a :class:`Run`.
 
     ``scenario``: a path, a shipped scenario's name ("hybrid_flip") or a
@@ -235,10 +327,23 @@ def run(scenario, *, integrator=None, dt=None, rtol=None, atol=None, events=None
     (``'vehicle.mass=0.6'``).  Bad input raises :class:`ScenarioError`;
     a failed run is returned with ``status == "failed"``.  The GIL is
     released while integrating; Ctrl-C raises KeyboardInterrupt.
+
+    ``controller``: a law of your own in place of the scenario's
+    ``controller.type``, ``fn(t, state, reference)`` or an object with
+    that ``compute`` method, returning ``(f, M)``, ``(f, M, Rd)`` or a dict
+    with keys ``f``, ``M`` and optionally ``Rd``, ``eR``, ``eOmega``
+    (``state``: :class:`LawState`, ``reference``: :class:`LawReference`;
+    docs/python.md "A law of your own").  An exception raised by it stops
+    the run and is re-raised here; a non-finite f, M or Rd makes the run
+    fail with that as its reason.
     """
     path, text, source = _scenario_source(scenario)
     o = _overrides(integrator, dt, rtol, atol, events, output_step, project, set)
-    return Run(_with_toml(lambda: _core.run(path, text, source, o), text))
+    law = _law(controller)
+    if law is None:
+        return Run(_with_toml(lambda: _core.run(path, text, source, o), text))
+    state, reference = LawState(), LawReference()
+    return Run(_with_toml(lambda: _core.run(path, text, source, o, law, state, reference), text))
 
 
 class Lyapunov:
@@ -323,6 +428,103 @@ def sweep(file, *, samples=None, seed=None, threads=None, certify=True, progress
     samples finish.  Nothing is written."""
     threads = _core.default_threads() if threads is None else int(threads)
     return Sweep(*_core.sweep(_os.fspath(file), samples, seed, threads, bool(certify), progress))
+
+
+# -------------------------------------------------------------- compare --
+
+def _csv_columns(text):
+    """A CSV's columns as numpy arrays: int64 where every cell is an
+    integer, float64 where every cell is a number or empty (empty: NaN),
+    str otherwise (and for a column with no value at all)."""
+    reader = _csv.reader(_io.StringIO(text))
+    header = next(reader)
+    rows = list(reader)
+    out = {}
+    for i, name in enumerate(header):
+        values = [r[i] for r in rows]
+        out[name] = _parse_cells(values)
+    return out
+
+
+def _parse_cells(values):
+    if values and all(v == "" for v in values):
+        return _np.array(values, dtype=str)
+    if all(v != "" for v in values):
+        try:
+            return _np.array([int(v) for v in values], dtype=_np.int64)
+        except ValueError:
+            pass
+    try:
+        return _np.array([float(v) if v != "" else _math.nan for v in values], dtype=_np.float64)
+    except ValueError:
+        return _np.array(values, dtype=str)
+
+
+class Compare:
+    """A comparison: what ``quadbench compare`` writes.
+
+    ``columns``: compare.csv's columns as numpy arrays (one row per run;
+    numbers float64 with NaN for an empty cell, counters int64, names and
+    status str); ``rows``: the same as a list of dicts; ``timeseries``:
+    timeseries.csv's columns; ``json``: compare.json as a dict (reference,
+    uncertainty, fitted orders); ``csv`` and ``timeseries_csv``: the files'
+    text, byte for byte apart from the wall times; ``reference_available``
+    and ``reason`` (why there is no reference); ``to_pandas()``,
+    ``timeseries_to_pandas()``.
+    """
+
+    def __init__(self, csv_text, timeseries_text, json_text, interrupted, reference_available, reason):
+        self.csv = csv_text
+        self.timeseries_csv = timeseries_text
+        self.json = _json.loads(json_text)
+        self.interrupted = interrupted
+        self.reference_available = reference_available
+        self.reason = reason
+        self.columns = _csv_columns(csv_text)
+        self.timeseries = _csv_columns(timeseries_text)
+
+    def __len__(self):
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    @property
+    def rows(self):
+        names = list(self.columns)
+        return [{n: self.columns[n][i].item() for n in names} for i in range(len(self))]
+
+    def to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.columns)
+
+    def timeseries_to_pandas(self):
+        import pandas as pd
+        return pd.DataFrame(self.timeseries)
+
+    def __repr__(self):
+        ref = "reference available" if self.reference_available else f"no reference ({self.reason})"
+        return f"<quadbench.Compare {self.json.get('scenario', '?')}: {len(self)} runs, {ref}>"
+
+
+def compare(scenario, *, integrators=None, dt=None, tol=None, events="located", repeat=1, set=None,
+            progress=None):
+    """Runs ``quadbench compare`` in memory and returns a :class:`Compare`.
+
+    ``scenario``: as :func:`run`'s; ``integrators``: names (a list or a
+    comma-separated string; None: every integrator); ``dt``: the
+    fixed-step methods' steps, ``tol``: the adaptive methods' tolerances
+    (rtol = atol), lists (None: the CLI's defaults); ``events``:
+    "located", "naive" or "both"; ``repeat``: runs per setting (wall time
+    is their median); ``set``: as :func:`run`'s.  ``progress(done, total,
+    what)`` is called as runs finish.  Nothing is written.
+    """
+    path, text, source = _scenario_source(scenario)
+    o = _overrides(set=set)
+    if isinstance(integrators, str):
+        integrators = [s for s in integrators.split(",") if s]
+    names = [str(n) for n in integrators] if integrators is not None else []
+    dts = None if dt is None else [float(v) for v in _np.atleast_1d(dt)]
+    tols = None if tol is None else [float(v) for v in _np.atleast_1d(tol)]
+    return Compare(*_with_toml(lambda: _core.compare(path, text, source, o, names, dts, tols, str(events),
+                                                     int(repeat), progress), text))
 
 
 # -------------------------------------------------------------- catalog --
