@@ -10,6 +10,9 @@ add_library(quadbench_core
   control/law.cpp
   control/registry.cpp
   sim/closed_loop.cpp
+  sim/closed_loop_field.cpp
+  sim/closed_loop_events.cpp
+  sim/closed_loop_modes.cpp
   sim/trajectory.cpp
   sim/driver.cpp
   sim/interrupt.cpp

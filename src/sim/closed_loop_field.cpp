@@ -1,0 +1,155 @@
+// The closed-loop field (docs/model.md §2, §4): the law's raw command,
+// the cut-off and saturation applied by mode, and the plant's tangent;
+// the paper's naive evaluation (mode read off t, limits as clips); and the
+// completion of a stage evaluation's output columns.
+#include "sim/closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadbench {
+
+namespace {
+
+const Vec3 e3 = Vec3::UnitZ();
+
+}  // namespace
+
+ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bool attitude_override,
+                                  const ThrustMode& applied, const QuaternionSign& sign,
+                                  bool with_outputs) const {
+  State buffer;
+  // The controller's model of the vehicle ([controller.nominal] or the
+  // plant's own values, docs/model.md §14 (c)), built once in the constructor.
+  return law_->compute({.t = t,
+                        .segment = segment,
+                        .x = sensed(x_true, segment, buffer),
+                        .applied = applied,
+                        .sign = sign,
+                        .attitude_override = attitude_override,
+                        .with_outputs = with_outputs,
+                        .references = *this,
+                        .vehicle = controller_vehicle_,
+                        .params = scenario_.controller});
+}
+
+Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
+                                const ControlOutput& ctl) const {
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .has_outputs = true,
+               .control = ctl};
+  complete(x, thrust, torque, cut, e);
+  return e;
+}
+
+void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const {
+  e.thrust = thrust;
+  e.torque = torque;
+  e.thrust_cut = cut;
+  const Vehicle& vehicle = scenario_.vehicle;
+  if (scenario_.model == Model::full) {
+    // docs/model.md §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
+    e.tangent.p_dot = x.v;
+    e.tangent.v_dot = -vehicle.gravity * e3 + (thrust / vehicle.mass) * x.R.col(2);
+  } else {
+    e.thrust = 0.0;  // attitude-only: p and v are not integrated
+  }
+  // Ṙ = R Ω^,  J Ω̇ = M − Ω × JΩ.
+  e.tangent.omega = x.w;
+  e.tangent.w_dot = inertia_inverse_ * (torque - x.w.cross(vehicle.inertia * x.w));
+}
+
+Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool with_outputs) const {
+  const Saturation& sat = scenario_.vehicle.saturation;
+  const bool cut = thrust_cut(mode.segment);
+  ThrustMode applied;
+  if (cut) {
+    applied = {false, 0.0};
+  } else if (mode.thrust_saturation < 0) {
+    applied = {false, *sat.thrust_min};
+  } else if (mode.thrust_saturation > 0) {
+    applied = {false, *sat.thrust_max};
+  }
+  applied.direction_fallback = mode.thrust_fallback;
+  heading_mode(t, mode, applied);
+  // The controller's output is built in place in the result (no copy of
+  // the ~340-byte ControlOutput: guaranteed elision of the member's init).
+  // Every member named: -Wmissing-field-initializers warns otherwise.
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .has_outputs = with_outputs || !law_->skips_outputs_in_stages(),
+               .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign,
+                                  with_outputs)};
+  const double thrust = applied.follows_command ? e.control.thrust : applied.value;
+  Vec3 torque = e.control.torque;
+  if (sat.torque_max) {
+    for (int i = 0; i < 3; ++i) {
+      if (mode.torque_saturation[i] > 0) torque[i] = (*sat.torque_max)[i];
+      if (mode.torque_saturation[i] < 0) torque[i] = -(*sat.torque_max)[i];
+    }
+  }
+  complete(x, thrust, torque, cut, e);
+  return e;
+}
+
+void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
+  if (e.has_outputs) return;
+  State buffer;
+  const ThrustMode unused;  // what the outputs add does not depend on the thrust mode
+  law_->complete_outputs({.t = t,
+                          .segment = mode.segment,
+                          .x = sensed(x_true, mode.segment, buffer),  // what the law saw (control())
+                          .applied = unused,
+                          .sign = mode.sign,
+                          .attitude_override = override_active(mode.segment),
+                          .with_outputs = true,
+                          .references = *this,
+                          .vehicle = controller_vehicle_,
+                          .params = scenario_.controller},
+                         e.control);
+  e.has_outputs = true;
+}
+
+Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
+  // The paper's Algorithm 4: `if 4 < t < 8 then F = 0`, limits as clips.
+  const Saturation& sat = scenario_.vehicle.saturation;
+  // Windows are the open intervals start < t < end, read off t directly (a
+  // segment count cannot say "not yet passed" at both ends).
+  const int segment = schedule_.naive_segment(t);
+  auto inside = [t](const std::optional<TimeWindow>& w) { return w && w->start < t && t < w->end; };
+  const bool cut = inside(scenario_.thrust_cutoff);
+  const bool attitude_override = inside(scenario_.controller.attitude_override);
+  ThrustMode applied;
+  if (cut) applied = {false, 0.0};
+  // No mode: the sign rule's memory and lift keep their initial defaults
+  // (h = 1, lift = identity); hysteresis needs located events (the driver
+  // refuses it with naive events).
+  const QuaternionSign sign;
+  ControlOutput ctl = control(t, x, segment, attitude_override, applied, sign, true);
+  if (uses_geometric_thrust_axis() && ctl.force_norm < singular_force()) {
+    applied.direction_fallback = true;
+    ctl = control(t, x, segment, attitude_override, applied, sign, true);
+  }
+  double thrust = applied.follows_command ? ctl.thrust : applied.value;
+  if (!cut) {
+    const double clipped = std::clamp(thrust, sat.thrust_min.value_or(-HUGE_VAL),
+                                      sat.thrust_max.value_or(HUGE_VAL));
+    if (clipped != thrust) {
+      // GTC's feed-forward differentiates the applied thrust: recompute.
+      applied.follows_command = false;
+      applied.value = clipped;
+      ctl = control(t, x, segment, attitude_override, applied, sign, true);
+      thrust = clipped;
+    }
+  }
+  Vec3 torque = ctl.torque;
+  if (sat.torque_max) torque = torque.cwiseMax(-*sat.torque_max).cwiseMin(*sat.torque_max);
+  return assemble(x, thrust, torque, cut, ctl);
+}
+
+}  // namespace quadbench
