@@ -33,7 +33,7 @@ ThrustCommand ClosedLoop::thrust_command(double t, const State& x_true, const Mo
                                .attitude_override = override_active(segment),
                                .with_outputs = false,
                                .references = *this,
-                               .vehicle = scenario_.vehicle,
+                               .vehicle = controller_vehicle_,  // the law's model, as in the field
                                .params = scenario_.controller});
 }
 
