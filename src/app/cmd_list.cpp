@@ -1,7 +1,8 @@
-// quadbench list [--json]: the scenarios and the integrators.  --json is
-// the registry's export (methods/registry.cpp) that scripts/qbplot.py
-// and the tests read instead of spelling names; `quadbench reproduce`
-// writes it to results/list.json.
+// quadbench list [--json | --markdown]: the scenarios and the integrators.
+// --json is the registry's export (methods/registry.cpp) that
+// scripts/qbplot.py and the tests read instead of spelling names;
+// `quadbench reproduce` writes it to results/list.json.  --markdown is the
+// integrators table of docs/integrators.md.
 #include "methods/registry.hpp"
 #include "app/cli.hpp"
 #include "analysis/catalogue.hpp"
@@ -23,8 +24,15 @@ std::string list_json_text() { return json_text(list_json(scenario_files())); }
 void add_list_command(CLI::App& app, int& status) {
   CLI::App* cmd = app.add_subcommand("list", "List scenarios and integrators");
   auto json = std::make_shared<bool>(false);
+  auto markdown = std::make_shared<bool>(false);
   cmd->add_flag("--json", *json, "The same as JSON (the registry's facts, for scripts)");
-  cmd->callback([&status, json] {
+  cmd->add_flag("--markdown", *markdown, "The integrators as the Markdown table of docs/integrators.md");
+  cmd->callback([&status, json, markdown] {
+    if (*markdown) {
+      std::cout << integrators_markdown();
+      status = kExitOk;
+      return;
+    }
     if (*json) {
       std::cout << list_json_text();
       status = kExitOk;

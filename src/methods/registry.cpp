@@ -146,4 +146,16 @@ std::unique_ptr<StepKernel> make_step_kernel(const std::string& name) {
   return nullptr;
 }
 
+std::string integrators_markdown() {
+  std::string md = "| name | family | order | field evaluations per step | SO(3) exponentials per step | step | summary |\n"
+                   "|---|---|---|---|---|---|---|\n";
+  auto count = [](int n) { return n == kVariableCount ? std::string("variable") : std::to_string(n); };
+  for (const IntegratorInfo& info : integrator_registry()) {
+    md += "| `" + info.name + "` | " + info.family + " | " + info.order_text() + " | " + count(info.stages) + " | " +
+          count(info.exponentials) + " | " + (info.fixed_step ? "fixed (`--dt`)" : "adaptive (`--rtol`/`--atol`)") +
+          " | " + info.summary + " |\n";
+  }
+  return md;
+}
+
 }  // namespace quadbench

@@ -40,4 +40,11 @@ const std::vector<IntegratorInfo>& integrator_registry();
 // The entry for `name`; throws std::invalid_argument listing the valid names.
 const IntegratorInfo& find_integrator(const std::string& name);
 
+// The registry as a Markdown table (`quadbench list --markdown`): the table
+// docs/integrators.md holds between its markers (a test keeps them equal).
+std::string integrators_markdown();
+// The markers around that table in docs/integrators.md.
+inline constexpr const char* kIntegratorTableBegin = "<!-- begin: quadbench list --markdown -->";
+inline constexpr const char* kIntegratorTableEnd = "<!-- end: quadbench list --markdown -->";
+
 }  // namespace quadbench
