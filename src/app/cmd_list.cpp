@@ -1,9 +1,11 @@
-// quadbench list [--json | --markdown]: the scenarios and the integrators.
+// quadbench list [--json | --markdown]: the scenarios, the integrators and
+// the control laws.
 // --json is the registry's export (methods/registry.cpp) that
 // scripts/qbplot.py and the tests read instead of spelling names;
 // `quadbench reproduce` writes it to results/list.json.  --markdown is the
 // integrators table of docs/integrators.md.
 #include "methods/registry.hpp"
+#include "control/registry.hpp"
 #include "app/cli.hpp"
 #include "analysis/catalogue.hpp"
 #include "integrators/integrator.hpp"
@@ -54,6 +56,10 @@ void add_list_command(CLI::App& app, int& status) {
                 << (info.fixed_step ? "fixed step --dt" : "adaptive --rtol/--atol") << "]  "
                 << info.summary << "\n";
     }
+    std::cout << "\nControllers (controller.type):\n";
+    for (const ControlLawInfo& law : controller_registry())
+      std::cout << "  " << law.name << "  [" << (law.model == Model::full ? "full" : "attitude") << ", " << law.doc
+                << "]  " << law.summary << "\n";
     status = kExitOk;
   });
 }

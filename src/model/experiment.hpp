@@ -2,7 +2,8 @@
 // the optional [benchmark] table (what the main job, `quadbench reproduce`,
 // runs with the scenario: its default run, the integrator comparison, the
 // Lyapunov analysis and its overlays), the optional [expect] table (what
-// SPEC expects of the default run, which scripts/report.py checks) and the
+// the model (docs/model.md) expects of the default run, which the report
+// checks, scripts/qbscenarios.py) and the
 // optional [report] table (the run's figures and its place in the report).
 // Parsed by scenario/experiment.cpp; keys in scenarios/SCHEMA.md.
 #pragma once
@@ -68,8 +69,8 @@ struct Benchmark {
   std::optional<LyapunovBenchmark> lyapunov;
 };
 
-// One row of the report's "SPEC expects / ours / agrees" table: `metric` is
-// a name scripts/report.py computes from the default run (its METRICS), with
+// One row of the report's expected / ours / agrees table: `metric` is
+// a name scripts/qbscenarios.py computes from the default run (its METRICS), with
 // the metric's parameters; the verdict is the predicate below (none: "—").
 struct Expectation {
   std::string quantity;  // the row's label
@@ -93,7 +94,7 @@ struct Expectations {
 // [report]: how scripts/figures.py and scripts/report.py show the default
 // run, so that neither script names a scenario.
 struct ReportFigure {
-  std::string kind;   // a figure scripts/figures.py draws (its FIGURES; an unknown one stops it, exit 2)
+  std::string kind;   // a figure scripts/qbscenarios.py draws (its FIGURES; an unknown one stops it, exit 2)
   std::string paper;  // the seed paper's figure(s) it reproduces, shown in the caption ("": none)
 };
 struct ReportLayout {

@@ -180,7 +180,7 @@ required), into `<out>/lyapunov/<scenario>__<integrator>_dt<dt>/`; `quick`
 |---|---|---|---|
 | `quantity` | string | yes | the row's label |
 | `expected` | string | yes | what SPEC expects, as shown |
-| `metric` | string | yes | what `scripts/report.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the report, exit 2) |
+| `metric` | string | yes | what `scripts/qbscenarios.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the report, exit 2) |
 | `unit` | string | no | shown after the value |
 | `t` | float (s) | per metric | a time (`roll_at`, `z_at`, `abs_y_at`, `distance_at`; the fit's start for `ex_decay_rate`, the start for `roll_range_after`) |
 | `window` | `[t0, t1]`, t0 < t1 (s) | per metric | `distance_max`, `roll_lag_max` |
@@ -200,7 +200,7 @@ Metrics: `ex_norm_initial`, `ex_norm_final`, `ex_decay_rate`, `roll_initial`,
 `ballistic_residual`, `torque_max`, `thrust_max`, `attitude_error_final`,
 `vq_initial`, `vq_final`, `vq_max_rise`, `vq_energy_residual`,
 `hysteresis_jumps`, `hysteresis_jump_time`, `completed` (1 when the run
-completed); each is defined next to its name in `scripts/report.py`.
+completed); each is defined next to its name in `scripts/qbscenarios.py`.
 
 ### `[report]` — the default run's figures and place in the report
 
@@ -212,7 +212,7 @@ the others.
 | key | type | required | meaning |
 |---|---|---|---|
 | `order` | integer, 0–1000 | yes | the scenario's place in REPORT.md's scenario sections and among the paper figures (the seed paper's order: S1 first); ties by name |
-| `figures` | array of tables `{ kind, paper }` | no | the figures of the default run, in this order: `kind` (string, required, no repeats) is one `scripts/figures.py` draws (its `FIGURES`, which `python3 scripts/figures.py --kinds` prints; `--check --results DIR` checks DIR/list.json against them; an unknown kind stops the script, exit 2); `paper` (string) names the seed paper's figure(s) it reproduces, shown in the caption |
+| `figures` | array of tables `{ kind, paper }` | no | the figures of the default run, in this order: `kind` (string, required, no repeats) is one `scripts/figures.py` draws (`FIGURES` in `scripts/qbscenarios.py`, which `python3 scripts/figures.py --kinds` prints; `--check --results DIR` checks DIR/list.json against them; an unknown kind stops the script, exit 2); `paper` (string) names the seed paper's figure(s) it reproduces, shown in the caption |
 | `z_comparison` | string | no | the scenarios giving the same name share one figure, `<name>_z_comparison` (height and position error over time; the first by `order` gives the desired height) |
 
 )md";

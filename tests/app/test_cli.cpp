@@ -1,5 +1,6 @@
 // The quadbench executable end to end: exit codes, messages, outputs written
 // atomically and only on success (tests/RELIABILITY.md case 1–13, 23, 25).
+#include "control/registry.hpp"
 #include "methods/registry.hpp"
 #include "test_support.hpp"
 
@@ -123,6 +124,12 @@ TEST(Cli, ListShowsScenariosAndIntegrators) {
     EXPECT_NE(o.text.find(name), std::string::npos) << name;
   for (const quadbench::IntegratorInfo& info : quadbench::integrator_registry())
     EXPECT_NE(o.text.find("  " + info.name + "  "), std::string::npos) << info.name;
+  // The control laws, from their registry.
+  ASSERT_NE(o.text.find("Controllers (controller.type):"), std::string::npos) << o.text;
+  for (const quadbench::ControlLawInfo& law : quadbench::controller_registry())
+    EXPECT_NE(o.text.find("  " + law.name + "  [" + (law.model == quadbench::Model::full ? "full" : "attitude")),
+              std::string::npos)
+        << law.name;
   EXPECT_EQ(o.text.find("invalid"), std::string::npos) << o.text;
 }
 
