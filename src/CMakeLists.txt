@@ -59,6 +59,17 @@ target_link_libraries(quadbench_core
 set_source_files_properties(io/json.cpp PROPERTIES
   COMPILE_DEFINITIONS "QUADBENCH_GIT_DESCRIBE=\"${QUADBENCH_GIT_DESCRIBE}\"")
 
+# The main job's studies (heading singularity, hysteresis, work–verdict):
+# above the library, below the command line that runs them (`quadbench
+# reproduce`); not installed.
+add_library(quadbench_studies STATIC
+  studies/inputs.cpp
+  studies/heading_study.cpp
+  studies/hysteresis_study.cpp
+  studies/work_verdict_study.cpp
+)
+target_link_libraries(quadbench_studies PUBLIC quadbench_core PRIVATE quadbench_warnings)
+
 add_executable(quadbench
   app/main.cpp
   app/cli_common.cpp
@@ -66,14 +77,11 @@ add_executable(quadbench
   app/cmd_list.cpp
   app/cmd_compare.cpp
   app/cmd_reproduce.cpp
-  app/hysteresis_study.cpp
   app/cmd_lyapunov.cpp
   app/cmd_sweep.cpp
   app/cmd_schema.cpp
-  app/heading_study.cpp
-  app/work_verdict_study.cpp
 )
-target_link_libraries(quadbench PRIVATE quadbench_core CLI11::CLI11 quadbench_warnings)
+target_link_libraries(quadbench PRIVATE quadbench_studies quadbench_core CLI11::CLI11 quadbench_warnings)
 # The checkout's path reaches only the two files that read it, so the rest
 # compile to the same bytes in any worktree (a shared ccache serves them).
 set_source_files_properties(app/cli_common.cpp app/cmd_reproduce.cpp PROPERTIES
@@ -92,12 +100,13 @@ endif()
 # ---------------------------------------------------------------- install
 # `cmake --install BUILD --prefix P` (docs/library.md):
 # the core library, its headers under P/include/quadbench/<folder>/ (app/,
-# the command line, is not part of the library), the quadbench executable
+# the command line, and studies/, the main job's, are not part of the
+# library), the quadbench executable
 # and P/lib/cmake/quadbench/ for find_package(quadbench).
 include(CMakePackageConfigHelpers)
 install(TARGETS quadbench_core EXPORT quadbenchTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadbench
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE)
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE PATTERN "studies" EXCLUDE)
 install(TARGETS quadbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(EXPORT quadbenchTargets NAMESPACE quadbench:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/quadbench)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/quadbenchConfig.cmake.in

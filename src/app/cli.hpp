@@ -24,6 +24,10 @@
 #include <string>
 #include <vector>
 
+namespace quadbench::studies {
+class ScenarioSource;
+}  // namespace quadbench::studies
+
 namespace quadbench::cli {
 
 // Exit status: 0 success, 2 bad input (nothing written), 3 a failed run
@@ -46,6 +50,8 @@ std::string resolve_scenario(const std::string& arg);
 std::filesystem::path scenarios_dir();
 // Every scenario file, sorted by name.
 std::vector<std::filesystem::path> scenario_files();
+// The same lookup for the main job's studies (studies/inputs.hpp).
+studies::ScenarioSource study_scenarios();
 
 // Options common to commands that run a scenario, turned into --set style
 // overrides so that they are validated exactly like the file.

@@ -6,6 +6,7 @@
 #include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
 #include "sim/interrupt.hpp"
+#include "studies/inputs.hpp"
 
 #include <algorithm>
 #include <iostream>
@@ -22,6 +23,8 @@ std::string resolve_scenario(const std::string& arg) { return quadbench::resolve
 fs::path scenarios_dir() { return quadbench::scenarios_dir(kSourceScenarios); }
 
 std::vector<fs::path> scenario_files() { return quadbench::scenario_files(scenarios_dir()); }
+
+studies::ScenarioSource study_scenarios() { return studies::ScenarioSource(kSourceScenarios); }
 
 namespace {
 std::string toml_string(const std::string& s) {

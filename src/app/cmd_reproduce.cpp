@@ -9,13 +9,14 @@
 #include "analysis/compare.hpp"
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
-#include "app/heading_study.hpp"
-#include "app/hysteresis_study.hpp"
-#include "app/work_verdict_study.hpp"
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/interrupt.hpp"
+#include "studies/heading_study.hpp"
+#include "studies/hysteresis_study.hpp"
+#include "studies/inputs.hpp"
+#include "studies/work_verdict_study.hpp"
 #include "sweep/runner.hpp"
 
 #include <chrono>
@@ -71,7 +72,7 @@ std::string shell_quote(const std::string& s) {
 // The study whose throughput issue 12 targets (docs/model.md §14 (a)): its first
 // kScalingSamples samples are run once on one thread and once on all, and
 // the two wall times go to <out>/sweeps/scaling.json.
-constexpr const char* kScalingStudy = kRegionOfAttractionSweep;
+constexpr const char* kScalingStudy = studies::kRegionOfAttractionSweep;
 constexpr std::uint64_t kScalingSamples = 4000;
 
 std::vector<fs::path> sweep_files() {
@@ -136,6 +137,7 @@ int execute_reproduce(const ReproduceOptions& o) {
   const fs::path out(o.out);
   const bool heading_only = o.only == "heading";
   const bool sweeps_only = o.only == "sweeps";
+  const studies::ScenarioSource study_inputs = study_scenarios();
   // What runs with each scenario is said by its file's [benchmark] table
   // (scenarios/SCHEMA.md "Experiment"); a bad one stops the job here (exit 2).
   const MainJobPlan plan =
@@ -146,10 +148,10 @@ int execute_reproduce(const ReproduceOptions& o) {
   for (const std::string& name : plan.runs) scenario_paths.push_back(scenarios_dir() / (name + ".toml"));
   const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
   int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1)) +
-              (heading_only || sweeps_only ? 0 : hysteresis_study_runs(o.quick)) +
-              (heading_only ? 0 : work_verdict_study_step_count(o.quick));
+              (heading_only || sweeps_only ? 0 : studies::hysteresis_study_runs(study_inputs, o.quick)) +
+              (heading_only ? 0 : studies::work_verdict_study_step_count(study_inputs, o.quick));
   for (const auto& p : compares) total += comparison_run_count(p.spec);
-  if (!sweeps_only) total += heading_study_run_count(o.quick);
+  if (!sweeps_only) total += studies::heading_study_run_count(study_inputs, o.quick);
   ProgressMeter meter(total);
   int failures = 0;
   // One main job at a time into `out` (a second is refused, exit 2).
@@ -228,7 +230,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     // samples that happened to run).
     if (interrupted()) return interrupted_exit("the sweep " + spec.name + " was stopped and not written");
     sweep::write_sweep(spec, r.outcomes, r.throughput, (out / "sweeps" / spec.name).string());
-    write_json((out / "sweeps" / spec.name / "singular.json").string(), singular_hold_json(spec, r.outcomes, threads));
+    write_json((out / "sweeps" / spec.name / "singular.json").string(), studies::singular_hold_json(spec, r.outcomes, threads));
     std::uint64_t ok = 0;
     for (const auto& s : r.outcomes) ok += s.metrics.success ? 1 : 0;
     std::ostringstream line;
@@ -274,21 +276,23 @@ int execute_reproduce(const ReproduceOptions& o) {
   }
 
   // 4a. The work-verdict study: every shipped sweep's samples with each
-  // fast setting against the verifier (app/work_verdict_study.cpp).
+  // fast setting against the verifier (studies/work_verdict_study.cpp).
   if (!heading_only) {
-    const int defects = run_work_verdict_study(out, o.quick, threads, [&](const std::string& what) { meter.step(what); });
+    const int defects = studies::run_work_verdict_study(study_inputs, out, o.quick, threads,
+                                                        [&](const std::string& what) { meter.step(what); });
     if (interrupted()) return interrupted_exit("the work-verdict study was stopped and not written");
     failures += defects;
   }
 
   // 4b. GTC's heading singularity on helix_fast_start, both policies, every
-  // integrator (issue 14; app/heading_study.cpp).
-  if (!sweeps_only) failures += run_heading_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
+  // integrator (issue 14; studies/heading_study.cpp).
+  if (!sweeps_only)
+    failures += studies::run_heading_study(study_inputs, out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 4c. The hysteresis study (docs/model.md §10): rules, noise, jump times, the
-  // geometric flip at 1e-12 (app/hysteresis_study.cpp).
+  // geometric flip at 1e-12 (studies/hysteresis_study.cpp).
   if (!heading_only && !sweeps_only)
-    failures += run_hysteresis_study(out, o.quick, [&](const std::string& what) { meter.step(what); });
+    failures += studies::run_hysteresis_study(study_inputs, out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 5. Figures and the report, from the files just written (list.json: the
   // integrator registry, which the scripts read instead of spelling names).
@@ -341,7 +345,15 @@ void add_reproduce_command(CLI::App& app, int& status) {
                   "Run one part only, then the report: \"heading\" (the heading-singularity study) or \"sweeps\" "
                   "(the shipped sweeps, their scaling and the work-verdict study)")
       ->check(CLI::IsMember({"heading", "sweeps"}));
-  cmd->callback([o, &status] { status = execute_reproduce(*o); });
+  // A study's bad input (studies/inputs.hpp) ends the job as the command
+  // line's own does: exit 2 with its message.
+  cmd->callback([o, &status] {
+    try {
+      status = execute_reproduce(*o);
+    } catch (const studies::StudyInputError& e) {
+      throw Exit{kExitBadInput, e.what()};
+    }
+  });
 }
 
 }  // namespace quadbench::cli

@@ -1,7 +1,10 @@
-// Layering of src/ (issue 10 item 3): every `#include "folder/file"` is an
-// arrow from the including file's folder to `folder`.  The arrows must run
-// one way: nothing below app/ (every other folder) includes app/, and no
-// two folders include each other, directly or through a cycle.  The check
+// Layering of src/ (issue 10 item 3, issue 28): every `#include
+// "folder/file"` is an arrow from the including file's folder to `folder`.
+// The arrows must run one way.  The top layers, from the top: app/ (the
+// command line), then studies/ (the main job's studies, which drive
+// analysis/, sweep/ and sim/); a top layer is included only by the layers
+// above it, so nothing includes app/ and only app/ includes studies/.  And
+// no two folders include each other, directly or through a cycle.  The check
 // reads the sources themselves, so a new include that breaks the layering
 // fails here with the file and line that made it.
 
@@ -55,13 +58,21 @@ std::vector<Arrow> folder_arrows(const fs::path& root) {
   return arrows;
 }
 
+// src/'s top layers, from the top; every other folder lies below them all.
+const std::vector<std::string> kTopLayers = {"app", "studies"};
+
 // Every violation of the two rules, one message each (empty: layered).
-std::vector<std::string> layering_violations(const fs::path& root, const std::string& top = "app") {
+std::vector<std::string> layering_violations(const fs::path& root,
+                                             const std::vector<std::string>& tops = kTopLayers) {
   const std::vector<Arrow> arrows = folder_arrows(root);
   std::vector<std::string> out;
-  // (a) below the top: no arrow into it.
+  // (a) an arrow into a top layer comes from a top layer above it.
+  auto rank = [&](const std::string& folder) {
+    return static_cast<std::size_t>(std::find(tops.begin(), tops.end(), folder) - tops.begin());
+  };
   for (const Arrow& a : arrows)
-    if (a.to == top) out.push_back(a.where + ": " + a.from + "/ is below " + top + "/ and includes " + top + "/");
+    if (rank(a.to) < tops.size() && rank(a.from) >= rank(a.to))
+      out.push_back(a.where + ": " + a.from + "/ is below " + a.to + "/ and includes " + a.to + "/");
   // (b) no cycle in the folder graph.  A depth-first search reports each
   // back edge with the path it closes, one example include per arrow.
   std::map<std::string, std::map<std::string, std::string>> graph;  // from -> to -> first include
@@ -98,7 +109,7 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
-TEST(Layering, NothingBelowAppIncludesAppAndNoFoldersIncludeEachOther) {
+TEST(Layering, NoIncludeRunsUpTheTopLayersAndNoFoldersIncludeEachOther) {
   const fs::path src = fs::path(QUADBENCH_SOURCE_DIR) / "src";
   ASSERT_TRUE(fs::is_directory(src)) << src;
   // The check saw the tree (a layering test over nothing would pass).
@@ -121,12 +132,41 @@ TEST(Layering, CheckerFindsUpwardIncludesAndCycles) {
   write("io/b.hpp", "#pragma once\n#include <vector>\n#include \"lie/c.hpp\"\n");
   write("lie/c.hpp", "#pragma once\n\n #include \"sim/a.hpp\"\n");
   write("model/d.hpp", "#include \"app/cli.hpp\"\n#include \"model/e.hpp\"\n");
+  // app/ may include studies/, studies/ the library; the library may not
+  // include studies/.
+  write("app/reproduce.cpp", "#include \"studies/s.hpp\"\n");
+  write("studies/s.hpp", "#pragma once\n#include \"sweep/r.hpp\"\n");
+  write("sweep/r.hpp", "#pragma once\n");
+  write("sweep/r.cpp", "#include \"sweep/r.hpp\"\n#include \"studies/s.hpp\"\n");
   const auto v = layering_violations(root);
   fs::remove_all(root);
-  ASSERT_EQ(v.size(), 2u) << joined(v);
+  ASSERT_EQ(v.size(), 4u) << joined(v);
   EXPECT_EQ(v[0], "model/d.hpp:1: model/ is below app/ and includes app/");
-  EXPECT_EQ(v[1], "folders include each other: sim/ -> io/ (sim/a.hpp:2), io/ -> lie/ (io/b.hpp:3), "
+  EXPECT_EQ(v[1], "sweep/r.cpp:2: sweep/ is below studies/ and includes studies/");
+  EXPECT_EQ(v[2], "folders include each other: sim/ -> io/ (sim/a.hpp:2), io/ -> lie/ (io/b.hpp:3), "
                   "lie/ -> sim/ (lie/c.hpp:3)");
+  EXPECT_EQ(v[3], "folders include each other: studies/ -> sweep/ (studies/s.hpp:2), sweep/ -> studies/ "
+                  "(sweep/r.cpp:2)");
+}
+
+// studies/ lies below app/: a study that includes the command line is
+// refused, and so is a top layer that names another as below itself.
+TEST(Layering, StudiesAreBelowTheCommandLine) {
+  const fs::path root = fs::temp_directory_path() / ("quadbench_layering_studies_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  auto write = [&](const std::string& rel, const std::string& text) {
+    fs::create_directories((root / rel).parent_path());
+    std::ofstream(root / rel) << text;
+  };
+  write("studies/s.cpp", "#include \"sim/a.hpp\"\n#include \"app/cli.hpp\"\n");
+  write("sim/a.hpp", "#pragma once\n");
+  const auto v = layering_violations(root);
+  // The same tree with the two layers swapped is layered.
+  const auto swapped = layering_violations(root, {"studies", "app"});
+  fs::remove_all(root);
+  ASSERT_EQ(v.size(), 1u) << joined(v);
+  EXPECT_EQ(v[0], "studies/s.cpp:2: studies/ is below app/ and includes app/");
+  EXPECT_TRUE(swapped.empty()) << joined(swapped);
 }
 
 }  // namespace

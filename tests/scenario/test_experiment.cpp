@@ -294,7 +294,7 @@ TEST(Experiment, QuickPlanIsTheOldHardCodedList) {
               lyap);
 }
 
-// The heading study's --quick subset (app/heading_study.cpp spelled it before).
+// The heading study's --quick subset (studies/heading_study.cpp spelled it before).
 TEST(Experiment, HeadingStudyQuickIntegratorsFromItsFile) {
   const Experiment e = load_scenario_experiment((kScenarioDir / "helix_fast_start.toml").string()).experiment;
   EXPECT_FALSE(e.benchmark.in_main_job);

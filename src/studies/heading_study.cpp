@@ -1,9 +1,13 @@
-#include "methods/registry.hpp"
-#include "app/heading_study.hpp"
+#include "studies/heading_study.hpp"
 
-#include "app/cli.hpp"
+#include "analysis/summary.hpp"
 #include "integrators/integrator.hpp"
+#include "io/atomic_file.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "methods/registry.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/trajectory_csv.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,17 +16,17 @@
 
 namespace fs = std::filesystem;
 
-namespace quadbench::cli {
+namespace quadbench::studies {
 namespace {
 
 const std::vector<std::string> kPolicies = {"fail", "hold"};
 
 // Every registered integrator; --quick: the subset the study's scenario
 // file names ([benchmark] quick_integrators).
-std::vector<std::string> study_integrators(bool quick) {
+std::vector<std::string> study_integrators(const ScenarioSource& scenarios, bool quick) {
   std::vector<std::string> names;
   if (quick)
-    for (const NamedIntegrator& n : experiment_or_exit(kHeadingStudyScenario).benchmark.quick_integrators)
+    for (const NamedIntegrator& n : scenarios.experiment(kHeadingStudyScenario).benchmark.quick_integrators)
       names.push_back(n.name);
   if (names.empty())
     for (const IntegratorInfo& info : integrator_registry()) names.push_back(info.name);
@@ -70,22 +74,23 @@ Switch switch_at(const ClosedLoop& loop, const RunResult& r, const EventRecord* 
 
 }  // namespace
 
-int heading_study_run_count(bool quick) {
-  return static_cast<int>(kPolicies.size() * study_integrators(quick).size());
+int heading_study_run_count(const ScenarioSource& scenarios, bool quick) {
+  return static_cast<int>(kPolicies.size() * study_integrators(scenarios, quick).size());
 }
 
-int run_heading_study(const fs::path& out, bool quick, const std::function<void(const std::string&)>& progress) {
+int run_heading_study(const ScenarioSource& scenarios, const fs::path& out, bool quick,
+                      const std::function<void(const std::string&)>& progress) {
   std::ostringstream csv;
   csv << "policy,integrator,setting,status,t_heading_singular,t_heading_release,t_end,min_margin,"
          "max_omega_d,omega_d_before_switch,omega_d_after_switch,rd_jump_switch,rd_jump_release,heading_events,steps,"
          "field_evals_total,event_field_evals,wall_s,reason\n";
   int unexpected = 0;
   for (const std::string& policy : kPolicies) {
-    for (const std::string& integrator : study_integrators(quick)) {
-      const Scenario scenario = load_or_exit(
+    for (const std::string& integrator : study_integrators(scenarios, quick)) {
+      const Scenario scenario = scenarios.load(
           kHeadingStudyScenario, {"controller.heading_singularity=\"" + policy + "\"", "simulation.integrator=\"" + integrator + "\""});
       const ClosedLoop loop(scenario);
-      const RunResult r = simulate_or_exit(scenario, loop);
+      const RunResult r = simulate(scenario, loop);
       const fs::path dir = out / "heading" / policy / integrator;
       atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.samples));
       write_json((dir / "summary.json").string(), summary_json(scenario, r));
@@ -128,4 +133,4 @@ int run_heading_study(const fs::path& out, bool quick, const std::function<void(
   return unexpected;
 }
 
-}  // namespace quadbench::cli
+}  // namespace quadbench::studies

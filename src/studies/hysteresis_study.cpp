@@ -1,10 +1,12 @@
-#include "methods/registry.hpp"
-#include "app/hysteresis_study.hpp"
+#include "studies/hysteresis_study.hpp"
 
-#include "app/cli.hpp"
+#include "analysis/summary.hpp"
 #include "integrators/integrator.hpp"
-#include "scenario/loader.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
+#include "methods/registry.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/trajectory_csv.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -14,7 +16,7 @@
 
 namespace fs = std::filesystem;
 
-namespace quadbench::cli {
+namespace quadbench::studies {
 namespace {
 
 using json = nlohmann::ordered_json;
@@ -71,10 +73,10 @@ struct Run {
   RunResult result;
 };
 
-Run run(const std::vector<std::string>& set) {
-  Run r{load_or_exit(kScenario, set), {}};
+Run run(const ScenarioSource& scenarios, const std::vector<std::string>& set) {
+  Run r{scenarios.load(kScenario, set), {}};
   const ClosedLoop loop(r.scenario);
-  r.result = simulate_or_exit(r.scenario, loop);
+  r.result = simulate(r.scenario, loop);
   return r;
 }
 
@@ -88,10 +90,10 @@ void write_run(const fs::path& dir, const Run& r) {
 // 1e-4 s), every registered method.
 // --quick: the subset attitude_hysteresis.toml names ([benchmark]
 // quick_integrators).
-std::vector<std::pair<std::string, std::vector<std::string>>> jump_runs(bool quick) {
+std::vector<std::pair<std::string, std::vector<std::string>>> jump_runs(const ScenarioSource& scenarios, bool quick) {
   std::vector<std::string> subset;
   if (quick)
-    for (const NamedIntegrator& n : experiment_or_exit(kScenario).benchmark.quick_integrators) subset.push_back(n.name);
+    for (const NamedIntegrator& n : scenarios.experiment(kScenario).benchmark.quick_integrators) subset.push_back(n.name);
   std::vector<std::pair<std::string, std::vector<std::string>>> out;
   for (const IntegratorInfo& info : integrator_registry()) {
     if (!subset.empty() && std::find(subset.begin(), subset.end(), info.name) == subset.end()) continue;
@@ -109,11 +111,12 @@ std::vector<std::pair<std::string, std::vector<std::string>>> jump_runs(bool qui
 
 }  // namespace
 
-int hysteresis_study_runs(bool quick) {
-  return static_cast<int>(kRules.size() + 2 + jump_runs(quick).size() + (quick ? 0 : 2));
+int hysteresis_study_runs(const ScenarioSource& scenarios, bool quick) {
+  return static_cast<int>(kRules.size() + 2 + jump_runs(scenarios, quick).size() + (quick ? 0 : 2));
 }
 
-int run_hysteresis_study(const fs::path& out, bool quick, const std::function<void(const std::string&)>& step) {
+int run_hysteresis_study(const ScenarioSource& scenarios, const fs::path& out, bool quick,
+                         const std::function<void(const std::string&)>& step) {
   const fs::path dir = out / "hysteresis";
   int failures = 0;
   json study;
@@ -130,7 +133,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   json rules = json::object();
   for (const std::string& rule : kRules) {
     const std::vector<std::string> set = {rule_set(rule), kRows};
-    const Run r = run(set);
+    const Run r = run(scenarios, set);
     write_run(dir / rule, r);
     rules[rule] = run_json(rule, set, r.result);
     if (rule == "hysteresis") study["delta"] = r.scenario.controller.hysteresis;
@@ -144,7 +147,7 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   noise["sensor"] = kSensor;
   for (const std::string rule : {"memoryless", "hysteresis"}) {
     const std::vector<std::string> set = {rule_set(rule), kRows, kSensor};
-    const Run r = run(set);
+    const Run r = run(scenarios, set);
     write_run(dir / ("noise_" + rule), r);
     noise[rule] = run_json(rule, set, r.result);
     if (!r.result.completed()) ++failures;
@@ -156,10 +159,10 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   json jumps = json::array();
   // The jump times are compared with the scenario's own integrator (its
   // file's simulation.integrator) at 1e-12.
-  const std::string reference_integrator = load_or_exit(kScenario, {}).simulation.integrator;
+  const std::string reference_integrator = scenarios.load(kScenario, {}).simulation.integrator;
   double reference = std::nan("");
-  for (const auto& [name, set] : jump_runs(quick)) {
-    const Run r = run(set);
+  for (const auto& [name, set] : jump_runs(scenarios, quick)) {
+    const Run r = run(scenarios, set);
     json j;
     j["integrator"] = name;
     j["set"] = set;
@@ -191,11 +194,11 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
     for (const std::string name : {"hybrid_flip_geometric", "hybrid_flip_geometric_hysteresis"}) {
       // Each file's own integrator, at 1e-12.
       const std::vector<std::string> set = {
-          "simulation.integrator=\"" + load_or_exit(name, {}).simulation.integrator + "\"", "simulation.rtol=1e-12",
+          "simulation.integrator=\"" + scenarios.load(name, {}).simulation.integrator + "\"", "simulation.rtol=1e-12",
           "simulation.atol=1e-12"};
-      const Scenario scenario = load_or_exit(name, set);
+      const Scenario scenario = scenarios.load(name, set);
       const ClosedLoop loop(scenario);
-      const RunResult r = simulate_or_exit(scenario, loop);
+      const RunResult r = simulate(scenario, loop);
       json j;
       j["scenario"] = name;
       j["sign_mode"] = scenario.controller.sign_mode == SignMode::hysteresis ? "hysteresis" : "memoryless";
@@ -225,4 +228,4 @@ int run_hysteresis_study(const fs::path& out, bool quick, const std::function<vo
   return failures;
 }
 
-}  // namespace quadbench::cli
+}  // namespace quadbench::studies

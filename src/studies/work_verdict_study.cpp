@@ -1,6 +1,8 @@
-#include "app/work_verdict_study.hpp"
+#include "studies/work_verdict_study.hpp"
 
-#include "app/cli.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "scenario/loader.hpp"
 #include "sweep/runner.hpp"
 
 #include <nlohmann/json.hpp>
@@ -16,7 +18,7 @@
 
 namespace fs = std::filesystem;
 
-namespace quadbench::cli {
+namespace quadbench::studies {
 namespace {
 
 using json = nlohmann::ordered_json;
@@ -173,11 +175,11 @@ json mechanism_json(const sweep::SweepSpec& spec, const FastSetting& s, const st
 
 }  // namespace
 
-int work_verdict_study_step_count(bool quick) {
+int work_verdict_study_step_count(const ScenarioSource& scenarios, bool quick) {
   (void)quick;
   std::error_code ec;
   int sweeps = 0;
-  for (const auto& entry : fs::directory_iterator(scenarios_dir() / "sweeps", ec))
+  for (const auto& entry : fs::directory_iterator(scenarios.directory() / "sweeps", ec))
     sweeps += entry.path().extension() == ".toml";
   return sweeps * static_cast<int>(fast_settings().size() + 2);
 }
@@ -227,11 +229,11 @@ json singular_hold_json(const sweep::SweepSpec& spec, const std::vector<sweep::S
   return j;
 }
 
-int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
+int run_work_verdict_study(const ScenarioSource& scenarios, const fs::path& out, bool quick, unsigned threads,
                            const std::function<void(const std::string&)>& progress) {
   std::vector<fs::path> files;
   std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(scenarios_dir() / "sweeps", ec))
+  for (const auto& entry : fs::directory_iterator(scenarios.directory() / "sweeps", ec))
     if (entry.path().extension() == ".toml") files.push_back(entry.path());
   std::sort(files.begin(), files.end());
 
@@ -248,13 +250,13 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
     try {
       spec = sweep::load_sweep(file.string(), std::nullopt, std::nullopt);
     } catch (const ConfigError& e) {
-      throw Exit{kExitBadInput, e.what()};
+      throw StudyInputError(e.what());
     }
     const std::vector<std::uint64_t> indices = study_indices(spec, quick);
     const std::uint64_t n = indices.size();
     json sj;
     sj["sweep"] = spec.name;
-    sj["sweep_file"] = fs::relative(file, scenarios_dir().parent_path()).string();
+    sj["sweep_file"] = fs::relative(file, scenarios.directory().parent_path()).string();
     sj["samples"] = n;
     sj["shipped_set"] = spec.fixed_set;
 
@@ -385,4 +387,4 @@ int run_work_verdict_study(const fs::path& out, bool quick, unsigned threads,
   return defects;
 }
 
-}  // namespace quadbench::cli
+}  // namespace quadbench::studies
