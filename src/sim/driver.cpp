@@ -87,6 +87,518 @@ class RowWriter {
   bool derived_;
 };
 
+
+// One run of integrate(): the driver's state between steps, and its
+// phases.  run() is the whole protocol (sim/stepper.hpp):
+//   start; then, until every output row is written or the run ends,
+//     a time event due now,                                  or
+//     one step (to the next breakpoint, t_final, or — for a stepper without
+//     dense output — the next output time),
+//     the state events over it, located on the interpolant, and either
+//       the events taken at their root (rows up to it, the mode switch, a
+//       restart), or
+//       the step accepted (rows up to its end, a time event at its end),
+//     the budgets;
+//   finish.
+// Every buffer a step uses is a member, so a step allocates nothing.
+class Driver {
+ public:
+  Driver(const ClosedLoop& loop, const RunSettings& settings, Stepper& stepper, const std::string& name,
+         std::chrono::steady_clock::time_point wall_start, bool located, int n_events)
+      : loop_(loop), settings_(settings), stepper_(stepper), name_(name), wall_start_(wall_start),
+        located_(located), n_events_(n_events), rows_(loop, settings, result_), x_(loop.initial_state()),
+        mode_(loop.initial_mode(settings.t0, x_, &result_.counters.event_field_evals)),
+        field_(loop, mode_, !located, result_.counters),
+        grid_(settings.t0, settings.t_final, settings.output_step),
+        breakpoints_(loop.schedule().times()),
+        next_breakpoint_(static_cast<std::size_t>(mode_.segment)) {
+    result_.integrator = name;
+    result_.settings = settings;
+    stepper_.bind(field_, settings);
+    // Rows kept in memory: one per output time plus one per event; reserved
+    // up to a cap (a long run's rows belong in a sink, RunSettings::sink).
+    if (!settings.sink)
+      result_.samples.reserve(static_cast<std::size_t>(std::min<long>(grid_.size() + 16, kReservedRowsCap)));
+  }
+
+  RunResult run() {
+    start();
+    while (rows_remain()) {
+      if (ended_already_past_terminal()) break;
+      Limit limit = time_event_limit();
+      if (limit.is_breakpoint && close_in_time(limit.t, t_)) {
+        // A state event landed within round-off of a breakpoint: take the
+        // breakpoint here rather than step ~1e-16 s.
+        take_breakpoint();
+        continue;
+      }
+      if (!stepper_.has_dense_output()) limit = next_output_limit(limit);
+      if (!take_step(limit.t)) break;
+      const Crossing crossing = locate_state_events();
+      if (crossing == Crossing::undetectable) {
+        fail_undetectable_event();
+        break;
+      }
+      if (crossing == Crossing::located) {
+        if (!take_state_events()) break;
+      } else {
+        accept_step(limit);
+      }
+      if (budget_exhausted()) break;
+    }
+    return finish();
+  }
+
+ private:
+  // Where the next step must stop: t_final, the next breakpoint of the
+  // schedule (a time event) before it, or — for a stepper without dense
+  // output — the next output time before either.
+  struct Limit {
+    double t;
+    bool is_breakpoint;
+  };
+  // The step just taken as the driver uses it: [t_a, t_b] with t_b at most
+  // the limit, the state and (when the stepper has it) the field at t_b.
+  struct StepEnd {
+    double t_a = 0.0, t_b = 0.0;
+    const State* x_b = nullptr;
+    const Evaluation* e_b = nullptr;
+    bool must_restart = false;  // t_b was clipped back to the limit
+  };
+  enum class Crossing { none, located, undetectable };
+
+  // ---- start and restart
+
+  // The run's first point: the restart at t0 and its row.
+  void start() {
+    t_ = settings_.t0;
+    restart(t_, x_);
+    rows_.write(t_, x_, mode_, restart_row());
+    zeno_since_ = t_;
+    zeno_count_ = 0;
+  }
+
+  // The field at each restart: the next step's first stage, the event
+  // functions' new sides and the row's derived columns.  Steppers that
+  // evaluate the field themselves get none (`have_restart_` false) unless
+  // the event functions need the whole field (then counted as event work).
+  void restart(double t, const State& s) {
+    const bool first_stage = stepper_.uses_restart_evaluation();
+    have_restart_ = first_stage || (n_events_ > 0 && loop_.events_need_field());
+    if (first_stage) {
+      at_restart_ = field_.evaluate(t, s);
+    } else if (have_restart_) {
+      const FieldContext::EventScope scope(field_);
+      at_restart_ = field_.evaluate(t, s);
+    }
+    stepper_.restart(t, s, at_restart_);
+    refresh_sides(t, s, have_restart_ ? &at_restart_ : nullptr);
+  }
+  const Evaluation* restart_row() const { return have_restart_ ? &at_restart_ : nullptr; }
+
+  // After a restart the functions are re-read in the new mode (from `e`
+  // when the driver has the field there); components that just fired keep
+  // the side they crossed to (their value is ~0 there).
+  // A terminal event (StateEventInfo::terminal) found already past at a
+  // start or restart — e.g. a run that starts inside the heading margin —
+  // ends the run there, as a crossing would (ended_already_past_terminal).
+  void refresh_sides(double t, const State& s, const Evaluation* e) {
+    if (n_events_ == 0) return;
+    event_values(t, s, e, g_start_);
+    for (int i = 0; i < n_events_; ++i) {
+      if (fired_[i] != 0 && !event(i).resets_own_function()) {
+        side_[i] = fired_[i];
+      } else if (sign_of(g_start_[i]) != 0) {
+        side_[i] = sign_of(g_start_[i]);
+      }
+      fired_[i] = 0;
+      if (terminal_past_ < 0 && event(i).terminal && g_start_[i] < 0.0) terminal_past_ = i;
+    }
+  }
+
+  bool ended_already_past_terminal() {
+    if (terminal_past_ < 0) return false;
+    fail(terminal_reason(terminal_past_, t_, " (already past where the run (re)started)"), t_,
+         FailureCause::terminal_event);
+    result_.terminal_event = event(terminal_past_).name;
+    return true;
+  }
+
+  // ---- time events
+
+  Limit time_event_limit() const {
+    if (located_ && next_breakpoint_ < breakpoints_.size() && breakpoints_[next_breakpoint_] < settings_.t_final)
+      return {breakpoints_[next_breakpoint_], true};
+    return {settings_.t_final, false};
+  }
+  // A stepper without dense output must end a step on every output time.
+  Limit next_output_limit(Limit limit) const {
+    if (grid_[next_output_] < limit.t) return {grid_[next_output_], false};
+    return limit;
+  }
+  // The next breakpoint's time event at t_: the mode it switches to, a
+  // restart and the row there.
+  void take_breakpoint() {
+    mode_ = take_time_event(loop_, static_cast<int>(next_breakpoint_), t_, x_, mode_, result_.events,
+                            &result_.counters.event_field_evals);
+    ++next_breakpoint_;
+    restart(t_, x_);
+    row_at(t_, x_, restart_row());
+  }
+
+  // ---- one step
+
+  // One step of the stepper toward `limit`, described in step_.  False: the
+  // run failed (the solver's reason, or a non-finite state).
+  bool take_step(double limit) {
+    std::string reason;
+    if (!stepper_.step(limit, reason)) {
+      fail(reason, stepper_.t_end());
+      return false;
+    }
+    ++result_.counters.steps;
+    step_.t_a = stepper_.t_begin();
+    step_.t_b = stepper_.t_end();
+    step_.x_b = &stepper_.x_end();
+    step_.e_b = stepper_.end_evaluation();
+    step_.must_restart = false;
+    if (step_.t_b > limit && !close_in_time(step_.t_b, limit)) {
+      // A stepper that steps past its limit: the state at the limit comes
+      // from its interpolant, and it restarts there.
+      stepper_.interpolate(limit, clipped_);
+      step_.x_b = &clipped_;
+      step_.e_b = nullptr;
+      step_.t_b = limit;
+      step_.must_restart = true;
+    } else if (close_in_time(step_.t_b, limit)) {
+      step_.t_b = limit;
+    }
+    if (!all_finite(*step_.x_b)) {
+      std::ostringstream s;
+      s << "nonfinite: the state became NaN/Inf in the step from t = " << step_.t_a << " to " << step_.t_b;
+      fail(s.str(), step_.t_a);
+      return false;
+    }
+    return true;
+  }
+
+  // ---- state events: sign change over the step, located on the interpolant
+
+  // Reads the event functions at the step's end (g_end_).  A component
+  // that left its side crossed; with dense output each crossing's root is
+  // located (theta_of_, the earliest theta_root_, as fractions of the
+  // step); without it the first crossing is undetectable.
+  Crossing locate_state_events() {
+    if (n_events_ == 0 || !(step_.t_b > step_.t_a)) return Crossing::none;
+    event_values(step_.t_b, *step_.x_b, step_.e_b, g_end_);
+    theta_root_ = 2.0;
+    bool crossed = false;
+    for (int i = 0; i < n_events_; ++i) {
+      theta_of_[i] = 2.0;
+      const int s_end = sign_of(g_end_[i]);
+      if (s_end == 0 || s_end == side_[i]) continue;
+      crossed = true;
+      if (!stepper_.has_dense_output()) break;
+      theta_of_[i] = locate_root(i);
+      theta_root_ = std::min(theta_root_, theta_of_[i]);
+    }
+    if (crossed && !stepper_.has_dense_output()) return Crossing::undetectable;
+    return crossed ? Crossing::located : Crossing::none;
+  }
+
+  // Illinois false position on component i over the step, in θ ∈ [0, 1],
+  // to kEventTimeTolerance in time: the bracket's far end b (g across).
+  double locate_root(int i) {
+    const double h = step_.t_b - step_.t_a;
+    // Bracket [a, b] in θ with g(a) on `side`, g(b) across.
+    double a = 0.0, b = 1.0;
+    double ga = side_[i] * std::max(std::abs(g_start_[i]), 1e-300);
+    if (sign_of(g_start_[i]) == side_[i]) ga = g_start_[i];
+    double gb = g_end_[i];
+    int stuck = 0;
+    for (int it = 0; it < kMaxLocalisationIterations && (b - a) * h > kEventTimeTolerance; ++it) {
+      double theta = (a * gb - b * ga) / (gb - ga);
+      if (!(theta > a && theta < b)) theta = 0.5 * (a + b);
+      const double min_width = 0.01 * (b - a);  // keep the bracket shrinking from both sides
+      theta = std::clamp(theta, a + min_width, b - min_width);
+      stepper_.interpolate(step_.t_a + theta * h, interpolated_);
+      ++result_.counters.event_iterations;
+      event_values(step_.t_a + theta * h, interpolated_, nullptr, g_probe_);
+      const double gp = g_probe_[i];
+      if (sign_of(gp) == side_[i] || gp == 0.0) {
+        a = theta;
+        ga = gp == 0.0 ? ga : gp;
+        if (stuck == -1) gb *= 0.5;  // Illinois modification
+        stuck = -1;
+      } else {
+        b = theta;
+        gb = gp;
+        if (stuck == 1) ga *= 0.5;
+        stuck = 1;
+      }
+    }
+    return b;
+  }
+
+  // A crossing in a step of a stepper without dense output ends the run:
+  // the event cannot be located.
+  void fail_undetectable_event() {
+    for (int i = 0; i < n_events_; ++i) {
+      const int s_end = sign_of(g_end_[i]);
+      if (s_end == 0 || s_end == side_[i]) continue;
+      fail("state event '" + event(i).name + "' fired in (" + seconds(step_.t_a) + ", " + seconds(step_.t_b) +
+               "] s: " + name_ + " has no dense output, so it cannot locate state events",
+           step_.t_a);
+      break;
+    }
+  }
+
+  // The located events taken at their root: the rows before it, the
+  // records, then the end of the run (a terminal event, chattering) or the
+  // mode switch and restart there.  False: the run ended.
+  bool take_state_events() {
+    const int terminal = record_state_events();
+    if (terminal >= 0) {
+      end_at_terminal_event(terminal);
+      return false;
+    }
+    if (chattering()) return false;
+    switch_mode_at_root();
+    return true;
+  }
+
+  // Every component whose root lies within the location tolerance of the
+  // first one fires together (as CVodeGetRootInfo reports); t_root_ and
+  // x_root_ are the root's; the rows strictly before it are written and one
+  // EventRecord a firing component.  Returns the first terminal component
+  // that fired, or -1.
+  int record_state_events() {
+    const double h = step_.t_b - step_.t_a;
+    t_root_ = theta_root_ >= 1.0 ? step_.t_b : step_.t_a + theta_root_ * h;
+    for (int i = 0; i < n_events_; ++i) {
+      const bool fires = theta_of_[i] <= 1.0 && (theta_of_[i] - theta_root_) * h <= 2.0 * kEventTimeTolerance;
+      fired_[i] = fires ? -side_[i] : 0;
+    }
+    // The state at the root is the interpolant's (where g was found to
+    // vanish), as CVODE's root finding does; the interpolant is third
+    // order, so a restart from it keeps every method's order.
+    if (theta_root_ >= 1.0) {
+      x_root_ = *step_.x_b;
+    } else {
+      stepper_.interpolate(t_root_, x_root_);
+    }
+    rows_between(step_.t_a, t_root_);
+    int terminal = -1;
+    for (int i = 0; i < n_events_; ++i) {
+      if (fired_[i] == 0) continue;
+      EventRecord ev;
+      ev.name = event(i).name;
+      ev.t = t_root_;
+      ev.kind = EventRecord::Kind::state;
+      ev.direction = fired_[i];
+      result_.events.push_back(ev);
+      if (terminal < 0 && event(i).terminal) terminal = i;
+    }
+    return terminal;
+  }
+
+  // The run ends at the root: its last row is the state there, in the mode
+  // before the event (the only one defined at it).
+  void end_at_terminal_event(int terminal) {
+    t_ = t_root_;
+    x_ = x_root_;
+    row_at(t_, x_, nullptr);
+    fail(terminal_reason(terminal, t_root_, ""), t_root_, FailureCause::terminal_event);
+    result_.terminal_event = event(terminal).name;
+  }
+
+  // More than kZenoEvents roots within kZenoWindow (relative) of the first
+  // of them end the run as chattering (driver.hpp).
+  bool chattering() {
+    if (t_root_ - zeno_since_ <= kZenoWindow * std::max(1.0, std::abs(t_root_))) {
+      if (++zeno_count_ > kZenoEvents) {
+        fail("event chattering (Zeno): '" + result_.events.back().name + "' and others fired " +
+                 std::to_string(zeno_count_) + " times within " + seconds(t_root_ - zeno_since_) +
+                 " s at t = " + seconds(t_root_),
+             t_root_);
+        return true;
+      }
+    } else {
+      zeno_since_ = t_root_;
+      zeno_count_ = 1;
+    }
+    return false;
+  }
+
+  // The closed loop's mode after the fired events, a restart at the root
+  // and its row.
+  void switch_mode_at_root() {
+    const int h_before = mode_.sign.h;
+    mode_ = loop_.after_state_events(t_root_, x_root_, mode_, fired_.data(), &result_.counters.event_field_evals);
+    if (mode_.sign.h != h_before && !loop_.hysteresis_jump_fired(fired_.data())) {
+      // A jump made due by another event's discontinuity (docs/model.md §10):
+      // recorded like the located one.
+      result_.events.push_back({kHysteresisJumpName, t_root_, EventRecord::Kind::state, -1});
+    }
+    x_ = x_root_;
+    t_ = t_root_;
+    restart(t_, x_);
+    row_at(t_, x_, restart_row());
+  }
+
+  // ---- a step without events
+
+  // The rows inside the step, the step's end as the new current point (its
+  // event values the next step's start), then the time event at its end,
+  // or the row on an output time there (and a restart after a clipped
+  // step).
+  void accept_step(const Limit& limit) {
+    rows_between(step_.t_a, step_.t_b);
+    t_ = step_.t_b;
+    x_ = *step_.x_b;
+    if (n_events_ > 0) {
+      for (int i = 0; i < n_events_; ++i) {
+        g_start_[i] = g_end_[i];
+        if (sign_of(g_start_[i]) != 0) side_[i] = sign_of(g_start_[i]);
+      }
+    }
+    if (limit.is_breakpoint && t_ == limit.t) {
+      take_breakpoint();
+    } else {
+      if (rows_remain() && close_in_time(grid_[next_output_], t_)) row_at(t_, x_, step_.e_b);
+      if (step_.must_restart && rows_remain()) restart(t_, x_);
+    }
+  }
+
+  // ---- output rows
+
+  bool rows_remain() const { return next_output_ < grid_.size(); }
+  // Rows strictly inside (t_a, t_b), from the interpolant.
+  void rows_between(double t_a, double t_b) {
+    while (rows_remain()) {
+      const double t_out = grid_[next_output_];
+      if (t_out > t_b || close_in_time(t_out, t_b)) return;
+      if (!close_in_time(t_out, t_a) || t_out > t_a) {
+        stepper_.interpolate(t_out, interpolated_);
+        rows_.write(t_out, interpolated_, mode_, nullptr);
+      }
+      ++next_output_;
+    }
+  }
+  // The row at a step end or event instant; an output time within
+  // round-off of t is this row.
+  void row_at(double t, const State& s, const Evaluation* e) {
+    if (rows_remain() && close_in_time(grid_[next_output_], t)) {
+      rows_.write(grid_[next_output_], s, mode_, e, t);
+      ++next_output_;
+    } else {
+      rows_.write(t, s, mode_, e);
+    }
+  }
+
+  // ---- budgets
+
+  // After every step: exactly max_steps steps, then the named failure
+  // (unless that step finished the run); the wall clock; SIGINT/SIGTERM
+  // (sim/interrupt.hpp), which stops the run as a budget would, keeping the
+  // rows written so far.  True: the run ended.
+  bool budget_exhausted() {
+    if (result_.counters.steps >= settings_.max_steps && rows_remain()) {
+      fail("step budget exhausted (max_steps = " + std::to_string(settings_.max_steps) + ")", t_,
+           FailureCause::budget);
+      return true;
+    }
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+    if (elapsed > settings_.max_wall_seconds) {
+      std::ostringstream s;
+      s << "wall-clock budget exhausted (max_wall_seconds = " << settings_.max_wall_seconds << ")";
+      fail(s.str(), t_, FailureCause::budget);
+      return true;
+    }
+    if (const int sig = interrupt_signal(); sig != 0) {
+      fail("interrupted by " + signal_name(sig) + " at t = " + seconds(t_) + " s", t_, FailureCause::interrupted);
+      result_.status = RunStatus::interrupted;
+      return true;
+    }
+    return false;
+  }
+
+  // ---- finish
+
+  // The solver's own counters folded in, the total, the wall time.
+  RunResult finish() {
+    Counters& counters = result_.counters;
+    stepper_.finish(counters);
+    counters.field_evals_total = counters.rhs_evals + counters.event_field_evals + counters.dense_output_evals;
+    result_.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+    return std::move(result_);
+  }
+
+  // ---- shared by the phases
+
+  const StateEventInfo& event(int i) const { return loop_.state_events()[static_cast<std::size_t>(i)]; }
+
+  void event_values(double t, const State& s, const Evaluation* e, EventValues& g) {
+    ++result_.counters.event_evals;
+    if (e != nullptr) {
+      loop_.state_event_functions(t, *e, mode_, g.data());
+    } else {
+      loop_.state_event_functions(t, s, mode_, g.data(), &result_.counters.event_field_evals);
+    }
+  }
+
+  std::string terminal_reason(int i, double when, const char* how) const {
+    const StateEventInfo& info = event(i);
+    return info.name + " at t = " + seconds(when) + " s" + how + ": " + info.why;
+  }
+
+  void fail(const std::string& reason, double when, FailureCause cause = FailureCause::solver) {
+    result_.status = RunStatus::failed;
+    result_.reason = reason;
+    result_.failure_time = when;
+    result_.cause = cause;
+  }
+
+  const ClosedLoop& loop_;
+  const RunSettings& settings_;
+  Stepper& stepper_;
+  const std::string& name_;
+  const std::chrono::steady_clock::time_point wall_start_;
+  const bool located_;
+  const int n_events_;
+
+  RunResult result_;
+  RowWriter rows_;
+  // The current point and mode (field_ reads mode_).
+  double t_ = 0.0;
+  State x_;
+  Mode mode_;
+  const FieldContext field_;
+
+  const OutputGrid grid_;
+  const std::vector<double>& breakpoints_;
+  long next_output_ = 1;
+  std::size_t next_breakpoint_;
+
+  // The event functions at the current point (g_start_), the step's end and
+  // a location probe; the side each component is on, and the direction of
+  // the components that just fired (0: did not).
+  EventValues g_start_{}, g_end_{}, g_probe_{};
+  EventSigns side_{}, fired_{};
+  int terminal_past_ = -1;
+  // The located roots of the step (fractions of it) and the earliest.
+  std::array<double, kMaxStateEvents> theta_of_{};
+  double theta_root_ = 2.0;
+  double t_root_ = 0.0;
+  double zeno_since_ = 0.0;
+  int zeno_count_ = 0;
+
+  Evaluation at_restart_;
+  bool have_restart_ = false;
+  StepEnd step_;
+  State interpolated_, clipped_, x_root_;
+};
+
 }  // namespace
 
 RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper& stepper,
@@ -104,346 +616,8 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   const int n_events = located ? loop.num_state_events() : 0;
   if (n_events > kMaxStateEvents) throw std::logic_error("more state events than the driver holds");
 
-  RunResult result;
-  result.integrator = name;
-  result.settings = settings;
-  Counters& counters = result.counters;
-  RowWriter rows(loop, settings, result);
-
-  State x = loop.initial_state();
-  Mode mode = loop.initial_mode(settings.t0, x, &counters.event_field_evals);
-  const FieldContext field(loop, mode, !located, counters);
-  stepper.bind(field, settings);
-
-  const OutputGrid grid(settings.t0, settings.t_final, settings.output_step);
-  // Rows kept in memory: one per output time plus one per event; reserved up
-  // to a cap (a long run's rows belong in a sink, RunSettings::sink).
-  if (!settings.sink)
-    result.samples.reserve(static_cast<std::size_t>(std::min<long>(grid.size() + 16, kReservedRowsCap)));
-  const std::vector<double>& breakpoints = loop.schedule().times();
-  long next_output = 1;
-  std::size_t next_breakpoint = static_cast<std::size_t>(mode.segment);
-
-  EventValues g_start{}, g_end{}, g_probe{};
-  EventSigns side{}, fired{};
-  auto event_values = [&](double t, const State& s, const Evaluation* e, EventValues& g) {
-    ++counters.event_evals;
-    if (e != nullptr) {
-      loop.state_event_functions(t, *e, mode, g.data());
-    } else {
-      loop.state_event_functions(t, s, mode, g.data(), &counters.event_field_evals);
-    }
-  };
-  // After a restart the functions are re-read in the new mode (from `e`
-  // when the driver has the field there); components that just fired keep
-  // the side they crossed to (their value is ~0 there).
-  // A terminal event (StateEventInfo::terminal) found already past at a
-  // start or restart — e.g. a run that starts inside the heading margin —
-  // ends the run there, as a crossing would.
-  int terminal_past = -1;
-  auto refresh_sides = [&](double t, const State& s, const Evaluation* e) {
-    if (n_events == 0) return;
-    event_values(t, s, e, g_start);
-    for (int i = 0; i < n_events; ++i) {
-      if (fired[i] != 0 && !loop.state_events()[static_cast<std::size_t>(i)].resets_own_function()) {
-        side[i] = fired[i];
-      } else if (sign_of(g_start[i]) != 0) {
-        side[i] = sign_of(g_start[i]);
-      }
-      fired[i] = 0;
-      if (terminal_past < 0 && loop.state_events()[static_cast<std::size_t>(i)].terminal && g_start[i] < 0.0)
-        terminal_past = i;
-    }
-  };
-  auto terminal_reason = [&](int i, double when, const char* how) {
-    const StateEventInfo& info = loop.state_events()[static_cast<std::size_t>(i)];
-    return info.name + " at t = " + seconds(when) + " s" + how + ": " + info.why;
-  };
-  // The field at each restart: the next step's first stage, the event
-  // functions' new sides and the row's derived columns.  Steppers that
-  // evaluate the field themselves get none (`have_restart` false) unless
-  // the event functions need the whole field (then counted as event work).
-  Evaluation at_restart;
-  bool have_restart = false;
-  auto restart = [&](double t, const State& s) {
-    const bool first_stage = stepper.uses_restart_evaluation();
-    have_restart = first_stage || (n_events > 0 && loop.events_need_field());
-    if (first_stage) {
-      at_restart = field.evaluate(t, s);
-    } else if (have_restart) {
-      const FieldContext::EventScope scope(field);
-      at_restart = field.evaluate(t, s);
-    }
-    stepper.restart(t, s, at_restart);
-    refresh_sides(t, s, have_restart ? &at_restart : nullptr);
-  };
-  auto restart_row = [&]() { return have_restart ? &at_restart : nullptr; };
-  auto fail = [&](const std::string& reason, double when, FailureCause cause = FailureCause::solver) {
-    result.status = RunStatus::failed;
-    result.reason = reason;
-    result.failure_time = when;
-    result.cause = cause;
-  };
-  // Rows strictly inside (t_a, t_b), from the interpolant.
-  State interpolated;
-  auto rows_between = [&](double t_a, double t_b) {
-    while (next_output < grid.size()) {
-      const double t_out = grid[next_output];
-      if (t_out > t_b || close_in_time(t_out, t_b)) return;
-      if (!close_in_time(t_out, t_a) || t_out > t_a) {
-        stepper.interpolate(t_out, interpolated);
-        rows.write(t_out, interpolated, mode, nullptr);
-      }
-      ++next_output;
-    }
-  };
-  // The row at a step end or event instant; an output time within
-  // round-off of t is this row.
-  auto row_at = [&](double t, const State& s, const Evaluation* e) {
-    if (next_output < grid.size() && close_in_time(grid[next_output], t)) {
-      rows.write(grid[next_output], s, mode, e, t);
-      ++next_output;
-    } else {
-      rows.write(t, s, mode, e);
-    }
-  };
-
-  double t = settings.t0;
-  restart(t, x);
-  rows.write(t, x, mode, restart_row());
-  double zeno_since = t;
-  int zeno_count = 0;
-
-  while (next_output < grid.size()) {
-    if (terminal_past >= 0) {
-      fail(terminal_reason(terminal_past, t, " (already past where the run (re)started)"), t,
-           FailureCause::terminal_event);
-      result.terminal_event = loop.state_events()[static_cast<std::size_t>(terminal_past)].name;
-      break;
-    }
-    double limit = settings.t_final;
-    bool limit_is_breakpoint = false;
-    if (located && next_breakpoint < breakpoints.size() && breakpoints[next_breakpoint] < settings.t_final) {
-      limit = breakpoints[next_breakpoint];
-      limit_is_breakpoint = true;
-    }
-    if (limit_is_breakpoint && close_in_time(limit, t)) {
-      // A state event landed within round-off of a breakpoint: take the
-      // breakpoint here rather than step ~1e-16 s.
-      mode = take_time_event(loop, static_cast<int>(next_breakpoint), t, x, mode, result.events,
-                             &counters.event_field_evals);
-      ++next_breakpoint;
-      restart(t, x);
-      row_at(t, x, restart_row());
-      continue;
-    }
-    if (!stepper.has_dense_output() && grid[next_output] < limit) {
-      limit = grid[next_output];
-      limit_is_breakpoint = false;
-    }
-
-    std::string reason;
-    if (!stepper.step(limit, reason)) {
-      fail(reason, stepper.t_end());
-      break;
-    }
-    ++counters.steps;
-    const double t_a = stepper.t_begin();
-    double t_b = stepper.t_end();
-    const State* x_b = &stepper.x_end();
-    const Evaluation* e_b = stepper.end_evaluation();
-    State clipped;
-    bool must_restart = false;
-    if (t_b > limit && !close_in_time(t_b, limit)) {
-      // A stepper that steps past its limit: the state at the limit comes
-      // from its interpolant, and it restarts there.
-      stepper.interpolate(limit, clipped);
-      x_b = &clipped;
-      e_b = nullptr;
-      t_b = limit;
-      must_restart = true;
-    } else if (close_in_time(t_b, limit)) {
-      t_b = limit;
-    }
-    if (!all_finite(*x_b)) {
-      std::ostringstream s;
-      s << "nonfinite: the state became NaN/Inf in the step from t = " << t_a << " to " << t_b;
-      fail(s.str(), t_a);
-      break;
-    }
-
-    // ---- state events: sign change over the step, located on the interpolant.
-    bool event_taken = false;
-    if (n_events > 0 && t_b > t_a) {
-      event_values(t_b, *x_b, e_b, g_end);
-      double theta_root = 2.0;
-      std::array<double, kMaxStateEvents> theta_of{};
-      const double h = t_b - t_a;
-      bool crossed = false;
-      for (int i = 0; i < n_events; ++i) {
-        theta_of[i] = 2.0;
-        const int s_end = sign_of(g_end[i]);
-        if (s_end == 0 || s_end == side[i]) continue;
-        crossed = true;
-        if (!stepper.has_dense_output()) break;
-        // Bracket [a, b] in θ with g(a) on `side`, g(b) across.
-        double a = 0.0, b = 1.0;
-        double ga = side[i] * std::max(std::abs(g_start[i]), 1e-300);
-        if (sign_of(g_start[i]) == side[i]) ga = g_start[i];
-        double gb = g_end[i];
-        int stuck = 0;
-        for (int it = 0; it < kMaxLocalisationIterations && (b - a) * h > kEventTimeTolerance; ++it) {
-          double theta = (a * gb - b * ga) / (gb - ga);
-          if (!(theta > a && theta < b)) theta = 0.5 * (a + b);
-          const double min_width = 0.01 * (b - a);  // keep the bracket shrinking from both sides
-          theta = std::clamp(theta, a + min_width, b - min_width);
-          stepper.interpolate(t_a + theta * h, interpolated);
-          ++counters.event_iterations;
-          event_values(t_a + theta * h, interpolated, nullptr, g_probe);
-          const double gp = g_probe[i];
-          if (sign_of(gp) == side[i] || gp == 0.0) {
-            a = theta;
-            ga = gp == 0.0 ? ga : gp;
-            if (stuck == -1) gb *= 0.5;  // Illinois modification
-            stuck = -1;
-          } else {
-            b = theta;
-            gb = gp;
-            if (stuck == 1) ga *= 0.5;
-            stuck = 1;
-          }
-        }
-        theta_of[i] = b;
-        theta_root = std::min(theta_root, b);
-      }
-      if (crossed && !stepper.has_dense_output()) {
-        for (int i = 0; i < n_events; ++i) {
-          const int s_end = sign_of(g_end[i]);
-          if (s_end == 0 || s_end == side[i]) continue;
-          fail("state event '" + loop.state_events()[static_cast<std::size_t>(i)].name + "' fired in (" +
-                   seconds(t_a) + ", " + seconds(t_b) + "] s: " + name +
-                   " has no dense output, so it cannot locate state events",
-               t_a);
-          break;
-        }
-        break;
-      }
-      if (crossed) {
-        // Every component whose root lies within the location tolerance of
-        // the first one fires together (as CVodeGetRootInfo reports).
-        const double t_root = theta_root >= 1.0 ? t_b : t_a + theta_root * h;
-        for (int i = 0; i < n_events; ++i) {
-          const bool fires = theta_of[i] <= 1.0 && (theta_of[i] - theta_root) * h <= 2.0 * kEventTimeTolerance;
-          fired[i] = fires ? -side[i] : 0;
-        }
-        // The state at the root is the interpolant's (where g was found to
-        // vanish), as CVODE's root finding does; the interpolant is third
-        // order, so a restart from it keeps every method's order.
-        State x_root;
-        if (theta_root >= 1.0) {
-          x_root = *x_b;
-        } else {
-          stepper.interpolate(t_root, x_root);
-        }
-        rows_between(t_a, t_root);
-        int terminal = -1;
-        for (int i = 0; i < n_events; ++i) {
-          if (fired[i] == 0) continue;
-          EventRecord ev;
-          ev.name = loop.state_events()[static_cast<std::size_t>(i)].name;
-          ev.t = t_root;
-          ev.kind = EventRecord::Kind::state;
-          ev.direction = fired[i];
-          result.events.push_back(ev);
-          if (terminal < 0 && loop.state_events()[static_cast<std::size_t>(i)].terminal) terminal = i;
-        }
-        if (terminal >= 0) {
-          // The run ends at the root: its last row is the state there, in
-          // the mode before the event (the only one defined at it).
-          t = t_root;
-          x = x_root;
-          row_at(t, x, nullptr);
-          fail(terminal_reason(terminal, t_root, ""), t_root, FailureCause::terminal_event);
-          result.terminal_event = loop.state_events()[static_cast<std::size_t>(terminal)].name;
-          break;
-        }
-        if (t_root - zeno_since <= kZenoWindow * std::max(1.0, std::abs(t_root))) {
-          if (++zeno_count > kZenoEvents) {
-            fail("event chattering (Zeno): '" + result.events.back().name + "' and others fired " +
-                     std::to_string(zeno_count) + " times within " + seconds(t_root - zeno_since) +
-                     " s at t = " + seconds(t_root),
-                 t_root);
-            break;
-          }
-        } else {
-          zeno_since = t_root;
-          zeno_count = 1;
-        }
-        const int h_before = mode.sign.h;
-        mode = loop.after_state_events(t_root, x_root, mode, fired.data(), &counters.event_field_evals);
-        if (mode.sign.h != h_before && !loop.hysteresis_jump_fired(fired.data())) {
-          // A jump made due by another event's discontinuity (docs/model.md §10):
-          // recorded like the located one.
-          result.events.push_back({kHysteresisJumpName, t_root, EventRecord::Kind::state, -1});
-        }
-        x = x_root;
-        t = t_root;
-        restart(t, x);
-        row_at(t, x, restart_row());
-        event_taken = true;
-      }
-    }
-
-    if (!event_taken) {
-      rows_between(t_a, t_b);
-      t = t_b;
-      x = *x_b;
-      if (n_events > 0) {
-        for (int i = 0; i < n_events; ++i) {
-          g_start[i] = g_end[i];
-          if (sign_of(g_start[i]) != 0) side[i] = sign_of(g_start[i]);
-        }
-      }
-      if (limit_is_breakpoint && t == limit) {
-        mode = take_time_event(loop, static_cast<int>(next_breakpoint), t, x, mode, result.events,
-                               &counters.event_field_evals);
-        ++next_breakpoint;
-        restart(t, x);
-        row_at(t, x, restart_row());
-      } else {
-        if (next_output < grid.size() && close_in_time(grid[next_output], t)) row_at(t, x, e_b);
-        if (must_restart && next_output < grid.size()) restart(t, x);
-      }
-    }
-
-    // Exactly max_steps steps, then the named failure (unless that step
-    // finished the run).
-    if (counters.steps >= settings.max_steps && next_output < grid.size()) {
-      fail("step budget exhausted (max_steps = " + std::to_string(settings.max_steps) + ")", t, FailureCause::budget);
-      break;
-    }
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    if (elapsed > settings.max_wall_seconds) {
-      std::ostringstream s;
-      s << "wall-clock budget exhausted (max_wall_seconds = " << settings.max_wall_seconds << ")";
-      fail(s.str(), t, FailureCause::budget);
-      break;
-    }
-    // SIGINT/SIGTERM (sim/interrupt.hpp): stop here, as a budget would, and
-    // keep the rows written so far.
-    if (const int sig = interrupt_signal(); sig != 0) {
-      fail("interrupted by " + signal_name(sig) + " at t = " + seconds(t) + " s", t, FailureCause::interrupted);
-      result.status = RunStatus::interrupted;
-      break;
-    }
-  }
-
-  stepper.finish(counters);
-  counters.field_evals_total = counters.rhs_evals + counters.event_field_evals + counters.dense_output_evals;
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return result;
+  Driver driver(loop, settings, stepper, name, wall_start, located, n_events);
+  return driver.run();
 }
 
 }  // namespace quadbench
