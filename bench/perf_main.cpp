@@ -18,7 +18,9 @@
 // A sweep stops when a run exceeds --max-run-seconds, when the error is
 // below a tenth of the smallest target, or when the error stops improving.
 // perf.json is written atomically (quadbench's atomic_write: temp file,
-// fsync, rename), non-finite numbers as "nan"/"inf" (io/json.hpp).  With --md-out /
+// fsync, rename), non-finite numbers as "nan"/"inf" (io/json.hpp).  The Lie
+// operations' micro timings (but the chained R·exp) are Google Benchmark cases
+// (google_benchmark_timings; --micro-json keeps its JSON).  With --md-out /
 // --figures-dir the driver then runs bench/peers/perf_figure.py on it.
 #include "analysis/compare.hpp"
 #include "analysis/metrics.hpp"
@@ -41,6 +43,7 @@
 #include <time.h>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <limits>
@@ -87,6 +90,7 @@ struct Options {
   std::string perf_out;
   std::string md_out;
   std::string figures_dir;
+  std::string micro_json;
   bool quick = false;
   bool scipy = true;
   double max_run_seconds = 2.0;
@@ -100,6 +104,8 @@ Options parse(int argc, char** argv) {
   app.add_option("--perf-out,--perf-json", o.perf_out, "perf.json to write")->required();
   app.add_option("--md-out", o.md_out, "PERF.md to write (bench/peers/perf_figure.py)");
   app.add_option("--figures-dir", o.figures_dir, "directory for the work-precision figures");
+  app.add_option("--micro-json", o.micro_json,
+                 "Google Benchmark's JSON of the Lie-operation timings (its --benchmark_out) to write");
   app.add_flag("--quick", o.quick, "coarser sweeps, fewer repeats (a smoke run, not a measurement)");
   app.add_flag("!--no-scipy", o.scipy, "skip the SciPy peer");
   app.add_option("--max-run-seconds", o.max_run_seconds, "a sweep stops after a run slower than this")
@@ -230,6 +236,59 @@ json spread_json(const std::vector<double>& v) {
 
 json timing_json(const Timing& t) { return {{"ns", t.ns}, {"ns_wall", t.ns_wall}, {"ns_wall_min", t.ns_min}}; }
 
+// Collects every repetition Google Benchmark reports (its aggregates are
+// left out: the statistics are taken here, as Samples::timing takes them).
+class RepetitionCollector : public benchmark::BenchmarkReporter {
+ public:
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      if (r.run_type != Run::RT_Iteration) continue;
+      if (r.error_occurred && error.empty()) error = r.benchmark_name() + ": " + r.error_message;
+      Samples& s = samples[r.benchmark_name()];
+      s.cpu.push_back(r.GetAdjustedCPUTime());
+      s.wall.push_back(r.GetAdjustedRealTime());
+    }
+  }
+  std::map<std::string, Samples> samples;  // by benchmark name, ns per call
+  std::string error;                       // the first repetition that failed
+};
+
+// Runs `cases` (name, body) as Google Benchmark cases: `repetitions`
+// repetitions of at least 10 ms each (its min_time, in place of
+// time_per_call's batches), the repetitions of all cases in random
+// interleaved order, its JSON output to `json_out` when given.  Each case's
+// Timing is over its repetitions: cpu_time (the benchmark thread's CPU
+// time) median, real_time median and minimum — time_per_call's statistics.
+std::map<std::string, Timing> google_benchmark_timings(
+    const std::vector<std::pair<std::string, std::function<void(benchmark::State&)>>>& cases, int repetitions,
+    const std::string& json_out) {
+  std::vector<std::string> args = {"quadbench_perf", "--benchmark_min_time=0.01",
+                                   "--benchmark_repetitions=" + std::to_string(repetitions),
+                                   "--benchmark_enable_random_interleaving=true"};
+  if (!json_out.empty()) {
+    args.push_back("--benchmark_out=" + json_out);
+    args.push_back("--benchmark_out_format=json");
+  }
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  int argc = static_cast<int>(argv.size());
+  benchmark::Initialize(&argc, argv.data());
+  for (const auto& [name, body] : cases) benchmark::RegisterBenchmark(name.c_str(), body)->Unit(benchmark::kNanosecond);
+  RepetitionCollector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+  benchmark::ClearRegisteredBenchmarks();
+  if (!collector.error.empty()) throw std::runtime_error(collector.error);
+  std::map<std::string, Timing> out;
+  for (const auto& [name, body] : cases) {
+    const auto it = collector.samples.find(name);
+    if (it == collector.samples.end() || it->second.wall.empty())
+      throw std::runtime_error("Google Benchmark reported no repetition of " + name);
+    out[name] = it->second.timing();
+  }
+  return out;
+}
+
 json micro_timings(const Options& o) {
   const int batches = o.quick ? 5 : 21;
   json micro;
@@ -243,7 +302,10 @@ json micro_timings(const Options& o) {
       "makes, ((stages - w) rho + w) whole evaluations, w of them whole as the field counted them (0: every "
       "stage, the end one included, is a stage evaluation; the driver completes the end one's output columns "
       "only where it writes a row there), rho "
-      "(stage_over_whole) the median tangent-only / whole ratio of interleaved batches at the same state";
+      "(stage_over_whole) the median tangent-only / whole ratio of interleaved batches at the same state; "
+      "the Lie operations but R*exp (chained): Google Benchmark cases, " + std::to_string(batches) +
+      " repetitions of at least 10 ms each in random interleaved order (--benchmark_enable_random_interleaving), "
+      "the same statistics over its repetitions (cpu_time: the benchmark thread's CPU time; real_time)";
   json field = json::array(), steps = json::array(), lie_ops = json::array();
   for (const std::string& name : field_scenarios()) {
     const Problem& p = problem(name);
@@ -267,7 +329,10 @@ json micro_timings(const Options& o) {
   // One R·exp(û) of a stage-sized increment, chained (each product feeds
   // the next, as a group method's stages feed its field evaluations): what
   // one of a method's own exponentials costs, so a step's overhead can also
-  // be given without them (without_exponentials_pct).
+  // be given without them (without_exponentials_pct).  Timed in batches
+  // like the steps it is set against: as a Google Benchmark case the same
+  // loop compiles to different code and measures another number
+  // (bench/README.md).
   Mat3 R_chain = Mat3::Identity();
   Vec3 u_stage(0.006, -0.007, 0.0041);
   const Timing right_exp = time_per_call(
@@ -277,6 +342,50 @@ json micro_timings(const Options& o) {
         benchmark::DoNotOptimize(R_chain);
       },
       batches);
+  // The other Lie operations, as Google Benchmark cases
+  // (google_benchmark_timings).
+  const std::vector<std::pair<std::string, std::function<void(benchmark::State&)>>> lie_cases = {
+      {"exp",
+       [](benchmark::State& state) {
+         Vec3 w(0.31, -0.12, 0.77);
+         for (auto _ : state) {
+           benchmark::DoNotOptimize(w);
+           Mat3 r = lie::exp(w);
+           benchmark::DoNotOptimize(r);
+         }
+       }},
+      {"log",
+       [](benchmark::State& state) {
+         Mat3 R = lie::exp(Vec3(0.31, -0.12, 0.77));
+         for (auto _ : state) {
+           benchmark::DoNotOptimize(R);
+           Vec3 r = lie::log(R);
+           benchmark::DoNotOptimize(r);
+         }
+       }},
+      {"dexpinv",
+       [](benchmark::State& state) {
+         Vec3 u(0.0031, -0.0012, 0.0077), v(0.5, 1.5, -2.0);
+         for (auto _ : state) {
+           benchmark::DoNotOptimize(u);
+           benchmark::DoNotOptimize(v);
+           Vec3 r = lie::dexpinv(u, v);
+           benchmark::DoNotOptimize(r);
+         }
+       }},
+      {"quat_mul",
+       [](benchmark::State& state) {
+         Eigen::Quaterniond a(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()));
+         Eigen::Quaterniond b(Eigen::AngleAxisd(-1.1, Vec3(0, 1, -1).normalized()));
+         for (auto _ : state) {
+           benchmark::DoNotOptimize(a);
+           benchmark::DoNotOptimize(b);
+           Eigen::Quaterniond r = a * b;
+           benchmark::DoNotOptimize(r);
+         }
+       }},
+  };
+  const std::map<std::string, Timing> lie_timings = google_benchmark_timings(lie_cases, batches, o.micro_json);
   for (const std::string& name : run_scenarios()) {
     const Problem& p = problem(name);
     // A stage evaluation at the same state (FieldContext::operator(): the
@@ -368,48 +477,13 @@ json micro_timings(const Options& o) {
                 << quantile(overhead, 0.75) << " %)\n";
     }
   }
-  {
-    Vec3 w(0.31, -0.12, 0.77), u(0.0031, -0.0012, 0.0077), v(0.5, 1.5, -2.0);
-    Mat3 R = lie::exp(w);
-    Eigen::Quaterniond a(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()));
-    Eigen::Quaterniond b(Eigen::AngleAxisd(-1.1, Vec3(0, 1, -1).normalized()));
-    auto add = [&](const char* op, const Timing& tm) {
-      json j = {{"op", op}};
-      j.update(timing_json(tm));
-      lie_ops.push_back(j);
-    };
-    add("R*exp (chained)", right_exp);
-    add("exp", time_per_call(
-                   [&] {
-                     benchmark::DoNotOptimize(w);
-                     Mat3 r = lie::exp(w);
-                     benchmark::DoNotOptimize(r);
-                   },
-                   batches));
-    add("log", time_per_call(
-                   [&] {
-                     benchmark::DoNotOptimize(R);
-                     Vec3 r = lie::log(R);
-                     benchmark::DoNotOptimize(r);
-                   },
-                   batches));
-    add("dexpinv", time_per_call(
-                       [&] {
-                         benchmark::DoNotOptimize(u);
-                         benchmark::DoNotOptimize(v);
-                         Vec3 r = lie::dexpinv(u, v);
-                         benchmark::DoNotOptimize(r);
-                       },
-                       batches));
-    add("quat_mul", time_per_call(
-                        [&] {
-                          benchmark::DoNotOptimize(a);
-                          benchmark::DoNotOptimize(b);
-                          Eigen::Quaterniond r = a * b;
-                          benchmark::DoNotOptimize(r);
-                        },
-                        batches));
-  }
+  auto add = [&](const std::string& op, const Timing& tm) {
+    json j = {{"op", op}};
+    j.update(timing_json(tm));
+    lie_ops.push_back(j);
+  };
+  add("R*exp (chained)", right_exp);
+  for (const auto& [op, body] : lie_cases) add(op, lie_timings.at(op));
   micro["field"] = field;
   micro["step"] = steps;
   micro["lie"] = lie_ops;
