@@ -9,6 +9,7 @@ add_library(quadbench_core
   control/controllers.cpp
   control/law.cpp
   control/registry.cpp
+  control/mixer.cpp
   sim/closed_loop.cpp
   sim/closed_loop_field.cpp
   sim/closed_loop_events.cpp
