@@ -30,6 +30,7 @@ add_library(quadbench_core
   scenario/experiment.cpp
   scenario/prescan.cpp
   scenario/toml_errors.cpp
+  scenario/toml_reader.cpp
   scenario/schema.cpp
   scenario/schema_markdown.cpp
   scenario/loader.cpp

@@ -6,6 +6,7 @@
 #include "io/format.hpp"
 #include "scenario/experiment_toml.hpp"
 #include "scenario/toml_errors.hpp"
+#include "scenario/toml_reader.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -14,45 +15,19 @@ namespace quadbench {
 
 namespace {
 
-class Reader {
+using toml_reader::Table;
+
+// The one TOML reader (scenario/toml_reader.hpp) and the value shapes of
+// the experiment tables.
+class Reader : public toml_reader::Reader {
  public:
-  Reader(const std::string& file, const std::set<std::string>& touched) : file_(file), touched_(touched) {}
+  using toml_reader::Reader::Reader;
 
-  // The loader's message forms (scenario/toml_errors.hpp).  A value from
-  // --set has no line in the file and is named "key (from --set)".
-  [[noreturn]] void fail_src(const toml::source_region* src, const std::string& key, const std::string& problem) const {
-    toml_errors::fail_at(file_, src, key, problem,
-                         toml_errors::set_by_override(touched_, key) || toml_errors::from_other_source(src, file_));
-  }
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
-    fail_src(n ? &n->source() : nullptr, key, problem);
-  }
-
-  SourcePosition position(const toml::node* n) const {
-    return toml_errors::position_in(n ? &n->source() : nullptr, file_);
-  }
-
-  const toml::table& table(const toml::node& n, const std::string& key) const {
-    if (!n.is_table()) fail(&n, key, "expected a table, got " + toml_errors::type_name(n));
-    return *n.as_table();
-  }
+  // A key of table `t` at `path` (an element of an array of tables too).
+  Table sub(const toml::table& t, const std::string& path) const { return Table{&t, path}; }
 
   void keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
-    for (auto&& [k, v] : t) {
-      (void)v;
-      if (std::find(allowed.begin(), allowed.end(), k.str()) != allowed.end()) continue;
-      fail_src(&k.source(), path + "." + std::string(k.str()), toml_errors::unknown_key(k.str(), allowed));
-    }
-  }
-
-  bool boolean(const toml::node& n, const std::string& key) const {
-    if (auto b = n.as_boolean()) return b->get();
-    fail(&n, key, "must be true or false, got " + toml_errors::type_name(n));
-  }
-
-  std::string string(const toml::node& n, const std::string& key) const {
-    if (auto s = n.as_string()) return s->get();
-    fail(&n, key, "must be a string, got " + toml_errors::type_name(n));
+    check_keys(sub(t, path), allowed);
   }
 
   std::string nonempty(const toml::node& n, const std::string& key) const {
@@ -61,21 +36,13 @@ class Reader {
     return s;
   }
 
-  double number(const toml::node& n, const std::string& key) const {
-    const toml_errors::Number r = toml_errors::read_number(n);
-    if (!r.problem.empty()) fail(&n, key, r.problem);
-    return r.value;
-  }
+  // The number as written (-0.0 kept).
+  double number(const toml::node& n, const std::string& key) const { return raw_number(n, key); }
 
   double positive(const toml::node& n, const std::string& key) const {
     const double v = number(n, key);
     if (!(v > 0.0)) fail(&n, key, "must be > 0, got " + format_number(v));
     return v;
-  }
-
-  const toml::array& array(const toml::node& n, const std::string& key, const std::string& what) const {
-    if (auto a = n.as_array()) return *a;
-    fail(&n, key, "expected " + what + ", got " + toml_errors::type_name(n));
   }
 
   // A non-empty list of distinct positive numbers (steps or tolerances).
@@ -94,11 +61,11 @@ class Reader {
 
   // A TOML integer in [lo, hi] (a float, even 3.0, is refused).
   int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
-    const auto* i = n.as_integer();
-    if (!i) fail(&n, key, "must be an integer, got " + toml_errors::type_name(n));
-    const std::int64_t v = i->get();
+    const long v = toml_reader::Reader::integer(n, key);
     if (v < lo || v > hi)
-      fail(&n, key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+      fail(&n, key,
+           "must satisfy " + std::to_string(lo) + " <= " + key.substr(key.rfind('.') + 1) + " <= " +
+               std::to_string(hi) + ", got " + std::to_string(v));
     return static_cast<int>(v);
   }
 
@@ -109,20 +76,10 @@ class Reader {
     return out;
   }
 
-  template <std::size_t N>
-  std::array<double, N> numbers(const toml::node& n, const std::string& key) const {
-    const toml::array& a = array(n, key, "an array of " + std::to_string(N) + " numbers");
-    if (a.size() != N)
-      fail(&n, key, "expected an array of " + std::to_string(N) + " numbers, got " + std::to_string(a.size()));
-    std::array<double, N> out{};
-    for (std::size_t i = 0; i < N; ++i) out[i] = number(*a.get(i), key + "[" + std::to_string(i) + "]");
-    return out;
-  }
-
   // The key is kept as messages show it (check_integrator_names fails later).
   NamedIntegrator integrator(const toml::node& n, const std::string& key) const {
-    const bool from_set = toml_errors::set_by_override(touched_, key);
-    return {nonempty(n, key), from_set ? key + " (from --set)" : key, from_set ? SourcePosition{} : position(&n)};
+    const bool set = from_set(key);
+    return {nonempty(n, key), set ? key + " (from --set)" : key, set ? SourcePosition{} : position(&n)};
   }
 
   // Distinct names; empty means "every registered integrator", so an empty
@@ -140,9 +97,6 @@ class Reader {
     return out;
   }
 
- private:
-  const std::string& file_;
-  const std::set<std::string>& touched_;
 };
 
 CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
@@ -186,7 +140,7 @@ LyapunovBenchmark read_lyapunov(const Reader& r, const toml::table& t, const std
     const toml::array& a = r.array(*n, key, "an array of tables ([[" + key + "]])");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
-      const toml::table& o = r.table(*a.get(i), k);
+      const toml::table& o = *r.table(*a.get(i), k).t;
       r.keys(o, k, {"integrator", "dt", "quick"});
       LyapunovOverlay ov;
       const toml::node* in = o.get("integrator");
@@ -209,8 +163,8 @@ Benchmark read_benchmark(const Reader& r, const toml::table& t) {
   if (auto n = t.get("in_main_job")) b.in_main_job = r.boolean(*n, path + ".in_main_job");
   if (auto n = t.get("quick")) b.quick = r.boolean(*n, path + ".quick");
   if (auto n = t.get("quick_integrators")) b.quick_integrators = r.integrators(*n, path + ".quick_integrators");
-  if (auto n = t.get("compare")) b.compare = read_compare(r, r.table(*n, path + ".compare"), path + ".compare");
-  if (auto n = t.get("lyapunov")) b.lyapunov = read_lyapunov(r, r.table(*n, path + ".lyapunov"), path + ".lyapunov");
+  if (auto n = t.get("compare")) b.compare = read_compare(r, *r.table(*n, path + ".compare").t, path + ".compare");
+  if (auto n = t.get("lyapunov")) b.lyapunov = read_lyapunov(r, *r.table(*n, path + ".lyapunov").t, path + ".lyapunov");
   return b;
 }
 
@@ -261,7 +215,7 @@ Expectations read_expect(const Reader& r, const toml::table& t) {
     const toml::array& a = r.array(*n, key, "an array of tables ([[" + key + "]])");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
-      x.checks.push_back(read_check(r, r.table(*a.get(i), k), k));
+      x.checks.push_back(read_check(r, *r.table(*a.get(i), k).t, k));
     }
   }
   return x;
@@ -279,7 +233,7 @@ ReportLayout read_report(const Reader& r, const toml::table& t) {
     const toml::array& a = r.array(*n, key, "an array of tables { kind = \"…\", paper = \"…\" }");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
-      const toml::table& f = r.table(*a.get(i), k);
+      const toml::table& f = *r.table(*a.get(i), k).t;
       r.keys(f, k, {"kind", "paper"});
       const toml::node* kind = f.get("kind");
       if (!kind) r.fail(&f, k + ".kind", "missing required key");
@@ -299,9 +253,9 @@ ReportLayout read_report(const Reader& r, const toml::table& t) {
 Experiment parse_experiment(const toml::table& doc, const std::string& file, const std::set<std::string>& touched) {
   const Reader r(file, touched);
   Experiment e;
-  if (auto n = doc.get(kBenchmarkTable)) e.benchmark = read_benchmark(r, r.table(*n, kBenchmarkTable));
-  if (auto n = doc.get(kExpectTable)) e.expect = read_expect(r, r.table(*n, kExpectTable));
-  if (auto n = doc.get(kReportTable)) e.report = read_report(r, r.table(*n, kReportTable));
+  if (auto n = doc.get(kBenchmarkTable)) e.benchmark = read_benchmark(r, *r.table(*n, kBenchmarkTable).t);
+  if (auto n = doc.get(kExpectTable)) e.expect = read_expect(r, *r.table(*n, kExpectTable).t);
+  if (auto n = doc.get(kReportTable)) e.report = read_report(r, *r.table(*n, kReportTable).t);
   return e;
 }
 

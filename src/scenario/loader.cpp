@@ -23,6 +23,7 @@
 #include "scenario/prescan.hpp"
 #include "scenario/schema.hpp"
 #include "scenario/toml_errors.hpp"
+#include "scenario/toml_reader.hpp"
 
 #include <toml++/toml.h>
 
@@ -114,13 +115,7 @@ using toml_errors::type_name;
 const std::string kSetSource = "<--set>";
 
 toml::table parse_toml(std::string_view text, const std::string& file, const std::string& shown_file) {
-  try {
-    return toml::parse(text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw ConfigError(shown_file, static_cast<int>(b.line), static_cast<int>(b.column), "",
-                      "TOML syntax error: " + std::string(e.description()));
-  }
+  return toml_reader::parse(text, file, shown_file);
 }
 
 // Applies one --set override to the document; records the dotted paths it
@@ -204,33 +199,17 @@ void apply_override(toml::table& doc, const std::string& spec, const std::string
 
 // ========================================================== validation ==
 
-struct Tbl {
-  const toml::table* t;
-  std::string path;  // dotted; "" for the document root
-};
-
-// A key as shown in messages: control characters escaped, long keys cut.
-std::string printable_key(std::string_view key) {
-  const bool plain = key.size() <= 80 && std::all_of(key.begin(), key.end(), [](char c) {
-    return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
-  });
-  if (plain) return std::string(key);
-  std::string q = show_text(key, 80);
-  return q.substr(1, q.size() - 2);
-}
-
-std::string join(const std::string& path, std::string_view key) {
-  return path.empty() ? printable_key(key) : path + "." + printable_key(key);
-}
+using Tbl = toml_reader::Table;
+using toml_reader::join;
 
 // Everything about a key (its name, type, range, which controller types have
 // it, whether it is required) comes from the schema table,
 // scenario/schema.cpp.  Only the keys whose value is more
 // than a scalar, and the checks that tie several keys together, are written
 // out below.
-class Validator {
+class Validator : public toml_reader::Reader {
  public:
-  Validator(const std::string& file, const std::set<std::string>& touched) : file_(file), touched_(touched) {}
+  Validator(const std::string& file, const std::set<std::string>& touched) : Reader(file, touched) {}
 
   Scenario run(const toml::table& root) {
     Scenario sc;
@@ -267,41 +246,6 @@ class Validator {
   }
 
  private:
-  // ---------------------------------------------------------- failing --
-  bool from_set(const std::string& key) const {
-    return toml_errors::set_by_override(touched_, key);
-  }
-
-  // A --set value is parsed from kSetSource, so it has no line in file_.
-  [[noreturn]] void fail_src(const toml::source_region* src, const std::string& key,
-                             const std::string& problem) const {
-    toml_errors::fail_at(file_, src, key, problem, from_set(key));
-  }
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
-    fail_src(n ? &n->source() : nullptr, key, problem);
-  }
-
-  // Location for "missing key" errors: the parent table (unknown for the root).
-  const toml::source_region* where(const Tbl& t) const { return t.path.empty() ? nullptr : &t.t->source(); }
-
-  // ---------------------------------------------------------- keys --
-  using Refusal = std::function<std::string(std::string_view)>;
-
-  // Refuses every key of `t` that is not in `allowed`.  `refusal` may explain
-  // why a key that exists elsewhere in the schema is not accepted here.
-  void check_keys(const Tbl& t, const std::vector<std::string>& allowed, const Refusal& refusal = nullptr) const {
-    for (auto&& [k, v] : *t.t) {
-      const std::string_view name = k.str();
-      if (std::find(allowed.begin(), allowed.end(), name) != allowed.end()) continue;
-      const std::string dotted = join(t.path, name);
-      if (refusal) {
-        const std::string why = refusal(name);
-        if (!why.empty()) fail_src(&k.source(), dotted, why);
-      }
-      fail_src(&k.source(), dotted, toml_errors::unknown_key(name, allowed));
-    }
-  }
-
   // check_keys for a table whose keys depend on a selecting key's value
   // (controller.type, term.kind): a key the schema has for another value is
   // refused with `not_here` + " (its keys: ...)" rather than as unknown.
@@ -317,117 +261,8 @@ class Validator {
     });
   }
 
-  const toml::node* opt(const Tbl& t, std::string_view key) const { return t.t->get(key); }
-
-  const toml::node* req(const Tbl& t, std::string_view key, const std::string& why = "") const {
-    const toml::node* n = t.t->get(key);
-    if (!n) fail_src(where(t), join(t.path, key), "missing required key" + why);
-    return n;
-  }
-
-  std::optional<Tbl> table(const Tbl& parent, std::string_view key, bool required, const std::string& why = "") const {
-    const toml::node* n = parent.t->get(key);
-    const std::string dotted = join(parent.path, key);
-    if (!n) {
-      if (required) fail_src(where(parent), dotted, "missing required table [" + dotted + "]" + why);
-      return std::nullopt;
-    }
-    if (!n->is_table()) fail(n, dotted, "expected a table, got " + type_name(*n));
-    return Tbl{n->as_table(), dotted};
-  }
-
   static std::string choice_name(std::string_view key, std::size_t index) {
     return std::string(sk::key(key).choices.at(index));
-  }
-
-  // ---------------------------------------------------------- schema keys --
-  // The value of a sibling key a range refers to (Bound::ref), if it has one.
-  using RefLookup = std::function<std::optional<double>(std::string_view)>;
-
-  // Checks node `n` against schema entry `k` (type, range, choices); `shown`
-  // is the dotted key for messages.
-  sk::Value value(const toml::node& n, const sk::Key& k, const std::string& shown, const RefLookup& ref = nullptr) const {
-    sk::Value v;
-    switch (k.type) {
-      case sk::Type::number:
-        v.number = checked_number(n, k.range, shown, ref);
-        break;
-      case sk::Type::integer: {
-        v.integer = integer(n, shown);
-        check_range(n, k.range, shown, static_cast<double>(v.integer), ref, std::to_string(v.integer),
-                    [](double b) { return std::to_string(static_cast<long>(b)); });
-        break;
-      }
-      case sk::Type::boolean:
-        v.boolean = boolean(n, shown);
-        break;
-      case sk::Type::string:
-        v.text = string(n, shown);
-        if (k.non_empty && v.text.empty()) fail(&n, shown, "must not be empty");
-        break;
-      case sk::Type::choice: {
-        const std::vector<std::string> options =
-            k.live_choices ? k.live_choices() : std::vector<std::string>(k.choices.begin(), k.choices.end());
-        const std::string c = choice(n, shown, options);
-        v.choice = static_cast<std::size_t>(std::find(options.begin(), options.end(), c) - options.begin());
-        v.text = c;
-        break;
-      }
-      case sk::Type::vec3: {
-        const toml::array& a = array_of(n, shown, 3, "an array of 3 numbers");
-        for (int i = 0; i < 3; ++i)
-          v.vec[i] = checked_number(a[static_cast<std::size_t>(i)], k.range, shown + "[" + std::to_string(i) + "]", ref);
-        break;
-      }
-      default:
-        throw std::logic_error("scenario schema: " + std::string(k.name) + " is not read generically");
-    }
-    return v;
-  }
-
-  // A finite number within `r`.  -0.0 is kept for the checks ("must be > 0"
-  // refuses it) and stored as +0.0.
-  double checked_number(const toml::node& n, const sk::Range& r, const std::string& shown, const RefLookup& ref) const {
-    const double v = raw_number_checked(n, shown);
-    check_range(n, r, shown, v, ref, fmt_num(v), fmt_num);
-    return v + 0.0;
-  }
-
-  template <class Fmt>
-  void check_range(const toml::node& n, const sk::Range& r, const std::string& shown, double v, const RefLookup& ref,
-                   const std::string& got, Fmt fmt) const {
-    // A bound: its value and how it is named in messages ("0", "t_final (5)").
-    struct B {
-      bool on = false;
-      double at = 0.0;
-      std::string text;
-    };
-    auto bound = [&](const sk::Bound& b) {
-      B out;
-      if (b.value) {
-        out = {true, *b.value, fmt(*b.value)};
-      } else if (!b.ref.empty() && ref) {
-        if (const auto x = ref(b.ref)) out = {true, *x, std::string(b.ref) + " (" + fmt_num(*x) + ")"};
-      }
-      return out;
-    };
-    const B lo = bound(r.min), hi = bound(r.max);
-    const bool lo_ok = !lo.on || (r.min.open ? v > lo.at : v >= lo.at);
-    const bool hi_ok = !hi.on || (r.max.open ? v < hi.at : v <= hi.at);
-    if (lo_ok && hi_ok) return;
-    if (lo.on && hi.on && !r.separate) {
-      const std::string sym = r.symbol.empty() ? shown.substr(shown.rfind('.') + 1) : std::string(r.symbol);
-      fail(&n, shown,
-           "must satisfy " + lo.text + (r.min.open ? " < " : " <= ") + sym + (r.max.open ? " < " : " <= ") + hi.text +
-               ", got " + got);
-    }
-    // A bound that is another key's value is compared with the number as
-    // read (-0 shown as 0), as the loader always did.
-    if (!lo_ok)
-      fail(&n, shown, std::string("must be ") + (r.min.open ? "> " : ">= ") + lo.text + ", got " +
-                          (r.min.ref.empty() ? got : fmt_num(v + 0.0)));
-    fail(&n, shown, std::string("must be ") + (r.max.open ? "< " : "<= ") + hi.text + std::string(r.max_note) +
-                        ", got " + (r.max.ref.empty() ? got : fmt_num(v + 0.0)));
   }
 
   // Reads schema key `k` from `t` into `root` through its accessor (the
@@ -466,64 +301,6 @@ class Validator {
       if (bespoke && bespoke(k)) continue;
       if (sk::is_generic(k.type) && k.need != sk::Need::conditional) read_key(t, k, sc, why);
     }
-  }
-
-  // ---------------------------------------------------------- values --
-  double number(const toml::node& n, const std::string& key) const {
-    return raw_number_checked(n, key) + 0.0;  // -0.0 → +0.0 (a "must be > 0" check has already seen the sign)
-  }
-
-  // Like number() but keeps -0.0 so that "must be > 0" can refuse it.
-  double raw_number_checked(const toml::node& n, const std::string& key) const {
-    const toml_errors::Number r = toml_errors::read_number(n);
-    if (!r.problem.empty()) fail(&n, key, r.problem);
-    return r.value;
-  }
-
-  long integer(const toml::node& n, const std::string& key) const {
-    if (auto i = n.as_integer()) return static_cast<long>(i->get());
-    if (auto f = n.as_floating_point())
-      fail(&n, key, "must be an integer, got the float " + fmt_num(f->get()));
-    fail(&n, key, "must be an integer, got " + type_name(n) + describe(n));
-  }
-
-  bool boolean(const toml::node& n, const std::string& key) const {
-    if (auto b = n.as_boolean()) return b->get();
-    fail(&n, key, "must be true or false, got " + type_name(n) + describe(n));
-  }
-
-  std::string string(const toml::node& n, const std::string& key) const {
-    if (auto s = n.as_string()) return s->get();
-    fail(&n, key, "must be a string, got " + type_name(n));
-  }
-
-  std::string choice(const toml::node& n, const std::string& key, const std::vector<std::string>& options) const {
-    std::vector<std::string> shown;
-    for (const auto& o : options) shown.push_back("\"" + o + "\"");
-    const auto* s = n.as_string();
-    if (!s) fail(&n, key, "must be one of " + join_list(shown) + ", got " + type_name(n));
-    const std::string v = s->get();
-    if (std::find(options.begin(), options.end(), v) != options.end()) return v;
-    std::string problem = "must be one of " + join_list(shown) + ", got " + show_text(v);
-    if (auto c = closest(v, options)) problem += " (did you mean \"" + *c + "\"?)";
-    fail(&n, key, problem);
-  }
-
-  const toml::array& array_of(const toml::node& n, const std::string& key, std::size_t size,
-                              const std::string& what) const {
-    const auto* a = n.as_array();
-    if (!a) fail(&n, key, "expected " + what + ", got " + type_name(n));
-    if (a->size() != size)
-      fail(&n, key, "expected " + what + ", got an array of " + std::to_string(a->size()) + " element" +
-                        (a->size() == 1 ? "" : "s"));
-    return *a;
-  }
-
-  Vec3 vec3(const toml::node& n, const std::string& key) const {
-    const toml::array& a = array_of(n, key, 3, "an array of 3 numbers");
-    Vec3 v;
-    for (int i = 0; i < 3; ++i) v[i] = number(a[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
-    return v;
   }
 
   // { start, end } (window.* in the schema).
@@ -947,8 +724,6 @@ class Validator {
     });
   }
 
-  const std::string& file_;
-  const std::set<std::string>& touched_;
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "io/format.hpp"
 #include "methods/registry.hpp"
 #include "scenario/scenario_template.hpp"
+#include "scenario/toml_reader.hpp"
 #include "sweep/samples.hpp"
 
 #include <toml++/toml.h>
@@ -34,73 +35,35 @@ constexpr std::uint64_t kDrawsPerEntry = 16;
 // but a sweep.csv of more rows than this is a typo).
 constexpr std::uint64_t kMaxSamples = std::uint64_t{1} << 40;
 
-class Reader {
+// The one TOML reader (scenario/toml_reader.hpp), on toml++ tables named by
+// their dotted path.
+class Reader : public toml_reader::Reader {
  public:
-  explicit Reader(const std::string& file) : file_(file) {}
-
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& problem) const {
-    int line = 0, col = 0;
-    if (n) {
-      line = static_cast<int>(n->source().begin.line);
-      col = static_cast<int>(n->source().begin.column);
-    }
-    throw ConfigError(file_, line, col, key, problem);
-  }
+  using toml_reader::Reader::Reader;
 
   // Refuses keys of `t` not in `allowed` (docs/model.md §14: strict like scenarios).
   void check_keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
-    for (auto&& [k, v] : t) {
-      const std::string name(k.str());
-      if (std::find(allowed.begin(), allowed.end(), name) != allowed.end()) continue;
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw ConfigError(file_, static_cast<int>(k.source().begin.line), static_cast<int>(k.source().begin.column),
-                        path.empty() ? name : path + "." + name, "unknown key (allowed here: " + list + ")");
-    }
+    toml_reader::Reader::check_keys(toml_reader::Table{&t, path}, allowed);
   }
 
-  const toml::node* req(const toml::table& t, const toml::node* parent, const std::string& path,
-                        const std::string& key) const {
-    const toml::node* n = t.get(key);
-    if (!n) fail(parent, path + "." + key, "required key missing");
-    return n;
+  // Key `key` of table `t` at `path`, "missing required key" at the table.
+  const toml::node* req(const toml::table& t, const std::string& path, const std::string& key) const {
+    return toml_reader::Reader::req(toml_reader::Table{&t, path}, key);
   }
 
-  double number(const toml::node& n, const std::string& key) const {
-    double v = 0.0;
-    if (auto i = n.as_integer()) v = static_cast<double>(i->get());
-    else if (auto f = n.as_floating_point()) v = f->get();
-    else fail(&n, key, "expected a number");
-    if (!std::isfinite(v)) fail(&n, key, "must be finite");
-    return v;
-  }
-
-  std::int64_t integer(const toml::node& n, const std::string& key) const {
-    auto i = n.as_integer();
-    if (!i) fail(&n, key, "expected an integer");
-    return i->get();
-  }
-
-  std::string string(const toml::node& n, const std::string& key) const {
-    auto s = n.as_string();
-    if (!s) fail(&n, key, "expected a string");
-    return s->get();
-  }
-
-  bool boolean(const toml::node& n, const std::string& key) const {
-    auto b = n.as_boolean();
-    if (!b) fail(&n, key, "expected true or false");
-    return b->get();
-  }
+  // The number as written (-0.0 kept).
+  double number(const toml::node& n, const std::string& key) const { return raw_number(n, key); }
 
   const toml::table& table(const toml::node& n, const std::string& key) const {
-    auto t = n.as_table();
-    if (!t) fail(&n, key, "expected a table");
-    return *t;
+    return *toml_reader::Reader::table(n, key).t;
   }
 
- private:
-  const std::string& file_;
+  // A required top-level table.
+  const toml::table& top(const toml::table& doc, const std::string& key) const {
+    const toml::node* n = doc.get(key);
+    if (!n) fail_src(nullptr, key, "missing required table [" + key + "]");
+    return table(*n, key);
+  }
 };
 
 // The keys each distribution takes, besides `key` and `distribution`.
@@ -201,9 +164,9 @@ void read_grid(const Reader& r, const toml::table& t, const std::string& p, Vary
   } else {
     const toml::table& lt = r.table(*lin, p + ".linspace");
     r.check_keys(lt, p + ".linspace", {"start", "stop", "count"});
-    const double a = r.number(*r.req(lt, lin, p + ".linspace", "start"), p + ".linspace.start");
-    const double b = r.number(*r.req(lt, lin, p + ".linspace", "stop"), p + ".linspace.stop");
-    const toml::node* cn = r.req(lt, lin, p + ".linspace", "count");
+    const double a = r.number(*r.req(lt, p + ".linspace", "start"), p + ".linspace.start");
+    const double b = r.number(*r.req(lt, p + ".linspace", "stop"), p + ".linspace.stop");
+    const toml::node* cn = r.req(lt, p + ".linspace", "count");
     const std::int64_t n = r.integer(*cn, p + ".linspace.count");
     if (n < 1) r.fail(cn, p + ".linspace.count", "empty grid: count must be >= 1, got " + std::to_string(n));
     if (static_cast<std::uint64_t>(n) > kMaxSamples) r.fail(cn, p + ".linspace.count", "too many values");
@@ -228,27 +191,18 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
                       std::optional<std::uint64_t> seed) {
   namespace fs = std::filesystem;
   const Reader r(source_name);
-  const std::size_t start = prescan_toml(text, source_name);
-  toml::table doc;
-  try {
-    doc = toml::parse(std::string_view(text).substr(start), std::string_view(source_name));
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw ConfigError(source_name, static_cast<int>(b.line), static_cast<int>(b.column), "",
-                      "TOML syntax error: " + std::string(e.description()));
-  }
+  const toml::table doc = toml_reader::parse_document(text, source_name);
   r.check_keys(doc, "", {"sweep", "vary", "success", "bins", "certify"});
 
   SweepSpec spec;
   spec.file = source_name;
+  const toml::table& st = r.top(doc, "sweep");
   const toml::node* sn = doc.get("sweep");
-  if (!sn) throw ConfigError(source_name, 0, 0, "sweep", "required table missing");
-  const toml::table& st = r.table(*sn, "sweep");
   r.check_keys(st, "sweep", {"name", "description", "scenario", "set", "samples", "seed"});
-  spec.name = r.string(*r.req(st, sn, "sweep", "name"), "sweep.name");
+  spec.name = r.string(*r.req(st, "sweep", "name"), "sweep.name");
   if (spec.name.empty()) r.fail(st.get("name"), "sweep.name", "must not be empty");
-  spec.description = r.string(*r.req(st, sn, "sweep", "description"), "sweep.description");
-  const toml::node* scn = r.req(st, sn, "sweep", "scenario");
+  spec.description = r.string(*r.req(st, "sweep", "description"), "sweep.description");
+  const toml::node* scn = r.req(st, "sweep", "scenario");
   const std::string scenario_rel = r.string(*scn, "sweep.scenario");
   // Relative to the sweep file's folder, so a study runs from any directory.
   const fs::path folder = fs::path(source_name).parent_path();
@@ -264,7 +218,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   }
   if (const toml::node* n = st.get("seed")) {
     const std::int64_t s = r.integer(*n, "sweep.seed");
-    if (s < 0) r.fail(n, "sweep.seed", "must be >= 0");
+    if (s < 0) r.fail(n, "sweep.seed", "must be >= 0, got " + std::to_string(s));
     spec.seed = static_cast<std::uint64_t>(s);
   }
   const toml::node* samples_node = st.get("samples");
@@ -293,42 +247,35 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
       const std::string p = "vary[" + std::to_string(i) + "]";
       const toml::table& t = *(*arr)[i].as_table();
       VaryEntry e;
-      const toml::node* kn = r.req(t, &(*arr)[i], p, "key");
+      const toml::node* kn = r.req(t, p, "key");
       e.key = r.string(*kn, p + ".key");
       e.line = static_cast<int>(kn->source().begin.line);
       e.column = static_cast<int>(kn->source().begin.column);
       for (const VaryEntry& other : spec.vary)
         if (other.key == e.key) r.fail(kn, p + ".key", "\"" + e.key + "\" is varied twice");
-      const toml::node* dn = r.req(t, &(*arr)[i], p, "distribution");
-      const std::string dname = r.string(*dn, p + ".distribution");
-      const auto* names_end = std::end(kDistributionNames);
-      const auto* it = std::find_if(std::begin(kDistributionNames), names_end,
-                                    [&](const char* n) { return dname == n; });
-      if (it == names_end) {
-        std::string list;
-        for (const char* n : kDistributionNames) list += (list.empty() ? "" : ", ") + std::string(n);
-        r.fail(dn, p + ".distribution", "unknown distribution \"" + dname + "\" (one of: " + list + ")");
-      }
-      e.distribution = static_cast<Distribution>(it - std::begin(kDistributionNames));
+      const toml::node* dn = r.req(t, p, "distribution");
+      const std::vector<std::string> names(std::begin(kDistributionNames), std::end(kDistributionNames));
+      const std::string dname = r.choice(*dn, p + ".distribution", names);
+      e.distribution = static_cast<Distribution>(std::find(names.begin(), names.end(), dname) - names.begin());
       std::vector<std::string> allowed{"key", "distribution"};
       for (auto& k : distribution_keys(e.distribution)) allowed.push_back(k);
       r.check_keys(t, p, allowed);
-      const toml::node* where = &(*arr)[i];
       if (const toml::node* rn = t.get("relative")) e.relative = r.boolean(*rn, p + ".relative");
       switch (e.distribution) {
         case Distribution::uniform: {
-          e.low = r.number(*r.req(t, where, p, "low"), p + ".low");
-          const toml::node* hn = r.req(t, where, p, "high");
+          e.low = r.number(*r.req(t, p, "low"), p + ".low");
+          const toml::node* hn = r.req(t, p, "high");
           e.high = r.number(*hn, p + ".high");
-          if (!(e.high > e.low)) r.fail(hn, p + ".high", "must be > low");
+          if (!(e.high > e.low))
+            r.fail(hn, p + ".high", "must be > low (" + format_number(e.low) + "), got " + format_number(e.high));
           break;
         }
         case Distribution::normal:
         case Distribution::relative_normal: {
-          if (e.distribution == Distribution::normal) e.mean = r.number(*r.req(t, where, p, "mean"), p + ".mean");
-          const toml::node* sdn = r.req(t, where, p, "sd");
+          if (e.distribution == Distribution::normal) e.mean = r.number(*r.req(t, p, "mean"), p + ".mean");
+          const toml::node* sdn = r.req(t, p, "sd");
           e.sd = r.number(*sdn, p + ".sd");
-          if (!(e.sd >= 0.0)) r.fail(sdn, p + ".sd", "must be >= 0");
+          if (!(e.sd >= 0.0)) r.fail(sdn, p + ".sd", "must be >= 0, got " + format_number(e.sd));
           break;
         }
         case Distribution::grid:
@@ -378,14 +325,13 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   }
 
   // [success]
+  const toml::table& su = r.top(doc, "success");
   const toml::node* sun = doc.get("success");
-  if (!sun) throw ConfigError(source_name, 0, 0, "success", "required table missing");
-  const toml::table& su = r.table(*sun, "success");
   r.check_keys(su, "success", {"position_error", "attitude_error_deg", "settle_by", "min_altitude"});
   auto positive = [&](const char* k, std::optional<double>& out) {
     if (const toml::node* n = su.get(k)) {
       out = r.number(*n, std::string("success.") + k);
-      if (!(*out > 0.0)) r.fail(n, std::string("success.") + k, "must be > 0");
+      if (!(*out > 0.0)) r.fail(n, std::string("success.") + k, "must be > 0, got " + format_number(*out));
     }
   };
   positive("position_error", spec.success.position_error);
@@ -403,7 +349,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
     const toml::table& bt = r.table(*bn, "bins");
     r.check_keys(bt, "bins", {"column", "edges"});
     Bins b;
-    const toml::node* cn = r.req(bt, bn, "bins", "column");
+    const toml::node* cn = r.req(bt, "bins", "column");
     b.column = r.string(*cn, "bins.column");
     const auto cols = varied_columns(spec);
     if (std::find(cols.begin(), cols.end(), b.column) == cols.end()) {
@@ -411,7 +357,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
       for (const auto& c : cols) list += (list.empty() ? "" : ", ") + c;
       r.fail(cn, "bins.column", "\"" + b.column + "\" is not a varied column (" + list + ")");
     }
-    const toml::node* en = r.req(bt, bn, "bins", "edges");
+    const toml::node* en = r.req(bt, "bins", "edges");
     const toml::array* ea = en->as_array();
     if (!ea || ea->size() < 2) r.fail(en, "bins.edges", "expected an array of at least 2 increasing numbers");
     for (std::size_t i = 0; i < ea->size(); ++i) {
@@ -443,29 +389,23 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
     auto tolerance = [&](const char* k, double& out) {
       if (const toml::node* n = ct.get(k)) {
         out = r.number(*n, std::string("certify.") + k);
-        if (!(out > 0.0)) r.fail(n, std::string("certify.") + k, "must be > 0");
+        if (!(out > 0.0)) r.fail(n, std::string("certify.") + k, "must be > 0, got " + format_number(out));
       }
     };
     tolerance("rtol", c.rtol);
     tolerance("atol", c.atol);
     if (const toml::node* n = ct.get("recheck")) {
-      const std::string v = r.string(*n, "certify.recheck");
-      const auto* end = std::end(kRecheckNames);
-      const auto* it = std::find_if(std::begin(kRecheckNames), end, [&](const char* s) { return v == s; });
-      if (it == end) {
-        std::string list;
-        for (const char* s : kRecheckNames) list += (list.empty() ? "\"" : ", \"") + std::string(s) + "\"";
-        r.fail(n, "certify.recheck", "unknown value \"" + v + "\" (one of: " + list + ")");
-      }
-      c.recheck = static_cast<Recheck>(it - std::begin(kRecheckNames));
+      const std::vector<std::string> names(std::begin(kRecheckNames), std::end(kRecheckNames));
+      const std::string v = r.choice(*n, "certify.recheck", names);
+      c.recheck = static_cast<Recheck>(std::find(names.begin(), names.end(), v) - names.begin());
     }
     if (const toml::node* n = ct.get("margin")) {
       c.margin = r.number(*n, "certify.margin");
-      if (!(c.margin >= 1.0)) r.fail(n, "certify.margin", "must be >= 1 (a factor around each threshold)");
+      if (!(c.margin >= 1.0)) r.fail(n, "certify.margin", "must be >= 1, got " + format_number(c.margin));
     }
     if (const toml::node* n = ct.get("audit")) {
       c.audit = r.number(*n, "certify.audit");
-      if (!(c.audit >= 0.0 && c.audit <= 1.0)) r.fail(n, "certify.audit", "must lie in [0, 1] (a fraction of the samples)");
+      if (!(c.audit >= 0.0 && c.audit <= 1.0)) r.fail(n, "certify.audit", "must satisfy 0 <= audit <= 1, got " + format_number(c.audit));
     }
     // The verifier's settings must load on the base scenario.
     if (c.enabled) {

@@ -344,7 +344,7 @@ TEST(Experiment, BadReportTableNamesFileLineAndKey) {
   const std::vector<RefusalCase> cases = {
       {"[report]\nfigures = []\n", "[report]", "report.order", "missing required key"},
       {"[report]\norder = 3.0\n", "order = 3.0", "report.order", "must be an integer"},
-      {"[report]\norder = -1\n", "order = -1", "report.order", "must be in [0, 1000]"},
+      {"[report]\norder = -1\n", "order = -1", "report.order", "must satisfy 0 <= order <= 1000, got -1"},
       {"[report]\norder = 1\nfigures = [ { paper = \"Fig. 1\" } ]\n", "figures", "report.figures[0].kind",
        "missing required key"},
       {"[report]\norder = 1\nfigures = [ { kind = \"euler\" }, { kind = \"euler\" } ]\n", "figures",

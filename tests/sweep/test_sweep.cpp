@@ -239,7 +239,7 @@ INSTANTIATE_TEST_SUITE_P(
                  "vary[0].mean", "unknown key", 11},
         BadSweep{"bad_distribution",
                  head() + "[[vary]]\nkey = \"vehicle.mass\"\ndistribution = \"gaussian\"\n" + kSuccess,
-                 "vary[0].distribution", "unknown distribution", 8},
+                 "vary[0].distribution", "must be one of", 8},
         BadSweep{"missing_varied_key",
                  head() + "[[vary]]\nkey = \"vehicle.mas\"\ndistribution = \"uniform\"\nlow = 0.4\nhigh = 0.6\n" +
                      kSuccess,
