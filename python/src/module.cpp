@@ -701,6 +701,7 @@ const char* type_name(schema::Type t) {
     case schema::Type::attitude: return "attitude";
     case schema::Type::array: return "array";
     case schema::Type::table: return "table";
+    case schema::Type::tables: return "tables";
   }
   return "?";
 }

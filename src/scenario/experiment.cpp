@@ -26,8 +26,10 @@ class Reader : public toml_reader::Reader {
   // A key of table `t` at `path` (an element of an array of tables too).
   Table sub(const toml::table& t, const std::string& path) const { return Table{&t, path}; }
 
-  void keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
-    check_keys(sub(t, path), allowed);
+  // Refuses the keys of `t` the schema table (scenario/schema.cpp) does not
+  // list under `path` (array indices dropped).
+  void keys(const toml::table& t, const std::string& path) const {
+    check_keys(sub(t, path), schema::children(schema::schema_path(path)));
   }
 
   std::string nonempty(const toml::node& n, const std::string& key) const {
@@ -57,16 +59,6 @@ class Reader : public toml_reader::Reader {
       out.push_back(v);
     }
     return out;
-  }
-
-  // A TOML integer in [lo, hi] (a float, even 3.0, is refused).
-  int integer(const toml::node& n, const std::string& key, int lo, int hi) const {
-    const long v = toml_reader::Reader::integer(n, key);
-    if (v < lo || v > hi)
-      fail(&n, key,
-           "must satisfy " + std::to_string(lo) + " <= " + key.substr(key.rfind('.') + 1) + " <= " +
-               std::to_string(hi) + ", got " + std::to_string(v));
-    return static_cast<int>(v);
   }
 
   std::vector<std::string> strings(const toml::node& n, const std::string& key) const {
@@ -100,7 +92,7 @@ class Reader : public toml_reader::Reader {
 };
 
 CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
-  r.keys(t, path, {"integrators", "dts", "tols", "quick_dts", "quick_tols", "events"});
+  r.keys(t, path);
   CompareBenchmark c;
   // docs/model.md §7's tolerance ladder; --quick its middle two.
   c.tols = {1e-4, 1e-6, 1e-8, 1e-10};
@@ -130,7 +122,7 @@ CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::
 }
 
 LyapunovBenchmark read_lyapunov(const Reader& r, const toml::table& t, const std::string& path) {
-  r.keys(t, path, {"base", "quick", "set", "overlay"});
+  r.keys(t, path);
   LyapunovBenchmark l;
   if (auto n = t.get("base")) l.base = r.boolean(*n, path + ".base");
   if (auto n = t.get("quick")) l.quick = r.boolean(*n, path + ".quick");
@@ -141,7 +133,7 @@ LyapunovBenchmark read_lyapunov(const Reader& r, const toml::table& t, const std
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
       const toml::table& o = *r.table(*a.get(i), k).t;
-      r.keys(o, k, {"integrator", "dt", "quick"});
+      r.keys(o, k);
       LyapunovOverlay ov;
       const toml::node* in = o.get("integrator");
       const toml::node* dt = o.get("dt");
@@ -158,7 +150,7 @@ LyapunovBenchmark read_lyapunov(const Reader& r, const toml::table& t, const std
 
 Benchmark read_benchmark(const Reader& r, const toml::table& t) {
   const std::string path = kBenchmarkTable;
-  r.keys(t, path, {"in_main_job", "quick", "quick_integrators", "compare", "lyapunov"});
+  r.keys(t, path);
   Benchmark b;
   if (auto n = t.get("in_main_job")) b.in_main_job = r.boolean(*n, path + ".in_main_job");
   if (auto n = t.get("quick")) b.quick = r.boolean(*n, path + ".quick");
@@ -169,8 +161,7 @@ Benchmark read_benchmark(const Reader& r, const toml::table& t) {
 }
 
 Expectation read_check(const Reader& r, const toml::table& t, const std::string& path) {
-  r.keys(t, path, {"quantity", "expected", "metric", "unit", "t", "window", "point", "z", "value", "tolerance",
-                   "below", "at_most", "at_least"});
+  r.keys(t, path);
   Expectation e;
   for (const char* k : {"quantity", "expected", "metric"})
     if (!t.get(k)) r.fail(&t, path + "." + k, "missing required key");
@@ -207,7 +198,7 @@ Expectation read_check(const Reader& r, const toml::table& t, const std::string&
 
 Expectations read_expect(const Reader& r, const toml::table& t) {
   const std::string path = kExpectTable;
-  r.keys(t, path, {"text", "check"});
+  r.keys(t, path);
   Expectations x;
   if (auto n = t.get("text")) x.text = r.string(*n, path + ".text");
   if (auto n = t.get("check")) {
@@ -223,18 +214,18 @@ Expectations read_expect(const Reader& r, const toml::table& t) {
 
 ReportLayout read_report(const Reader& r, const toml::table& t) {
   const std::string path = kReportTable;
-  r.keys(t, path, {"order", "figures", "z_comparison"});
+  r.keys(t, path);
   ReportLayout layout;
   const toml::node* order = t.get("order");
   if (!order) r.fail(&t, path + ".order", "missing required key");
-  layout.order = r.integer(*order, path + ".order", 0, 1000);
+  layout.order = static_cast<int>(r.value(*order, schema::key("report.order"), path + ".order").integer);
   if (auto n = t.get("figures")) {
     const std::string key = path + ".figures";
     const toml::array& a = r.array(*n, key, "an array of tables { kind = \"…\", paper = \"…\" }");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
       const toml::table& f = *r.table(*a.get(i), k).t;
-      r.keys(f, k, {"kind", "paper"});
+      r.keys(f, k);
       const toml::node* kind = f.get("kind");
       if (!kind) r.fail(&f, k + ".kind", "missing required key");
       ReportFigure figure{r.nonempty(*kind, k + ".kind"), ""};

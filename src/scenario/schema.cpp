@@ -299,10 +299,205 @@ std::vector<Key> make_table() {
   // scenario/experiment.cpp (SCHEMA.md's "Experiment" section).
   {.name = kBenchmarkTable, .type = Type::table,
    .doc = "what `quadbench reproduce` runs for this scenario: comparisons, Lyapunov overlays (see Experiment)"},
+  {.name = "benchmark.in_main_job", .type = Type::boolean,
+   .doc = "the default run goes to `<out>/runs/<scenario>/` (`false`: helix_fast_start, which the heading study runs)",
+   .default_text = "`true`"},
+  {.name = "benchmark.quick", .type = Type::boolean, .doc = "the default run is also part of `--quick`",
+   .default_text = "`false`"},
+  {.name = "benchmark.quick_integrators", .type = Type::array,
+   .doc = "`--quick`: the integrators a study of this scenario runs (the heading study on helix_fast_start, the "
+          "hysteresis study's jump-time table on attitude_hysteresis)",
+   .default_text = "every registered one", .shown_type = "array of integrator names"},
+  {.name = "benchmark.compare", .type = Type::table, .doc = "the integrator comparison (`quadbench compare`)"},
+  {.name = "benchmark.compare.integrators", .type = Type::array, .doc = "the methods compared",
+   .default_text = "every registered one", .shown_type = "array of integrator names"},
+  {.name = "benchmark.compare.dts", .type = Type::array, .need = Need::required, .range = kPositive, .unit = "s",
+   .doc = "steps of the fixed-step methods", .shown_type = "array of floats"},
+  {.name = "benchmark.compare.tols", .type = Type::array, .range = kPositive, .unit = "1",
+   .doc = "rtol = atol of the adaptive methods", .default_text = "`[1e-4, 1e-6, 1e-8, 1e-10]`",
+   .shown_type = "array of floats"},
+  {.name = "benchmark.compare.quick_dts", .type = Type::array, .range = kPositive, .unit = "s",
+   .doc = "`--quick` steps; without it the comparison is not part of `--quick`", .shown_type = "array of floats"},
+  {.name = "benchmark.compare.quick_tols", .type = Type::array, .range = kPositive, .unit = "1",
+   .doc = "`--quick` tolerances", .default_text = "`[1e-6, 1e-8]`", .shown_type = "array of floats"},
+  {.name = "benchmark.compare.events", .type = Type::array, .choices = {"located", "naive"},
+   .doc = "event handling of each run", .default_text = "`[\"located\"]`", .shown_type = "array of strings"},
+  {.name = "benchmark.lyapunov", .type = Type::table, .doc = "the Lyapunov analysis (`quadbench lyapunov`)"},
+  {.name = "benchmark.lyapunov.base", .type = Type::boolean,
+   .doc = "analyse the scenario as written, into `<out>/lyapunov/<scenario>/`", .default_text = "`true`"},
+  {.name = "benchmark.lyapunov.quick", .type = Type::boolean, .doc = "the base analysis is also part of `--quick`",
+   .default_text = "`false`"},
+  {.name = "benchmark.lyapunov.set", .type = Type::array,
+   .doc = "`--set` overrides of the base analysis (e.g. `\"simulation.output_step=0.001\"`)",
+   .default_text = "`[]`", .shown_type = "array of strings"},
+  {.name = "benchmark.lyapunov.overlay", .type = Type::tables,
+   .doc = "`[[benchmark.lyapunov.overlay]]`: the analysis again under another integrator and step, into "
+          "`<out>/lyapunov/<scenario>__<integrator>_dt<dt>/`",
+   .default_text = "none"},
+  {.name = "benchmark.lyapunov.overlay.integrator", .type = Type::string, .need = Need::required,
+   .doc = "a registered integrator's name", .non_empty = true},
+  {.name = "benchmark.lyapunov.overlay.dt", .type = Type::number, .need = Need::required, .range = kPositive,
+   .unit = "s", .doc = "its step"},
+  {.name = "benchmark.lyapunov.overlay.quick", .type = Type::boolean, .doc = "also in `--quick`",
+   .default_text = "`false`"},
   {.name = kExpectTable, .type = Type::table,
    .doc = "SPEC's expectations the report checks, with the text it shows (see Experiment)"},
+  {.name = "expect.text", .type = Type::string, .doc = "what SPEC says of the scenario, shown above the table",
+   .default_text = "absent"},
+  {.name = "expect.check", .type = Type::tables,
+   .doc = "`[[expect.check]]`, one per row of the report's table (below)", .default_text = "none"},
+  {.name = "expect.check.quantity", .type = Type::string, .need = Need::required, .doc = "the row's label",
+   .non_empty = true},
+  {.name = "expect.check.expected", .type = Type::string, .need = Need::required,
+   .doc = "what SPEC expects, as shown", .non_empty = true},
+  {.name = "expect.check.metric", .type = Type::string, .need = Need::required,
+   .doc = "what `scripts/report.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the "
+          "report, exit 2)",
+   .non_empty = true},
+  {.name = "expect.check.unit", .type = Type::string, .doc = "shown after the value", .default_text = "absent"},
+  {.name = "expect.check.t", .type = Type::number, .need = Need::conditional, .when = "per metric", .unit = "s",
+   .doc = "a time (`roll_at`, `z_at`, `abs_y_at`, `distance_at`; the fit's start for `ex_decay_rate`, the start "
+          "for `roll_range_after`)"},
+  {.name = "expect.check.window", .type = Type::array, .need = Need::conditional, .when = "per metric", .unit = "s",
+   .doc = "`t0 < t1`; `distance_max`, `roll_lag_max`", .shown_type = "`[t0, t1]`"},
+  {.name = "expect.check.point", .type = Type::array, .need = Need::conditional, .when = "per metric", .unit = "m",
+   .doc = "`distance_at`, `distance_max`", .shown_type = "3 floats"},
+  {.name = "expect.check.z", .type = Type::number, .need = Need::conditional, .when = "per metric", .unit = "m",
+   .doc = "`altitude_lost` (z − min pz)"},
+  {.name = "expect.check.value", .type = Type::number, .unit = "as the metric",
+   .doc = "✓ when \\|v − value\\| < tolerance", .default_text = "absent"},
+  {.name = "expect.check.tolerance", .type = Type::number, .range = kPositive, .unit = "as the metric",
+   .doc = "with `value`, or widening `at_most`", .default_text = "absent"},
+  {.name = "expect.check.below", .type = Type::number, .unit = "as the metric", .doc = "✓ when v < below",
+   .default_text = "absent"},
+  {.name = "expect.check.at_most", .type = Type::number, .unit = "as the metric",
+   .doc = "✓ when v ≤ at_most (+ `tolerance` when given)", .default_text = "absent"},
+  {.name = "expect.check.at_least", .type = Type::number, .unit = "as the metric", .doc = "✓ when v ≥ at_least",
+   .default_text = "absent"},
   {.name = kReportTable, .type = Type::table,
    .doc = "the default run's figures and its place in the report (see Experiment)"},
+  {.name = "report.order", .type = Type::integer, .need = Need::required,
+   .range = {.min = {.value = 0.0}, .max = {.value = 1000.0}}, .unit = "rank",
+   .doc = "the scenario's place in REPORT.md's scenario sections and among the paper figures (the seed paper's "
+          "order: S1 first); ties by name"},
+  {.name = "report.figures", .type = Type::tables,
+   .doc = "the figures of the default run, in this order (`[ { kind, paper }, ... ]`)", .default_text = "none"},
+  {.name = "report.figures.kind", .type = Type::string, .need = Need::required,
+   .doc = "one `scripts/figures.py` draws (its `FIGURES`, which `python3 scripts/figures.py --kinds` prints; "
+          "`--check --results DIR` checks DIR/list.json against them; an unknown kind stops the script, exit 2); "
+          "no repeats",
+   .non_empty = true},
+  {.name = "report.figures.paper", .type = Type::string,
+   .doc = "names the seed paper's figure(s) it reproduces, shown in the caption", .non_empty = true,
+   .default_text = "absent"},
+  {.name = "report.z_comparison", .type = Type::string,
+   .doc = "the scenarios giving the same name share one figure, `<name>_z_comparison` (height and position error "
+          "over time; the first by `order` gives the desired height)",
+   .non_empty = true, .default_text = "absent"},
+  };
+  // clang-format on
+}
+
+// A sweep's distributions, in the order of sweep::Distribution
+// (tests/sweep/test_sweep.cpp checks the names against kDistributionNames).
+enum Dist : unsigned { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid, seed };
+constexpr unsigned dist(Dist d) { return 1u << d; }
+
+std::vector<Key> make_sweep_table() {
+  // clang-format off
+  return {
+  // --------------------------------------------------------------- [sweep]
+  {.name = "sweep", .type = Type::table, .need = Need::required, .doc = "what is swept, over which base scenario"},
+  {.name = "sweep.name", .type = Type::string, .need = Need::required,
+   .doc = "default output folder `results/sweeps/<name>`", .non_empty = true},
+  {.name = "sweep.description", .type = Type::string, .need = Need::required,
+   .doc = "what is studied, the paper/SPEC section, what was chosen"},
+  {.name = "sweep.scenario", .type = Type::string, .need = Need::required,
+   .doc = "the base scenario, relative to the sweep file's folder"},
+  {.name = "sweep.set", .type = Type::array,
+   .doc = "fixed overrides in `--set` syntax, applied before every sample's", .default_text = "`[]`",
+   .shown_type = "array of strings"},
+  {.name = "sweep.samples", .type = Type::integer, .need = Need::conditional,
+   .when = "when a `[[vary]]` entry is random", .range = {.min = {.value = 1.0}}, .unit = "samples",
+   .doc = "total samples; default: the grid size. `--samples` replaces it"},
+  {.name = "sweep.seed", .type = Type::integer, .range = kNonNegative, .unit = "id",
+   .doc = "generator seed; `--seed` replaces it", .default_text = "`0`"},
+
+  // -------------------------------------------------------------- [[vary]]
+  {.name = "vary", .type = Type::tables, .doc = "zero or more entries, each varying one scenario key"},
+  {.name = "vary.key", .type = Type::string, .need = Need::required,
+   .doc = "the dotted scenario key varied (as in `--set`)"},
+  {.name = "vary.distribution", .type = Type::choice, .need = Need::required,
+   .choices = {"uniform", "normal", "relative_normal", "uniform_so3", "uniform_s2", "grid", "seed"},
+   .doc = "how sample i's value is drawn (table above); decides which other keys exist", .selects = true},
+  {.name = "vary.low", .type = Type::number, .need = Need::required, .kinds = dist(uniform),
+   .unit = "as the key", .doc = "lower end"},
+  {.name = "vary.high", .type = Type::number, .need = Need::required,
+   .range = {.min = {.value = {}, .open = true, .ref = "low"}}, .kinds = dist(uniform), .unit = "as the key",
+   .doc = "upper end"},
+  {.name = "vary.relative", .type = Type::boolean, .kinds = dist(uniform) | dist(grid),
+   .doc = "the value multiplies the base value (below)", .default_text = "`false`"},
+  {.name = "vary.mean", .type = Type::number, .need = Need::required, .kinds = dist(normal), .unit = "as the key",
+   .doc = "the mean"},
+  {.name = "vary.sd", .type = Type::number, .need = Need::required, .range = kNonNegative,
+   .kinds = dist(normal) | dist(relative_normal), .unit = "as the key (a fraction for `relative_normal`)",
+   .doc = "the standard deviation"},
+  {.name = "vary.values", .type = Type::array, .need = Need::conditional, .when = "this or `linspace`",
+   .kinds = dist(grid), .doc = "the grid's values", .shown_type = "array of numbers, booleans or strings"},
+  {.name = "vary.linspace", .type = Type::table, .need = Need::conditional, .when = "this or `values`",
+   .kinds = dist(grid), .doc = "`count` values from `start` to `stop`, both included",
+   .shown_type = "`{ start, stop, count }`"},
+  {.name = "vary.linspace.start", .type = Type::number, .need = Need::required, .unit = "as the key",
+   .doc = "the first value"},
+  {.name = "vary.linspace.stop", .type = Type::number, .need = Need::required, .unit = "as the key",
+   .doc = "the last value"},
+  {.name = "vary.linspace.count", .type = Type::integer, .need = Need::required, .range = {.min = {.value = 1.0}},
+   .unit = "values", .doc = "how many"},
+
+  // ------------------------------------------------------------- [success]
+  {.name = "success", .type = Type::table, .need = Need::required,
+   .doc = "when a sample succeeds: its run completed and every threshold given holds; give `position_error` "
+          "and/or `attitude_error_deg`"},
+  {.name = "success.position_error", .type = Type::number, .range = kPositive, .unit = "m",
+   .doc = "`|p − xd| <=` this at the final time (full model only)"},
+  {.name = "success.attitude_error_deg", .type = Type::number, .range = kPositive, .unit = "deg",
+   .doc = "geodesic angle between R and the Rd the controller used `<=` this at the final time"},
+  {.name = "success.settle_by", .type = Type::number, .range = kPositive, .unit = "s",
+   .doc = "`settle_time <=` this"},
+  {.name = "success.min_altitude", .type = Type::number, .unit = "m", .doc = "the lowest `pz` of the run `>=` this"},
+
+  // ---------------------------------------------------------------- [bins]
+  {.name = "bins", .type = Type::table, .doc = "success rates of sweep.json binned over one column"},
+  {.name = "bins.column", .type = Type::string, .need = Need::required,
+   .doc = "a varied column of sweep.csv, e.g. `\"initial.attitude.angle_deg\"`"},
+  {.name = "bins.edges", .type = Type::array, .need = Need::required, .unit = "as the column",
+   .doc = "bins `[e_k, e_k+1)`, the last closed", .shown_type = "array of `>= 2` increasing floats"},
+
+  // ------------------------------------------------------------- [certify]
+  {.name = "certify", .type = Type::table,
+   .doc = "which samples the verifier re-runs and with what; certification is on without it"},
+  {.name = "certify.enabled", .type = Type::boolean,
+   .doc = "`false` (or `quadbench sweep --no-certify`): verdicts are the fast integrator's, unverified",
+   .default_text = "`true`"},
+  {.name = "certify.integrator", .type = Type::string,
+   .doc = "the verifier: a tolerance-controlled integrator (`quadbench list`)", .default_text = "`\"rkmk45\"`"},
+  {.name = "certify.rtol", .type = Type::number, .range = kPositive, .unit = "1",
+   .doc = "the verifier's relative tolerance", .default_text = "`1e-10`"},
+  {.name = "certify.atol", .type = Type::number, .range = kPositive, .unit = "state units",
+   .doc = "the verifier's absolute tolerance", .default_text = "`1e-10`"},
+  {.name = "certify.recheck", .type = Type::choice, .choices = {"failures", "borderline", "all"},
+   .doc = "which successes are re-run besides the audit: none, the borderline ones, all",
+   .default_text = "`\"borderline\"`"},
+  {.name = "certify.margin", .type = Type::number, .range = {.min = {.value = 1.0}}, .unit = "1",
+   .doc = "borderline: a success metric within a factor `margin` of its threshold (final errors, settle time; "
+          "`min_altitude` within `(margin − 1)·|threshold|` of it), or a singular margin (`|b3d × b1c|` of GTC's "
+          "`heading_singular` event) that came below `margin` × the event's threshold",
+   .default_text = "`10`"},
+  {.name = "certify.audit", .type = Type::number, .range = {.min = {.value = 0.0}, .max = {.value = 1.0}},
+   .unit = "1",
+   .doc = "the fraction of the remaining samples re-run anyway: sample i is drawn when `u(seed, i, 2⁶⁴ − 1) < "
+          "audit` (a draw number no `[[vary]]` entry uses)",
+   .default_text = "`0.02`"},
   };
   // clang-format on
 }
@@ -342,6 +537,35 @@ bool applies_to(const Key& k, const ControlLawInfo& law) {
   if (!k.law_specific) return true;
   // A controller.* key by its last name part, another (the heading) whole.
   return law.reads(k.parent() == "controller" ? k.leaf() : k.name);
+}
+
+std::span<const Key> sweep_keys() {
+  static const std::vector<Key> table = make_sweep_table();
+  return table;
+}
+
+const Key& sweep_key(std::string_view dotted) {
+  for (const Key& k : sweep_keys())
+    if (k.name == dotted) return k;
+  throw std::logic_error("sweep schema has no key \"" + std::string(dotted) + "\"");
+}
+
+std::vector<std::string> sweep_children(std::string_view parent, unsigned kinds) {
+  std::vector<std::string> out;
+  for (const Key& k : sweep_keys())
+    if (k.parent() == parent && (k.kinds & kinds)) out.emplace_back(k.leaf());
+  return out;
+}
+
+std::string schema_path(std::string_view dotted) {
+  std::string out;
+  bool in_index = false;
+  for (char c : dotted) {
+    if (c == '[') in_index = true;
+    if (!in_index) out += c;
+    if (c == ']') in_index = false;
+  }
+  return out;
 }
 
 std::vector<std::string> children(std::string_view parent, const ControlLawInfo* law, unsigned kinds) {

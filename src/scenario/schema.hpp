@@ -38,6 +38,7 @@ enum class Type {
   attitude,  // exactly one of the initial-attitude forms             (bespoke)
   array,     // a fixed-shape array of numbers (quaternion, matrix)  (bespoke)
   table,     // a sub-table whose keys are entries of their own
+  tables,    // an array of tables ([[name]] or [ {...}, ... ]) whose keys are entries of their own
 };
 
 // Whether the loader reads and stores a key of this type itself.
@@ -46,9 +47,11 @@ constexpr bool is_generic(Type t) {
          t == Type::vec3;
 }
 
-// Profile-term kinds a term key applies to: bit i is ProfileTerm::Kind value i.
+// The values of a selecting key (term.kind, a sweep's vary.distribution) a
+// sibling key applies to: bit i is the selector's choice i (for term.* keys
+// ProfileTerm::Kind value i).
 constexpr unsigned kind_bit(ProfileTerm::Kind k) { return 1u << static_cast<unsigned>(k); }
-inline constexpr unsigned kAllKinds = 0x3F;
+inline constexpr unsigned kAllKinds = ~0u;
 
 enum class Need {
   required,     // must be present wherever the key applies
@@ -107,7 +110,7 @@ struct Key {
   // (ControlLawInfo::keys: a controller.* key by its last name part,
   // reference.position.heading by its whole name).
   bool law_specific = false;
-  unsigned kinds = kAllKinds;              // term.* keys
+  unsigned kinds = kAllKinds;              // term.* and vary.* keys: the selector values it applies to
   std::string_view unit{};
   std::string_view doc{};
   bool non_empty = false;  // strings: "" refused
@@ -117,6 +120,7 @@ struct Key {
   // built-in ones, for SCHEMA.md.
   std::vector<std::string> (*live_choices)() = nullptr;
   std::string_view default_text{};  // SCHEMA.md's default when it is not the stored default's value
+  std::string_view shown_type{};    // SCHEMA.md's type when the Type says too little ("array of floats")
   Access<Scenario> store{};
   Access<ProfileTerm> term{};                   // term.* keys
   ScalarProfile& (*profile)(Scenario&) = nullptr;  // profile-typed keys: where the signal goes
@@ -139,6 +143,17 @@ bool applies_to(const Key& k, const ControlLawInfo& law);
 // order; with `law`/`kinds`, only those that apply.
 std::vector<std::string> children(std::string_view parent, const ControlLawInfo* law = nullptr,
                                   unsigned kinds = kAllKinds);
+
+// The keys of a sweep file (docs/model.md §14), a table of their own: the
+// sweep reader (sweep/sweep_file.cpp) takes its allowed-key lists and
+// ranges from it as the loader does from keys().
+std::span<const Key> sweep_keys();
+const Key& sweep_key(std::string_view dotted);
+std::vector<std::string> sweep_children(std::string_view parent, unsigned kinds = kAllKinds);
+
+// A dotted path as the schema names it: array indices dropped
+// ("expect.check[2].unit" → "expect.check.unit").
+std::string schema_path(std::string_view dotted);
 
 // scenarios/SCHEMA.md, generated from the table and the prose around it.
 std::string markdown();

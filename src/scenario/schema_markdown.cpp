@@ -32,6 +32,7 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
 }
 
 std::string type_text(const Key& k) {
+  if (!k.shown_type.empty()) return std::string(k.shown_type);
   switch (k.type) {
     case Type::number: return "float";
     case Type::integer: return "integer";
@@ -46,6 +47,7 @@ std::string type_text(const Key& k) {
     case Type::attitude: return "table, one form (below)";
     case Type::table: return "table";
     case Type::array: return "array";
+    case Type::tables: return "array of tables";
   }
   return "";
 }

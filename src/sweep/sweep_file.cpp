@@ -41,9 +41,18 @@ class Reader : public toml_reader::Reader {
  public:
   using toml_reader::Reader::Reader;
 
-  // Refuses keys of `t` not in `allowed` (docs/model.md §14: strict like scenarios).
-  void check_keys(const toml::table& t, const std::string& path, const std::vector<std::string>& allowed) const {
-    toml_reader::Reader::check_keys(toml_reader::Table{&t, path}, allowed);
+  // Refuses the keys of `t` that the sweep schema (schema::sweep_keys())
+  // does not list under `path` (docs/model.md §14: strict like scenarios);
+  // `kinds`: the [[vary]] entry's distribution.
+  void check_keys(const toml::table& t, const std::string& path, unsigned kinds = schema::kAllKinds) const {
+    toml_reader::Reader::check_keys(toml_reader::Table{&t, path},
+                                    schema::sweep_children(schema::schema_path(path), kinds));
+  }
+
+  // Node `n` checked against the sweep schema's `dotted` key (type, range, choices).
+  schema::Value checked(const toml::node& n, std::string_view dotted, const std::string& shown,
+                        const RefLookup& ref = nullptr) const {
+    return value(n, schema::sweep_key(dotted), shown, ref);
   }
 
   // Key `key` of table `t` at `path`, "missing required key" at the table.
@@ -65,20 +74,6 @@ class Reader : public toml_reader::Reader {
     return table(*n, key);
   }
 };
-
-// The keys each distribution takes, besides `key` and `distribution`.
-std::vector<std::string> distribution_keys(Distribution d) {
-  switch (d) {
-    case Distribution::uniform: return {"low", "high", "relative"};
-    case Distribution::normal: return {"mean", "sd"};
-    case Distribution::relative_normal: return {"sd"};
-    case Distribution::uniform_so3:
-    case Distribution::uniform_s2: return {};
-    case Distribution::grid: return {"values", "linspace", "relative"};
-    case Distribution::seed: return {};
-  }
-  return {};
-}
 
 // The value of dotted `key` in the base document, after the fixed overrides
 // that name it exactly (the last one wins, as in the loader).
@@ -163,7 +158,7 @@ void read_grid(const Reader& r, const toml::table& t, const std::string& p, Vary
     }
   } else {
     const toml::table& lt = r.table(*lin, p + ".linspace");
-    r.check_keys(lt, p + ".linspace", {"start", "stop", "count"});
+    r.check_keys(lt, p + ".linspace");
     const double a = r.number(*r.req(lt, p + ".linspace", "start"), p + ".linspace.start");
     const double b = r.number(*r.req(lt, p + ".linspace", "stop"), p + ".linspace.stop");
     const toml::node* cn = r.req(lt, p + ".linspace", "count");
@@ -192,13 +187,13 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   namespace fs = std::filesystem;
   const Reader r(source_name);
   const toml::table doc = toml_reader::parse_document(text, source_name);
-  r.check_keys(doc, "", {"sweep", "vary", "success", "bins", "certify"});
+  r.check_keys(doc, "");
 
   SweepSpec spec;
   spec.file = source_name;
   const toml::table& st = r.top(doc, "sweep");
   const toml::node* sn = doc.get("sweep");
-  r.check_keys(st, "sweep", {"name", "description", "scenario", "set", "samples", "seed"});
+  r.check_keys(st, "sweep");
   spec.name = r.string(*r.req(st, "sweep", "name"), "sweep.name");
   if (spec.name.empty()) r.fail(st.get("name"), "sweep.name", "must not be empty");
   spec.description = r.string(*r.req(st, "sweep", "description"), "sweep.description");
@@ -217,15 +212,11 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
       spec.fixed_set.push_back(r.string((*a)[i], "sweep.set[" + std::to_string(i) + "]"));
   }
   if (const toml::node* n = st.get("seed")) {
-    const std::int64_t s = r.integer(*n, "sweep.seed");
-    if (s < 0) r.fail(n, "sweep.seed", "must be >= 0, got " + std::to_string(s));
-    spec.seed = static_cast<std::uint64_t>(s);
+    spec.seed = static_cast<std::uint64_t>(r.checked(*n, "sweep.seed", "sweep.seed").integer);
   }
   const toml::node* samples_node = st.get("samples");
   if (samples_node) {
-    const std::int64_t s = r.integer(*samples_node, "sweep.samples");
-    if (s < 1) r.fail(samples_node, "sweep.samples", "must be >= 1, got " + std::to_string(s));
-    spec.samples = static_cast<std::uint64_t>(s);
+    spec.samples = static_cast<std::uint64_t>(r.checked(*samples_node, "sweep.samples", "sweep.samples").integer);
   }
 
   // The base scenario with the fixed overrides must load on its own.
@@ -254,28 +245,23 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
       for (const VaryEntry& other : spec.vary)
         if (other.key == e.key) r.fail(kn, p + ".key", "\"" + e.key + "\" is varied twice");
       const toml::node* dn = r.req(t, p, "distribution");
-      const std::vector<std::string> names(std::begin(kDistributionNames), std::end(kDistributionNames));
-      const std::string dname = r.choice(*dn, p + ".distribution", names);
-      e.distribution = static_cast<Distribution>(std::find(names.begin(), names.end(), dname) - names.begin());
-      std::vector<std::string> allowed{"key", "distribution"};
-      for (auto& k : distribution_keys(e.distribution)) allowed.push_back(k);
-      r.check_keys(t, p, allowed);
+      // The schema lists the distributions in the order of Distribution.
+      const std::size_t d = r.checked(*dn, "vary.distribution", p + ".distribution").choice;
+      e.distribution = static_cast<Distribution>(d);
+      r.check_keys(t, p, 1u << d);
       if (const toml::node* rn = t.get("relative")) e.relative = r.boolean(*rn, p + ".relative");
       switch (e.distribution) {
         case Distribution::uniform: {
           e.low = r.number(*r.req(t, p, "low"), p + ".low");
-          const toml::node* hn = r.req(t, p, "high");
-          e.high = r.number(*hn, p + ".high");
-          if (!(e.high > e.low))
-            r.fail(hn, p + ".high", "must be > low (" + format_number(e.low) + "), got " + format_number(e.high));
+          e.high = r.checked(*r.req(t, p, "high"), "vary.high", p + ".high", [&](std::string_view) {
+                      return std::optional<double>(e.low);
+                    }).number;
           break;
         }
         case Distribution::normal:
         case Distribution::relative_normal: {
           if (e.distribution == Distribution::normal) e.mean = r.number(*r.req(t, p, "mean"), p + ".mean");
-          const toml::node* sdn = r.req(t, p, "sd");
-          e.sd = r.number(*sdn, p + ".sd");
-          if (!(e.sd >= 0.0)) r.fail(sdn, p + ".sd", "must be >= 0, got " + format_number(e.sd));
+          e.sd = r.checked(*r.req(t, p, "sd"), "vary.sd", p + ".sd").number;
           break;
         }
         case Distribution::grid:
@@ -327,11 +313,11 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   // [success]
   const toml::table& su = r.top(doc, "success");
   const toml::node* sun = doc.get("success");
-  r.check_keys(su, "success", {"position_error", "attitude_error_deg", "settle_by", "min_altitude"});
+  r.check_keys(su, "success");
   auto positive = [&](const char* k, std::optional<double>& out) {
     if (const toml::node* n = su.get(k)) {
-      out = r.number(*n, std::string("success.") + k);
-      if (!(*out > 0.0)) r.fail(n, std::string("success.") + k, "must be > 0, got " + format_number(*out));
+      const std::string dotted = std::string("success.") + k;
+      out = r.checked(*n, dotted, dotted).number;
     }
   };
   positive("position_error", spec.success.position_error);
@@ -347,7 +333,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   // [bins]
   if (const toml::node* bn = doc.get("bins")) {
     const toml::table& bt = r.table(*bn, "bins");
-    r.check_keys(bt, "bins", {"column", "edges"});
+    r.check_keys(bt, "bins");
     Bins b;
     const toml::node* cn = r.req(bt, "bins", "column");
     b.column = r.string(*cn, "bins.column");
@@ -371,7 +357,7 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
   // struct Certification.
   if (const toml::node* cn = doc.get("certify")) {
     const toml::table& ct = r.table(*cn, "certify");
-    r.check_keys(ct, "certify", {"enabled", "integrator", "rtol", "atol", "recheck", "margin", "audit"});
+    r.check_keys(ct, "certify");
     Certification& c = spec.certify;
     if (const toml::node* n = ct.get("enabled")) c.enabled = r.boolean(*n, "certify.enabled");
     if (const toml::node* n = ct.get("integrator")) {
@@ -388,24 +374,21 @@ SweepSpec parse_sweep(const std::string& text, const std::string& source_name, s
     }
     auto tolerance = [&](const char* k, double& out) {
       if (const toml::node* n = ct.get(k)) {
-        out = r.number(*n, std::string("certify.") + k);
-        if (!(out > 0.0)) r.fail(n, std::string("certify.") + k, "must be > 0, got " + format_number(out));
+        const std::string dotted = std::string("certify.") + k;
+        out = r.checked(*n, dotted, dotted).number;
       }
     };
     tolerance("rtol", c.rtol);
     tolerance("atol", c.atol);
     if (const toml::node* n = ct.get("recheck")) {
-      const std::vector<std::string> names(std::begin(kRecheckNames), std::end(kRecheckNames));
-      const std::string v = r.choice(*n, "certify.recheck", names);
-      c.recheck = static_cast<Recheck>(std::find(names.begin(), names.end(), v) - names.begin());
+      // The schema lists the rules in the order of Recheck.
+      c.recheck = static_cast<Recheck>(r.checked(*n, "certify.recheck", "certify.recheck").choice);
     }
     if (const toml::node* n = ct.get("margin")) {
-      c.margin = r.number(*n, "certify.margin");
-      if (!(c.margin >= 1.0)) r.fail(n, "certify.margin", "must be >= 1, got " + format_number(c.margin));
+      c.margin = r.checked(*n, "certify.margin", "certify.margin").number;
     }
     if (const toml::node* n = ct.get("audit")) {
-      c.audit = r.number(*n, "certify.audit");
-      if (!(c.audit >= 0.0 && c.audit <= 1.0)) r.fail(n, "certify.audit", "must satisfy 0 <= audit <= 1, got " + format_number(c.audit));
+      c.audit = r.checked(*n, "certify.audit", "certify.audit").number;
     }
     // The verifier's settings must load on the base scenario.
     if (c.enabled) {

@@ -68,13 +68,20 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
     // A key the loader reads generically must say where it goes.
     if (sk::is_generic(k.type) && k.need != sk::Need::conditional && !k.store && !k.term) {
       const std::string_view p = k.parent();
-      EXPECT_TRUE(p == "window" || p == "profile" || p == "initial.attitude") << "no accessor";
+      // The experiment tables are read into model/experiment.hpp by
+      // scenario/experiment.cpp, not through an accessor.
+      const std::string_view top = p.substr(0, p.find('.'));
+      EXPECT_TRUE(p == "window" || p == "profile" || p == "initial.attitude" || top == "benchmark" ||
+                  top == "expect" || top == "report")
+          << "no accessor";
     }
     // Every parent is a table of the schema (or one of the shapes).
     const std::string_view p = k.parent();
     if (!p.empty() && p != "profile" && p != "term" && p != "window") {
       const sk::Key& parent = sk::key(p);
-      EXPECT_TRUE(parent.type == sk::Type::table || parent.type == sk::Type::attitude) << p;
+      EXPECT_TRUE(parent.type == sk::Type::table || parent.type == sk::Type::tables ||
+                  parent.type == sk::Type::attitude)
+          << p;
     }
   }
   EXPECT_THROW(sk::key("vehicle.nonesuch"), std::logic_error);

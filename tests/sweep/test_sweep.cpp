@@ -3,6 +3,7 @@
 // count, a row reproduced alone by `quadbench run --set`, failing samples as
 // rows with their reason.
 #include "sweep/metrics.hpp"
+#include "scenario/schema.hpp"
 #include "io/format.hpp"
 #include "random/counter.hpp"
 #include "sweep/runner.hpp"
@@ -256,6 +257,94 @@ INSTANTIATE_TEST_SUITE_P(
         BadSweep{"bad_uniform", head() + "[[vary]]\nkey = \"vehicle.mass\"\ndistribution = \"uniform\"\nlow = 0.6\nhigh = 0.4\n" + kSuccess,
                  "vary[0].high", "must be > low", 10}),
     [](const auto& info) { return info.param.name; });
+
+// ------------------------------------------------------------ the schema --
+
+// The sweep reader takes its allowed keys, ranges and choices from the
+// sweep schema (scenario/schema.cpp), whose choices are listed in the order
+// of the enums the reader casts their index to.
+TEST(SweepSchema, ChoicesAreTheEnumsInOrder) {
+  const auto& dist = schema::sweep_key("vary.distribution").choices;
+  ASSERT_EQ(dist.size(), std::size(kDistributionNames));
+  for (std::size_t i = 0; i < dist.size(); ++i) EXPECT_EQ(dist[i], kDistributionNames[i]);
+  const auto& recheck = schema::sweep_key("certify.recheck").choices;
+  ASSERT_EQ(recheck.size(), std::size(kRecheckNames));
+  for (std::size_t i = 0; i < recheck.size(); ++i) EXPECT_EQ(recheck[i], kRecheckNames[i]);
+}
+
+TEST(SweepSchema, AllowedListsComeFromTheTable) {
+  EXPECT_EQ(schema::sweep_children(""), (std::vector<std::string>{"sweep", "vary", "success", "bins", "certify"}));
+  const unsigned uniform = 1u << static_cast<unsigned>(Distribution::uniform);
+  EXPECT_EQ(schema::sweep_children("vary", uniform),
+            (std::vector<std::string>{"key", "distribution", "low", "high", "relative"}));
+  const unsigned so3 = 1u << static_cast<unsigned>(Distribution::uniform_so3);
+  EXPECT_EQ(schema::sweep_children("vary", so3), (std::vector<std::string>{"key", "distribution"}));
+  const unsigned seed = 1u << static_cast<unsigned>(Distribution::seed);
+  EXPECT_EQ(schema::sweep_children("vary", seed), (std::vector<std::string>{"key", "distribution"}));
+  // A near miss gets the did-you-mean of the scenario loader.
+  const fs::path d = temp_dir("did_you_mean");
+  const fs::path file = write_file(d / "bad.toml", head() + "\n[success]\nposition_eror = 0.1\n");
+  try {
+    (void)load_sweep(file.string());
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "success.position_eror");
+    EXPECT_EQ(e.problem(), "unknown key (did you mean \"position_error\"?)");
+    EXPECT_EQ(e.line(), 8);
+  }
+}
+
+// Every shipped sweep loads, to the values its file gives (the reader moved
+// onto scenario/toml_reader.hpp without changing one).
+TEST(SweepFiles, EveryShippedSweepLoadsToItsValues) {
+  const fs::path dir = fs::path(QUADBENCH_SOURCE_DIR) / "scenarios" / "sweeps";
+  int n = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".toml") continue;
+    ++n;
+    EXPECT_NO_THROW((void)load_sweep(entry.path().string())) << entry.path();
+  }
+  EXPECT_EQ(n, 4);
+
+  const SweepSpec roa = load_sweep((dir / "region_of_attraction_gtc.toml").string());
+  EXPECT_EQ(roa.samples, 10000u);
+  EXPECT_EQ(roa.seed, 1u);
+  ASSERT_EQ(roa.vary.size(), 1u);
+  EXPECT_EQ(roa.vary[0].distribution, Distribution::uniform_so3);
+  EXPECT_EQ(roa.success.position_error, 0.01);
+  EXPECT_EQ(roa.success.attitude_error_deg, 1.0);
+  ASSERT_TRUE(roa.bins.has_value());
+  EXPECT_EQ(roa.bins->edges, (std::vector<double>{0, 30, 60, 90, 120, 150, 160, 170, 175, 180}));
+  EXPECT_TRUE(roa.certify.enabled);
+  EXPECT_EQ(roa.certify.recheck, Recheck::borderline);
+
+  const SweepSpec noise = load_sweep((dir / "hysteresis_noise.toml").string());
+  EXPECT_EQ(noise.samples, 8000u);
+  EXPECT_EQ(noise.seed, 3u);
+  ASSERT_EQ(noise.vary.size(), 3u);
+  EXPECT_EQ(noise.vary[0].grid_shown, (std::vector<std::string>{"memoryless", "hysteresis"}));
+  EXPECT_EQ(noise.vary[1].grid_toml, (std::vector<std::string>{"2", "5", "10", "20"}));
+  EXPECT_EQ(noise.vary[2].distribution, Distribution::seed);
+  EXPECT_EQ(noise.certify.margin, 3.0);
+  EXPECT_EQ(noise.fixed_set.size(), 5u);
+
+  const SweepSpec flip = load_sweep((dir / "hybrid_flip_robustness.toml").string());
+  EXPECT_EQ(flip.samples, 81u);
+  ASSERT_EQ(flip.vary.size(), 2u);
+  EXPECT_TRUE(flip.vary[1].relative);
+  EXPECT_EQ(flip.vary[1].grid_numbers.size(), 9u);
+  EXPECT_EQ(flip.vary[1].grid_numbers.front(), 0.8);
+  EXPECT_EQ(flip.vary[1].grid_numbers.back(), 1.2);
+  EXPECT_EQ(flip.vary[1].base.rank, 1);
+  EXPECT_EQ(flip.success.settle_by, 18.0);
+
+  const SweepSpec unwinding = load_sweep((dir / "unwinding_qoatc.toml").string());
+  EXPECT_EQ(unwinding.samples, 750u);
+  EXPECT_EQ(unwinding.grid_cells(), 75u);
+  EXPECT_EQ(unwinding.vary[1].grid_toml.back(), "360");
+  EXPECT_EQ(unwinding.vary[2].distribution, Distribution::uniform_s2);
+  EXPECT_EQ(unwinding.vary[2].first_draw, 32u);
+}
 
 // ------------------------------------------------------------ the CLI --
 
