@@ -50,6 +50,18 @@ include(GNUInstallDirs)
 target_include_directories(quadbench_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/quadbench>)
+# scenarios/SCHEMA.md's prose (scenarios/SCHEMA.in.md), embedded in the
+# library for `quadbench schema --markdown` (scenario/schema_markdown.cpp):
+# read at configure time, and a change to it reconfigures.
+set(QUADBENCH_SCHEMA_TEMPLATE ${PROJECT_SOURCE_DIR}/scenarios/SCHEMA.in.md)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${QUADBENCH_SCHEMA_TEMPLATE})
+file(READ ${QUADBENCH_SCHEMA_TEMPLATE} QUADBENCH_SCHEMA_TEMPLATE_TEXT)
+if(QUADBENCH_SCHEMA_TEMPLATE_TEXT MATCHES "\\)schema_md\"")
+  message(FATAL_ERROR "scenarios/SCHEMA.in.md contains the raw-string delimiter )schema_md\"")
+endif()
+configure_file(scenario/schema_template.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/scenario/schema_template.hpp
+               @ONLY)
+target_include_directories(quadbench_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # The name it has for a consumer (docs/library.md).
 set_target_properties(quadbench_core PROPERTIES EXPORT_NAME core)
 add_library(quadbench::core ALIAS quadbench_core)

@@ -1,13 +1,15 @@
-// scenarios/SCHEMA.md from the schema table (schema.cpp) and the prose that
-// is not about one key (schema_prose.hpp).  `quadbench schema --markdown`
-// prints it; tests/scenario/test_schema.cpp compares it with the checked-in
-// file.
+// scenarios/SCHEMA.md from the schema tables (schema.cpp) and the prose
+// that is not about one key (scenarios/SCHEMA.in.md, embedded at build time
+// as schema_template.hpp).  `quadbench schema --markdown` prints it;
+// tests/scenario/test_schema.cpp compares it with the checked-in file.
 #include "io/format.hpp"
 #include "scenario/schema.hpp"
 
 #include "control/registry.hpp"
-#include "scenario/schema_prose.hpp"
+#include "scenario/schema_template.hpp"
 
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -68,12 +70,12 @@ std::string range_text(const Key& k) {
     if (r.max.present()) parts.push_back(code((r.max.open ? "< " : "<= ") + bound_text(r.max)));
     out = join(parts, ", ");
   }
-  if (!out.empty() && k.type == Type::vec3) out = "each " + out;
+  if (!out.empty() && (k.type == Type::vec3 || k.type == Type::array)) out = "each " + out;
   return out;
 }
 
 std::string constraint_text(const Key& k) {
-  if (k.type == Type::choice) {
+  if (!k.choices.empty()) {
     std::vector<std::string> quoted;
     for (std::string_view c : k.choices) quoted.push_back(code("\"" + std::string(c) + "\""));
     return join(quoted, ", ");
@@ -139,25 +141,28 @@ std::string laws_text(const Key& k) {
   return all ? "all" : join(names, ", ");
 }
 
-// The key table of `parent`'s direct children.  `selector` (controller.type,
-// term.kind) adds a column naming the values each key applies to.
-std::string key_table(std::string_view parent, const Key* selector = nullptr) {
+// The key table of `parent`'s direct children in `table`.  `selector`
+// (controller.type, term.kind, vary.distribution) adds a column naming the
+// values each key applies to.
+std::string key_table(std::span<const Key> table, std::string_view parent, const Key* selector = nullptr) {
   std::string out = selector ? "| key | applies to | type | unit | required | default | constraint | meaning |\n"
                                "|---|---|---|---|---|---|---|---|\n"
                              : "| key | type | unit | required | default | constraint | meaning |\n"
                                "|---|---|---|---|---|---|---|\n";
-  for (const Key& k : keys()) {
+  for (const Key& k : table) {
     if (k.parent() != parent || k.selects) continue;
     out += "| " + code(k.leaf()) + " | ";
-    if (selector) out += (parent == "term" ? applies_text(k.kinds, *selector) : laws_text(k)) + " | ";
+    if (selector) out += (selector->live_choices ? laws_text(k) : applies_text(k.kinds, *selector)) + " | ";
     out += type_text(k) + " | " + std::string(k.unit) + " | " + need_text(k) + " | " + default_text(k) + " | " +
            constraint_text(k) + " | " + std::string(k.doc) + " |\n";
   }
   return out + "\n";
 }
 
-std::string section(std::string_view dotted, std::string_view level = "##") {
+// "## `[vehicle]` — required" and the table's doc; "###" for a sub-table.
+std::string section(std::string_view dotted) {
   const Key& k = key(dotted);
+  const std::string_view level = dotted.find('.') == std::string_view::npos ? "##" : "###";
   const std::string how = k.need == Need::required      ? "required"
                           : k.need == Need::optional    ? "optional"
                                                         : "conditional";
@@ -212,42 +217,108 @@ std::string term_kinds_table() {
   return out + "\n";
 }
 
+// The selecting key of a table's keys, if it has one.
+const Key* selector_of(std::span<const Key> table, std::string_view parent) {
+  for (const Key& k : table)
+    if (k.parent() == parent && k.selects) return &k;
+  return nullptr;
+}
+
+// What each distribution of a sweep gives sample i (docs/model.md §14), by
+// sweep::Distribution value.
+std::string_view distribution_formula(std::size_t d) {
+  static constexpr std::string_view kFormula[] = {
+      "`low + (high − low)·u`",
+      "`mean + sd·z`",
+      "the base value × `(1 + sd·z)`",
+      "a Haar-uniform rotation, written `key={quaternion=[w,x,y,z]}` (use `key = \"initial.attitude\"`)",
+      "a uniform unit vector `[x,y,z]` (e.g. `initial.attitude.axis`)",
+      "one value per grid cell",
+      "an integer in [0, 2³¹), the top 31 bits of one draw (e.g. `sensor.seed`: independent noise per sample)",
+  };
+  return d < std::size(kFormula) ? kFormula[d] : "";
+}
+
+// | distribution | keys | value of sample i |, the keys from the sweep table.
+std::string distributions_table() {
+  const Key& dist = sweep_key("vary.distribution");
+  std::string out = "| `distribution` | keys | value of sample i |\n|---|---|---|\n";
+  for (std::size_t i = 0; i < dist.choices.size(); ++i) {
+    std::vector<std::string> names;
+    for (const Key& k : sweep_keys())
+      if (k.parent() == "vary" && k.kinds != kAllKinds && (k.kinds & (1u << i)))
+        names.push_back(code(k.leaf()) + (k.need == Need::optional ? " (optional)" : ""));
+    out += "| " + code("\"" + std::string(dist.choices[i]) + "\"") + " | " + (names.empty() ? "—" : join(names, ", ")) +
+           " | " + std::string(distribution_formula(i)) + " |\n";
+  }
+  return out + "\n";
+}
+
+// The text a marker of scenarios/SCHEMA.in.md stands for:
+//   section: T          the heading and doc of table T
+//   keys: T             the key table of T (scenario file)
+//   sweep-keys: T       the key table of T (sweep file)
+//   choices: K          K's choices, quoted
+//   when: K             when conditional key K is required
+//   controller-types    the keys of each controller type
+//   term-kinds          the keys and value of each profile-term kind
+//   distributions       the keys and value of each sweep distribution
+//   template            (nothing: a note to the template's editor)
+std::string expand(std::string_view kind, std::string_view arg) {
+  if (kind == "section") return section(arg);
+  if (kind == "keys") return key_table(keys(), arg, selector_of(keys(), arg));
+  if (kind == "sweep-keys") return key_table(sweep_keys(), arg, selector_of(sweep_keys(), arg));
+  if (kind == "choices") return constraint_text(key(arg));
+  if (kind == "when") return std::string(key(arg).when);
+  if (kind == "controller-types") return controller_types_table();
+  if (kind == "term-kinds") return term_kinds_table();
+  if (kind == "distributions") return distributions_table();
+  if (kind == "template") return "";
+  throw std::logic_error("scenarios/SCHEMA.in.md: unknown marker \"" + std::string(kind) + "\"");
+}
+
+// A marker is an HTML comment whose text starts with a lower-case word and
+// ':' or the comment's end ("<!-- keys: vehicle -->"); other comments (the
+// "Generated by" note) are prose.
+bool parse_marker(std::string_view comment, std::string_view& kind, std::string_view& arg) {
+  std::size_t i = 0;
+  while (i < comment.size() && ((comment[i] >= 'a' && comment[i] <= 'z') || comment[i] == '-')) ++i;
+  if (i == 0) return false;
+  kind = comment.substr(0, i);
+  if (i == comment.size()) {
+    arg = {};
+    return true;
+  }
+  if (comment[i] != ':') return false;
+  arg = comment.substr(i + 1);
+  while (!arg.empty() && arg.front() == ' ') arg.remove_prefix(1);
+  if (kind == "template") return true;
+  while (!arg.empty() && arg.back() == ' ') arg.remove_suffix(1);
+  return true;
+}
+
 }  // namespace
 
 std::string markdown() {
-  std::string md = prose::kIntro;
-  md += prose::kTypes;
-  md += section("scenario") + key_table("scenario");
-  md += section("vehicle") + key_table("vehicle");
-  md += section("vehicle.saturation", "###") + key_table("vehicle.saturation");
-
-  md += section("controller");
-  md += "`type` (" + constraint_text(key("controller.type")) + ": docs/model.md §3.1–§3.4) is required and decides which "
-        "other keys exist. A key of another type is refused as *not applicable*.\n\n";
-  md += controller_types_table();
-  md += key_table("controller", &key("controller.type"));
-  md += section("controller.nominal", "###") + key_table("controller.nominal") + prose::kNominalEnd + "\n";
-  md += prose::kHeading + std::string("\n");
-
-  md += section("reference") + section("reference.position", "###") + "Required " +
-        std::string(key("reference.position").when) + ".\n\n" + key_table("reference.position");
-  md += section("reference.attitude", "###") + "Required " + std::string(key("reference.attitude").when) + ".\n\n" +
-        key_table("reference.attitude");
-
-  md += prose::kProfilesIntro + std::string("\n") + key_table("profile");
-  md += "The signal is `offset + Σ terms`. Each term is a table with `kind` and **exactly** the keys of that kind "
-        "(any other key is refused):\n\n";
-  md += term_kinds_table() + key_table("term", &key("term.kind")) + prose::kProfilesEnd + "\n";
-
-  md += section("initial") + key_table("initial");
-  md += "`attitude` forms (give exactly one; mixing two is refused):\n\n" + key_table("initial.attitude");
-  md += prose::kAttitudeSign + std::string("\n");
-
-  md += section("cutoff") + "A window (also the type of `controller.attitude_override`):\n\n" + key_table("window");
-  md += section("simulation") + key_table("simulation") + prose::kSimulationEnd + "\n";
-  md += section("sensor") + key_table("sensor") + prose::kSensorEnd + "\n";
-  md += prose::kExperiment + std::string("\n");
-  md += prose::kTail + std::string("\n") + prose::kSweep + "\n";
+  const std::string_view text = kSchemaTemplate;
+  std::string md;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = text.find("<!-- ", at);
+    if (open == std::string_view::npos) break;
+    const std::size_t close = text.find(" -->", open);
+    if (close == std::string_view::npos) break;
+    std::string_view kind, arg;
+    md += text.substr(at, open - at);
+    at = close + 4;
+    if (!parse_marker(text.substr(open + 5, close - open - 5), kind, arg)) {
+      md += text.substr(open, at - open);
+      continue;
+    }
+    md += expand(kind, arg);
+    if (kind == "template" && at < text.size() && text[at] == '\n') ++at;
+  }
+  md += text.substr(at);
   // One blank line between blocks, however the pieces end.
   std::string out;
   for (char c : md)
