@@ -459,7 +459,7 @@ std::vector<Key> make_sweep_table() {
    .doc = "when a sample succeeds: its run completed and every threshold given holds; give `position_error` "
           "and/or `attitude_error_deg`"},
   {.name = "success.position_error", .type = Type::number, .range = kPositive, .unit = "m",
-   .doc = "`|p − xd| <=` this at the final time (full model only)"},
+   .doc = "\\|p − xd\\| `<=` this at the final time (full model only)"},
   {.name = "success.attitude_error_deg", .type = Type::number, .range = kPositive, .unit = "deg",
    .doc = "geodesic angle between R and the Rd the controller used `<=` this at the final time"},
   {.name = "success.settle_by", .type = Type::number, .range = kPositive, .unit = "s",
@@ -490,7 +490,7 @@ std::vector<Key> make_sweep_table() {
    .default_text = "`\"borderline\"`"},
   {.name = "certify.margin", .type = Type::number, .range = {.min = {.value = 1.0}}, .unit = "1",
    .doc = "borderline: a success metric within a factor `margin` of its threshold (final errors, settle time; "
-          "`min_altitude` within `(margin − 1)·|threshold|` of it), or a singular margin (`|b3d × b1c|` of GTC's "
+          "`min_altitude` within (margin − 1)·\\|threshold\\| of it), or a singular margin (\\|b3d × b1c\\| of GTC's "
           "`heading_singular` event) that came below `margin` × the event's threshold",
    .default_text = "`10`"},
   {.name = "certify.audit", .type = Type::number, .range = {.min = {.value = 0.0}, .max = {.value = 1.0}},

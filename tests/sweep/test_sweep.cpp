@@ -270,6 +270,16 @@ TEST(SweepSchema, ChoicesAreTheEnumsInOrder) {
   const auto& recheck = schema::sweep_key("certify.recheck").choices;
   ASSERT_EQ(recheck.size(), std::size(kRecheckNames));
   for (std::size_t i = 0; i < recheck.size(); ++i) EXPECT_EQ(recheck[i], kRecheckNames[i]);
+  // SCHEMA.md's defaults of [certify] are struct Certification's.
+  const Certification c;
+  auto shown = [](const char* key) { return std::string(schema::sweep_key(key).default_text); };
+  EXPECT_EQ(shown("certify.enabled"), c.enabled ? "`true`" : "`false`");
+  EXPECT_EQ(shown("certify.integrator"), "`\"" + c.integrator + "\"`");
+  EXPECT_EQ(shown("certify.rtol"), "`" + format_number(c.rtol) + "`");
+  EXPECT_EQ(shown("certify.atol"), "`" + format_number(c.atol) + "`");
+  EXPECT_EQ(shown("certify.recheck"), "`\"" + std::string(kRecheckNames[static_cast<int>(c.recheck)]) + "\"`");
+  EXPECT_EQ(shown("certify.margin"), "`" + format_number(c.margin) + "`");
+  EXPECT_EQ(shown("certify.audit"), "`" + format_number(c.audit) + "`");
 }
 
 TEST(SweepSchema, AllowedListsComeFromTheTable) {
