@@ -13,14 +13,22 @@ set(QUADBENCH_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-saniti
 # so the fuzzer sees coverage inside toml++ and its internal assertions fire
 # as crashes.  Those assertions are what become undefined behaviour in NDEBUG
 # builds, so an input that trips one is an input the pre-scanner must refuse.
-# The loader's own sources (the schema table, the pre-scanner and the
-# [benchmark]/[expect] reader are part of what is fuzzed).
+# The loader's own sources (the schema table, the pre-scanner, the TOML
+# reader and the [benchmark]/[expect] reader are part of what is fuzzed).
 add_library(quadbench_fuzz_loader STATIC
   ${PROJECT_SOURCE_DIR}/src/scenario/loader.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/prescan.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/toml_errors.cpp
+  ${PROJECT_SOURCE_DIR}/src/scenario/toml_reader.cpp
   ${PROJECT_SOURCE_DIR}/src/scenario/schema.cpp
-  ${PROJECT_SOURCE_DIR}/src/scenario/experiment.cpp)
+  ${PROJECT_SOURCE_DIR}/src/scenario/experiment.cpp
+  # controller.type's choices and each law's keys: the control-law registry.
+  ${PROJECT_SOURCE_DIR}/src/control/registry.cpp
+  ${PROJECT_SOURCE_DIR}/src/control/law.cpp
+  ${PROJECT_SOURCE_DIR}/src/control/controllers.cpp
+  ${PROJECT_SOURCE_DIR}/src/reference/profile.cpp)
+file(GLOB _fuzz_control_laws CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/control/laws/*.cpp)
+target_sources(quadbench_fuzz_loader PRIVATE ${_fuzz_control_laws})
 target_include_directories(quadbench_fuzz_loader PUBLIC ${PROJECT_SOURCE_DIR}/src)
 get_target_property(_toml_inc tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(quadbench_fuzz_loader PRIVATE ${_toml_inc})
