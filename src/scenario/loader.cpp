@@ -102,10 +102,8 @@ constexpr double kPi = 3.141592653589793;
 // round-trip form ("1e-300", not std::to_string's "0.000000").
 std::string fmt_num(double v) { return format_number(v); }
 
-
-// The did-you-mean, the type names and the list joining are shared with
-// scenario/experiment.cpp (scenario/toml_errors.hpp).
-using toml_errors::closest;
+// The type names and the list joining of every message
+// (scenario/toml_errors.hpp, under scenario/toml_reader.hpp).
 using toml_errors::describe;
 using toml_errors::join_list;
 using toml_errors::type_name;

@@ -5,9 +5,12 @@
 // for the keys whose value is a scalar, a string, a choice or a vec3 — where
 // it is stored in Scenario (a chain of pointers to members).  The loader
 // (scenario/loader.cpp) takes its allowed-key lists, "did you mean" hints,
-// type and range checks from this table, and `quadbench schema --markdown`
-// writes scenarios/SCHEMA.md from it (tests/scenario/test_schema.cpp fails
-// when the file differs).  Keys whose value is more than a scalar
+// type and range checks from this table, as do the experiment reader
+// (scenario/experiment.cpp: the benchmark.*, expect.* and report.* rows)
+// and, from sweep_keys(), the sweep reader; `quadbench schema --markdown`
+// writes scenarios/SCHEMA.md from them and the prose of
+// scenarios/SCHEMA.in.md (tests/scenario/test_schema.cpp fails when the
+// file differs).  Keys whose value is more than a scalar
 // (inertia, profiles, windows, the initial attitude) keep bespoke parsing in
 // the loader; their names, docs and allowed-list entries still come here.
 #pragma once

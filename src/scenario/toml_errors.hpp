@@ -1,7 +1,7 @@
-// The parts of a bad-input message that both readers of a scenario file's
-// TOML build: scenario/loader.cpp (the schema's tables) and
-// scenario/experiment.cpp ([benchmark], [expect]).  Written once, so that
-// the same mistake reads the same in either table (scenarios/SCHEMA.md:
+// The parts of a bad-input message, under the one TOML reader
+// (scenario/toml_reader.hpp) that scenario files, their experiment tables
+// and sweep files are read with.  Written once, so that the same mistake
+// reads the same in every table (scenarios/SCHEMA.md:
 // "<file>:<line>:<column>: <dotted.key>: <problem>", a did-you-mean for an
 // unknown key).
 #pragma once
