@@ -6,6 +6,7 @@
 #include "analysis/main_job.hpp"
 #include "methods/registry.hpp"
 #include "scenario/experiment.hpp"
+#include "scenario/schema.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -132,6 +133,32 @@ TEST(Experiment, CompareDefaultsAreSpecsTolerances) {
   EXPECT_TRUE(c.quick_dts.empty());
   EXPECT_EQ(c.events, (std::vector<EventHandling>{EventHandling::located}));
   EXPECT_TRUE(c.integrators.empty());
+}
+
+// SCHEMA.md's defaults of [benchmark.compare] (the schema rows' default
+// text) are the ones the reader fills in.
+TEST(Experiment, CompareDefaultsInSchemaMdAreTheReadersDefaults) {
+  const ScenarioExperiment se =
+      parse_scenario_experiment(without_experiment() + "\n[benchmark.compare]\ndts = [0.1]\n", "x.toml");
+  const CompareBenchmark& c = *se.experiment.benchmark.compare;
+  // "`[1e-4, 1e-6]`" → {1e-4, 1e-6}.
+  auto numbers = [](std::string_view text) {
+    std::vector<double> out;
+    std::string s(text.substr(2, text.size() - 4));
+    for (std::size_t at = 0; at < s.size();) {
+      std::size_t used = 0;
+      out.push_back(std::stod(s.substr(at), &used));
+      at += used;
+      while (at < s.size() && (s[at] == ',' || s[at] == ' ')) ++at;
+    }
+    return out;
+  };
+  EXPECT_EQ(numbers(schema::key("benchmark.compare.tols").default_text), c.tols);
+  EXPECT_EQ(numbers(schema::key("benchmark.compare.quick_tols").default_text), c.quick_tols);
+  EXPECT_EQ(schema::key("benchmark.compare.events").default_text, "`[\"located\"]`");
+  const Benchmark b;
+  EXPECT_EQ(schema::key("benchmark.in_main_job").default_text, b.in_main_job ? "`true`" : "`false`");
+  EXPECT_EQ(schema::key("benchmark.quick").default_text, b.quick ? "`true`" : "`false`");
 }
 
 // Bad input: the file, the line of the offending value or key, the dotted key.
