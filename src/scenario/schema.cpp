@@ -351,7 +351,7 @@ std::vector<Key> make_table() {
   {.name = "expect.check.expected", .type = Type::string, .need = Need::required,
    .doc = "what SPEC expects, as shown", .non_empty = true},
   {.name = "expect.check.metric", .type = Type::string, .need = Need::required,
-   .doc = "what `scripts/report.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the "
+   .doc = "what `scripts/qbscenarios.py` computes from `runs/<scenario>/` (its `METRICS`; an unknown name stops the "
           "report, exit 2)",
    .non_empty = true},
   {.name = "expect.check.unit", .type = Type::string, .doc = "shown after the value", .default_text = "absent"},
@@ -383,7 +383,8 @@ std::vector<Key> make_table() {
   {.name = "report.figures", .type = Type::tables,
    .doc = "the figures of the default run, in this order (`[ { kind, paper }, ... ]`)", .default_text = "none"},
   {.name = "report.figures.kind", .type = Type::string, .need = Need::required,
-   .doc = "one `scripts/figures.py` draws (its `FIGURES`, which `python3 scripts/figures.py --kinds` prints; "
+   .doc = "one `scripts/figures.py` draws (`FIGURES` in `scripts/qbscenarios.py`, which "
+          "`python3 scripts/figures.py --kinds` prints; "
           "`--check --results DIR` checks DIR/list.json against them; an unknown kind stops the script, exit 2); "
           "no repeats",
    .non_empty = true},
