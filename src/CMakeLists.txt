@@ -21,6 +21,9 @@ add_library(quadbench_core
   sundials/arkode_integrator.cpp
   methods/registry.cpp
   integrators/fixed_step.cpp
+  integrators/kernels_flat.cpp
+  integrators/kernels_group.cpp
+  integrators/kernels_lgvi.cpp
   integrators/dormand_prince.cpp
   integrators/dop853.cpp
   analysis/metrics.cpp

@@ -84,17 +84,7 @@ class ExplicitRungeKutta final : public StepKernel {
 
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
-            State& x1) const override {
-    std::array<Rate, S> k;  // not zero-filled: every entry is written before it is read
-    k[0].set(x, f0);
-    if constexpr (S > 1) {
-      State Yi;
-      [&]<std::size_t... I>(std::index_sequence<I...>) {
-        ((combine<I + 1>(x, h, k, Yi), k[I + 1].set(Yi, f(t + Tab.c[I + 1] * h, Yi))), ...);
-      }(std::make_index_sequence<S - 1>{});
-    }
-    combine<S>(x, h, k, x1);
-  }
+                              State& x1) const override;
   int stages() const override { return S; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return false; }
@@ -155,10 +145,7 @@ class ProjectedKernel final : public StepKernel {
  public:
   explicit ProjectedKernel(std::unique_ptr<StepKernel> inner) : inner_(std::move(inner)) {}
   void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
-            State& x1) const override {
-    inner_->step(f, t, h, x, f0, x1);
-    x1.R = lie::project_to_so3(x1.R);
-  }
+            State& x1) const override;
   int stages() const override { return inner_->stages(); }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return true; }
@@ -227,29 +214,7 @@ class RungeKuttaMuntheKaas final : public StepKernel {
 
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
-            State& x1) const override {
-    // Stage rates K_i as Tangents with u̇ = dexpinv(U_i, F_i) in `omega`; the
-    // first is f0 itself (u̇ = Ω at U = 0), not a copy (K[0] stays unused).
-    std::array<Tangent, S> K;
-    const auto rate = [&](auto j) -> const Tangent& {
-      if constexpr (j == 0)
-        return f0;
-      else
-        return K[j];
-    };
-    State Yi;
-    GroupIncrement U;
-    static_for<S - 1>([&](auto stage) {
-      constexpr std::size_t i = stage + 1;
-      weighted_increment<i>(h, [](auto j) { return Tab.a[i][j]; }, rate, U);
-      apply(x, U, Yi);
-      K[i] = f(t + Tab.c[i] * h, Yi);
-      K[i].omega = lie::dexpinv(U.u, K[i].omega);
-    });
-    weighted_increment<S>(h, [](auto j) { return Tab.b[j]; }, rate, U);
-    f.count_exponentials(S);
-    apply(x, U, x1);
-  }
+                              State& x1) const override;
   int stages() const override { return S; }
   int exponentials() const override { return S; }
   bool keeps_rotation() const override { return true; }
@@ -269,18 +234,7 @@ class CrouchGrossman final : public StepKernel {
 
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
-            State& x1) const override {
-    std::array<Tangent, S> F;
-    F[0] = f0;
-    State Yi;
-    static_for<S - 1>([&](auto stage) {
-      constexpr std::size_t i = stage + 1;
-      compose<i>(x, h, [](auto j) { return Tab.a[i][j]; }, F, Yi);
-      F[i] = f(t + Tab.c[i] * h, Yi);
-    });
-    compose<S>(x, h, [](auto j) { return Tab.b[j]; }, F, x1);
-    f.count_exponentials(exponentials());
-  }
+                              State& x1) const override;
   int stages() const override { return S; }
   int exponentials() const override { return S * (S - 1) / 2 + S; }
   bool keeps_rotation() const override { return true; }
@@ -350,30 +304,7 @@ class CommutatorFree4 final : public StepKernel {
 
  public:
   [[gnu::flatten]] void step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
-            State& x1) const override {
-    std::array<Tangent, 4> F;
-    std::array<State, 4> Y;
-    F[0] = f0;
-    static_for<3>([&](auto stage) {
-      constexpr int i = stage + 1;
-      if constexpr (tab.base[i] < 0)
-        advance<i, i>(x, F, h, Y[i]);
-      else
-        advance<i, i>(Y[tab.base[i]], F, h, Y[i]);
-      F[i] = f(t + tab.c[i] * h, Y[i]);
-    });
-    // y⁺ = y·exp(A)·exp(B): the two exponentials' quaternions multiplied,
-    // one matrix product (lie::right_multiply); p, v, Ω add A's then B's part.
-    GroupIncrement A, B;
-    increment<4, 4>(F, h, A);
-    increment<5, 4>(F, h, B);
-    x1.p = (x.p + A.p) + B.p;
-    x1.v = (x.v + A.v) + B.v;
-    x1.w = (x.w + A.w) + B.w;
-    x1.R = x.R;
-    lie::right_multiply(x1.R, lie::quat_exp(A.u) * lie::quat_exp(B.u));
-    f.count_exponentials(5);
-  }
+                              State& x1) const override;
   int stages() const override { return 4; }
   int exponentials() const override { return 5; }
   bool keeps_rotation() const override { return true; }
@@ -416,18 +347,18 @@ class CommutatorFree4 final : public StepKernel {
 class EulerPaper final : public StepKernel {
  public:
   [[gnu::flatten]] void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,
-            State& next) const override {
-    const Tangent& F = f0;
-    next.w = x.w + h * F.w_dot;
-    const Mat3 D = lie::cayley_increment((0.5 * h) * next.w);
-    next.R.noalias() = x.R * D;  // R + R·(cay − I); next is not x (StepKernel::step)
-    next.R += x.R;
-    next.v = x.v + h * F.v_dot;
-    next.p = x.p + h * next.v;
-  }
+                              State& next) const override;
   int stages() const override { return 1; }
   int exponentials() const override { return 0; }
   bool keeps_rotation() const override { return true; }
 };
+
+// Each instance's step() is compiled once, in its family's file
+// (kernels_flat.cpp, kernels_group.cpp); everyone else links to it.
+extern template class ExplicitRungeKutta<kEulerTableau>;
+extern template class ExplicitRungeKutta<kRK4Tableau>;
+extern template class RungeKuttaMuntheKaas<kEulerTableau>;
+extern template class RungeKuttaMuntheKaas<kRK4Tableau>;
+extern template class CrouchGrossman<kCrouchGrossman3Tableau>;
 
 }  // namespace quadbench
