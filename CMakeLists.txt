@@ -60,18 +60,9 @@ if(QUADBENCH_SANITIZE)
   target_link_options(quadbench_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# The version string written into every summary.json.
+# The version stamp (io/version.hpp) is written at build time
+# (cmake/write_version.cmake, src/CMakeLists.txt).
 find_package(Git QUIET)
-set(QUADBENCH_GIT_DESCRIBE "unknown")
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                  OUTPUT_VARIABLE QUADBENCH_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
-                  ERROR_QUIET RESULT_VARIABLE _git_rc)
-  if(NOT _git_rc EQUAL 0 OR QUADBENCH_GIT_DESCRIBE STREQUAL "")
-    set(QUADBENCH_GIT_DESCRIBE "unknown")
-  endif()
-endif()
 
 add_subdirectory(src)
 

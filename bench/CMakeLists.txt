@@ -37,17 +37,16 @@ target_compile_definitions(quadbench_bench_support PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUADBENCH_CXX_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
   QUADBENCH_CXX_FLAGS="${_qb_cxx_flags}"
-  QUADBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  QUADBENCH_GIT_DESCRIBE="${QUADBENCH_GIT_DESCRIBE}")
+  QUADBENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
 # ---- the Google Benchmark executable
 add_executable(quadbench_bench bench_main.cpp)
-target_link_libraries(quadbench_bench PRIVATE quadbench_bench_support quadbench_warnings)
+target_link_libraries(quadbench_bench PRIVATE quadbench_bench_support quadbench::version quadbench_warnings)
 
 # ---- the equal-accuracy driver: results/perf.json (+ PERF.md and figures
 # through bench/peers/perf_figure.py)
 add_executable(quadbench_perf perf_main.cpp)
-target_link_libraries(quadbench_perf PRIVATE quadbench_bench_support CLI11::CLI11 quadbench_warnings)
+target_link_libraries(quadbench_perf PRIVATE quadbench_bench_support quadbench::version CLI11::CLI11 quadbench_warnings)
 target_compile_definitions(quadbench_perf PRIVATE
   QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   QUADBENCH_PYTHON="${QUADBENCH_PYTHON}")

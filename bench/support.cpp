@@ -2,6 +2,7 @@
 #include "support.hpp"
 
 #include "analysis/metrics.hpp"
+#include "io/version.hpp"
 #include "sundials/version.hpp"
 #include "peers/peer.hpp"
 #include "scenario/loader.hpp"
@@ -26,9 +27,6 @@
 #endif
 #ifndef QUADBENCH_BUILD_TYPE
 #define QUADBENCH_BUILD_TYPE "unknown"
-#endif
-#ifndef QUADBENCH_GIT_DESCRIBE
-#define QUADBENCH_GIT_DESCRIBE "unknown"
 #endif
 
 namespace quadbench::bench {
@@ -136,7 +134,7 @@ nlohmann::ordered_json machine_json() {
 #else
   m["ndebug"] = false;
 #endif
-  m["quadbench"] = QUADBENCH_GIT_DESCRIBE;
+  m["quadbench"] = build_version();
   m["sundials"] = sundials_version();
   m["eigen"] = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
                std::to_string(EIGEN_MINOR_VERSION);

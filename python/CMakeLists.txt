@@ -7,7 +7,7 @@ pybind11_add_module(quadbench_python MODULE src/module.cpp)
 set_target_properties(quadbench_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/quadbench)
-target_link_libraries(quadbench_python PRIVATE quadbench_core quadbench_warnings)
+target_link_libraries(quadbench_python PRIVATE quadbench_core quadbench::version quadbench_warnings)
 # Only this file knows the checkout (bare scenario names, like the CLI).
 target_compile_definitions(quadbench_python PRIVATE QUADBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -1,6 +1,7 @@
 #include "io/json.hpp"
 
 #include "io/atomic_file.hpp"
+#include "io/version.hpp"
 
 #include <Eigen/Core>
 
@@ -33,7 +34,7 @@ void write_json(const std::string& path, const nlohmann::ordered_json& document)
 
 nlohmann::ordered_json versions_json(const std::string& sundials_version) {
   nlohmann::ordered_json v;
-  v["quadbench"] = QUADBENCH_GIT_DESCRIBE;
+  v["quadbench"] = build_version();
   v["sundials"] = sundials_version;
   v["eigen"] = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
                std::to_string(EIGEN_MINOR_VERSION);
