@@ -12,8 +12,25 @@ endif()
 # ccache, when the machine has it, shortens rebuilds across build trees (a
 # developer convenience; CI does not install it and builds without it).
 find_program(QUADBENCH_CCACHE ccache)
+# Precompiled headers (quadbench_precompile_headers below): Eigen,
+# nlohmann/json and the standard library, parsed once per target instead of
+# once per file.  A PCH belongs to one compiler and one set of flags; CMake
+# builds one per target with that target's flags (-fPIC for the core when
+# the Python module is on, the sanitizer flags in `dev`, clang's for the
+# fuzz build).  OFF: every file parses its headers itself.
+option(QUADBENCH_PCH "Precompile the external headers (Eigen, nlohmann/json, the standard library)" ON)
 if(QUADBENCH_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${QUADBENCH_CCACHE})
+  if(QUADBENCH_PCH)
+    # ccache serves files built with a PCH only with this sloppiness
+    # (ccache(1), "Precompiled headers"): it cannot see __TIME__ or a
+    # #define through the PCH, and the .gch is a file newer than the
+    # compilation that reads it.  ccache 4.7 takes settings from the
+    # environment only, so the launcher sets it for this build's compiles.
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+        CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime ${QUADBENCH_CCACHE})
+  else()
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${QUADBENCH_CCACHE})
+  endif()
 endif()
 
 option(QUADBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
@@ -59,6 +76,31 @@ if(QUADBENCH_SANITIZE)
   target_compile_options(quadbench_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(quadbench_warnings INTERFACE -fsanitize=address,undefined)
 endif()
+
+# quadbench_precompile_headers(target [extra headers...]): the target's own
+# PCH of the headers most of its files include, directly or through src/'s
+# headers (measured with -H; bench/README.md, "Build times"), plus `extra`
+# (CLI11 for the command line, GoogleTest for the tests).  A header with
+# configuration macros a file sets first (toml++) stays out.
+set(QUADBENCH_PCH_HEADERS
+    <algorithm> <array> <cmath> <cstdint> <filesystem> <functional> <limits> <map> <memory>
+    <optional> <sstream> <stdexcept> <string> <string_view> <utility> <vector>
+    <Eigen/Core> <Eigen/Geometry> <Eigen/LU> <nlohmann/json.hpp>)
+function(quadbench_precompile_headers target)
+  if(NOT QUADBENCH_PCH)
+    return()
+  endif()
+  target_precompile_headers(${target} PRIVATE ${QUADBENCH_PCH_HEADERS} ${ARGN})
+  if(QUADBENCH_CCACHE AND CMAKE_CXX_COMPILER_LAUNCHER)
+    # ccache(1), "Precompiled headers": GCC must name the PCH in its
+    # preprocessed output for ccache to hash it; clang must not stamp it.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE -fpch-preprocess)
+    elseif(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      target_compile_options(${target} PRIVATE "SHELL:-Xclang -fno-pch-timestamp")
+    endif()
+  endif()
+endfunction()
 
 # The version stamp (io/version.hpp) is written at build time
 # (cmake/write_version.cmake, src/CMakeLists.txt).

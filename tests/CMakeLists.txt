@@ -9,8 +9,14 @@ file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES} build_paths.cpp)
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
-# The checkout's paths reach one file only (build_paths.hpp says why).
-target_compile_options(quadbench_tests PRIVATE "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/build_paths.hpp")
+# The checkout's paths reach one file only (build_paths.hpp says why); every
+# file sees the header, through the PCH when there is one (a PCH must be the
+# first file included, so it carries the header rather than follow it).
+if(QUADBENCH_PCH)
+  quadbench_precompile_headers(quadbench_tests <gtest/gtest.h> ${CMAKE_CURRENT_SOURCE_DIR}/build_paths.hpp)
+else()
+  target_compile_options(quadbench_tests PRIVATE "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/build_paths.hpp")
+endif()
 set_source_files_properties(build_paths.cpp PROPERTIES COMPILE_DEFINITIONS
   "QB_SOURCE_DIR_VALUE=\"${PROJECT_SOURCE_DIR}\";QB_BINARY_VALUE=\"$<TARGET_FILE:quadbench>\"")
 target_compile_definitions(quadbench_tests PRIVATE
