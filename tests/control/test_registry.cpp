@@ -62,8 +62,11 @@ TEST(ControllerRegistry, BuiltInLawsDeclareKeysTheSchemaHas) {
     }
   }
   // No schema row is specific to a law that no law reads.
-  for (const sk::Key& k : sk::keys())
-    if (k.law_specific) EXPECT_TRUE(read.count(std::string(k.name))) << k.name << " is read by no law";
+  for (const sk::Key& k : sk::keys()) {
+    if (k.law_specific) {
+      EXPECT_TRUE(read.count(std::string(k.name))) << k.name << " is read by no law";
+    }
+  }
 }
 
 TEST(ControllerRegistry, RegistrationRefusesBadEntries) {
