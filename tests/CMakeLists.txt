@@ -50,11 +50,14 @@ endif()
 # quadbench as a library (issue 10 item 6): `cmake --install` of this build
 # into a prefix under the build tree, then examples/custom_controller
 # configured, built and run against that prefix alone.
+# The example gets plain ccache as its launcher: this build's may be the
+# list `cmake -E env CCACHE_SLOPPINESS=… ccache` (for the precompiled
+# headers), which does not pass through one -D argument.
 if(QUADBENCH_INSTALL_TEST)
 add_test(NAME Install.CustomControllerExample
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DEXAMPLE_DIR=${PROJECT_SOURCE_DIR}/examples/custom_controller
                  -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/helix.toml -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install_example
-                 -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+                 -DCXX=${CMAKE_CXX_COMPILER} -DLAUNCHER=${QUADBENCH_CCACHE}
                  "-DCXX_FLAGS=$<$<BOOL:${QUADBENCH_SANITIZE}>:-fsanitize=address,undefined>"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example_test.cmake)
 set_tests_properties(Install.CustomControllerExample PROPERTIES TIMEOUT 600)
