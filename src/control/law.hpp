@@ -72,6 +72,15 @@ struct ThrustCommand {
   Vec3 b3 = Vec3::UnitZ(), b1c = Vec3::UnitX();  // b3d and b1c behind it
 };
 
+// Inside the attitude-override window: the attitude reference, written to
+// `buffer`; otherwise null (the law builds its own attitude).  What the
+// geometric laws hand control_gtc / control_hybrid_geometric.
+inline const AttitudeTarget* override_attitude(const LawInput& in, AttitudeTarget& buffer) {
+  if (!in.attitude_override) return nullptr;
+  buffer = in.references.attitude(in.t, in.segment);
+  return &buffer;
+}
+
 // The thrust command of the laws built on GTC's position loop (gtc,
 // hybrid_geometric): A, f = A·Re3, b3d, b1c and the heading margin.
 ThrustCommand geometric_thrust_command(const LawInput& in);

@@ -12,12 +12,9 @@ class GeometricTracking final : public ControlLaw {
   bool has_thrust_command() const override { return true; }
   bool skips_outputs_in_stages() const override { return true; }
   ControlOutput compute(const LawInput& in) const override {
-    const PositionTarget ref = in.references.position(in.t, in.segment);
-    if (in.attitude_override) {
-      const AttitudeTarget att = in.references.attitude(in.t, in.segment);
-      return control_gtc(in.params, in.vehicle, ref, in.x, in.applied, &att, in.with_outputs);
-    }
-    return control_gtc(in.params, in.vehicle, ref, in.x, in.applied, nullptr, in.with_outputs);
+    AttitudeTarget buffer;
+    return control_gtc(in.params, in.vehicle, in.references.position(in.t, in.segment), in.x, in.applied,
+                       override_attitude(in, buffer), in.with_outputs);
   }
   ThrustCommand thrust_command(const LawInput& in) const override {
     return geometric_thrust_command(in);

@@ -14,14 +14,9 @@ class GeometricHybrid final : public ControlLaw {
   bool has_thrust_command() const override { return true; }
   bool skips_outputs_in_stages() const override { return true; }
   ControlOutput compute(const LawInput& in) const override {
-    const PositionTarget ref = in.references.position(in.t, in.segment);
-    if (in.attitude_override) {
-      const AttitudeTarget att = in.references.attitude(in.t, in.segment);
-      return control_hybrid_geometric(in.params, in.vehicle, ref, in.x, in.applied, &att, in.sign,
-                                      in.with_outputs);
-    }
-    return control_hybrid_geometric(in.params, in.vehicle, ref, in.x, in.applied, nullptr, in.sign,
-                                    in.with_outputs);
+    AttitudeTarget buffer;
+    return control_hybrid_geometric(in.params, in.vehicle, in.references.position(in.t, in.segment), in.x,
+                                    in.applied, override_attitude(in, buffer), in.sign, in.with_outputs);
   }
   ThrustCommand thrust_command(const LawInput& in) const override {
     return geometric_thrust_command(in);
