@@ -13,10 +13,12 @@
 //   custom_controller SCENARIO.toml [A_MAX]
 //
 // The law is registered as controller.type = "saturated_pd" (with the keys
-// and Lyapunov functions it declares), so a scenario file can select it by
-// name (helix_saturated_pd.toml beside this file).  A scenario of another
-// controller type is flown by this law in place of its own (ClosedLoop's
-// second constructor), with the same result for the same gains.
+// and Lyapunov functions it declares, and a key of its own,
+// controller.max_horizontal_accel), so a scenario file can select it by
+// name (helix_saturated_pd.toml beside this file); a_max is then that key's
+// value.  A scenario of another controller type is flown by this law in
+// place of its own (ClosedLoop's second constructor, a_max from A_MAX,
+// default 3), with the same result for the same gains.
 //
 // prints, for rk4 (the scenario's dt) and rkmk45 (its rtol/atol), the
 // maximum and final position error |p − xd| and the maximum angle between
@@ -112,15 +114,31 @@ int main(int argc, char** argv) {
     info.doc = "examples/custom_controller/main.cpp";
     info.model = quadbench::Model::full;
     info.keys = {"kx", "kv", "kR", "reference.position.heading"};
+    // A key no built-in law has, checked by the loader like any other
+    // (file, line and key on a bad value, exit 2).
+    quadbench::schema::Value default_accel;
+    default_accel.number = 3.0;
+    info.own_keys = {{.name = "controller.max_horizontal_accel",
+                      .type = quadbench::schema::Type::number,
+                      .range = {.min = {.value = 0.0, .open = true}},
+                      .unit = "m/s²",
+                      .doc = "the horizontal acceleration the law's tanh saturates to",
+                      .owned_default = default_accel}};
     info.lyapunov = {quadbench::LyapunovFunction::V1, quadbench::LyapunovFunction::V2};
-    info.make = [law](const quadbench::Scenario&) { return quadbench::law_from_controller(law); };
+    info.make = [](const quadbench::Scenario& s) {
+      return quadbench::law_from_controller(std::make_shared<const SaturatedGeometricPD>(
+          s.controller.law_value("max_horizontal_accel").number));
+    };
     quadbench::register_controller(std::move(info));
 
     const quadbench::Scenario scenario = quadbench::load_scenario(argv[1]);
+    const double shown_accel = scenario.controller.type == "saturated_pd"
+                                   ? scenario.controller.law_value("max_horizontal_accel").number
+                                   : a_max;
     const quadbench::ClosedLoop loop = scenario.controller.type == "saturated_pd"
                                            ? quadbench::ClosedLoop(scenario)
                                            : quadbench::ClosedLoop(scenario, law);
-    std::printf("%s with a saturated geometric PD (a_max = %g m/s^2)\n", scenario.name.c_str(), a_max);
+    std::printf("%s with a saturated geometric PD (a_max = %g m/s^2)\n", scenario.name.c_str(), shown_accel);
     // The errors with 17 significant digits (round-trip exact), so that
     // examples/python/custom_controller.py's can be compared with them.
     std::printf("%-8s %-10s %8s %12s %23s %23s %23s\n", "method", "status", "steps", "field_evals",

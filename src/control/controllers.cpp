@@ -374,7 +374,7 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
   return out;
 }
 
-ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle& vehicle,
+ControlOutput control_hybrid_geometric(const ControllerParams& c, bool use_omega_feedforward, const Vehicle& vehicle,
                                        const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
                                        const AttitudeTarget* attitude_override,
@@ -386,7 +386,7 @@ ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle&
   take_position_loop(p, x, ref, out);
   // docs/model.md §3.4: thrust from full GTC, torque from QOATC toward quat(Rd).
   attitude_law(c.kq, c.kOmega, c.sign_mode, sign, c.gyro_compensation, vehicle.inertia, out.desired, x,
-               /*use_omega_feedforward=*/c.omega_feedforward, out, with_outputs);
+               use_omega_feedforward, out, with_outputs);
   return out;
 }
 

@@ -154,8 +154,10 @@ ControlOutput control_hybrid_paper(const ControllerParams& c, const Vehicle& veh
                                    const PositionTarget& ref, const AttitudeTarget& attitude_ref,
                                    const State& x, const QuaternionSign& sign = QuaternionSign{},
                                    bool with_outputs = true);
-ControlOutput control_hybrid_geometric(const ControllerParams& c, const Vehicle& vehicle,
-                                       const PositionTarget& ref, const State& x,
+// use_omega_feedforward: controller.omega_feedforward, a key of this law's
+// own (control/laws/hybrid_geometric.cpp), read once by the law.
+ControlOutput control_hybrid_geometric(const ControllerParams& c, bool use_omega_feedforward,
+                                       const Vehicle& vehicle, const PositionTarget& ref, const State& x,
                                        const ThrustMode& applied,
                                        const AttitudeTarget* attitude_override,
                                        const QuaternionSign& sign = QuaternionSign{},

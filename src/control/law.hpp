@@ -158,8 +158,16 @@ struct ControlLawInfo {
   // part ("kx"), others by their whole name ("reference.position.heading",
   // ψd for b1c), besides those every law has (controller.type, nominal,
   // c1, c2).  The loader refuses the others as "not applicable".  Each is a
-  // row of the schema table (scenario/schema.cpp).
+  // row of the schema table (scenario/schema.cpp) or of own_keys; the
+  // registry adds own_keys' names here.
   std::vector<std::string> keys;
+  // The keys no other law reads, declared in the law's own file: generic
+  // controller.* rows (number, integer, boolean, string, choice, vec3) with
+  // no `store`.  The loader checks them like any row and keeps their values
+  // in ControllerParams::law_values; make() reads them there, once
+  // (ControllerParams::law_value), not per evaluation.  SCHEMA.md lists a
+  // built-in law's own keys with the controller table's rows.
+  std::vector<schema::Key> own_keys;
 
   // The Lyapunov functions that apply (docs/model.md §8), in lyapunov.csv's
   // column order.  lyapunov_cross_terms: V_gtc's c1, c2 are chosen by Lee's

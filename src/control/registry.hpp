@@ -25,8 +25,9 @@ const ControlLawInfo* find_controller(std::string_view name);
 // The entry named `name`; throws std::invalid_argument listing the names.
 const ControlLawInfo& controller_info(std::string_view name);
 // Adds a law.  Throws std::invalid_argument when its name is empty or
-// taken or its factory is missing.  Its keys are checked against the
-// schema when a scenario selects it.  Not thread-safe: register before
+// taken, its factory is missing or an own key is not a one-level generic
+// controller.* row (an optional one needs its owned_default).  Its keys
+// are checked against the schema when a scenario selects it.  Not thread-safe: register before
 // loading scenarios or starting sweeps.
 void register_controller(ControlLawInfo info);
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "model/integrator_roles.hpp"
+#include "model/schema_key.hpp"
 
 #include <Eigen/Core>
 
@@ -14,7 +15,10 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 namespace quadbench {
@@ -136,8 +140,6 @@ struct ControllerParams {
   SignMode sign_mode = SignMode::memoryless;
   double hysteresis = 0.0;  // δ ∈ (0, 1), read only with SignMode::hysteresis
   bool gyro_compensation = false;
-  // hybrid_geometric: use Ωd in the damping term (docs/model.md §3.4, S5b).
-  bool omega_feedforward = false;
   // While inside this window the attitude reference (Euler angles) replaces
   // the attitude GTC would compute (Algorithm 1's flip phase; S4/S5 flips).
   std::optional<TimeWindow> attitude_override;
@@ -154,6 +156,17 @@ struct ControllerParams {
   // → the vehicle's (docs/model.md §14 (c): plant versus model).
   std::optional<double> nominal_mass;
   std::optional<Mat3> nominal_inertia;
+  // The keys the law of `type` declares in its own file
+  // (ControlLawInfo::own_keys), by last name part, as checked by the loader
+  // (the default filled in for an absent optional one).
+  std::vector<std::pair<std::string, schema::Value>> law_values;
+  // The value of own key `leaf`; std::logic_error when the law did not
+  // declare it (a bug in the law, never bad input).
+  const schema::Value& law_value(std::string_view leaf) const {
+    for (const auto& [name, value] : law_values)
+      if (name == leaf) return value;
+    throw std::logic_error("controller." + std::string(leaf) + " is not a key of controller type \"" + type + "\"");
+  }
 };
 
 // --------------------------------------------------------------- initial --

@@ -247,16 +247,40 @@ class Validator : public toml_reader::Reader {
   // check_keys for a table whose keys depend on a selecting key's value
   // (controller.type, term.kind): a key the schema has for another value is
   // refused with `not_here` + " (its keys: ...)" rather than as unknown.
+  // `all`: every key the table has for some value (default: the schema's
+  // children of `shape`).
   void check_selected_keys(const Tbl& t, std::string_view shape, const std::vector<std::string>& allowed,
-                           const std::string& not_here) const {
-    const std::vector<std::string> all = sk::children(shape);
+                           const std::string& not_here, std::vector<std::string> all = {}) const {
+    if (all.empty()) all = sk::children(shape);
     check_keys(t, allowed, [&](std::string_view k) -> std::string {
       if (std::find(all.begin(), all.end(), k) == all.end()) return "";
       std::vector<std::string> own;
+      const auto selector = [shape](const std::string& a) {
+        const std::string dotted = std::string(shape) + "." + a;
+        const auto keys = sk::keys();
+        return std::any_of(keys.begin(), keys.end(), [&](const sk::Key& k) { return k.name == dotted && k.selects; });
+      };
       for (const std::string& a : allowed)
-        if (!sk::key(std::string(shape) + "." + a).selects) own.push_back(a);
+        if (!selector(a)) own.push_back(a);
       return not_here + " (its keys: " + join_list(own) + ")";
     });
+  }
+
+  // The keys of [controller] under `law` (all laws: null): the schema's
+  // rows (a built-in law's own keys among them), then the own keys of laws
+  // registered from outside src/ (ControlLawInfo::own_keys).
+  static std::vector<std::string> controller_children(const ControlLawInfo* law) {
+    std::vector<std::string> names = sk::children("controller", law);
+    const auto add_own = [&names](const ControlLawInfo& l) {
+      for (const sk::Key& k : l.own_keys)
+        if (std::find(names.begin(), names.end(), k.leaf()) == names.end()) names.emplace_back(k.leaf());
+    };
+    if (law) {
+      add_own(*law);
+    } else {
+      for (const ControlLawInfo& l : controller_registry()) add_own(l);
+    }
+    return names;
   }
 
   static std::string choice_name(std::string_view key, std::size_t index) {
@@ -295,7 +319,7 @@ class Validator : public toml_reader::Reader {
   void read_keys(const Tbl& t, Scenario& sc, const ControlLawInfo* law = nullptr, const std::string& why = "",
                  const Bespoke& bespoke = nullptr) const {
     for (const sk::Key& k : sk::keys()) {
-      if (k.parent() != t.path || (law && !sk::applies_to(k, *law)) || k.selects) continue;
+      if (k.parent() != t.path || (law && !sk::applies_to(k, *law)) || k.selects || k.law_owned) continue;
       if (bespoke && bespoke(k)) continue;
       if (sk::is_generic(k.type) && k.need != sk::Need::conditional) read_key(t, k, sc, why);
     }
@@ -322,8 +346,8 @@ class Validator : public toml_reader::Reader {
     ControllerParams& c = sc.controller;
     const ControlLawInfo& law = controller_info(c.type);
     const std::string& type = law.name;
-    check_selected_keys(ct, "controller", sk::children("controller", &law),
-                        "not applicable to controller type \"" + type + "\"");
+    check_selected_keys(ct, "controller", controller_children(&law),
+                        "not applicable to controller type \"" + type + "\"", controller_children(nullptr));
     const std::string why = " (required for controller type \"" + type + "\")";
     const toml::node* margin = nullptr;
     read_keys(ct, sc, &law, why, [&](const sk::Key& k) {
@@ -359,6 +383,17 @@ class Validator : public toml_reader::Reader {
       }
       return true;
     });
+    // The keys the law declares in its own file (ControlLawInfo::own_keys).
+    for (const sk::Key& k : law.own_keys) {
+      const auto rows = sk::keys();
+      if (!law.built_in && std::any_of(rows.begin(), rows.end(), [&](const sk::Key& r) { return r.name == k.name; }))
+        throw std::logic_error("controller type \"" + law.name + "\" declares " + std::string(k.name) +
+                               ", a row of the scenario schema: list it in ControlLawInfo::keys instead");
+      if (const toml::node* n = k.need == sk::Need::required ? req(ct, k.leaf(), why) : opt(ct, k.leaf()))
+        c.law_values.emplace_back(std::string(k.leaf()), value(*n, k, join(ct.path, k.leaf())));
+      else
+        c.law_values.emplace_back(std::string(k.leaf()), *k.owned_default);
+    }
     return type_node;
   }
 

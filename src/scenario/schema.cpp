@@ -6,6 +6,7 @@
 #include "scenario/experiment_toml.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
@@ -119,9 +120,6 @@ std::vector<Key> make_table() {
   {.name = "controller.gyro_compensation", .type = Type::boolean, .need = Need::required,
    .law_specific = true,
    .doc = "add `Ω × JΩ` to the torque", .store = in<&S::controller, &C::gyro_compensation>()},
-  {.name = "controller.omega_feedforward", .type = Type::boolean, .need = Need::required,
-   .law_specific = true,
-   .doc = "use `Ωd` in the damping term (docs/model.md §3.4)", .store = in<&S::controller, &C::omega_feedforward>()},
   {.name = "controller.c1", .type = Type::number, .range = kPositive, .unit = "kg/s",
    .doc = "cross term of the Lyapunov function (docs/model.md §8); absent → the Lyapunov module chooses",
    .store = in<&S::controller, &C::c1>()},
@@ -505,16 +503,6 @@ std::vector<Key> make_sweep_table() {
 
 }  // namespace
 
-std::string_view Key::parent() const {
-  const auto dot = name.rfind('.');
-  return dot == std::string_view::npos ? std::string_view{} : name.substr(0, dot);
-}
-
-std::string_view Key::leaf() const {
-  const auto dot = name.rfind('.');
-  return dot == std::string_view::npos ? name : name.substr(dot + 1);
-}
-
 std::span<const Key> keys() {
   static const std::vector<Key> table = [] {
     std::vector<Key> t = make_table();
@@ -523,6 +511,19 @@ std::span<const Key> keys() {
       if (k.live_choices)
         for (const ControlLawInfo& law : controller_registry())
           if (law.built_in) k.choices.emplace_back(law.name);
+    // The built-in laws' own keys (ControlLawInfo::own_keys), after the
+    // table's controller.* rows: so SCHEMA.md, `quadbench schema`, key()
+    // and children() see them as rows like any other.
+    auto after = std::find_if(t.rbegin(), t.rend(), [](const Key& k) { return k.parent() == "controller"; }).base();
+    for (const ControlLawInfo& law : controller_registry()) {
+      if (!law.built_in) continue;
+      for (const Key& own : law.own_keys) {
+        if (std::any_of(t.begin(), t.end(), [&](const Key& k) { return k.name == own.name; }))
+          throw std::logic_error("scenario schema: " + std::string(own.name) + " of controller type \"" + law.name +
+                                 "\" is already a row (a key two laws read belongs in the table)");
+        after = std::next(t.insert(after, own));
+      }
+    }
     return t;
   }();
   return table;

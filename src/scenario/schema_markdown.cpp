@@ -84,11 +84,7 @@ std::string constraint_text(const Key& k) {
   return range_text(k);
 }
 
-template <class Root>
-std::string stored_default(const Key& k, const Access<Root>& acc) {
-  Value v;
-  const Root fresh{};
-  if (!acc.get || !acc.get(fresh, v)) return "";
+std::string value_text(const Key& k, const Value& v) {
   switch (k.type) {
     case Type::number: return code(format_number(v.number));
     case Type::integer: return code(std::to_string(v.integer));
@@ -99,9 +95,23 @@ std::string stored_default(const Key& k, const Access<Root>& acc) {
   }
 }
 
+template <class Root>
+std::string stored_default(const Key& k, const Access<Root>& acc) {
+  Value v;
+  const Root fresh{};
+  if (!acc.get || !acc.get(fresh, v)) return "";
+  return value_text(k, v);
+}
+
 std::string default_text(const Key& k) {
   if (!k.default_text.empty()) return std::string(k.default_text);
   if (k.need != Need::optional) return "—";
+  if (k.owned_default) {
+    const Value& v = *k.owned_default;
+    if (k.type == Type::vec3)
+      return code("[" + format_number(v.vec[0]) + ", " + format_number(v.vec[1]) + ", " + format_number(v.vec[2]) + "]");
+    return value_text(k, v);
+  }
   std::string d = stored_default(k, k.store);
   if (d.empty()) d = stored_default(k, k.term);
   return d.empty() ? "absent" : d;

@@ -58,6 +58,8 @@ TEST(ControllerRegistry, BuiltInLawsDeclareKeysTheSchemaHas) {
       EXPECT_TRUE(law.reads("reference.position.heading")) << law.name;
       Scenario s = helix({});
       s.controller.type = law.name;
+      for (const sk::Key& own : law.own_keys)  // what the loader would have kept
+        s.controller.law_values.emplace_back(std::string(own.leaf()), own.owned_default.value_or(sk::Value{}));
       EXPECT_TRUE(law.make(s)->has_thrust_command()) << law.name;
     }
   }
@@ -81,6 +83,19 @@ TEST(ControllerRegistry, RegistrationRefusesBadEntries) {
   EXPECT_THROW(register_controller(no_factory), std::invalid_argument);
   EXPECT_EQ(find_controller("registry_test_no_factory"), nullptr);
   EXPECT_THROW(controller_info("no_such_law"), std::invalid_argument);
+  // Own keys: one-level generic controller.* rows with no store; an
+  // optional one needs its default.
+  ControlLawInfo own = nameless;
+  own.name = "registry_test_bad_own_key";
+  own.own_keys = {{.name = "vehicle.drag_scale", .type = sk::Type::number, .need = sk::Need::required}};
+  EXPECT_THROW(register_controller(own), std::invalid_argument);
+  own.own_keys = {{.name = "controller.window", .type = sk::Type::window, .need = sk::Need::required}};
+  EXPECT_THROW(register_controller(own), std::invalid_argument);
+  own.own_keys = {{.name = "controller.scale", .type = sk::Type::number, .need = sk::Need::optional}};
+  EXPECT_THROW(register_controller(own), std::invalid_argument);
+  own.own_keys = {{.name = "controller.scale", .type = sk::Type::number, .need = sk::Need::conditional}};
+  EXPECT_THROW(register_controller(own), std::invalid_argument);
+  EXPECT_EQ(find_controller("registry_test_bad_own_key"), nullptr);
 }
 
 // GTC written against the Controller interface (as a user would copy it).
@@ -139,6 +154,60 @@ TEST(ControllerRegistry, RegisteredLawIsSelectedByTypeAndKeepsWhatItDeclares) {
   ASSERT_EQ(lyap.functions.size(), 2u);
   EXPECT_NE(lyap.find(LyapunovFunction::V2), nullptr);
   EXPECT_EQ(lyap.find(LyapunovFunction::V_gtc), nullptr);
+}
+
+// A law registered with keys of its own (ControlLawInfo::own_keys).
+const ControlLawInfo& law_with_own_keys() {
+  static const ControlLawInfo& info = []() -> const ControlLawInfo& {
+    ControlLawInfo law = user_law();
+    law.name = "registry_test_own_keys";
+    sk::Value half;
+    half.choice = 1;
+    law.own_keys = {
+        {.name = "controller.gain_scale", .type = sk::Type::number, .need = sk::Need::required,
+         .range = {.min = {.value = 0.0, .open = true}}, .unit = "1", .doc = "a test key"},
+        {.name = "controller.variant", .type = sk::Type::choice, .choices = {"full", "half"}, .doc = "a test key",
+         .owned_default = half},
+    };
+    register_controller(law);
+    return controller_info("registry_test_own_keys");
+  }();
+  return info;
+}
+
+TEST(ControllerRegistry, OwnKeysAreCheckedAndKeptForTheLaw) {
+  const ControlLawInfo& info = law_with_own_keys();
+  EXPECT_TRUE(info.reads("gain_scale"));
+  EXPECT_TRUE(info.own_keys[0].law_owned);
+  const std::string type = "controller.type=\"registry_test_own_keys\"";
+  const Scenario s = helix({type, "controller.gain_scale=2.5"});
+  EXPECT_EQ(s.controller.law_value("gain_scale").number, 2.5);
+  EXPECT_EQ(s.controller.law_value("variant").choice, 1u);  // the default
+  EXPECT_EQ(helix({type, "controller.gain_scale=1", "controller.variant=\"full\""}).controller.law_value("variant").choice,
+            0u);
+  EXPECT_THROW(s.controller.law_value("kx"), std::logic_error);
+  const auto refusal = [](const std::vector<std::string>& overrides) -> std::string {
+    try {
+      helix(overrides);
+    } catch (const ConfigError& e) {
+      return e.key() + ": " + e.problem();
+    }
+    return "accepted";
+  };
+  EXPECT_NE(refusal({type}).find("controller.gain_scale: missing required key"), std::string::npos) << refusal({type});
+  EXPECT_NE(refusal({type, "controller.gain_scale=0"}).find("must be > 0, got 0"), std::string::npos)
+      << refusal({type, "controller.gain_scale=0"});
+  EXPECT_NE(refusal({type, "controller.gain_scale=true"}).find("controller.gain_scale"), std::string::npos);
+  EXPECT_NE(refusal({type, "controller.gain_scale=1", "controller.variant=\"quarter\""}).find("controller.variant"),
+            std::string::npos);
+  // Another law's own key is not applicable, and named as such.
+  const std::string on_gtc = refusal({"controller.gain_scale=1"});
+  EXPECT_NE(on_gtc.find("not applicable to controller type \"gtc\""), std::string::npos) << on_gtc;
+  // A built-in law's own key is a row of the schema (SCHEMA.md lists it).
+  const sk::Key* row = schema_row("omega_feedforward");
+  ASSERT_NE(row, nullptr);
+  EXPECT_TRUE(row->law_owned);
+  EXPECT_EQ(schema_row("gain_scale"), nullptr);
 }
 
 TEST(ControllerRegistry, KeysALawDoesNotDeclareAreRefusedWithTheirLine) {

@@ -93,3 +93,13 @@ execute_process(COMMAND ${OUT}/build/custom_controller ${OUT}/undeclared_key.tom
 if(NOT rc EQUAL 2 OR NOT err MATCHES "undeclared_key.toml:[0-9]+.*controller.feedforward.*not applicable to controller type \"saturated_pd\"")
   message(FATAL_ERROR "an undeclared key was not refused as expected (exit ${rc}):\n${err}")
 endif()
+# The law's own key (ControlLawInfo::own_keys) is range-checked like any
+# other: max_horizontal_accel must be > 0.
+file(READ ${EXAMPLE_DIR}/helix_saturated_pd.toml text)
+string(REPLACE "max_horizontal_accel = 3.0" "max_horizontal_accel = -1.0" text "${text}")
+file(WRITE ${OUT}/own_key_out_of_range.toml "${text}")
+execute_process(COMMAND ${OUT}/build/custom_controller ${OUT}/own_key_out_of_range.toml RESULT_VARIABLE rc
+                OUTPUT_VARIABLE ignored ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "own_key_out_of_range.toml:[0-9]+.*controller.max_horizontal_accel.*must be > 0")
+  message(FATAL_ERROR "an out-of-range own key was not refused as expected (exit ${rc}):\n${err}")
+endif()

@@ -283,7 +283,7 @@ TEST(ScenarioLoader, HybridFlipCutoffAndReferences) {
   const qb::Scenario g = qb::load_scenario(scenario_path("hybrid_flip_geometric"));
   EXPECT_EQ(g.controller.type, "hybrid_geometric");
   EXPECT_TRUE(g.controller.gyro_compensation);
-  EXPECT_TRUE(g.controller.omega_feedforward);
+  EXPECT_TRUE(g.controller.law_value("omega_feedforward").boolean);
   ASSERT_TRUE(g.controller.attitude_override);
   EXPECT_DOUBLE_EQ(g.controller.attitude_override->start, 4.0);
   EXPECT_DOUBLE_EQ(g.controller.attitude_override->end, 8.0);

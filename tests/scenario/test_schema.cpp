@@ -66,7 +66,8 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
       EXPECT_FALSE(k.when.empty()) << "say when it is required";
     }
     // A key the loader reads generically must say where it goes.
-    if (sk::is_generic(k.type) && k.need != sk::Need::conditional && !k.store && !k.term) {
+    // (A law's own key goes to ControllerParams::law_values.)
+    if (sk::is_generic(k.type) && k.need != sk::Need::conditional && !k.store && !k.term && !k.law_owned) {
       const std::string_view p = k.parent();
       // The experiment tables are read into model/experiment.hpp by
       // scenario/experiment.cpp, not through an accessor.

@@ -11,12 +11,15 @@ namespace {
 
 class GeometricHybrid final : public ControlLaw {
  public:
+  // controller.omega_feedforward (its row below), read once.
+  explicit GeometricHybrid(bool omega_feedforward) : omega_feedforward_(omega_feedforward) {}
   bool has_thrust_command() const override { return true; }
   bool skips_outputs_in_stages() const override { return true; }
   ControlOutput compute(const LawInput& in) const override {
     AttitudeTarget buffer;
-    return control_hybrid_geometric(in.params, in.vehicle, in.references.position(in.t, in.segment), in.x,
-                                    in.applied, override_attitude(in, buffer), in.sign, in.with_outputs);
+    return control_hybrid_geometric(in.params, omega_feedforward_, in.vehicle,
+                                    in.references.position(in.t, in.segment), in.x, in.applied,
+                                    override_attitude(in, buffer), in.sign, in.with_outputs);
   }
   ThrustCommand thrust_command(const LawInput& in) const override {
     return geometric_thrust_command(in);
@@ -31,8 +34,11 @@ class GeometricHybrid final : public ControlLaw {
         .desired.q;
   }
   void complete_outputs(const LawInput& in, ControlOutput& out) const override {
-    quaternion_law_outputs(/*damps_omega_error=*/in.params.omega_feedforward, in.x, out);
+    quaternion_law_outputs(/*damps_omega_error=*/omega_feedforward_, in.x, out);
   }
+
+ private:
+  bool omega_feedforward_;
 };
 
 }  // namespace
@@ -47,13 +53,19 @@ ControlLawInfo hybrid_geometric_law() {
   law.thrust_axis = true;
   law.sign_rule = true;
   law.attitude_reference = AttitudeReferenceUse::with_override;
-  law.keys = {"kx", "kv", "kq", "sign_mode", "hysteresis", "sign_fix", "gyro_compensation",
-      "omega_feedforward", "attitude_override", "heading_singularity", "heading_margin",
+  law.keys = {"kx", "kv", "kq", "sign_mode", "hysteresis", "sign_fix", "gyro_compensation", "attitude_override", "heading_singularity", "heading_margin",
       "heading_release_margin", "heading_return_seconds", "reference.position.heading"};
   law.lyapunov = {F::V1, F::V2, F::V_q};
   law.lyapunov_cross_terms = false;
   law.hysteresis_decrease_check = false;
-  law.make = [](const Scenario&) { return std::make_shared<const GeometricHybrid>(); };
+  // The key only this law reads (control/law.hpp: own_keys).
+  law.own_keys = {
+      {.name = "controller.omega_feedforward", .type = schema::Type::boolean, .need = schema::Need::required,
+       .doc = "use `Ωd` in the damping term (docs/model.md §3.4)"},
+  };
+  law.make = [](const Scenario& s) {
+    return std::make_shared<const GeometricHybrid>(s.controller.law_value("omega_feedforward").boolean);
+  };
   return law;
 }
 
