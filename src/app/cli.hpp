@@ -2,19 +2,9 @@
 // src/app/cmd_<name>.cpp, each exposing add_<name>_command).
 #pragma once
 
-#include "methods/registry.hpp"
-#include "analysis/summary.hpp"
-#include "io/atomic_file.hpp"
-#include "io/format.hpp"
-#include "io/json.hpp"
-#include "io/output_dir.hpp"
-#include "sim/trajectory_csv.hpp"
-#include "integrators/integrator.hpp"
 #include "analysis/main_job.hpp"
 #include "model/experiment.hpp"
 #include "model/scenario.hpp"
-#include "sim/closed_loop.hpp"
-#include "sim/run.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -23,6 +13,16 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+// Declared here, defined where a command uses them: each cmd_<name>.cpp
+// includes what it reads.
+namespace quadbench {
+class ClosedLoop;
+class OutputDir;
+class SampleSink;
+struct IntegratorInfo;
+struct RunResult;
+}  // namespace quadbench
 
 namespace quadbench::studies {
 class ScenarioSource;

@@ -1,11 +1,14 @@
-#include "methods/registry.hpp"
-#include "app/cli.hpp"
 #include "analysis/catalogue.hpp"
+#include "app/cli.hpp"
+#include "methods/registry.hpp"
 
 #include "io/format.hpp"
+#include "io/output_dir.hpp"
 #include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
+#include "sim/closed_loop.hpp"
 #include "sim/interrupt.hpp"
+#include "sim/run.hpp"
 #include "studies/inputs.hpp"
 
 #include <algorithm>
@@ -59,15 +62,12 @@ std::vector<std::string> SimulationOptions::overrides() const {
   return o;
 }
 
+// The studies' readers (studies/inputs.cpp), with their refusal turned
+// into the CLI's exit 2.
 Experiment experiment_or_exit(const std::string& scenario_arg) {
-  const std::string path = resolve_scenario(scenario_arg);
-  std::vector<std::string> known;
-  for (const IntegratorInfo& info : integrator_registry()) known.push_back(info.name);
   try {
-    ScenarioExperiment se = load_scenario_experiment(path);
-    check_integrator_names(se.experiment, path, known);
-    return std::move(se.experiment);
-  } catch (const ConfigError& e) {
+    return study_scenarios().experiment(scenario_arg);
+  } catch (const studies::StudyInputError& e) {
     throw Exit{kExitBadInput, e.what()};
   }
 }
@@ -80,8 +80,8 @@ std::vector<NamedExperiment> experiments_or_exit() {
 
 Scenario load_or_exit(const std::string& scenario_arg, const std::vector<std::string>& overrides) {
   try {
-    return load_scenario(resolve_scenario(scenario_arg), overrides);
-  } catch (const ConfigError& e) {
+    return study_scenarios().load(scenario_arg, overrides);
+  } catch (const studies::StudyInputError& e) {
     throw Exit{kExitBadInput, e.what()};
   }
 }

@@ -2,6 +2,9 @@
 //                            [--events located|naive|both] [--repeat N] [--out DIR]
 #include "analysis/compare.hpp"
 #include "app/cli.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
+#include "io/output_dir.hpp"
 
 #include <iomanip>
 #include <iostream>

@@ -4,11 +4,12 @@
 // scripts/qbplot.py and the tests read instead of spelling names;
 // `quadbench reproduce` writes it to results/list.json.  --markdown is the
 // integrators table of docs/integrators.md.
-#include "methods/registry.hpp"
-#include "control/registry.hpp"
-#include "app/cli.hpp"
 #include "analysis/catalogue.hpp"
+#include "app/cli.hpp"
+#include "control/registry.hpp"
 #include "integrators/integrator.hpp"
+#include "io/json.hpp"
+#include "methods/registry.hpp"
 #include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
 

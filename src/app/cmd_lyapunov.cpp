@@ -11,7 +11,14 @@
 #include "analysis/lyapunov.hpp"
 #include "app/cli.hpp"
 #include "integrators/integrator.hpp"
+#include "io/atomic_file.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "io/output_dir.hpp"
+#include "methods/registry.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/run.hpp"
+#include "sim/trajectory_csv.hpp"
 
 #include <iostream>
 #include <memory>

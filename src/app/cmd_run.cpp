@@ -1,9 +1,15 @@
 // quadbench run SCENARIO [--integrator NAME] [--rtol R] [--atol A] [--dt H]
 //                        [--events located|naive] [--set key=value ...] [--out DIR]
+#include "analysis/summary.hpp"
 #include "app/cli.hpp"
 #include "integrators/integrator.hpp"
 #include "io/format.hpp"
+#include "io/json.hpp"
+#include "io/output_dir.hpp"
+#include "methods/registry.hpp"
 #include "sim/closed_loop.hpp"
+#include "sim/run.hpp"
+#include "sim/trajectory_csv.hpp"
 
 #include <iostream>
 #include <memory>

@@ -6,6 +6,7 @@
 // sweep.csv (one row per sample, index order) and sweep.json are the same
 // at any thread count.
 #include "app/cli.hpp"
+#include "io/format.hpp"
 #include "sim/interrupt.hpp"
 #include "sweep/runner.hpp"
 
