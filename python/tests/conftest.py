@@ -1,9 +1,13 @@
 """Shared pieces of the Python tests (run by ctest as Python.pytest, from
 the repository root, with PYTHONPATH=python and QUADBENCH_CLI set)."""
+import _thread
+import contextlib
 import csv
 import os
 import pathlib
 import subprocess
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -11,15 +15,44 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
-def cli_path():
-    env = os.environ.get("QUADBENCH_CLI")
+def build_binary(env_var, relative, presets=("dev-fast", "release")):
+    """The executable `env_var` names, else build/<preset>/<relative> of the
+    first preset built; the test is skipped when there is none."""
+    env = os.environ.get(env_var)
     if env:
         return env
-    for preset in ("dev-fast", "release"):
-        p = ROOT / "build" / preset / "src" / "quadbench"
+    for preset in presets:
+        p = ROOT / "build" / preset / relative
         if p.exists():
             return str(p)
-    pytest.skip("no quadbench executable (set QUADBENCH_CLI)")
+    pytest.skip(f"no {relative} executable (set {env_var})")
+
+
+def cli_path():
+    return build_binary("QUADBENCH_CLI", "src/quadbench")
+
+
+@contextlib.contextmanager
+def interrupted_after(seconds=0.5, within=0.2):
+    """Ctrl-C for the body: KeyboardInterrupt is raised in the main thread
+    `seconds` in (as the terminal's SIGINT is), and the body must let it out
+    within `within` seconds of it; the body must outlast `seconds`."""
+    fired = []
+
+    def interrupt():
+        time.sleep(seconds)
+        fired.append(time.perf_counter())
+        _thread.interrupt_main()
+
+    timer = threading.Thread(target=interrupt)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            yield
+        raised = time.perf_counter()
+    finally:
+        timer.join()
+    assert raised - fired[0] < within, raised - fired[0]
 
 
 @pytest.fixture(scope="session")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
+from conftest import interrupted_after
 
 ARGS = dict(integrators=["rk4", "rkmk45", "cvode-adams"], dt=[0.01, 0.005], tol=[1e-6, 1e-8])
 CLI_ARGS = ["--integrators", "rk4,rkmk45,cvode-adams", "--dt", "0.01,0.005", "--tol", "1e-6,1e-8"]
@@ -66,23 +67,8 @@ def test_compare_bad_options():
 
 
 def test_keyboard_interrupt_during_compare():
-    import _thread
-    import threading
-    import time
-
-    def interrupt():
-        time.sleep(0.5)
-        fired.append(time.perf_counter())
-        _thread.interrupt_main()
-
-    fired = []
-    timer = threading.Thread(target=interrupt)
-    timer.start()
     # The reference alone (Adams at 1e-12 over 1e4 s) outlasts the test.
-    with pytest.raises(KeyboardInterrupt):
+    with interrupted_after():
         qb.compare("helix", integrators="rk4", dt=[0.01],
                    set={"simulation.t_final": 1e4, "simulation.output_step": 1.0})
-    raised = time.perf_counter()
-    timer.join()
-    assert raised - fired[0] < 0.2, raised - fired[0]
     assert qb.compare("helix", integrators="rk4", dt=[0.01]).reference_available

@@ -4,17 +4,15 @@ integrator, and what happens when the law misbehaves."""
 import importlib.util
 import io
 import math
-import os
 import pathlib
 import re
 import subprocess
-import threading
-import time
 
 import numpy as np
 import pytest
 
 import quadbench as qb
+from conftest import build_binary, interrupted_after
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 HELIX = "scenarios/helix.toml"
@@ -29,14 +27,7 @@ def load_example():
 
 
 def example_binary():
-    env = os.environ.get("QUADBENCH_CUSTOM_CONTROLLER")
-    if env:
-        return env
-    for preset in ("release", "dev-fast"):
-        p = ROOT / "build" / preset / "python" / "custom_controller"
-        if p.exists():
-            return str(p)
-    pytest.skip("no custom_controller executable (set QUADBENCH_CUSTOM_CONTROLLER)")
+    return build_binary("QUADBENCH_CUSTOM_CONTROLLER", "python/custom_controller", ("release", "dev-fast"))
 
 
 ROW = re.compile(r"^(rk4|rkmk45)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)\s+(\S+)\s+(\S+)$", re.M)
@@ -198,22 +189,9 @@ def test_not_a_law():
 
 
 def test_keyboard_interrupt_during_python_law_run():
-    import _thread
-
-    def interrupt():
-        time.sleep(0.5)
-        fired.append(time.perf_counter())
-        _thread.interrupt_main()
-
-    fired = []
-    timer = threading.Thread(target=interrupt)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
+    with interrupted_after():
         qb.run(HELIX, integrator="rk4", dt=1e-4, controller=gtc_like_law(),
                set={"simulation.t_final": 1e4, "simulation.output_step": 1.0})
-    raised = time.perf_counter()
-    timer.join()
-    assert raised - fired[0] < 0.2, raised - fired[0]
     assert qb.run(HELIX, integrator="rk4", dt=0.01, set={"simulation.t_final": 0.1},
                   controller=gtc_like_law()).completed
 

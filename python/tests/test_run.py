@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import quadbench as qb
-from conftest import read_csv_columns
+from conftest import interrupted_after, read_csv_columns
 
 SCENARIO = "scenarios/hybrid_flip.toml"
 
@@ -160,24 +160,11 @@ def os_threads():
 
 
 def test_keyboard_interrupt_during_long_run():
-    import _thread
-
-    # 1e4 s of rk4 at dt = 1e-4: far longer than the test.
-    def interrupt():
-        time.sleep(0.5)
-        fired.append(time.perf_counter())
-        _thread.interrupt_main()
-
-    fired = []
-    timer = threading.Thread(target=interrupt)
     before = os_threads()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
+    # 1e4 s of rk4 at dt = 1e-4: far longer than the test.
+    with interrupted_after():
         qb.run(SCENARIO, integrator="rk4", dt=1e-4,
                set={"simulation.t_final": 1e4, "simulation.output_step": 1.0})
-    raised = time.perf_counter()
-    timer.join()
-    assert raised - fired[0] < 0.2, raised - fired[0]
     assert os_threads() <= before  # the core's worker is gone
     # The core's flag is cleared: the next run completes.
     assert qb.run(SCENARIO, integrator="rk4", dt=0.002).status == "completed"
