@@ -38,6 +38,10 @@ struct Vehicle {
   double gravity = 0.0;  // m/s², acts along -e3
   Mat3 inertia = Mat3::Zero();  // body frame, symmetric positive definite
   Saturation saturation;
+  // vehicle.drag = (d_x, d_y, d_z) (kg/s, each >= 0): the linear rotor drag
+  // D = diag(d) of docs/model.md §17, adding −R D Rᵀ (v − w) to m v̇.
+  // Absent: no drag term at all (the field is §2's, bit for bit).
+  std::optional<Vec3> drag;
 };
 
 // -------------------------------------------------------------- reference --
@@ -181,6 +185,24 @@ struct Sensor {
   std::uint64_t seed = 0;
 };
 
+// ----------------------------------------------------------- environment --
+
+// [environment] (docs/model.md §17): the air's velocity w(t) in the world
+// frame, a constant wind plus a deterministic gust per axis,
+// w_i(t) = wind_i + Σ_j a_ij sin(2π f_ij t + φ_ij): smooth in t, so it needs
+// no events.  It acts on the vehicle through vehicle.drag only (the loader
+// refuses [environment] without it).
+struct GustTerm {
+  double amplitude = 0.0;     // m/s
+  double frequency_hz = 0.0;  // Hz, > 0
+  double phase = 0.0;         // rad
+};
+
+struct Environment {
+  Vec3 wind = Vec3::Zero();                   // m/s, world frame
+  std::array<std::vector<GustTerm>, 3> gust;  // per world axis x, y, z
+};
+
 // ------------------------------------------------------------ simulation --
 
 enum class EventHandling { located, naive };
@@ -225,6 +247,7 @@ struct Scenario {
   InitialState initial;
   std::optional<TimeWindow> thrust_cutoff;  // f = 0 for start < t < end
   std::optional<Sensor> sensor;             // absent: the controller sees the state
+  std::optional<Environment> environment;   // absent: still air (w = 0)
   SimulationSettings simulation;
 };
 

@@ -240,6 +240,7 @@ class Validator : public toml_reader::Reader {
     if (auto cut = table(doc, "cutoff", false)) sc.thrust_cutoff = window(*cut);
     read_simulation(table(doc, "simulation", true).value(), sc);
     if (auto sn = table(doc, "sensor", false)) read_sensor(*sn, sc);
+    if (auto et = table(doc, "environment", false)) read_environment(*et, sc);
     return sc;
   }
 
@@ -430,11 +431,95 @@ class Validator : public toml_reader::Reader {
           check_keys(*st, sk::children(st->path));
           read_keys(*st, sc);
         }
+      } else if (k.name == "vehicle.drag") {
+        read_drag(vt, k, sc);
       } else {
         return false;
       }
       return true;
     });
+  }
+
+  // vehicle.drag (docs/model.md §17): acts on v, which the attitude model
+  // does not integrate.
+  void read_drag(const Tbl& vt, const sk::Key& k, Scenario& sc) const {
+    const toml::node* n = read_key(vt, k, sc);
+    if (n && sc.model != Model::full)
+      fail(n, std::string(k.name), "not used when scenario.model = \"attitude\" (remove it: p and v are not integrated)");
+  }
+
+  // ---------------------------------------------------------- environment --
+  // [environment] (docs/model.md §17): the wind and its gust.  Read after
+  // [vehicle]: the air acts through vehicle.drag only, so a wind without
+  // drag (which would change nothing) is refused rather than ignored.
+  void read_environment(const Tbl& et, Scenario& sc) const {
+    check_keys(et, sk::children(et.path));
+    if (sc.model != Model::full)
+      fail_src(where(et), et.path, "not used when scenario.model = \"attitude\" (remove it: p and v are not integrated)");
+    if (!sc.vehicle.drag)
+      fail_src(where(et), et.path,
+               "the air acts on the vehicle through vehicle.drag only: give vehicle.drag = [d_x, d_y, d_z] (kg/s), "
+               "or remove [environment]");
+    sc.environment.emplace();
+    read_keys(et, sc, nullptr, "", [&](const sk::Key& k) {
+      if (k.leaf() != "gust") return false;
+      if (auto gt = table(et, k.leaf(), false)) read_gust(*gt, *sc.environment);
+      return true;
+    });
+  }
+
+  // The most gust terms an axis may have: a bound on the field's work per
+  // evaluation (one sine a term), far above what a gust model needs.
+  static constexpr std::size_t kMaxGustTerms = 64;
+
+  // environment.gust: amplitude, frequency_hz and (optional) phase, each 3
+  // arrays (x, y, z) of equal lengths axis by axis.
+  void read_gust(const Tbl& gt, Environment& env) const {
+    check_keys(gt, sk::children(gt.path));
+    const sk::Key& ka = sk::key("environment.gust.amplitude");
+    const sk::Key& kf = sk::key("environment.gust.frequency_hz");
+    const sk::Key& kp = sk::key("environment.gust.phase");
+    const char* axis_names[3] = {"x", "y", "z"};
+    // One key's 3 per-axis arrays, each element checked by `check`.
+    auto per_axis = [&](const toml::node& n, const sk::Key& key,
+                        const std::array<std::size_t, 3>* lengths) -> std::array<std::vector<double>, 3> {
+      const std::string name(key.name);
+      const toml::array& axes = array_of(n, name, 3, "3 arrays of numbers, one per axis (x, y, z; [] for none)");
+      std::array<std::vector<double>, 3> out;
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::string ak = name + "[" + std::to_string(i) + "]";
+        if (!axes[i].is_array())
+          fail(&axes[i], ak, std::string("expected an array of numbers (the ") + axis_names[i] +
+                                 " axis's terms; [] for none), got " + type_name(axes[i]));
+        const toml::array& terms = *axes[i].as_array();
+        if (terms.size() > kMaxGustTerms)
+          fail(&axes[i], ak, "has " + std::to_string(terms.size()) + " terms, more than " +
+                                 std::to_string(kMaxGustTerms));
+        if (lengths && terms.size() != (*lengths)[i])
+          fail(&axes[i], ak, "has " + std::to_string(terms.size()) + " terms, but " + std::string(ka.name) + "[" +
+                                 std::to_string(i) + "] has " + std::to_string((*lengths)[i]) +
+                                 " (term j of an axis is position j in each key)");
+        for (std::size_t j = 0; j < terms.size(); ++j) {
+          const std::string ek = ak + "[" + std::to_string(j) + "]";
+          const double v = number(terms[j], ek);
+          if (&key == &kf && !(v > 0.0)) fail(&terms[j], ek, "must be > 0 (Hz), got " + fmt_num(v));
+          out[i].push_back(v);
+        }
+      }
+      return out;
+    };
+    const auto amplitude = per_axis(*req(gt, ka.leaf()), ka, nullptr);
+    const std::array<std::size_t, 3> lengths{amplitude[0].size(), amplitude[1].size(), amplitude[2].size()};
+    const auto frequency = per_axis(*req(gt, kf.leaf()), kf, &lengths);
+    std::array<std::vector<double>, 3> phase;
+    if (const toml::node* pn = opt(gt, kp.leaf())) {
+      phase = per_axis(*pn, kp, &lengths);
+    } else {
+      for (std::size_t i = 0; i < 3; ++i) phase[i].assign(lengths[i], 0.0);
+    }
+    for (std::size_t i = 0; i < 3; ++i)
+      for (std::size_t j = 0; j < lengths[i]; ++j)
+        env.gust[i].push_back({.amplitude = amplitude[i][j], .frequency_hz = frequency[i][j], .phase = phase[i][j]});
   }
 
   Mat3 inertia(const toml::node& n, const std::string& key) const {

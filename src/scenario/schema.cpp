@@ -72,6 +72,12 @@ std::vector<Key> make_table() {
   {.name = "vehicle.saturation.torque_max", .type = Type::vec3, .range = kPositive, .unit = "N·m",
    .doc = "per-axis limit \\|M_i\\| <= torque_max_i",
    .store = in<&S::vehicle, &Vehicle::saturation, &Saturation::torque_max>()},
+  // Rotor drag and the air it acts against (docs/model.md §17).
+  {.name = "vehicle.drag", .type = Type::vec3, .range = kNonNegative, .unit = "kg/s",
+   .doc = "`[d_x, d_y, d_z]`: linear rotor drag `D = diag(d)` in the body frame, adding `−R D Rᵀ (v − w)` to "
+          "`m v̇` (`w`: `[environment]`'s wind); the controllers do not compensate it (docs/model.md §17). Full "
+          "model only",
+   .default_text = "absent: no drag", .store = in<&S::vehicle, &Vehicle::drag>()},
 
   // ---------------------------------------------------------- [controller]
   {.name = "controller", .type = Type::table, .need = Need::required, .doc = "the control law and its gains"},
@@ -293,6 +299,28 @@ std::vector<Key> make_table() {
    .doc = "`n` of sample `k` is a pure function of `(seed, k)` (the counter-based generator of sweeps, "
           "`src/random/counter.hpp`, draws 0–5 by Box–Muller): same seed, same bytes",
    .store = in<&S::sensor, &Sensor::seed>()},
+
+  // --------------------------------------------------------- [environment]
+  {.name = "environment", .type = Type::table,
+   .doc = "the air's velocity `w(t)` (world frame, docs/model.md §17), felt through `vehicle.drag` only: refused "
+          "without it, and with `scenario.model = \"attitude\"`; absent: still air"},
+  {.name = "environment.wind", .type = Type::vec3, .unit = "m/s",
+   .doc = "the constant wind `[w_x, w_y, w_z]`, world frame", .default_text = "`[0, 0, 0]`",
+   .store = in<&S::environment, &Environment::wind>()},
+  {.name = "environment.gust", .type = Type::table,
+   .doc = "a deterministic gust added per world axis, `Σ_j a_j sin(2π f_j t + φ_j)`: smooth in t, so no events. "
+          "Each key below holds 3 arrays (the x, y and z axis), term j of an axis in position j of each; an axis "
+          "without gust is `[]`; at most 64 terms an axis",
+   .default_text = "none"},
+  {.name = "environment.gust.amplitude", .type = Type::array, .need = Need::required, .unit = "m/s",
+   .doc = "`a_j` per axis, any finite value, e.g. `[[0.5, 0.2], [0.3], []]`",
+   .shown_type = "3 arrays of floats (x, y, z)"},
+  {.name = "environment.gust.frequency_hz", .type = Type::array, .need = Need::required, .unit = "Hz",
+   .doc = "`f_j > 0` per axis, the same number of terms as `amplitude` on each axis",
+   .shown_type = "3 arrays of floats (x, y, z)"},
+  {.name = "environment.gust.phase", .type = Type::array, .unit = "rad",
+   .doc = "`φ_j` per axis, shaped as `amplitude`", .default_text = "every `φ_j = 0`",
+   .shown_type = "3 arrays of floats (x, y, z)"},
 
   // ------------------------------------------- [benchmark], [expect], [report]
   // The scenario's own experiment: read and validated by

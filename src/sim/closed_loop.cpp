@@ -137,6 +137,11 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
     }
   }
 
+  if (scenario_.environment)
+    for (std::size_t i = 0; i < 3; ++i)
+      for (const GustTerm& g : scenario_.environment->gust[i])
+        gust_[i].push_back({g.amplitude, 2.0 * std::numbers::pi * g.frequency_hz, g.phase});
+
   inertia_inverse_ = scenario_.vehicle.inertia.inverse();
   inertia_lu_.compute(scenario_.vehicle.inertia);
   inertia_diagonal_ = scenario_.vehicle.inertia.isDiagonal(0.0);

@@ -199,10 +199,14 @@ class ClosedLoop final : public ReferenceSource {
   void sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const;
   bool uses_sign_rule() const;
   bool window_active(int segment, int start_index, int end_index) const;
-  Evaluation assemble(const State& x, double thrust, const Vec3& torque, bool cut,
+  Evaluation assemble(double t, const State& x, double thrust, const Vec3& torque, bool cut,
                       const ControlOutput& control) const;
   // Fills the inputs and the tangent of `e`, whose control part is set.
-  void complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const;
+  void complete(double t, const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const;
+  // docs/model.md §17: the air's velocity w(t) and the drag −R D Rᵀ (v − w)/m
+  // (only with vehicle.drag).
+  Vec3 wind(double t) const;
+  Vec3 drag_acceleration(double t, const State& x) const;
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
   // After a time event (the target or the sensed attitude may jump): the
   // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump
@@ -239,6 +243,11 @@ class ClosedLoop final : public ReferenceSource {
   // [sensor]: the measurement rotation in effect in each segment (empty
   // without a sensor), drawn once here so the field only reads it.
   std::vector<Mat3> sensor_noise_;
+  // [environment]'s gust per world axis with ω = 2π f computed once.
+  struct GustWave {
+    double amplitude, omega, phase;
+  };
+  std::array<std::vector<GustWave>, 3> gust_;
   std::shared_ptr<const Controller> custom_;  // null: the registry's law of controller.type
   std::shared_ptr<const ControlLaw> law_;
   ControlLawInfo law_info_;

@@ -33,7 +33,7 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
                         .params = scenario_.controller});
 }
 
-Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
+Evaluation ClosedLoop::assemble(double t, const State& x, double thrust, const Vec3& torque, bool cut,
                                 const ControlOutput& ctl) const {
   Evaluation e{.tangent = {},
                .thrust = 0.0,
@@ -41,11 +41,26 @@ Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torqu
                .thrust_cut = false,
                .has_outputs = true,
                .control = ctl};
-  complete(x, thrust, torque, cut, e);
+  complete(t, x, thrust, torque, cut, e);
   return e;
 }
 
-void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const {
+Vec3 ClosedLoop::wind(double t) const {
+  // docs/model.md §17: w(t) = wind + Σ_j a_j sin(ω_j t + φ_j) per axis.
+  Vec3 w = scenario_.environment ? scenario_.environment->wind : Vec3::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (const GustWave& g : gust_[static_cast<std::size_t>(i)]) w[i] += g.amplitude * std::sin(g.omega * t + g.phase);
+  return w;
+}
+
+Vec3 ClosedLoop::drag_acceleration(double t, const State& x) const {
+  // docs/model.md §17: −R D Rᵀ (v − w) / m, D = diag(vehicle.drag).
+  const Vec3 airspeed_body = x.R.transpose() * (x.v - wind(t));
+  return -(x.R * scenario_.vehicle.drag->cwiseProduct(airspeed_body)) / scenario_.vehicle.mass;
+}
+
+void ClosedLoop::complete(double t, const State& x, double thrust, const Vec3& torque, bool cut,
+                          Evaluation& e) const {
   e.thrust = thrust;
   e.torque = torque;
   e.thrust_cut = cut;
@@ -54,6 +69,8 @@ void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, boo
     // docs/model.md §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
     e.tangent.p_dot = x.v;
     e.tangent.v_dot = -vehicle.gravity * e3 + (thrust / vehicle.mass) * x.R.col(2);
+    // + the drag of §17 when the vehicle has one (none: §2's sum, untouched).
+    if (vehicle.drag) e.tangent.v_dot += drag_acceleration(t, x);
   } else {
     e.thrust = 0.0;  // attitude-only: p and v are not integrated
   }
@@ -93,7 +110,7 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
       if (mode.torque_saturation[i] < 0) torque[i] = -(*sat.torque_max)[i];
     }
   }
-  complete(x, thrust, torque, cut, e);
+  complete(t, x, thrust, torque, cut, e);
   return e;
 }
 
@@ -149,7 +166,7 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   }
   Vec3 torque = ctl.torque;
   if (sat.torque_max) torque = torque.cwiseMax(-*sat.torque_max).cwiseMin(*sat.torque_max);
-  return assemble(x, thrust, torque, cut, ctl);
+  return assemble(t, x, thrust, torque, cut, ctl);
 }
 
 }  // namespace quadbench

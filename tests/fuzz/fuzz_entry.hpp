@@ -51,6 +51,18 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   if (sat.thrust_min && sat.thrust_max && !(*sat.thrust_max > *sat.thrust_min)) return "thrust_max <= thrust_min";
   if (sat.torque_max && !(fin3(*sat.torque_max) && sat.torque_max->minCoeff() > 0)) return "torque_max not > 0";
 
+  if (v.drag && !(fin3(*v.drag) && v.drag->minCoeff() >= 0)) return "vehicle.drag not finite and >= 0";
+  if (const auto& env = sc.environment) {
+    if (!v.drag) return "[environment] accepted without vehicle.drag";
+    if (!fin3(env->wind)) return "environment.wind not finite";
+    for (const auto& axis : env->gust) {
+      if (axis.size() > 64) return "environment.gust: more than 64 terms on an axis";
+      for (const GustTerm& g : axis)
+        if (!(fin(g.amplitude) && fin(g.frequency_hz) && g.frequency_hz > 0 && fin(g.phase)))
+          return "environment.gust term not finite, or frequency_hz not > 0";
+    }
+  }
+
   const ControllerParams& c = sc.controller;
   if (!(fin3(c.kx) && fin3(c.kv) && c.kx.minCoeff() >= 0 && c.kv.minCoeff() >= 0)) return "kx/kv not finite, >= 0";
   for (double g : {c.kR, c.kOmega, c.kq})

@@ -193,7 +193,11 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
     EXPECT_EQ(s.source_path, entry.path().string());
     EXPECT_DOUBLE_EQ(s.vehicle.mass, 0.5);
     EXPECT_DOUBLE_EQ(s.vehicle.gravity, 9.81);
-    EXPECT_TRUE(s.vehicle.inertia.isApprox(Eigen::Vector3d(0.558e-2, 0.557e-2, 1.05e-2).asDiagonal().toDenseMatrix()));
+    // The paper's vehicle, but in the files that fly the AscTec Hummingbird
+    // (rotorpy's inertia, docs/model.md §17).
+    const Eigen::Vector3d inertia = s.name.starts_with("hummingbird_") ? Eigen::Vector3d(3.65e-3, 3.68e-3, 7.03e-3)
+                                                                        : Eigen::Vector3d(0.558e-2, 0.557e-2, 1.05e-2);
+    EXPECT_TRUE(s.vehicle.inertia.isApprox(inertia.asDiagonal().toDenseMatrix()));
     found.insert(s.name);
   }
   for (const auto& name : expected) EXPECT_TRUE(found.count(name)) << "missing scenarios/" << name << ".toml";
@@ -904,4 +908,101 @@ TEST(ScenarioLoader, QuaternionFormKeepsItsSign) {
   // The matrix form has no sign of its own.
   EXPECT_FALSE(qb::parse_scenario(kAttitudeBase, "t", {"initial.attitude={matrix=[[1,0,0],[0,1,0],[0,0,1]]}"})
                    .initial.attitude_quaternion.has_value());
+}
+
+// ------------------------------------------------ drag and wind (docs/model.md §17)
+
+TEST(ScenarioLoader, DragAndEnvironmentAreRead) {
+  const std::string text = std::string(kBase) +
+                           "\n[environment]\nwind = [1.0, -2.0, 0.5]\n"
+                           "gust = { amplitude = [[0.5, 0.2], [], [0.1]], frequency_hz = [[0.5, 2.0], [], [1.0]], "
+                           "phase = [[0.0, 1.5], [], [-0.3]] }\n";
+  const qb::Scenario s = qb::parse_scenario(with(text, "inertia = [0.558e-2, 0.557e-2, 1.05e-2]",
+                                                 "inertia = [0.558e-2, 0.557e-2, 1.05e-2]\ndrag = [0.2, 0.25, 0.4]"),
+                                            "t");
+  ASSERT_TRUE(s.vehicle.drag.has_value());
+  EXPECT_EQ(*s.vehicle.drag, Eigen::Vector3d(0.2, 0.25, 0.4));
+  ASSERT_TRUE(s.environment.has_value());
+  EXPECT_EQ(s.environment->wind, Eigen::Vector3d(1.0, -2.0, 0.5));
+  ASSERT_EQ(s.environment->gust[0].size(), 2u);
+  EXPECT_TRUE(s.environment->gust[1].empty());
+  ASSERT_EQ(s.environment->gust[2].size(), 1u);
+  EXPECT_EQ(s.environment->gust[0][1].amplitude, 0.2);
+  EXPECT_EQ(s.environment->gust[0][1].frequency_hz, 2.0);
+  EXPECT_EQ(s.environment->gust[0][1].phase, 1.5);
+  EXPECT_EQ(s.environment->gust[2][0].phase, -0.3);
+  // Without the keys: no drag, still air.
+  const qb::Scenario plain = qb::parse_scenario(kBase, "t");
+  EXPECT_FALSE(plain.vehicle.drag.has_value());
+  EXPECT_FALSE(plain.environment.has_value());
+  // phase is optional (every φ = 0); wind is optional (0); drag alone is fine.
+  const qb::Scenario p = qb::parse_scenario(
+      kBase, "t", {"vehicle.drag=[0.1, 0.1, 0.2]", "environment.gust={amplitude=[[1.0],[],[]], frequency_hz=[[3.0],[],[]]}"});
+  ASSERT_TRUE(p.environment.has_value());
+  EXPECT_EQ(p.environment->wind, Eigen::Vector3d::Zero());
+  ASSERT_EQ(p.environment->gust[0].size(), 1u);
+  EXPECT_EQ(p.environment->gust[0][0].phase, 0.0);
+  EXPECT_TRUE(qb::parse_scenario(kBase, "t", {"vehicle.drag=[0, 0, 0]"}).vehicle.drag.has_value());
+}
+
+// Every refusal of vehicle.drag and [environment], each naming its key (and
+// its line, where the file has one).
+TEST(ScenarioLoader, DragAndEnvironmentRefusals) {
+  const std::string drag = "vehicle.drag=[0.2, 0.2, 0.4]";
+  expect_error(error_of(kBase, {"vehicle.drag=[-0.1, 0.2, 0.4]"}), "vehicle.drag", "must be >= 0");
+  expect_error(error_of(kBase, {"vehicle.drag=[0.1, 0.2]"}), "vehicle.drag", "3");
+  expect_error(error_of(kBase, {"vehicle.drag=[0.1, nan, 0.2]"}), "vehicle.drag", "finite");
+  expect_error(error_of(kBase, {"vehicle.drag=0.2"}), "vehicle.drag", "");
+  expect_error(error_of(kAttitudeBase, {"vehicle.drag=[0.1, 0.1, 0.1]"}), "vehicle.drag",
+               "not used when scenario.model = \"attitude\"");
+  // [environment] without drag, in an attitude scenario, unknown keys.
+  const std::string env = std::string(kBase) + "\n[environment]\nwind = [1.0, 0.0, 0.0]\n";
+  expect_error(error_of(env), "environment", "through vehicle.drag only", line_of(env, "[environment]"));
+  expect_error(error_of(kAttitudeBase, {"vehicle.drag=[0.1, 0.1, 0.1]", "environment.wind=[1, 0, 0]"}),
+               "vehicle.drag", "not used when scenario.model = \"attitude\"");
+  expect_error(error_of(kAttitudeBase, {"environment.wind=[1, 0, 0]"}), "environment",
+               "not used when scenario.model = \"attitude\"");
+  expect_error(error_of(kBase, {drag, "environment.breeze=[1, 0, 0]"}), "environment.breeze", "unknown key");
+  expect_error(error_of(kBase, {drag, "environment.wind=[1, inf, 0]"}), "environment.wind", "finite");
+  expect_error(error_of(kBase, {drag, "environment.wind=[1, 0]"}), "environment.wind", "3");
+  expect_error(error_of(kBase, {drag, "environment.wind=\"west\""}), "environment.wind", "");
+  // The gust: shape, lengths, values.
+  auto gust = [&](const std::string& g) { return error_of(kBase, {drag, "environment.gust=" + g}); };
+  expect_error(gust("1.0"), "environment.gust", "expected a table");
+  expect_error(gust("{frequency_hz=[[1.0],[],[]]}"), "environment.gust.amplitude", "missing required key");
+  expect_error(gust("{amplitude=[[1.0],[],[]]}"), "environment.gust.frequency_hz", "missing required key");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[1.0],[],[]], period=[1]}"), "environment.gust.period",
+               "unknown key");
+  expect_error(gust("{amplitude=[[1.0],[]], frequency_hz=[[1.0],[],[]]}"), "environment.gust.amplitude",
+               "3 arrays");
+  expect_error(gust("{amplitude=[1.0, 0.0, 0.0], frequency_hz=[[1.0],[],[]]}"), "environment.gust.amplitude[0]",
+               "expected an array of numbers");
+  expect_error(gust("{amplitude=[[\"a\"],[],[]], frequency_hz=[[1.0],[],[]]}"), "environment.gust.amplitude[0][0]",
+               "");
+  expect_error(gust("{amplitude=[[nan],[],[]], frequency_hz=[[1.0],[],[]]}"), "environment.gust.amplitude[0][0]",
+               "finite");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[1.0, 2.0],[],[]]}"),
+               "environment.gust.frequency_hz[0]", "has 2 terms, but environment.gust.amplitude[0] has 1");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[1.0],[],[]], phase=[[0.0],[1.0],[]]}"),
+               "environment.gust.phase[1]", "has 1 terms, but environment.gust.amplitude[1] has 0");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[0.0],[],[]]}"), "environment.gust.frequency_hz[0][0]",
+               "must be > 0");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[-1.0],[],[]]}"), "environment.gust.frequency_hz[0][0]",
+               "must be > 0");
+  expect_error(gust("{amplitude=[[1.0],[],[]], frequency_hz=[[1.0],[],[]], phase=[[inf],[],[]]}"),
+               "environment.gust.phase[0][0]", "finite");
+  std::string many = "[";
+  for (int j = 0; j < 65; ++j) many += (j ? ", " : "") + std::string("1.0");
+  many += "]";
+  expect_error(gust("{amplitude=[" + many + ",[],[]], frequency_hz=[" + many + ",[],[]]}"),
+               "environment.gust.amplitude[0]", "more than 64");
+  // In a file: the line of the offending key.
+  const std::string file = with(std::string(kBase) + "\n[environment]\nwind = [1.0, 0.0, 0.0]\n"
+                                "gust = { amplitude = [[1.0], [], []], frequency_hz = [[-2.0], [], []] }\n",
+                                "inertia = [0.558e-2, 0.557e-2, 1.05e-2]",
+                                "inertia = [0.558e-2, 0.557e-2, 1.05e-2]\ndrag = [0.2, 0.2, 0.4]");
+  expect_error(error_of(file), "environment.gust.frequency_hz[0][0]", "must be > 0", line_of(file, "gust = "));
+  const std::string bad_drag = with(kBase, "inertia = [0.558e-2, 0.557e-2, 1.05e-2]",
+                                    "inertia = [0.558e-2, 0.557e-2, 1.05e-2]\ndrag = [0.2, -1.0, 0.4]");
+  expect_error(error_of(bad_drag), "vehicle.drag", "must be >= 0", line_of(bad_drag, "drag = "));
 }

@@ -89,7 +89,7 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
 
 TEST(Schema, AllowedListsComeFromTheTable) {
   EXPECT_EQ(sk::children(""), (std::vector<std::string>{"scenario", "vehicle", "controller", "reference", "initial",
-                                                         "cutoff", "simulation", "sensor", "benchmark",
+                                                         "cutoff", "simulation", "sensor", "environment", "benchmark",
                                                          "expect", "report"}));
   // Which keys a controller type has: the "not applicable" refusal lists them.
   const std::vector<std::string> gtc = sk::children("controller", &qb::controller_info("gtc"));
