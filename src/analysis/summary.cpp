@@ -67,6 +67,14 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
     events.push_back(ev);
   }
   j["events"] = events;
+  if (scenario.controller.rate) {
+    // docs/model.md §16: the samples are counted, not listed (docs/outputs.md).
+    nlohmann::ordered_json sampled;
+    sampled["rate_hz"] = *scenario.controller.rate;
+    sampled["samples"] = result.control_samples;
+    sampled["restarts"] = result.restarts;
+    j["sampled_control"] = sampled;
+  }
   j["counters"] = result.counters;
   j["wall_seconds"] = result.wall_seconds;
   j["rows"] = rows;

@@ -158,6 +158,10 @@ struct ControllerParams {
   // → the vehicle's (docs/model.md §14 (c): plant versus model).
   std::optional<double> nominal_mass;
   std::optional<Mat3> nominal_inertia;
+  // controller.rate (Hz): sampled-data control (docs/model.md §16).  The law
+  // runs at t_k = k / rate only and its output is held in between (zero-order
+  // hold); absent: continuous control.
+  std::optional<double> rate;
 };
 
 // --------------------------------------------------------------- initial --

@@ -241,6 +241,7 @@ class Validator : public toml_reader::Reader {
     read_simulation(table(doc, "simulation", true).value(), sc);
     if (auto sn = table(doc, "sensor", false)) read_sensor(*sn, sc);
     if (auto et = table(doc, "environment", false)) read_environment(*et, sc);
+    check_control_rate(ct, doc, sc);
     return sc;
   }
 
@@ -402,6 +403,27 @@ class Validator : public toml_reader::Reader {
                "missing required key (sign_mode = \"hysteresis\" needs its width delta in (0, 1))");
     read_key(ct, delta, sc, &sk::Key::store, "", false);
   }
+
+  // controller.rate (docs/model.md §16), once t_final and the event handling
+  // are known: every sample is a time event, so their number is bounded like
+  // the rows; the held output lives in the mode, which naive switching has
+  // not got.
+  void check_control_rate(const Tbl& ct, const Tbl& doc, const Scenario& sc) const {
+    if (!sc.controller.rate) return;
+    const toml::node* rate = opt(ct, "rate");
+    const double t_final = sc.simulation.t_final;
+    if (!(t_final * *sc.controller.rate <= kMaxControlSamples))
+      fail(rate, "controller.rate",
+           "gives more than 1e6 samples over t_final = " + fmt_num(t_final) + " s (got " +
+               fmt_num(*sc.controller.rate) + " Hz)");
+    if (sc.simulation.events == EventHandling::naive) {
+      const Tbl st = table(doc, "simulation", true).value();
+      fail(opt(st, "events"), "simulation.events",
+           "\"naive\" cannot run with controller.rate: the held output lives in the event mode, which naive "
+           "switching has not got (docs/model.md §16); use \"located\"");
+    }
+  }
+  static constexpr double kMaxControlSamples = 1e6;
 
   // ---------------------------------------------------------- sensor --
   void read_sensor(const Tbl& st, Scenario& sc) const {

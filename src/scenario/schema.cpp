@@ -162,6 +162,13 @@ std::vector<Key> make_table() {
    .law_specific = true, .unit = "s",
    .doc = "under `\"hold\"`, how long Rd takes to turn back from the held heading to Lee's after `heading_release`",
    .store = in<&S::controller, &C::heading_return_seconds>()},
+  // Sampled-data control (docs/model.md §16).
+  {.name = "controller.rate", .type = Type::number, .range = kPositive, .unit = "Hz",
+   .doc = "sampled-data control: the law runs at `t_k = k / rate` only (time events `control_sample`, the first at "
+          "the start) and its output is held until `t_{k+1}` (zero-order hold); its decisions (saturation, thrust-axis "
+          "fallback, heading hold, the sign rule's jump) are taken at the samples, not located between them. At most "
+          "`1e6` samples over `t_final`; needs `simulation.events = \"located\"`",
+   .default_text = "absent: continuous control", .store = in<&S::controller, &C::rate>()},
 
   // ----------------------------------------------------------- [reference]
   {.name = "reference", .type = Type::table, .need = Need::required, .doc = "the desired signals"},

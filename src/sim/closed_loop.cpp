@@ -71,6 +71,18 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
       times.push_back(ts);
     }
   }
+  // controller.rate (docs/model.md §16): every sample k/rate inside
+  // (0, t_final) is a time event; the sample at the start is taken by
+  // initial_mode.
+  std::vector<double> control_times;
+  if (scenario_.controller.rate) {
+    for (long k = 1;; ++k) {
+      const double tk = static_cast<double>(k) / *scenario_.controller.rate;
+      if (!(tk < scenario_.simulation.t_final)) break;
+      control_times.push_back(tk);
+      times.push_back(tk);
+    }
+  }
   schedule_ = Schedule(std::move(times));
 
   for (int i = 0; i < 3; ++i) {
@@ -105,6 +117,15 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
     override_end_ = schedule_.index_of(scenario_.controller.attitude_override->end);
     append_name(breakpoint_names_[override_start_], "attitude_override_start");
     append_name(breakpoint_names_[override_end_], "attitude_override_end");
+  }
+
+  if (!control_times.empty()) {
+    control_sample_.assign(static_cast<std::size_t>(schedule_.size()), 0);
+    for (double tk : control_times) {
+      const auto index = static_cast<std::size_t>(schedule_.index_of(tk));
+      control_sample_[index] = 1;
+      append_name(breakpoint_names_[index], kControlSampleName);
+    }
   }
 
   if (scenario_.sensor) {
@@ -151,6 +172,20 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
 
   const Saturation& sat = scenario_.vehicle.saturation;
   using K = StateEventInfo::Kind;
+  if (sampled()) {
+    // docs/model.md §16: every state event below exists to switch one of the
+    // law's decisions, which a sampled law takes at its samples
+    // (after_time_event) — none is located between them.  The heading
+    // singularity's `fail` ends the run at the sample that finds it.
+    if (uses_geometric_thrust_axis() && scenario_.controller.heading_singularity == HeadingSingularity::fail)
+      sampled_terminal_.push_back(
+          {K::heading_singular, 0, "heading_singular", true,
+           "at a control sample the desired thrust axis b3d was within controller.heading_margin = " +
+               format_number(scenario_.controller.heading_margin) +
+               " of the heading axis b1c (|b3d x b1c| below it): Lee's desired attitude (docs/model.md section "
+               "3.1) is undefined there; controller.heading_singularity = \"fail\""});
+    return;
+  }
   if (uses_geometric_thrust_axis()) {
     state_events_.push_back({K::thrust_singular, 0, "thrust_singular"});
     // GTC's heading singularity (docs/model.md §3.1, issue 14): |b3d × b1c| falls

@@ -24,6 +24,25 @@
 
 namespace quadbench {
 
+// controller.rate (docs/model.md §16): what the law computed at its last
+// sample t_k, held until t_{k+1} (zero-order hold).  The field applies
+// `thrust` and `torque` and nothing else of the law; the rest is what the
+// output columns show between samples (the law's view at t_k).
+struct HeldControl {
+  bool active = false;  // false: continuous control (no controller.rate)
+  double thrust = 0.0;  // f applied: the law's, cut off or saturated at t_k
+  std::array<double, 3> torque{0.0, 0.0, 0.0};  // M applied (saturated at t_k)
+  bool thrust_cut = false;
+  double raw_thrust = 0.0;  // the raw commands at t_k (ControlOutput::thrust, torque)
+  std::array<double, 3> raw_torque{0.0, 0.0, 0.0};
+  double force_norm = 0.0, heading_margin = 1.0;
+  std::array<double, 3> xd{0.0, 0.0, 0.0}, vd{0.0, 0.0, 0.0}, wd{0.0, 0.0, 0.0};
+  std::array<double, 4> qd{1.0, 0.0, 0.0, 0.0}, qe{1.0, 0.0, 0.0, 0.0};  // (w, x, y, z)
+  double sign = 1.0;
+  unsigned conditions = 0;
+  bool operator==(const HeldControl&) const = default;
+};
+
 struct Mode {
   int segment = 0;            // breakpoints passed (Schedule)
   int thrust_saturation = 0;  // −1: f = f_min, +1: f = f_max, 0: f = raw command
@@ -42,6 +61,7 @@ struct Mode {
   double return_start = 0.0;
   double return_angle = 0.0;
   QuaternionSign sign;           // QOATC's memory h and lift (docs/model.md §10)
+  HeldControl held;              // controller.rate: the output held since the last sample
   bool operator==(const Mode&) const = default;
 };
 
@@ -62,6 +82,8 @@ struct Evaluation {
 // "Traps": root finding), located by every integrator.
 // The name of the hysteresis jump in summaries (docs/model.md §10), wherever it is taken.
 inline constexpr const char* kHysteresisJumpName = "hysteresis_jump";
+// The time event of a controller sample (docs/model.md §16).
+inline constexpr const char* kControlSampleName = "control_sample";
 
 struct StateEventInfo {
   enum class Kind {
@@ -124,7 +146,11 @@ class ClosedLoop final : public ReferenceSource {
   // With `with_outputs` false (a stage evaluation: FieldContext::operator())
   // the controller skips what only output columns read (control_gtc…); the
   // tangent, thrust, torque and conditions are the same numbers.
-  Evaluation evaluate(double t, const State& x, const Mode& mode, bool with_outputs = true) const;
+  // With controller.rate the field applies the mode's held output
+  // (HeldControl) and the law is not evaluated (docs/model.md §16).
+  Evaluation evaluate(double t, const State& x, const Mode& mode, bool with_outputs = true) const {
+    return sampled() ? evaluate_held(t, x, mode) : evaluate_law(t, x, mode, with_outputs);
+  }
   Evaluation evaluate_naive(double t, const State& x) const;
   // A stage evaluation at (t, x, mode) made whole: the output columns it
   // skipped, computed by the functions the whole evaluation uses, so `e` is
@@ -138,6 +164,24 @@ class ClosedLoop final : public ReferenceSource {
   const std::string& time_event_name(int breakpoint_index) const {
     return breakpoint_names_[breakpoint_index];
   }
+
+  // controller.rate (docs/model.md §16): sampled-data control.  Every
+  // sample after the start is a breakpoint (a time event, `control_sample`);
+  // one that is nothing else is "quiet": neither a row of its own nor an
+  // entry in the event list (RunResult::control_samples counts them).
+  bool sampled() const { return scenario_.controller.rate.has_value(); }
+  bool is_control_sample(int breakpoint_index) const {
+    return !control_sample_.empty() && control_sample_[static_cast<std::size_t>(breakpoint_index)] != 0;
+  }
+  bool is_quiet_sample(int breakpoint_index) const {
+    return is_control_sample(breakpoint_index) && breakpoint_names_[static_cast<std::size_t>(breakpoint_index)] ==
+                                                      kControlSampleName;
+  }
+  // With controller.heading_singularity = "fail": the event that ends the
+  // run when the law, at the sample `mode` holds, was inside the heading
+  // margin (the sampled form of the terminal state event heading_singular);
+  // null otherwise.
+  const StateEventInfo* sampled_terminal(const Mode& mode) const;
 
   const std::vector<StateEventInfo>& state_events() const { return state_events_; }
   int num_state_events() const { return static_cast<int>(state_events_.size()); }
@@ -192,6 +236,14 @@ class ClosedLoop final : public ReferenceSource {
   bool override_active(int segment) const;
 
  private:
+  // The law at (t, x) in `mode`, with the mode's cut-off and saturation:
+  // the field of continuous control, and what a sample holds.
+  Evaluation evaluate_law(double t, const State& x, const Mode& mode, bool with_outputs) const;
+  // The field of sampled control: the held output applied.
+  Evaluation evaluate_held(double t, const State& x, const Mode& mode) const;
+  // A control sample at (t, x): the law evaluated in `mode`, whose decisions
+  // are already taken, its output stored in mode.held (counted).
+  void take_control_sample(double t, const State& x, Mode& mode, long* field_evals) const;
   ControlOutput control(double t, const State& x, int segment, bool attitude_override,
                         const ThrustMode& applied, const QuaternionSign& sign, bool with_outputs) const;
   // The attitude law's qd at (t, sensed x) (SignedError needs it).
@@ -240,6 +292,9 @@ class ClosedLoop final : public ReferenceSource {
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
   std::vector<std::string> breakpoint_names_;
+  // controller.rate: 1 at the breakpoints that are control samples.
+  std::vector<char> control_sample_;
+  std::vector<StateEventInfo> sampled_terminal_;  // heading "fail" at a sample (0 or 1 entry)
   // [sensor]: the measurement rotation in effect in each segment (empty
   // without a sensor), drawn once here so the field only reads it.
   std::vector<Mat3> sensor_noise_;

@@ -79,7 +79,7 @@ void ClosedLoop::complete(double t, const State& x, double thrust, const Vec3& t
   e.tangent.w_dot = inertia_inverse_ * (torque - x.w.cross(vehicle.inertia * x.w));
 }
 
-Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool with_outputs) const {
+Evaluation ClosedLoop::evaluate_law(double t, const State& x, const Mode& mode, bool with_outputs) const {
   const Saturation& sat = scenario_.vehicle.saturation;
   const bool cut = thrust_cut(mode.segment);
   ThrustMode applied;
@@ -112,6 +112,55 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
   }
   complete(t, x, thrust, torque, cut, e);
   return e;
+}
+
+Evaluation ClosedLoop::evaluate_held(double t, const State& x, const Mode& mode) const {
+  // docs/model.md §16: f and M as the last sample left them; the control
+  // part is the law's at that sample (the output columns read it there:
+  // make_sample), so an evaluation is whole and costs no law.
+  const HeldControl& h = mode.held;
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .has_outputs = true,
+               .control = {}};
+  e.control.thrust = h.raw_thrust;
+  e.control.torque = Vec3(h.raw_torque[0], h.raw_torque[1], h.raw_torque[2]);
+  e.control.force_norm = h.force_norm;
+  e.control.heading_margin = h.heading_margin;
+  e.control.qe = Eigen::Quaterniond(h.qe[0], h.qe[1], h.qe[2], h.qe[3]);
+  e.control.qe_sign = h.sign;
+  e.control.desired.q = Eigen::Quaterniond(h.qd[0], h.qd[1], h.qd[2], h.qd[3]);
+  e.control.desired.omega = Vec3(h.wd[0], h.wd[1], h.wd[2]);
+  e.control.conditions = h.conditions;
+  complete(t, x, h.thrust, Vec3(h.torque[0], h.torque[1], h.torque[2]), h.thrust_cut, e);
+  return e;
+}
+
+void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long* field_evals) const {
+  if (field_evals) ++*field_evals;
+  const Evaluation e = evaluate_law(t, x, mode, /*with_outputs=*/true);
+  HeldControl& h = mode.held;
+  h.active = true;
+  h.thrust = e.thrust;
+  h.torque = {e.torque[0], e.torque[1], e.torque[2]};
+  h.thrust_cut = e.thrust_cut;
+  h.raw_thrust = e.control.thrust;
+  h.raw_torque = {e.control.torque[0], e.control.torque[1], e.control.torque[2]};
+  h.force_norm = e.control.force_norm;
+  h.heading_margin = e.control.heading_margin;
+  // The desired values as a continuous run's rows compute them (make_sample).
+  const Vec3 xd = x.p - e.control.ex, vd = x.v - e.control.ev;
+  h.xd = {xd[0], xd[1], xd[2]};
+  h.vd = {vd[0], vd[1], vd[2]};
+  h.wd = {e.control.desired.omega[0], e.control.desired.omega[1], e.control.desired.omega[2]};
+  const Eigen::Quaterniond& qd = e.control.desired.q;
+  const Eigen::Quaterniond& qe = e.control.qe;
+  h.qd = {qd.w(), qd.x(), qd.y(), qd.z()};
+  h.qe = {qe.w(), qe.x(), qe.y(), qe.z()};
+  h.sign = e.control.qe_sign;
+  h.conditions = e.control.conditions;
 }
 
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {

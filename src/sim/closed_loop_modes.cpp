@@ -40,7 +40,12 @@ SignedError ClosedLoop::sign_error(double t, const State& x, const Mode& mode, l
 void ClosedLoop::update_sign(double t, const State& x, Mode& mode, long* field_evals) const {
   if (!sign_uses_lift()) return;
   const SignedError se = sign_error(t, x, mode, field_evals);
-  if (se.alignment <= kLiftChartThreshold) mode.sign.lift = {se.qe.w(), se.qe.x(), se.qe.y(), se.qe.z()};
+  // A sampled law (docs/model.md §16) has no chart event: its lift follows
+  // the samples, re-anchored at each (qe keeps the side nearest the last
+  // sample's, which is continuous as long as qe turns less than 180° a
+  // period).
+  if (sampled() || se.alignment <= kLiftChartThreshold)
+    mode.sign.lift = {se.qe.w(), se.qe.x(), se.qe.y(), se.qe.z()};
   const ControllerParams& c = scenario_.controller;
   if (c.sign_mode == SignMode::hysteresis && mode.sign.h * se.qe.w() <= -c.hysteresis)
     mode.sign.h = se.qe.w() < 0.0 ? -1 : 1;
@@ -144,7 +149,7 @@ Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals
     Mode thrust_only = mode;
     thrust_only.torque_saturation = {0, 0, 0};
     if (field_evals) ++*field_evals;
-    const Vec3 M = evaluate(t, x, thrust_only).control.torque;
+    const Vec3 M = evaluate_law(t, x, thrust_only, /*with_outputs=*/true).control.torque;
     for (int i = 0; i < 3; ++i) {
       const double limit = (*sat.torque_max)[i];
       mode.torque_saturation[i] = M[i] > limit ? 1 : (M[i] < -limit ? -1 : 0);
@@ -176,6 +181,7 @@ Mode ClosedLoop::initial_mode(double t0, const State& x, long* field_evals) cons
     mode.sign.lift = {qe.w(), qe.x(), qe.y(), qe.z()};
     mode.sign.h = qe.w() < 0.0 ? -1 : 1;
   }
+  if (sampled()) take_control_sample(t0, x, mode, field_evals);  // the first sample: the start
   return mode;
 }
 
@@ -183,9 +189,21 @@ Mode ClosedLoop::after_time_event(double t, const State& x, const Mode& mode,
                                   long* field_evals) const {
   Mode next = mode;
   next.segment = mode.segment + 1;
+  if (sampled()) {
+    // docs/model.md §16: the law's decisions and its output change at its
+    // samples only; another time event moves the segment (the reference,
+    // the windows, the sensor's sample), which the next sample reads.
+    if (!is_control_sample(mode.segment)) return next;
+  }
   next = classify(t, x, next, field_evals);
   update_sign(t, x, next, field_evals);
+  if (sampled()) take_control_sample(t, x, next, field_evals);
   return next;
+}
+
+const StateEventInfo* ClosedLoop::sampled_terminal(const Mode& mode) const {
+  if (sampled_terminal_.empty() || !mode.held.active) return nullptr;
+  return mode.held.heading_margin < scenario_.controller.heading_margin ? &sampled_terminal_.front() : nullptr;
 }
 
 Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, const int* fired,

@@ -45,7 +45,7 @@ class RowWriter {
   // caller has it (no evaluation then), evaluated at `t_e` (an output time
   // within round-off of a step's end is the row's t, the step's end t_e).
   // Rows kept in memory are built in place at the end of RunResult::samples
-  // (no copy of the ~380-byte Sample).
+  // (no copy of the Sample, several hundred bytes).
   void write(double t, const State& x, const Mode& mode, const Evaluation* e) { write(t, x, mode, e, t); }
   void write(double t, const State& x, const Mode& mode, const Evaluation* e, double t_e) {
     if (settings_.sink) {
@@ -114,6 +114,7 @@ class Driver {
         next_breakpoint_(static_cast<std::size_t>(mode_.segment)) {
     result_.integrator = name;
     result_.settings = settings;
+    if (loop.sampled()) result_.control_samples = 1;  // initial_mode's, at the start
     stepper_.bind(field_, settings);
     // Rows kept in memory: one per output time plus one per event; reserved
     // up to a cap (a long run's rows belong in a sink, RunSettings::sink).
@@ -174,6 +175,7 @@ class Driver {
     t_ = settings_.t0;
     restart(t_, x_);
     rows_.write(t_, x_, mode_, restart_row());
+    sample_terminal_ = loop_.sampled_terminal(mode_);
     zeno_since_ = t_;
     zeno_count_ = 0;
   }
@@ -183,6 +185,7 @@ class Driver {
   // evaluate the field themselves get none (`have_restart_` false) unless
   // the event functions need the whole field (then counted as event work).
   void restart(double t, const State& s) {
+    ++result_.restarts;
     const bool first_stage = stepper_.uses_restart_evaluation();
     have_restart_ = first_stage || (n_events_ > 0 && loop_.events_need_field());
     if (first_stage) {
@@ -217,6 +220,14 @@ class Driver {
   }
 
   bool ended_already_past_terminal() {
+    if (sample_terminal_ != nullptr) {
+      // A sampled law found its heading singularity at a sample (docs/model.md §16).
+      result_.events.push_back({sample_terminal_->name, t_, EventRecord::Kind::state, -1});
+      fail(sample_terminal_->name + " at t = " + seconds(t_) + " s: " + sample_terminal_->why, t_,
+           FailureCause::terminal_event);
+      result_.terminal_event = sample_terminal_->name;
+      return true;
+    }
     if (terminal_past_ < 0) return false;
     fail(terminal_reason(terminal_past_, t_, " (already past where the run (re)started)"), t_,
          FailureCause::terminal_event);
@@ -238,12 +249,16 @@ class Driver {
   }
   // The next breakpoint's time event at t_: the mode it switches to, a
   // restart and the row there.
+  // A quiet control sample (ClosedLoop::is_quiet_sample) writes a row only
+  // where an output time falls on it (docs/outputs.md).
   void take_breakpoint() {
+    const bool quiet = loop_.is_quiet_sample(static_cast<int>(next_breakpoint_));
     mode_ = take_time_event(loop_, static_cast<int>(next_breakpoint_), t_, x_, mode_, result_.events,
-                            &result_.counters.event_field_evals);
+                            &result_.counters.event_field_evals, &result_.control_samples);
     ++next_breakpoint_;
     restart(t_, x_);
-    row_at(t_, x_, restart_row());
+    if (!quiet || (rows_remain() && close_in_time(grid_[next_output_], t_))) row_at(t_, x_, restart_row());
+    sample_terminal_ = loop_.sampled_terminal(mode_);
   }
 
   // ---- one step
@@ -586,6 +601,7 @@ class Driver {
   EventValues g_start_{}, g_end_{}, g_probe_{};
   EventSigns side_{}, fired_{};
   int terminal_past_ = -1;
+  const StateEventInfo* sample_terminal_ = nullptr;  // set by a sample inside the heading margin
   // The located roots of the step (fractions of it) and the earliest.
   std::array<double, kMaxStateEvents> theta_of_{};
   double theta_root_ = 2.0;
@@ -612,6 +628,9 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
   if (!located && loop.scenario().controller.sign_mode == SignMode::hysteresis && loop.law_info().sign_rule)
     throw std::invalid_argument(name + ": sign_mode = \"hysteresis\" needs located events (its memory h "
                                        "jumps at a located state event, docs/model.md §10); events = naive has no mode");
+  if (!located && loop.sampled())
+    throw std::invalid_argument(name + ": controller.rate needs located events (the held output lives in the "
+                                       "event mode, docs/model.md §16); events = naive has no mode");
   const int n_events = located ? loop.num_state_events() : 0;
   if (n_events > kMaxStateEvents) throw std::logic_error("more state events than the driver holds");
 

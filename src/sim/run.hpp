@@ -135,6 +135,12 @@ struct RunResult {
   std::string terminal_event;  // cause terminal_event: the event's name (e.g. heading_singular)
   std::vector<Sample> samples; // kept even when failed (marked incomplete)
   std::vector<EventRecord> events;
+  // controller.rate (docs/model.md §16): the samples the law ran at (the
+  // start's included) and the stepper restarts of the run (the start and
+  // one at every event taken).  Kept out of Counters, so summary.json
+  // shows them only for a sampled run (docs/outputs.md).
+  long control_samples = 0;
+  long restarts = 0;
   Counters counters;
   double wall_seconds = 0.0;
   bool completed() const { return status == RunStatus::completed; }
@@ -170,8 +176,11 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
 
 // Takes the time event at breakpoint `index`, reached at (t, x): records it
 // in `events` and returns the mode after it.  Every driver calls this.
+// A control sample (controller.rate, docs/model.md §16) adds one to
+// `control_samples`; one that is no other event is not recorded in `events`.
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
-                     std::vector<EventRecord>& events, long* field_evals = nullptr);
+                     std::vector<EventRecord>& events, long* field_evals = nullptr,
+                     long* control_samples = nullptr);
 
 // True when every entry of a flat state is finite.
 bool all_finite(const FlatState& y);

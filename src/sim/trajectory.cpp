@@ -115,8 +115,16 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   Sample s;
   s.t = t;
   s.x = x;
-  s.xd = x.p - e.control.ex;
-  s.vd = x.v - e.control.ev;
+  if (mode.held.active) {
+    // controller.rate (docs/model.md §16): what the law used at its last
+    // sample, constant until the next (e's control part is the same).
+    const HeldControl& h = mode.held;
+    s.xd = Vec3(h.xd[0], h.xd[1], h.xd[2]);
+    s.vd = Vec3(h.vd[0], h.vd[1], h.vd[2]);
+  } else {
+    s.xd = x.p - e.control.ex;
+    s.vd = x.v - e.control.ev;
+  }
   s.qd = e.control.desired.q;
   s.qe = e.control.qe;
   s.sign = e.control.qe_sign;
@@ -130,8 +138,10 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
 }
 
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
-                     std::vector<EventRecord>& events, long* field_evals) {
-  events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
+                     std::vector<EventRecord>& events, long* field_evals, long* control_samples) {
+  // A control sample that is nothing else is counted, not listed (docs/outputs.md).
+  if (control_samples && loop.is_control_sample(index)) ++*control_samples;
+  if (!loop.is_quiet_sample(index)) events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
   Mode next = loop.after_time_event(t, x, mode, field_evals);
   // A time event can carry the state into the jump set (the target or, with
   // [sensor], the measured attitude jumps there): the jump is taken at once

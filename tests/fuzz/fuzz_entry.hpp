@@ -77,6 +77,9 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   if (window_bad(sc.thrust_cutoff)) return "cutoff window not 0 <= start < end";
   if (c.sign_mode == SignMode::hysteresis && !(c.hysteresis > 0 && c.hysteresis < 1))
     return "controller.hysteresis not in (0, 1)";
+  if (c.rate && !(fin(*c.rate) && *c.rate > 0 && *c.rate * sc.simulation.t_final <= 1e6))
+    return "controller.rate not > 0 with at most 1e6 samples";
+  if (c.rate && sc.simulation.events == EventHandling::naive) return "controller.rate accepted with naive events";
   if (const auto& sn = sc.sensor) {
     if (!(fin(sn->attitude_noise_deg) && sn->attitude_noise_deg >= 0 && sn->attitude_noise_deg <= 180))
       return "sensor.attitude_noise_deg not in [0, 180]";

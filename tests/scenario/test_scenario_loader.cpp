@@ -1006,3 +1006,34 @@ TEST(ScenarioLoader, DragAndEnvironmentRefusals) {
                                     "inertia = [0.558e-2, 0.557e-2, 1.05e-2]\ndrag = [0.2, -1.0, 0.4]");
   expect_error(error_of(bad_drag), "vehicle.drag", "must be >= 0", line_of(bad_drag, "drag = "));
 }
+
+// ------------------------------------------ sampled control (docs/model.md §16)
+
+TEST(ScenarioLoader, ControlRate) {
+  EXPECT_FALSE(qb::parse_scenario(kBase, "t").controller.rate.has_value());
+  const qb::Scenario s = qb::parse_scenario(with(kBase, "kR = 0.6", "kR = 0.6\nrate = 250.0"), "t");
+  ASSERT_TRUE(s.controller.rate.has_value());
+  EXPECT_EQ(*s.controller.rate, 250.0);
+  // Every law has it (attitude-only QOATC too).
+  EXPECT_EQ(*qb::parse_scenario(kAttitudeBase, "t", {"controller.rate=100"}).controller.rate, 100.0);
+  expect_error(error_of(kBase, {"controller.rate=0"}), "controller.rate", "must be > 0");
+  expect_error(error_of(kBase, {"controller.rate=-10"}), "controller.rate", "must be > 0");
+  expect_error(error_of(kBase, {"controller.rate=nan"}), "controller.rate", "finite");
+  expect_error(error_of(kBase, {"controller.rate=inf"}), "controller.rate", "finite");
+  expect_error(error_of(kBase, {"controller.rate=\"fast\""}), "controller.rate", "");
+  // t_final = 5 s: 1e6 samples at most.
+  expect_error(error_of(kBase, {"controller.rate=200001"}), "controller.rate", "more than 1e6 samples");
+  EXPECT_NO_THROW(qb::parse_scenario(kBase, "t", {"controller.rate=200000"}));
+  expect_error(error_of(kBase, {"controller.rate=1000", "simulation.t_final=1e4"}), "controller.rate",
+               "more than 1e6 samples");
+  // The held output lives in the mode: naive switching refused.
+  expect_error(error_of(kBase, {"controller.rate=100", "simulation.events=\"naive\""}), "simulation.events",
+               "cannot run with controller.rate");
+  const std::string file = with(with(kBase, "kR = 0.6", "kR = 0.6\nrate = 1e9"), "max_steps = 1000",
+                                "max_steps = 1000");
+  expect_error(error_of(file), "controller.rate", "more than 1e6 samples", line_of(file, "rate = 1e9"));
+  const std::string naive = with(with(kBase, "kR = 0.6", "kR = 0.6\nrate = 100.0"), "max_steps = 1000",
+                                 "max_steps = 1000\nevents = \"naive\"");
+  expect_error(error_of(naive), "simulation.events", "cannot run with controller.rate",
+               line_of(naive, "events = \"naive\""));
+}
