@@ -137,12 +137,41 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   return s;
 }
 
+namespace {
+
+// The law's decisions a control sample changed (docs/model.md §16), recorded
+// as the state events that switch them in continuous control, with the
+// direction those would have crossed in, at the sample's time.
+void record_sampled_decisions(const Mode& before, const Mode& after, double t, std::vector<EventRecord>& events) {
+  auto record = [&](std::string name, int direction) {
+    events.push_back({std::move(name), t, EventRecord::Kind::state, direction});
+  };
+  if (before.thrust_saturation != after.thrust_saturation) {
+    if (before.thrust_saturation < 0 || after.thrust_saturation < 0) record("thrust_min", after.thrust_saturation < 0 ? -1 : 1);
+    if (before.thrust_saturation > 0 || after.thrust_saturation > 0) record("thrust_max", after.thrust_saturation > 0 ? 1 : -1);
+  }
+  const char* axes[3] = {"x", "y", "z"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const int b = before.torque_saturation[i], a = after.torque_saturation[i];
+    if (b == a) continue;
+    if (b > 0 || a > 0) record(std::string("torque_") + axes[i] + "_max", a > 0 ? 1 : -1);
+    if (b < 0 || a < 0) record(std::string("torque_") + axes[i] + "_min", a < 0 ? -1 : 1);
+  }
+  if (before.thrust_fallback != after.thrust_fallback) record("thrust_singular", after.thrust_fallback ? -1 : 1);
+  if (!before.heading_hold && after.heading_hold) record("heading_singular", -1);
+  if (before.heading_hold && !after.heading_hold) record("heading_release", 1);
+  if (before.heading_return && !after.heading_return && !after.heading_hold) record("heading_returned", 1);
+}
+
+}  // namespace
+
 Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x, const Mode& mode,
                      std::vector<EventRecord>& events, long* field_evals, long* control_samples) {
   // A control sample that is nothing else is counted, not listed (docs/outputs.md).
   if (control_samples && loop.is_control_sample(index)) ++*control_samples;
   if (!loop.is_quiet_sample(index)) events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
   Mode next = loop.after_time_event(t, x, mode, field_evals);
+  if (loop.is_control_sample(index)) record_sampled_decisions(mode, next, t, events);
   // A time event can carry the state into the jump set (the target or, with
   // [sensor], the measured attitude jumps there): the jump is taken at once
   // and recorded as the state event it is (docs/model.md §10).

@@ -41,7 +41,8 @@ bool same_columns(const Sample& a, const Sample& b) {
 // Every row inside one sample period shows the same control columns (f, M,
 // xd, vd, qd, qe, h and the saturation flags), though the state moves and a
 // [sensor] samples 10 times a period; from one period to the next they
-// change.  No state event is located: the law's decisions are its samples'.
+// change.  No state event is located: the law's decisions are its samples'
+// (recorded at their times).
 TEST(SampledControl, ControlColumnsAreConstantBetweenSamples) {
   for (const char* name : {"helix", "attitude_step", "gtc_flip"}) {
     SCOPED_TRACE(name);
@@ -51,7 +52,13 @@ TEST(SampledControl, ControlColumnsAreConstantBetweenSamples) {
     ASSERT_TRUE(r.result.completed()) << r.result.reason;
     const ClosedLoop loop(r.scenario);
     EXPECT_EQ(loop.num_state_events(), 0);
-    for (const EventRecord& e : r.result.events) EXPECT_NE(e.kind, EventRecord::Kind::state) << e.name;
+    for (const EventRecord& e : r.result.events) {  // decisions are recorded where a sample took them
+      bool at_sample = false;
+      period_of(e.t, 50.0, at_sample);
+      if (e.kind == EventRecord::Kind::state) {
+        EXPECT_TRUE(at_sample) << e.name << " at t = " << e.t;
+      }
+    }
     long periods = 0, changed = 0, compared = 0;
     const Sample* first_of_period = nullptr;
     long current = -1;
@@ -90,6 +97,28 @@ TEST(SampledControl, SaturationIsTakenAtSamples) {
     }
   }
   EXPECT_GT(saturated, 0);  // the step does saturate (docs/model.md §6)
+}
+
+// A decision a sample changes is recorded as the state event that switches it
+// in continuous control, at the sample's time: the torque limits of
+// attitude_step, hold's heading events on helix_fast_start.
+TEST(SampledControl, DecisionsTakenAtSamplesAreRecorded) {
+  for (const auto& [name, set, event] :
+       {std::tuple<std::string, std::string, std::string>{"attitude_step", "controller.rate=100", "torque_"},
+        {"helix_fast_start", "controller.heading_singularity=\"hold\"", "heading_singular"}}) {
+    SCOPED_TRACE(name);
+    const ScenarioRun r = run_scenario(name, {"controller.rate=100", set});
+    ASSERT_TRUE(r.result.completed()) << r.result.reason;
+    long found = 0;
+    for (const EventRecord& e : r.result.events) {
+      if (e.kind != EventRecord::Kind::state) continue;
+      bool at_sample = false;
+      period_of(e.t, 100.0, at_sample);
+      EXPECT_TRUE(at_sample) << e.name << " at t = " << e.t;
+      if (e.name.starts_with(event)) ++found;
+    }
+    EXPECT_GE(found, 1) << event;
+  }
 }
 
 // The hysteresis jump of a sampled law happens at a sample (its time is a
