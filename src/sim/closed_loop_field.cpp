@@ -33,7 +33,7 @@ ControlOutput ClosedLoop::control(double t, const State& x_true, int segment, bo
                         .params = scenario_.controller});
 }
 
-Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torque, bool cut,
+Evaluation ClosedLoop::assemble(double t, const State& x, double thrust, const Vec3& torque, bool cut,
                                 const ControlOutput& ctl) const {
   Evaluation e{.tangent = {},
                .thrust = 0.0,
@@ -41,11 +41,26 @@ Evaluation ClosedLoop::assemble(const State& x, double thrust, const Vec3& torqu
                .thrust_cut = false,
                .has_outputs = true,
                .control = ctl};
-  complete(x, thrust, torque, cut, e);
+  complete(t, x, thrust, torque, cut, e);
   return e;
 }
 
-void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const {
+Vec3 ClosedLoop::wind(double t) const {
+  // docs/model.md §17: w(t) = wind + Σ_j a_j sin(ω_j t + φ_j) per axis.
+  Vec3 w = scenario_.environment ? scenario_.environment->wind : Vec3::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (const GustWave& g : gust_[static_cast<std::size_t>(i)]) w[i] += g.amplitude * std::sin(g.omega * t + g.phase);
+  return w;
+}
+
+Vec3 ClosedLoop::drag_acceleration(double t, const State& x) const {
+  // docs/model.md §17: −R D Rᵀ (v − w) / m, D = diag(vehicle.drag).
+  const Vec3 airspeed_body = x.R.transpose() * (x.v - wind(t));
+  return -(x.R * scenario_.vehicle.drag->cwiseProduct(airspeed_body)) / scenario_.vehicle.mass;
+}
+
+void ClosedLoop::complete(double t, const State& x, double thrust, const Vec3& torque, bool cut,
+                          Evaluation& e) const {
   e.thrust = thrust;
   e.torque = torque;
   e.thrust_cut = cut;
@@ -54,6 +69,8 @@ void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, boo
     // docs/model.md §2: ṗ = v,  m v̇ = −m g e3 + f R e3.
     e.tangent.p_dot = x.v;
     e.tangent.v_dot = -vehicle.gravity * e3 + (thrust / vehicle.mass) * x.R.col(2);
+    // + the drag of §17 when the vehicle has one (none: §2's sum, untouched).
+    if (vehicle.drag) e.tangent.v_dot += drag_acceleration(t, x);
   } else {
     e.thrust = 0.0;  // attitude-only: p and v are not integrated
   }
@@ -62,7 +79,7 @@ void ClosedLoop::complete(const State& x, double thrust, const Vec3& torque, boo
   e.tangent.w_dot = inertia_inverse_ * (torque - x.w.cross(vehicle.inertia * x.w));
 }
 
-Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool with_outputs) const {
+Evaluation ClosedLoop::evaluate_law(double t, const State& x, const Mode& mode, bool with_outputs) const {
   const Saturation& sat = scenario_.vehicle.saturation;
   const bool cut = thrust_cut(mode.segment);
   ThrustMode applied;
@@ -93,8 +110,57 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
       if (mode.torque_saturation[i] < 0) torque[i] = -(*sat.torque_max)[i];
     }
   }
-  complete(x, thrust, torque, cut, e);
+  complete(t, x, thrust, torque, cut, e);
   return e;
+}
+
+Evaluation ClosedLoop::evaluate_held(double t, const State& x, const Mode& mode) const {
+  // docs/model.md §16: f and M as the last sample left them; the control
+  // part is the law's at that sample (the output columns read it there:
+  // make_sample), so an evaluation is whole and costs no law.
+  const HeldControl& h = mode.held;
+  Evaluation e{.tangent = {},
+               .thrust = 0.0,
+               .torque = Vec3::Zero(),
+               .thrust_cut = false,
+               .has_outputs = true,
+               .control = {}};
+  e.control.thrust = h.raw_thrust;
+  e.control.torque = Vec3(h.raw_torque[0], h.raw_torque[1], h.raw_torque[2]);
+  e.control.force_norm = h.force_norm;
+  e.control.heading_margin = h.heading_margin;
+  e.control.qe = Eigen::Quaterniond(h.qe[0], h.qe[1], h.qe[2], h.qe[3]);
+  e.control.qe_sign = h.sign;
+  e.control.desired.q = Eigen::Quaterniond(h.qd[0], h.qd[1], h.qd[2], h.qd[3]);
+  e.control.desired.omega = Vec3(h.wd[0], h.wd[1], h.wd[2]);
+  e.control.conditions = h.conditions;
+  complete(t, x, h.thrust, Vec3(h.torque[0], h.torque[1], h.torque[2]), h.thrust_cut, e);
+  return e;
+}
+
+void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long* field_evals) const {
+  if (field_evals) ++*field_evals;
+  const Evaluation e = evaluate_law(t, x, mode, /*with_outputs=*/true);
+  HeldControl& h = mode.held;
+  h.active = true;
+  h.thrust = e.thrust;
+  h.torque = {e.torque[0], e.torque[1], e.torque[2]};
+  h.thrust_cut = e.thrust_cut;
+  h.raw_thrust = e.control.thrust;
+  h.raw_torque = {e.control.torque[0], e.control.torque[1], e.control.torque[2]};
+  h.force_norm = e.control.force_norm;
+  h.heading_margin = e.control.heading_margin;
+  // The desired values as a continuous run's rows compute them (make_sample).
+  const Vec3 xd = x.p - e.control.ex, vd = x.v - e.control.ev;
+  h.xd = {xd[0], xd[1], xd[2]};
+  h.vd = {vd[0], vd[1], vd[2]};
+  h.wd = {e.control.desired.omega[0], e.control.desired.omega[1], e.control.desired.omega[2]};
+  const Eigen::Quaterniond& qd = e.control.desired.q;
+  const Eigen::Quaterniond& qe = e.control.qe;
+  h.qd = {qd.w(), qd.x(), qd.y(), qd.z()};
+  h.qe = {qe.w(), qe.x(), qe.y(), qe.z()};
+  h.sign = e.control.qe_sign;
+  h.conditions = e.control.conditions;
 }
 
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
@@ -149,7 +215,7 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
   }
   Vec3 torque = ctl.torque;
   if (sat.torque_max) torque = torque.cwiseMax(-*sat.torque_max).cwiseMin(*sat.torque_max);
-  return assemble(x, thrust, torque, cut, ctl);
+  return assemble(t, x, thrust, torque, cut, ctl);
 }
 
 }  // namespace quadbench

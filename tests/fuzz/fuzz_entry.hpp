@@ -51,6 +51,18 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   if (sat.thrust_min && sat.thrust_max && !(*sat.thrust_max > *sat.thrust_min)) return "thrust_max <= thrust_min";
   if (sat.torque_max && !(fin3(*sat.torque_max) && sat.torque_max->minCoeff() > 0)) return "torque_max not > 0";
 
+  if (v.drag && !(fin3(*v.drag) && v.drag->minCoeff() >= 0)) return "vehicle.drag not finite and >= 0";
+  if (const auto& env = sc.environment) {
+    if (!v.drag) return "[environment] accepted without vehicle.drag";
+    if (!fin3(env->wind)) return "environment.wind not finite";
+    for (const auto& axis : env->gust) {
+      if (axis.size() > 64) return "environment.gust: more than 64 terms on an axis";
+      for (const GustTerm& g : axis)
+        if (!(fin(g.amplitude) && fin(g.frequency_hz) && g.frequency_hz > 0 && fin(g.phase)))
+          return "environment.gust term not finite, or frequency_hz not > 0";
+    }
+  }
+
   const ControllerParams& c = sc.controller;
   if (!(fin3(c.kx) && fin3(c.kv) && c.kx.minCoeff() >= 0 && c.kv.minCoeff() >= 0)) return "kx/kv not finite, >= 0";
   for (double g : {c.kR, c.kOmega, c.kq})
@@ -65,6 +77,9 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   if (window_bad(sc.thrust_cutoff)) return "cutoff window not 0 <= start < end";
   if (c.sign_mode == SignMode::hysteresis && !(c.hysteresis > 0 && c.hysteresis < 1))
     return "controller.hysteresis not in (0, 1)";
+  if (c.rate && !(fin(*c.rate) && *c.rate > 0 && *c.rate * sc.simulation.t_final <= 1e6))
+    return "controller.rate not > 0 with at most 1e6 samples";
+  if (c.rate && sc.simulation.events == EventHandling::naive) return "controller.rate accepted with naive events";
   if (const auto& sn = sc.sensor) {
     if (!(fin(sn->attitude_noise_deg) && sn->attitude_noise_deg >= 0 && sn->attitude_noise_deg <= 180))
       return "sensor.attitude_noise_deg not in [0, 180]";
