@@ -4,6 +4,7 @@
 #pragma once
 
 #include "analysis/metrics.hpp"
+#include "model/experiment.hpp"
 #include "model/scenario.hpp"
 #include "sim/run.hpp"
 
@@ -32,7 +33,7 @@ struct CompareSpec {
   // Fixed-step methods' steps and adaptive methods' tolerances (rtol = atol
   // = tol); the defaults are `quadbench compare`'s and qb.compare's.
   std::vector<double> dts{0.02, 0.01, 0.005, 0.0025};
-  std::vector<double> tols{1e-4, 1e-6, 1e-8, 1e-10};
+  std::vector<double> tols = kToleranceLadder;
   std::vector<EventHandling> events{EventHandling::located};
   int repeat = 1;                        // wall time is the median of `repeat` runs
   ReferenceSpec reference;

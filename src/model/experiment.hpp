@@ -31,14 +31,20 @@ struct NamedIntegrator {
   SourcePosition where;
 };
 
+// The adaptive methods' tolerances (rtol = atol) of a comparison
+// (docs/model.md §7), and the middle two that --quick runs: the defaults of
+// [benchmark.compare], of `quadbench compare` and of qb.compare.
+inline const std::vector<double> kToleranceLadder{1e-4, 1e-6, 1e-8, 1e-10};
+inline const std::vector<double> kQuickToleranceLadder{1e-6, 1e-8};
+
 // [benchmark.compare]: the sweep `quadbench compare` makes (CompareSpec).
 struct CompareBenchmark {
   std::vector<NamedIntegrator> integrators;  // empty: every registered integrator
   std::vector<double> dts;                   // fixed-step methods (s)
-  std::vector<double> tols;                  // adaptive methods, rtol = atol
+  std::vector<double> tols = kToleranceLadder;  // adaptive methods, rtol = atol
   // --quick: the comparison runs in the smoke run only when quick_dts is set.
   std::vector<double> quick_dts;
-  std::vector<double> quick_tols;
+  std::vector<double> quick_tols = kQuickToleranceLadder;
   std::vector<EventHandling> events{EventHandling::located};
 };
 

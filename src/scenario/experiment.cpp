@@ -93,10 +93,7 @@ class Reader : public toml_reader::Reader {
 
 CompareBenchmark read_compare(const Reader& r, const toml::table& t, const std::string& path) {
   r.keys(t, path);
-  CompareBenchmark c;
-  // docs/model.md §7's tolerance ladder; --quick its middle two.
-  c.tols = {1e-4, 1e-6, 1e-8, 1e-10};
-  c.quick_tols = {1e-6, 1e-8};
+  CompareBenchmark c;  // the tolerance ladders by default (model/experiment.hpp)
   const toml::node* dts = t.get("dts");
   if (!dts) r.fail(&t, path + ".dts", "missing required key (the steps of the fixed-step methods)");
   c.dts = r.positives(*dts, path + ".dts");

@@ -3,9 +3,12 @@
 #include "scenario/schema.hpp"
 
 #include "control/registry.hpp"
+#include "io/format.hpp"
+#include "model/experiment.hpp"
 #include "scenario/experiment_toml.hpp"
 
 #include <algorithm>
+#include <deque>
 #include <iterator>
 #include <stdexcept>
 #include <string>
@@ -31,6 +34,15 @@ constexpr Range kPositive{.min = {.value = 0.0, .open = true}};
 constexpr Range kNonNegative{.min = {.value = 0.0}};
 constexpr Range kOpenUnit{.min = {.value = 0.0, .open = true}, .max = {.value = 1.0, .open = true}};
 constexpr Range kUpToTFinal{.min = {.value = 0.0, .open = true}, .max = {.value = {}, .open = false, .ref = "t_final"}, .separate = true};
+
+// SCHEMA.md's text of a default list of numbers, kept as long as the
+// tables that point to it (for the lists whose one spelling is in code).
+std::string_view list_text(const std::vector<double>& values) {
+  static std::deque<std::string> kept;
+  std::string text = "`[";
+  for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + format_number(values[i]);
+  return kept.emplace_back(text + "]`");
+}
 
 // controller.type's choices when a file is read: every registered law.
 std::vector<std::string> controller_names() {
@@ -347,12 +359,12 @@ std::vector<Key> make_table() {
   {.name = "benchmark.compare.dts", .type = Type::array, .need = Need::required, .range = kPositive, .unit = "s",
    .doc = "steps of the fixed-step methods", .shown_type = "array of floats"},
   {.name = "benchmark.compare.tols", .type = Type::array, .range = kPositive, .unit = "1",
-   .doc = "rtol = atol of the adaptive methods", .default_text = "`[1e-4, 1e-6, 1e-8, 1e-10]`",
+   .doc = "rtol = atol of the adaptive methods", .default_text = list_text(kToleranceLadder),
    .shown_type = "array of floats"},
   {.name = "benchmark.compare.quick_dts", .type = Type::array, .range = kPositive, .unit = "s",
    .doc = "`--quick` steps; without it the comparison is not part of `--quick`", .shown_type = "array of floats"},
   {.name = "benchmark.compare.quick_tols", .type = Type::array, .range = kPositive, .unit = "1",
-   .doc = "`--quick` tolerances", .default_text = "`[1e-6, 1e-8]`", .shown_type = "array of floats"},
+   .doc = "`--quick` tolerances", .default_text = list_text(kQuickToleranceLadder), .shown_type = "array of floats"},
   {.name = "benchmark.compare.events", .type = Type::array, .choices = {"located", "naive"},
    .doc = "event handling of each run", .default_text = "`[\"located\"]`", .shown_type = "array of strings"},
   {.name = "benchmark.lyapunov", .type = Type::table, .doc = "the Lyapunov analysis (`quadbench lyapunov`)"},
@@ -433,7 +445,7 @@ std::vector<Key> make_table() {
 }
 
 // A sweep's distributions, in the order of sweep::Distribution
-// (tests/sweep/test_sweep.cpp checks the names against kDistributionNames).
+// (tests/sweep/test_sweep.cpp): the one spelling of their names.
 enum Dist : unsigned { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid, seed };
 constexpr unsigned dist(Dist d) { return 1u << d; }
 

@@ -10,6 +10,7 @@
 #include "integrators/integrator.hpp"
 #include "scenario/loader.hpp"
 #include "scenario/scenario_template.hpp"
+#include "scenario/schema.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/interrupt.hpp"
 
@@ -313,7 +314,11 @@ nlohmann::ordered_json bins_json(const SweepSpec& spec, const std::vector<const 
   return out;
 }
 
-const char* distribution_name(Distribution d) { return kDistributionNames[static_cast<int>(d)]; }
+// The names as sweep files write them: the sweep schema's choices, listed
+// in the order of the enums (tests/sweep/test_sweep.cpp).
+std::string distribution_name(Distribution d) {
+  return std::string(schema::sweep_key("vary.distribution").choices.at(static_cast<std::size_t>(d)));
+}
 
 // sweep.json's certification block (docs/model.md §14.1).  Everything but
 // verifier_wall_share is a function of the samples' verdicts, so the same
@@ -323,7 +328,7 @@ nlohmann::ordered_json certification_json(const SweepSpec& spec, const std::vect
   nlohmann::ordered_json j;
   j["enabled"] = c.enabled;
   j["verifier"] = {{"integrator", c.integrator}, {"rtol", c.rtol}, {"atol", c.atol}};
-  j["recheck"] = kRecheckNames[static_cast<int>(c.recheck)];
+  j["recheck"] = std::string(schema::sweep_key("certify.recheck").choices.at(static_cast<std::size_t>(c.recheck)));
   j["margin"] = c.margin;
   j["audit"] = c.audit;
   std::uint64_t checked = 0, failures = 0, borderline = 0, audited = 0, all = 0, audit_changed = 0;

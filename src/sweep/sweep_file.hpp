@@ -23,10 +23,8 @@ namespace quadbench::sweep {
 // seed: an integer drawn per sample (for an integer key such as
 // sensor.seed: independent noise per sample without a grid of seeds).
 enum class Distribution { uniform, normal, relative_normal, uniform_so3, uniform_s2, grid, seed };
-
-// The distribution names as written in sweep files, indexed by Distribution.
-inline constexpr const char* kDistributionNames[] = {"uniform",     "normal",     "relative_normal",
-                                                     "uniform_so3", "uniform_s2", "grid", "seed"};
+// Their names, as sweep files write them, are the choices of the sweep
+// schema's vary.distribution (scenario/schema.cpp), in this order.
 
 // A numeric value of the base scenario (a number, an array of numbers or an
 // array of arrays), for the relative distributions: scaled element-wise.
@@ -66,8 +64,8 @@ struct SuccessCriteria {
 // [certify] (docs/model.md §14.1): which samples the verifier re-runs and
 // with what.  A re-run sample takes the verifier's verdict, so no verdict a
 // sweep publishes rests on the fast integrator alone.
+// Named by the sweep schema's certify.recheck choices, in this order.
 enum class Recheck { failures, borderline, all };
-inline constexpr const char* kRecheckNames[] = {"failures", "borderline", "all"};
 
 struct Certification {
   bool enabled = true;

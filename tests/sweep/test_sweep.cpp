@@ -265,11 +265,18 @@ INSTANTIATE_TEST_SUITE_P(
 // of the enums the reader casts their index to.
 TEST(SweepSchema, ChoicesAreTheEnumsInOrder) {
   const auto& dist = schema::sweep_key("vary.distribution").choices;
-  ASSERT_EQ(dist.size(), std::size(kDistributionNames));
-  for (std::size_t i = 0; i < dist.size(); ++i) EXPECT_EQ(dist[i], kDistributionNames[i]);
+  const std::vector<std::pair<Distribution, std::string_view>> distributions = {
+      {Distribution::uniform, "uniform"},         {Distribution::normal, "normal"},
+      {Distribution::relative_normal, "relative_normal"}, {Distribution::uniform_so3, "uniform_so3"},
+      {Distribution::uniform_s2, "uniform_s2"},   {Distribution::grid, "grid"},
+      {Distribution::seed, "seed"}};
+  ASSERT_EQ(dist.size(), distributions.size());
+  for (const auto& [d, name] : distributions) EXPECT_EQ(dist.at(static_cast<std::size_t>(d)), name);
   const auto& recheck = schema::sweep_key("certify.recheck").choices;
-  ASSERT_EQ(recheck.size(), std::size(kRecheckNames));
-  for (std::size_t i = 0; i < recheck.size(); ++i) EXPECT_EQ(recheck[i], kRecheckNames[i]);
+  ASSERT_EQ(recheck.size(), 3u);
+  EXPECT_EQ(recheck.at(static_cast<std::size_t>(Recheck::failures)), "failures");
+  EXPECT_EQ(recheck.at(static_cast<std::size_t>(Recheck::borderline)), "borderline");
+  EXPECT_EQ(recheck.at(static_cast<std::size_t>(Recheck::all)), "all");
   // SCHEMA.md's defaults of [certify] are struct Certification's.
   const Certification c;
   auto shown = [](const char* key) { return std::string(schema::sweep_key(key).default_text); };
@@ -277,7 +284,7 @@ TEST(SweepSchema, ChoicesAreTheEnumsInOrder) {
   EXPECT_EQ(shown("certify.integrator"), "`\"" + c.integrator + "\"`");
   EXPECT_EQ(shown("certify.rtol"), "`" + format_number(c.rtol) + "`");
   EXPECT_EQ(shown("certify.atol"), "`" + format_number(c.atol) + "`");
-  EXPECT_EQ(shown("certify.recheck"), "`\"" + std::string(kRecheckNames[static_cast<int>(c.recheck)]) + "\"`");
+  EXPECT_EQ(shown("certify.recheck"), "`\"" + std::string(recheck.at(static_cast<std::size_t>(c.recheck))) + "\"`");
   EXPECT_EQ(shown("certify.margin"), "`" + format_number(c.margin) + "`");
   EXPECT_EQ(shown("certify.audit"), "`" + format_number(c.audit) + "`");
 }
