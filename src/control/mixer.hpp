@@ -26,22 +26,6 @@ namespace quadbench {
 using Vec4 = Eigen::Vector4d;
 using Mat4 = Eigen::Matrix4d;
 
-enum class RotorConfiguration { x, plus };
-enum class MixerKind { clip, prioritized };
-
-// [vehicle.rotors] (docs/model.md §15).
-struct RotorSpec {
-  RotorConfiguration configuration = RotorConfiguration::x;
-  double arm_length = 0.0;               // ℓ (m)
-  std::array<int, 4> spin{1, -1, 1, -1};  // s_i ∈ {+1, −1}
-  double thrust_coefficient = 0.0;       // k_f (N/(rad/s)²)
-  double torque_coefficient = 0.0;       // k_m (N·m/(rad/s)²)
-  double speed_min = 0.0;                // ω_min (rad/s)
-  double speed_max = 0.0;                // ω_max (rad/s)
-  double time_constant = 0.0;            // τ (s): 0 = rotor speed follows its command
-  MixerKind mixer = MixerKind::clip;
-};
-
 // Which of the prioritized mixer's steps produced the thrusts (clip:
 // unsaturated or clamped only).
 enum class MixerBranch {
@@ -59,7 +43,42 @@ struct MixerOutput {
   std::array<int, 4> clamp{0, 0, 0, 0};
   double yaw_scale = 1.0;  // λ (yaw_reduced; 1 otherwise, 0 when yaw was dropped)
   double shift = 0.0;      // δ (collective_shifted, clamped), N per rotor
+  // The rotor whose bound decided λ (yaw_reduced) or δ (collective_shifted)
+  // and that bound (−1: T_min, +1: T_max); the rotors of T⁰'s least and
+  // greatest thrust (clamped's centring); −1 / 0 where not used.
+  int bound_rotor = -1;
+  int bound_side = 0;
+  int low_rotor = -1;
+  int high_rotor = -1;
 };
+
+// The piece of the mixer's piecewise-affine map that holds at a request:
+// with the piece fixed, the thrusts are an affine function of [f; M]
+// (Mixer::thrust_in), so a field that uses it is smooth.  The piece is the
+// mode's (docs/model.md §15); it changes only where one of its margins
+// (Mixer::margins) crosses zero, the located event rotor_saturation.
+struct MixerPiece {
+  MixerBranch branch = MixerBranch::unsaturated;
+  // clip, and the prioritized mixer's clamped branch: −1 / +1 for a rotor
+  // held at T_min / T_max, 0 for one that follows the formula.
+  std::array<int, 4> clamp{0, 0, 0, 0};
+  int bound_rotor = -1;  // yaw_reduced, collective_shifted (MixerOutput)
+  int bound_side = 0;
+  int low_rotor = -1;  // clamped
+  int high_rotor = -1;
+  bool operator==(const MixerPiece&) const = default;
+};
+
+// Margins per piece: clip and unsaturated use 8 (two per rotor), the
+// prioritized branches at most 12 (Mixer::margins).
+inline constexpr int kMixerMargins = 12;
+inline constexpr int kClipMargins = 8;
+// Every margin carries this slack (in units of T_max − T_min): two rotors
+// equal by symmetry (a pure roll puts rotors 1 and 4 at one thrust) make a
+// margin that is zero up to round-off on a whole interval, which without it
+// would fire on the round-off's sign.  The mode then differs from the exact
+// mixer by at most 1e-12 (T_max − T_min) in a rotor's thrust.
+inline constexpr double kMixerMarginSlack = 1e-12;
 
 class Mixer {
  public:
@@ -82,6 +101,31 @@ class Mixer {
   MixerOutput mix(double f, const Vec3& M) const;
   // ω_cmd,i = √(T_i / k_f).
   Vec4 speed_command(const Vec4& thrust) const;
+
+  // The piece mix() takes at the request r = [f; Mx; My; Mz].
+  MixerPiece piece_of(const Vec4& request) const;
+  // The thrusts of piece p at r: mix()'s wherever p is r's piece, and the
+  // same affine formula (clamped flags held) beyond it.  Allocates nothing.
+  Vec4 thrust_in(const MixerPiece& p, const Vec4& request) const;
+  // margin_count(p.mixer) values g (O(1): thrust over T_max − T_min, plus
+  // kMixerMarginSlack), all ≥ 0 while p is r's piece; p changes where one
+  // falls through zero.  Unused slots of a piece read 1.
+  void margins(const MixerPiece& p, const Vec4& request, double* g) const;
+  int margin_count() const { return spec_.mixer == MixerKind::clip ? kClipMargins : kMixerMargins; }
+  // The piece past margin `slot` of p at r (r on, or just across, the
+  // margin's zero).  clip: that rotor's clamp state changes, the others'
+  // stay.  prioritized: r is moved along the margin's gradient until the
+  // margin reads −1e-9 (then −1e-11, −1e-13, for the first piece that also
+  // holds at r) and classified there (piece_of), so a root located to
+  // round-off never leaves the old piece in place.
+  MixerPiece piece_across(const MixerPiece& p, const Vec4& request, int slot) const;
+  // Per rotor, −1 / +1 when piece p holds it at T_min / T_max, 0 otherwise
+  // (the time saturated of summary.json).
+  std::array<int, 4> at_bound(const MixerPiece& p) const;
+  // The prioritized mixer's step 2 fails (no λ ∈ [0, 1] in bounds) where
+  // this is > 0: the gap of the yaw moments μ = λ·Mz all four rotors allow,
+  // in thrust units over T_max − T_min (continuous in r).
+  double yaw_infeasibility(const Vec4& request) const;
 
  private:
   MixerOutput clip(const Vec4& request) const;

@@ -33,11 +33,32 @@ struct Saturation {
   bool any() const { return thrust_min || thrust_max || torque_max; }
 };
 
+enum class RotorConfiguration { x, plus };
+enum class MixerKind { clip, prioritized };
+
+// [vehicle.rotors] (docs/model.md §15): the rotor-level vehicle.  Its
+// allocation and mixers are control/mixer.hpp's.
+struct RotorSpec {
+  RotorConfiguration configuration = RotorConfiguration::x;
+  double arm_length = 0.0;               // ℓ (m)
+  std::array<int, 4> spin{1, -1, 1, -1};  // s_i ∈ {+1, −1}
+  double thrust_coefficient = 0.0;       // k_f (N/(rad/s)²)
+  double torque_coefficient = 0.0;       // k_m (N·m/(rad/s)²)
+  double speed_min = 0.0;                // ω_min (rad/s)
+  double speed_max = 0.0;                // ω_max (rad/s)
+  double time_constant = 0.0;            // τ (s): 0 = rotor speed follows its command
+  MixerKind mixer = MixerKind::clip;
+};
+
 struct Vehicle {
   double mass = 0.0;     // kg
   double gravity = 0.0;  // m/s², acts along -e3
   Mat3 inertia = Mat3::Zero();  // body frame, symmetric positive definite
   Saturation saturation;
+  // Absent: f and M are applied as commanded (docs/model.md §2).  Present:
+  // they go through the mixer to four rotors, whose limits are then the
+  // plant's (the loader refuses [vehicle.saturation] with it).
+  std::optional<RotorSpec> rotors;
 };
 
 // -------------------------------------------------------------- reference --
@@ -217,6 +238,9 @@ struct Scenario {
   std::string name;
   std::string description;
   std::string source_path;  // file it was loaded from ("" if built in code)
+  // vehicle_file as written (relative to source_path): where [vehicle]'s
+  // keys not in the file itself came from ("" for none).
+  std::string vehicle_file;
   Model model = Model::full;
   Vehicle vehicle;
   ControllerParams controller;

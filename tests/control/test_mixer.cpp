@@ -160,5 +160,92 @@ TEST(Mixer, RefusesAGeometryWithoutAnInverse) {
   EXPECT_THROW(Mixer{s}, std::invalid_argument);
 }
 
+// The pieces (docs/model.md §15): at random requests of every branch, the
+// piece mix() takes reproduces mix()'s thrusts by its affine formula, and
+// every margin of it is ≥ 0 there; across a margin's zero, piece_across
+// gives the piece that holds just past it.
+TEST(MixerPiece, ThePieceOfARequestReproducesTheMixerAndItsMarginsHold) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (MixerKind k : {MixerKind::clip, MixerKind::prioritized}) {
+    const Mixer m(hummingbird(k));
+    const double T = m.thrust_max();
+    int branches[4] = {0, 0, 0, 0};
+    for (int n = 0; n < 20000; ++n) {
+      const Vec4 r(2.0 * T * (1.0 + u(rng)), 0.3 * T * u(rng), 0.3 * T * u(rng), 0.05 * T * u(rng));
+      const MixerPiece p = m.piece_of(r);
+      ++branches[static_cast<int>(p.branch)];
+      const Vec4 exact = m.mix(r[0], r.tail<3>()).thrust;
+      ASSERT_LT((m.thrust_in(p, r) - exact).cwiseAbs().maxCoeff(), 1e-12 * T) << n;
+      double g[kMixerMargins];
+      m.margins(p, r, g);
+      for (int i = 0; i < m.margin_count(); ++i) ASSERT_GE(g[i], 0.0) << n << " slot " << i;
+    }
+    if (k == MixerKind::prioritized) {
+      for (int b = 0; b < 4; ++b) EXPECT_GT(branches[b], 100) << "branch " << b;
+    } else {
+      EXPECT_GT(branches[0], 100);
+      EXPECT_GT(branches[3], 100);
+    }
+  }
+}
+
+TEST(MixerPiece, AcrossAMarginIsThePieceJustPastIt) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (MixerKind k : {MixerKind::clip, MixerKind::prioritized}) {
+    const Mixer m(hummingbird(k));
+    const double T = m.thrust_max();
+    int crossings = 0;
+    for (int n = 0; n < 3000; ++n) {
+      // A segment of requests; bisect the first margin of the start's piece
+      // that falls through zero, then step across it.
+      const Vec4 a(2.0 * T * (1.0 + u(rng)), 0.3 * T * u(rng), 0.3 * T * u(rng), 0.05 * T * u(rng));
+      const Vec4 b(2.0 * T * (1.0 + u(rng)), 0.3 * T * u(rng), 0.3 * T * u(rng), 0.05 * T * u(rng));
+      const MixerPiece p = m.piece_of(a);
+      double g[kMixerMargins];
+      m.margins(p, b, g);
+      int slot = -1;
+      for (int i = 0; i < m.margin_count(); ++i)
+        if (g[i] < 0.0) slot = i;
+      if (slot < 0) continue;
+      double lo = 0.0, hi = 1.0;
+      for (int it = 0; it < 200; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        m.margins(p, a + mid * (b - a), g);
+        bool any_negative = false;
+        for (int i = 0; i < m.margin_count(); ++i) any_negative |= g[i] < 0.0;
+        (any_negative ? hi : lo) = mid;
+      }
+      const Vec4 root = a + hi * (b - a);
+      m.margins(p, root, g);
+      slot = -1;
+      for (int i = 0; i < m.margin_count(); ++i)
+        if (g[i] < 0.0) slot = i;
+      ASSERT_GE(slot, 0);
+      const MixerPiece next = m.piece_across(p, root, slot);
+      EXPECT_FALSE(next == p) << n;
+      // Just past the root, along the segment, the new piece is mix()'s.
+      const Vec4 past = a + std::min(1.0, hi + 1e-6) * (b - a);
+      EXPECT_LT((m.thrust_in(next, past) - m.mix(past[0], past.tail<3>()).thrust).cwiseAbs().maxCoeff(), 1e-6 * T)
+          << n;
+      ++crossings;
+    }
+    EXPECT_GT(crossings, 500);
+  }
+}
+
+TEST(MixerPiece, RotorsAtABoundFollowThePiece) {
+  const Mixer m(hummingbird(MixerKind::prioritized));
+  const double T = m.thrust_max();
+  // A large yaw request alone: yaw reduced, one rotor at a bound.
+  const MixerPiece p = m.piece_of(Vec4(2.0 * T, 0.0, 0.0, 0.2 * T));
+  ASSERT_EQ(p.branch, MixerBranch::yaw_reduced);
+  int bound = 0;
+  for (int b : m.at_bound(p)) bound += b != 0;
+  EXPECT_GE(bound, 1);
+  EXPECT_EQ(m.at_bound(m.piece_of(Vec4(2.0 * T, 0.0, 0.0, 0.0))), (std::array<int, 4>{0, 0, 0, 0}));
+}
+
 }  // namespace
 }  // namespace quadbench
