@@ -15,6 +15,7 @@
 #include "scenario/scenario_template.hpp"
 #include "scenario/loader.hpp"
 
+#include "control/mixer.hpp"
 #include "control/registry.hpp"
 
 #include "scenario/experiment_toml.hpp"
@@ -110,7 +111,7 @@ using toml_errors::type_name;
 
 // ============================================================ parsing ==
 
-const std::string kSetSource = "<--set>";
+const std::string kSetSource(toml_errors::kOverrideSource);
 
 toml::table parse_toml(std::string_view text, const std::string& file, const std::string& shown_file) {
   return toml_reader::parse(text, file, shown_file);
@@ -195,6 +196,52 @@ void apply_override(toml::table& doc, const std::string& spec, const std::string
   touched.insert(dotted);
 }
 
+// vehicle_file = "vehicles/hummingbird.toml" (scenarios/SCHEMA.md): a file
+// of one [vehicle] table, resolved relative to the scenario's own file, whose
+// keys fill the scenario's [vehicle] where it has none (its own keys win,
+// table by table: [vehicle.rotors] key by key).  Its nodes keep their
+// source, so a bad value there is reported at its file and line.
+void include_vehicle_file(toml::table& doc, const std::string& source_name) {
+  const toml::node* n = doc.get("vehicle_file");
+  if (!n) return;
+  const toml_reader::Reader reader(source_name);
+  const std::string name = reader.string(*n, "vehicle_file");
+  if (name.empty()) reader.fail(n, "vehicle_file", "must name a file (got \"\")");
+  std::filesystem::path path(name);
+  if (path.is_relative()) path = std::filesystem::path(source_name).parent_path() / path;
+  const std::string shown = path.lexically_normal().string();
+  if (shown == source_name) reader.fail(n, "vehicle_file", "names the scenario file itself");
+  std::string text;
+  try {
+    text = read_config_file(shown);
+  } catch (const ConfigError& e) {
+    reader.fail(n, "vehicle_file", "cannot read " + show_text(shown) + ": " + e.problem());
+  }
+  const std::size_t start = prescan_toml(text, shown);
+  toml::table vdoc = parse_toml(std::string_view(text).substr(start), shown, shown);
+  const toml_reader::Reader vreader(shown);
+  const toml_reader::Table root{&vdoc, ""};
+  vreader.check_keys(root, {"vehicle"});
+  (void)vreader.table(root, "vehicle", true, " (a vehicle file holds one [vehicle] table)");
+  toml::table* target = doc.get_as<toml::table>("vehicle");
+  if (doc.get("vehicle") && !target) return;  // not a table: the validator says so at the scenario's line
+  if (!target) {
+    doc.insert("vehicle", toml::table{});
+    target = doc.get_as<toml::table>("vehicle");
+  }
+  // Moved, not copied: toml++ keeps a node's source only when it moves.
+  toml::table& from = *vdoc.get_as<toml::table>("vehicle");
+  for (auto&& [key, value] : from) {
+    toml::node* own = target->get(key);
+    if (!own) {
+      target->insert(key, std::move(value));
+    } else if (own->is_table() && value.is_table()) {
+      for (auto&& [k2, v2] : *value.as_table())
+        if (!own->as_table()->get(k2)) own->as_table()->insert(k2, std::move(v2));
+    }
+  }
+}
+
 // ========================================================== validation ==
 
 using Tbl = toml_reader::Table;
@@ -234,6 +281,7 @@ class Validator : public toml_reader::Reader {
       fail(type_node, "controller.type",
            "controller type \"" + type + "\" needs scenario.model = \"full\" (got \"" + model + "\")");
 
+    read_key(doc, sk::key("vehicle_file"), sc);  // read by include_vehicle_file already
     read_vehicle(table(doc, "vehicle", true).value(), sc);
     read_reference(doc, law, sc);
     read_initial(table(doc, "initial", true).value(), sc);
@@ -425,6 +473,8 @@ class Validator : public toml_reader::Reader {
     read_keys(vt, sc, nullptr, "", [&](const sk::Key& k) {
       if (k.type == sk::Type::inertia) {
         sc.vehicle.inertia = inertia(*req(vt, k.leaf()), std::string(k.name));
+      } else if (k.type == sk::Type::table && k.leaf() == "rotors") {
+        if (auto rt = table(vt, k.leaf(), false)) read_rotors(vt, *rt, sc);
       } else if (k.type == sk::Type::table) {
         if (auto st = table(vt, k.leaf(), false)) {
           check_keys(*st, sk::children(st->path));
@@ -435,6 +485,46 @@ class Validator : public toml_reader::Reader {
       }
       return true;
     });
+  }
+
+  // [vehicle.rotors] (docs/model.md §15).  Its rotors' limits are the
+  // plant's: [vehicle.saturation]'s f and M limits with it would be a
+  // second set the mixer does not know, so the two are refused together.
+  void read_rotors(const Tbl& vt, const Tbl& rt, Scenario& sc) const {
+    check_keys(rt, sk::children(rt.path));
+    const toml::source_region* at = where(rt);
+    if (table(vt, "saturation", false))
+      fail_src(at, rt.path,
+               "cannot be combined with [vehicle.saturation]: the rotors' limits (speed_min, speed_max) are the "
+               "plant's limits; remove [vehicle.saturation]");
+    if (sc.model != Model::full)
+      fail_src(at, rt.path, "needs scenario.model = \"full\" (the rotors carry the thrust as well as the torque)");
+    sc.vehicle.rotors.emplace();
+    read_keys(rt, sc, nullptr, "", [&](const sk::Key& k) {
+      if (k.leaf() != "spin") return false;
+      if (const toml::node* n = opt(rt, k.leaf())) {
+        const std::string key = join(rt.path, k.leaf());
+        const toml::array& a = array_of(*n, key, 4, "an array of 4 integers, each 1 or -1");
+        for (std::size_t i = 0; i < 4; ++i) {
+          const std::string ek = key + "[" + std::to_string(i) + "]";
+          const long v = integer(a[i], ek);
+          if (v != 1 && v != -1) fail(&a[i], ek, "must be 1 or -1, got " + std::to_string(v));
+          sc.vehicle.rotors->spin[i] = static_cast<int>(v);
+        }
+        int sum = 0;
+        for (int v : sc.vehicle.rotors->spin) sum += v;
+        if (sum != 0)
+          fail(n, key,
+               "needs two rotors of each spin (got a sum of " + std::to_string(sum) +
+                   "): otherwise the mixer has no yaw authority independent of the thrust");
+      }
+      return true;
+    });
+    try {
+      (void)Mixer(*sc.vehicle.rotors);
+    } catch (const std::invalid_argument& e) {
+      fail_src(at, rt.path, e.what());
+    }
   }
 
   Mat3 inertia(const toml::node& n, const std::string& key) const {
@@ -730,6 +820,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source_name,
                         const std::vector<std::string>& overrides, Experiment* experiment) {
   const std::size_t start = prescan_toml(text, source_name);
   toml::table doc = parse_toml(text.substr(start), source_name, source_name);
+  include_vehicle_file(doc, source_name);
   std::set<std::string> touched;
   for (const auto& o : overrides) apply_override(doc, o, source_name, touched);
   Scenario sc = Validator(source_name, touched).run(doc);
@@ -746,7 +837,9 @@ struct ScenarioTemplate::Document {
 ScenarioTemplate::ScenarioTemplate(std::string_view text, std::string source_name)
     : source_name_(std::move(source_name)) {
   const std::size_t start = prescan_toml(text, source_name_);
-  doc_ = std::make_unique<const Document>(Document{parse_toml(text.substr(start), source_name_, source_name_)});
+  toml::table doc = parse_toml(text.substr(start), source_name_, source_name_);
+  include_vehicle_file(doc, source_name_);
+  doc_ = std::make_unique<const Document>(Document{std::move(doc)});
 }
 
 ScenarioTemplate::~ScenarioTemplate() = default;

@@ -52,6 +52,11 @@ std::vector<Key> make_table() {
    .doc = "`\"full\"`: state `(p, v, R, Ω)`; `\"attitude\"`: `(R, Ω)` only (docs/model.md §3.2)",
    .store = in<&S::model>()},
 
+  {.name = "vehicle_file", .type = Type::string,
+   .doc = "a file of one `[vehicle]` table (e.g. `\"vehicles/hummingbird.toml\"`), relative to this file: its keys "
+          "fill this file's `[vehicle]` where it has none (this file's keys win, `[vehicle.rotors]` key by key)",
+   .non_empty = true, .store = in<&S::vehicle_file>()},
+
   // ------------------------------------------------------------- [vehicle]
   {.name = "vehicle", .type = Type::table, .need = Need::required, .doc = "the plant"},
   {.name = "vehicle.mass", .type = Type::number, .need = Need::required, .range = kPositive, .unit = "kg",
@@ -72,6 +77,39 @@ std::vector<Key> make_table() {
   {.name = "vehicle.saturation.torque_max", .type = Type::vec3, .range = kPositive, .unit = "N·m",
    .doc = "per-axis limit \\|M_i\\| <= torque_max_i",
    .store = in<&S::vehicle, &Vehicle::saturation, &Saturation::torque_max>()},
+
+  {.name = "vehicle.rotors", .type = Type::table,
+   .doc = "the rotor-level vehicle (docs/model.md §15): the law's `(f, M)` goes through a mixer to four rotors, "
+          "whose limits are then the plant's (refused together with `[vehicle.saturation]`; `scenario.model = "
+          "\"full\"` only)"},
+  {.name = "vehicle.rotors.configuration", .type = Type::choice, .choices = {"x", "plus"},
+   .doc = "body x forward, y left: `\"x\"` rotor i at `ℓ/√2·(1,1), (1,−1), (−1,−1), (−1,1)`; `\"plus\"` at "
+          "`ℓ·(1,0), (0,−1), (−1,0), (0,1)`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::configuration>()},
+  {.name = "vehicle.rotors.arm_length", .type = Type::number, .need = Need::required, .range = kPositive, .unit = "m",
+   .doc = "ℓ, hub to rotor", .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::arm_length>()},
+  {.name = "vehicle.rotors.spin", .type = Type::array,
+   .doc = "4 integers, each `1` or `-1`: `s_i = 1` puts rotor i's reaction torque `+c·T_i` on body `+z`, "
+          "`c = k_m/k_f`; the mixer needs an invertible allocation (two of each)",
+   .default_text = "`[1, -1, 1, -1]`", .shown_type = "array of 4 integers"},
+  {.name = "vehicle.rotors.thrust_coefficient", .type = Type::number, .need = Need::required, .range = kPositive,
+   .unit = "N/(rad/s)²", .doc = "k_f: `T_i = k_f ω_i²`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::thrust_coefficient>()},
+  {.name = "vehicle.rotors.torque_coefficient", .type = Type::number, .need = Need::required, .range = kPositive,
+   .unit = "N·m/(rad/s)²", .doc = "k_m: reaction torque `k_m ω_i²`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::torque_coefficient>()},
+  {.name = "vehicle.rotors.speed_min", .type = Type::number, .range = kNonNegative, .unit = "rad/s",
+   .doc = "ω_min: `T_min = k_f ω_min²`", .default_text = "`0.0`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::speed_min>()},
+  {.name = "vehicle.rotors.speed_max", .type = Type::number, .need = Need::required,
+   .range = {.min = {.value = {}, .open = true, .ref = "speed_min"}}, .unit = "rad/s",
+   .doc = "ω_max: `T_max = k_f ω_max²`; must exceed `speed_min`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::speed_max>()},
+  {.name = "vehicle.rotors.mixer", .type = Type::choice, .choices = {"clip", "prioritized"},
+   .doc = "`\"clip\"`: each rotor of `B⁻¹[f; M]` clamped; `\"prioritized\"`: roll and pitch first, then "
+          "collective, then yaw (Faessler, Falanga & Scaramuzza 2017). Every change of the mixer's piece is the "
+          "located event `rotor_saturation`",
+   .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::mixer>()},
 
   // ---------------------------------------------------------- [controller]
   {.name = "controller", .type = Type::table, .need = Need::required, .doc = "the control law and its gains"},

@@ -25,6 +25,10 @@ bool from_other_source(const toml::source_region* src, const std::string& file) 
   return src && src->path && *src->path != file;
 }
 
+bool from_included_file(const toml::source_region* src, const std::string& file) {
+  return from_other_source(src, file) && *src->path != kOverrideSource;
+}
+
 bool set_by_override(const std::set<std::string>& touched, const std::string& key) {
   return std::any_of(touched.begin(), touched.end(), [&](const std::string& p) {
     if (key.size() < p.size() || key.compare(0, p.size(), p) != 0) return false;

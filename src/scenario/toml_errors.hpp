@@ -27,6 +27,12 @@ SourcePosition position_in(const toml::source_region* src, const std::string& fi
 // True for a region read from a source other than `file` (a --set value).
 bool from_other_source(const toml::source_region* src, const std::string& file);
 
+// The source name loader.cpp parses --set values from.
+inline constexpr std::string_view kOverrideSource = "<--set>";
+// True for a region read from another file (a scenario's vehicle_file):
+// its messages name that file and its line.
+bool from_included_file(const toml::source_region* src, const std::string& file);
+
 // True when a --set override wrote `key` or a table above it: `touched`
 // holds the dotted paths the overrides wrote (loader.cpp's apply_override),
 // and "a.b" covers "a.b", "a.b.c" and "a.b[2]".  Both readers mark such a

@@ -65,7 +65,10 @@ Reader::Reader(const std::string& file, const std::set<std::string>& touched) : 
 bool Reader::from_set(const std::string& key) const { return toml_errors::set_by_override(touched_, key); }
 
 void Reader::fail_src(const toml::source_region* src, const std::string& key, const std::string& problem) const {
-  // A --set value is parsed from another source, so it has no line in file_.
+  // A --set value is parsed from another source, so it has no line in
+  // file_; a value from an included file (vehicle_file) is named by its own.
+  if (!from_set(key) && toml_errors::from_included_file(src, file_))
+    toml_errors::fail_at(*src->path, src, key, problem, false);
   toml_errors::fail_at(file_, src, key, problem, from_set(key) || toml_errors::from_other_source(src, file_));
 }
 

@@ -26,6 +26,8 @@ add_library(quadbench_fuzz_loader STATIC
   ${PROJECT_SOURCE_DIR}/src/control/registry.cpp
   ${PROJECT_SOURCE_DIR}/src/control/law.cpp
   ${PROJECT_SOURCE_DIR}/src/control/controllers.cpp
+  # [vehicle.rotors]: the loader builds the mixer to check its geometry.
+  ${PROJECT_SOURCE_DIR}/src/control/mixer.cpp
   ${PROJECT_SOURCE_DIR}/src/reference/profile.cpp)
 file(GLOB _fuzz_control_laws CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/control/laws/*.cpp)
 target_sources(quadbench_fuzz_loader PRIVATE ${_fuzz_control_laws})

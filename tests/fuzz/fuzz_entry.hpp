@@ -50,6 +50,19 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
   if (sat.thrust_max && !fin(*sat.thrust_max)) return "thrust_max not finite";
   if (sat.thrust_min && sat.thrust_max && !(*sat.thrust_max > *sat.thrust_min)) return "thrust_max <= thrust_min";
   if (sat.torque_max && !(fin3(*sat.torque_max) && sat.torque_max->minCoeff() > 0)) return "torque_max not > 0";
+  if (const auto& r = v.rotors) {
+    if (sat.any()) return "vehicle.rotors with vehicle.saturation";
+    for (double p : {r->arm_length, r->thrust_coefficient, r->torque_coefficient})
+      if (!(fin(p) && p > 0)) return "a rotor parameter is not finite and > 0";
+    if (!(fin(r->speed_min) && fin(r->speed_max) && r->speed_min >= 0 && r->speed_max > r->speed_min))
+      return "rotor speeds not 0 <= speed_min < speed_max";
+    int spin = 0;
+    for (int s : r->spin) {
+      if (s != 1 && s != -1) return "a rotor spin is not +1 or -1";
+      spin += s;
+    }
+    if (spin != 0) return "rotor spins do not sum to 0";
+  }
 
   const ControllerParams& c = sc.controller;
   if (!(fin3(c.kx) && fin3(c.kv) && c.kx.minCoeff() >= 0 && c.kv.minCoeff() >= 0)) return "kx/kv not finite, >= 0";

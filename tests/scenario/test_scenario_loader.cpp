@@ -191,10 +191,11 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
     EXPECT_EQ(s.name, entry.path().stem().string()) << "scenario.name should match the file name";
     EXPECT_FALSE(s.description.empty());
     EXPECT_EQ(s.source_path, entry.path().string());
+    found.insert(s.name);
+    if (s.vehicle.rotors) continue;  // a rotor-level vehicle of its own (scenarios/vehicles/)
     EXPECT_DOUBLE_EQ(s.vehicle.mass, 0.5);
     EXPECT_DOUBLE_EQ(s.vehicle.gravity, 9.81);
     EXPECT_TRUE(s.vehicle.inertia.isApprox(Eigen::Vector3d(0.558e-2, 0.557e-2, 1.05e-2).asDiagonal().toDenseMatrix()));
-    found.insert(s.name);
   }
   for (const auto& name : expected) EXPECT_TRUE(found.count(name)) << "missing scenarios/" << name << ".toml";
 }

@@ -88,7 +88,7 @@ TEST(Schema, EveryKeyIsDocumentedOnce) {
 }
 
 TEST(Schema, AllowedListsComeFromTheTable) {
-  EXPECT_EQ(sk::children(""), (std::vector<std::string>{"scenario", "vehicle", "controller", "reference", "initial",
+  EXPECT_EQ(sk::children(""), (std::vector<std::string>{"scenario", "vehicle_file", "vehicle", "controller", "reference", "initial",
                                                          "cutoff", "simulation", "sensor", "benchmark",
                                                          "expect", "report"}));
   // Which keys a controller type has: the "not applicable" refusal lists them.
