@@ -67,6 +67,15 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
     events.push_back(ev);
   }
   j["events"] = events;
+  if (result.rotors) {
+    // [vehicle.rotors] (docs/model.md §15, docs/outputs.md): RotorTotals.
+    const RotorTotals& r = *result.rotors;
+    j["rotors"] = {{"saturated_seconds", r.saturated_seconds},
+                   {"undelivered_wrench", r.undelivered_wrench},
+                   {"undelivered_force", r.undelivered_force},
+                   {"undelivered_torque", r.undelivered_torque},
+                   {"quadrature", "trapezoid rule on the output rows"}};
+  }
   j["counters"] = result.counters;
   j["wall_seconds"] = result.wall_seconds;
   j["rows"] = rows;

@@ -177,6 +177,15 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
     }
     events_need_field_ = true;
   }
+  // [vehicle.rotors] (docs/model.md §15): the margins of the mixer's piece,
+  // every one a located rotor_saturation event; they read the law's torque,
+  // hence the whole field.
+  if (scenario_.vehicle.rotors) {
+    mixer_.emplace(*scenario_.vehicle.rotors);
+    for (int slot = 0; slot < mixer_->margin_count(); ++slot)
+      state_events_.push_back({K::rotor_saturation, slot, "rotor_saturation"});
+    events_need_field_ = true;
+  }
   // A law without a thrust command has its thrust only from the whole
   // law: its thrust events cost (and count) a field evaluation.
   if (!law_->has_thrust_command() && (sat.thrust_min || sat.thrust_max)) events_need_field_ = true;

@@ -11,6 +11,7 @@
 #include "control/controller.hpp"
 #include "control/controllers.hpp"
 #include "control/law.hpp"
+#include "control/mixer.hpp"
 #include "model/scenario.hpp"
 #include "model/state.hpp"
 #include "reference/profile.hpp"
@@ -19,6 +20,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +44,9 @@ struct Mode {
   double return_start = 0.0;
   double return_angle = 0.0;
   QuaternionSign sign;           // QOATC's memory h and lift (docs/model.md §10)
+  // [vehicle.rotors]: the mixer's piece (docs/model.md §15), switched by the
+  // located rotor_saturation events; unused without rotors.
+  MixerPiece rotors;
   bool operator==(const Mode&) const = default;
 };
 
@@ -56,6 +61,13 @@ struct Evaluation {
   // defaults until ClosedLoop::complete_outputs fills them in.
   bool has_outputs = true;
   ControlOutput control;       // raw commands and errors
+  // [vehicle.rotors] (docs/model.md §15): T_d = B⁻¹[f; M] of the law's
+  // request and the thrusts T the mixer applies (thrust, torque = B·T).
+  // A later motor model keeps rotor speeds as states; these stay the
+  // commanded and the applied thrusts.
+  bool rotors = false;
+  Vec4 rotor_command = Vec4::Zero();
+  Vec4 rotor_thrust = Vec4::Zero();
 };
 
 // A state event: a signed, O(1), smooth root function g(t, x) (tests/RELIABILITY.md
@@ -69,6 +81,9 @@ struct StateEventInfo {
     heading_release, heading_returned,
     hysteresis_jump,  // h·qe.w + δ, falling: h jumps to sgn(qe.w) (docs/model.md §10)
     lift_chart,       // ⟨qe, lift⟩ − ½, falling: the lift is re-anchored (no change in the field)
+    // Margin `axis` of the mode's mixer piece (Mixer::margins), falling:
+    // the piece changes (docs/model.md §15).
+    rotor_saturation,
   };
   StateEventInfo(Kind k, int a, std::string n, bool t = false, std::string w = {})
       : kind(k), axis(a), name(std::move(n)), terminal(t), why(std::move(w)) {}
@@ -84,6 +99,11 @@ struct StateEventInfo {
   // the driver re-reads its side after the restart instead of keeping the
   // side it crossed to (right for functions continuous across the switch).
   bool resets_own_function() const { return kind == Kind::hysteresis_jump || kind == Kind::lift_chart; }
+  // True for a margin of the mode (rotor_saturation): each mode's margins
+  // are ≥ 0 where it holds, so the driver watches every such function for a
+  // fall below zero after each restart (side +1), even where a new mode's
+  // margin starts at zero to round-off on its own boundary.
+  bool is_mode_margin() const { return kind == Kind::rotor_saturation; }
 };
 
 // The closed loop is the law's ReferenceSource (control/law.hpp): the law
@@ -120,6 +140,14 @@ class ClosedLoop final : public ReferenceSource {
   }
   const Schedule& schedule() const { return schedule_; }
   State initial_state() const;
+  // [vehicle.rotors]: the mixer (null without rotors).
+  const Mixer* mixer() const { return mixer_ ? &*mixer_ : nullptr; }
+  // The law's request [f; M] in an evaluation (f = 0 in the cut-off),
+  // which the mixer turns into rotor thrusts.
+  static Vec4 rotor_request(const Evaluation& e) {
+    return Vec4(e.thrust_cut ? 0.0 : e.control.thrust, e.control.torque.x(), e.control.torque.y(),
+                e.control.torque.z());
+  }
 
   // With `with_outputs` false (a stage evaluation: FieldContext::operator())
   // the controller skips what only output columns read (control_gtc…); the
@@ -204,6 +232,9 @@ class ClosedLoop final : public ReferenceSource {
   // Fills the inputs and the tangent of `e`, whose control part is set.
   void complete(const State& x, double thrust, const Vec3& torque, bool cut, Evaluation& e) const;
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
+  Mode classify_limits(double t, const State& x, Mode mode, long* field_evals) const;
+  // Applies the mixer to e's request in `mode` and completes e (rotors).
+  void apply_rotors(const State& x, const Mode& mode, bool cut, Evaluation& e) const;
   // After a time event (the target or the sensed attitude may jump): the
   // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump
   // taken there (docs/model.md §10's h⁺ = sgn(qe.w)).
@@ -235,6 +266,7 @@ class ClosedLoop final : public ReferenceSource {
   Vehicle controller_vehicle_;  // what the controller believes (docs/model.md §14 (c))
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
+  std::optional<Mixer> mixer_;  // [vehicle.rotors]
   std::vector<std::string> breakpoint_names_;
   // [sensor]: the measurement rotation in effect in each segment (empty
   // without a sensor), drawn once here so the field only reads it.

@@ -89,6 +89,12 @@ void ClosedLoop::state_event_functions(double t, const Evaluation& e, const Mode
       g[i] = e.control.torque[ev.axis] / (*sat.torque_max)[ev.axis] + 1.0;
   }
   sign_event_values(e.control.qe, e.control.qe_sign, e.control.lift_alignment, g);
+  if (mixer_) {
+    double margins[kMixerMargins];
+    mixer_->margins(mode.rotors, rotor_request(e), margins);
+    for (std::size_t i = 0; i < state_events_.size(); ++i)
+      if (state_events_[i].kind == StateEventInfo::Kind::rotor_saturation) g[i] = margins[state_events_[i].axis];
+  }
 }
 
 void ClosedLoop::sign_event_values(const Eigen::Quaterniond& qe, double s, double alignment, double* g) const {

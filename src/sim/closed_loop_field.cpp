@@ -85,6 +85,10 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
                .has_outputs = with_outputs || !law_->skips_outputs_in_stages(),
                .control = control(t, x, mode.segment, override_active(mode.segment), applied, mode.sign,
                                   with_outputs)};
+  if (mixer_) {
+    apply_rotors(x, mode, cut, e);
+    return e;
+  }
   const double thrust = applied.follows_command ? e.control.thrust : applied.value;
   Vec3 torque = e.control.torque;
   if (sat.torque_max) {
@@ -95,6 +99,19 @@ Evaluation ClosedLoop::evaluate(double t, const State& x, const Mode& mode, bool
   }
   complete(x, thrust, torque, cut, e);
   return e;
+}
+
+void ClosedLoop::apply_rotors(const State& x, const Mode& mode, bool cut, Evaluation& e) const {
+  // docs/model.md §15: the law's request r = [f; M] (f = 0 in the cut-off),
+  // T_d = B⁻¹r, the thrusts of the mode's mixer piece (affine in r, so the
+  // field stays smooth within the mode), and the plant gets the wrench B·T.
+  e.thrust_cut = cut;
+  const Vec4 request = rotor_request(e);
+  e.rotors = true;
+  e.rotor_command = mixer_->allocation_inverse() * request;
+  e.rotor_thrust = mixer_->thrust_in(mode.rotors, request);
+  const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
+  complete(x, wrench[0], wrench.tail<3>(), cut, e);
 }
 
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
@@ -146,6 +163,18 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
       ctl = control(t, x, segment, attitude_override, applied, sign, true);
       thrust = clipped;
     }
+  }
+  if (mixer_) {
+    // The rotors' clamp inside the field, as the limits above (the law is
+    // not re-run: it uses its own commanded f, docs/model.md §15).
+    Evaluation e = assemble(x, thrust, ctl.torque, cut, ctl);
+    const Vec4 request = rotor_request(e);
+    e.rotors = true;
+    e.rotor_command = mixer_->allocation_inverse() * request;
+    e.rotor_thrust = mixer_->mix(request[0], request.tail<3>()).thrust;
+    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
+    complete(x, wrench[0], wrench.tail<3>(), cut, e);
+    return e;
   }
   Vec3 torque = ctl.torque;
   if (sat.torque_max) torque = torque.cwiseMax(-*sat.torque_max).cwiseMin(*sat.torque_max);

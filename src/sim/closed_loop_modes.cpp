@@ -108,6 +108,17 @@ void ClosedLoop::leave_heading_hold(double t, const ThrustCommand& c, Mode& mode
 }
 
 Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals) const {
+  mode = classify_limits(t, x, mode, field_evals);
+  if (mixer_) {
+    // The law's request does not depend on the mixer's piece (the law sees
+    // no rotor): one evaluation in the mode as classified so far.
+    if (field_evals) ++*field_evals;
+    mode.rotors = mixer_->piece_of(rotor_request(evaluate(t, x, mode)));
+  }
+  return mode;
+}
+
+Mode ClosedLoop::classify_limits(double t, const State& x, Mode mode, long* field_evals) const {
   const Saturation& sat = scenario_.vehicle.saturation;
   // The raw thrust and |A| do not depend on the mode (thrust_command); the
   // torque depends on the applied thrust through GTC's feed-forward, so it
@@ -194,6 +205,7 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
   // decide their own variable by crossing direction: at the root the raw
   // command equals the limit, where a comparison cannot decide.
   Mode next = classify(t, x, mode, field_evals);
+  int rotor_fired = -1;
   for (std::size_t i = 0; i < state_events_.size(); ++i) {
     if (fired[i] == 0) continue;
     const StateEventInfo& ev = state_events_[i];
@@ -225,6 +237,12 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
       case StateEventInfo::Kind::heading_returned:
         if (fired[i] > 0) next.heading_return = false;
         break;
+      case StateEventInfo::Kind::rotor_saturation:
+        // At the root the comparison cannot decide: the piece past the
+        // margin that fired (the first, when several did) replaces the one
+        // classify read.
+        if (rotor_fired < 0) rotor_fired = static_cast<int>(i);
+        break;
       case StateEventInfo::Kind::hysteresis_jump:
       case StateEventInfo::Kind::lift_chart: {
         // At the root the comparison cannot decide: the event that fired
@@ -239,6 +257,11 @@ Mode ClosedLoop::after_state_events(double t, const State& x, const Mode& mode, 
         break;
       }
     }
+  }
+  if (rotor_fired >= 0) {
+    if (field_evals) ++*field_evals;
+    next.rotors = mixer_->piece_across(mode.rotors, rotor_request(evaluate(t, x, next)),
+                                       state_events_[static_cast<std::size_t>(rotor_fired)].axis);
   }
   // Another event can move qe discontinuously (GTC's Rd when the thrust axis
   // falls back or returns): re-anchor the lift and take a jump that is due,

@@ -20,7 +20,7 @@ constexpr int kMaxLocalisationIterations = 200;
 // The most state events a scenario can declare (thrust_singular, two heading
 // events, two thrust limits, six torque limits): fixed arrays, no allocation
 // per step.
-constexpr int kMaxStateEvents = 16;
+constexpr int kMaxStateEvents = 24;
 using EventValues = std::array<double, kMaxStateEvents>;
 using EventSigns = std::array<int, kMaxStateEvents>;
 // At most this many rows are reserved ahead when a run keeps its rows in
@@ -51,9 +51,11 @@ class RowWriter {
     if (settings_.sink) {
       Sample s;
       fill(s, t, x, mode, e, t_e);
+      add_rotor_totals(s);
       settings_.sink->write(s);
     } else {
       fill(result_.samples.emplace_back(), t, x, mode, e, t_e);
+      add_rotor_totals(result_.samples.back());
     }
   }
 
@@ -79,6 +81,26 @@ class RowWriter {
       ++result_.counters.output_evals;
       s = make_sample(t, x, mode, loop_.evaluate(t, x, mode));
     }
+  }
+
+  // [vehicle.rotors]: the summary's totals (RotorTotals), from rows that
+  // carry the rotor columns.
+  void add_rotor_totals(const Sample& s) {
+    const Mixer* mixer = loop_.mixer();
+    if (mixer == nullptr || !s.rotors) return;
+    // The piece's rotors at a bound, and any other rotor at one (tied with
+    // a bound rotor by symmetry, or clipped with naive events), to within
+    // the margins' location (1e-9 of the range).
+    std::array<int, 4> bound{0, 0, 0, 0};
+    if (settings_.events != EventHandling::naive) bound = mixer->at_bound(s.mode.rotors);
+    const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
+    for (int i = 0; i < 4; ++i) {
+      int& b = bound[static_cast<std::size_t>(i)];
+      if (s.rotor_thrust[i] <= mixer->thrust_min() + near) b = -1;
+      if (s.rotor_thrust[i] >= mixer->thrust_max() - near) b = 1;
+    }
+    if (!result_.rotors) result_.rotors.emplace();
+    result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_thrust) - s.request);
   }
 
   const ClosedLoop& loop_;
@@ -206,7 +228,9 @@ class Driver {
     if (n_events_ == 0) return;
     event_values(t, s, e, g_start_);
     for (int i = 0; i < n_events_; ++i) {
-      if (fired_[i] != 0 && !event(i).resets_own_function()) {
+      if (event(i).is_mode_margin()) {
+        side_[i] = 1;
+      } else if (fired_[i] != 0 && !event(i).resets_own_function()) {
         side_[i] = fired_[i];
       } else if (sign_of(g_start_[i]) != 0) {
         side_[i] = sign_of(g_start_[i]);

@@ -9,6 +9,8 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -97,6 +99,34 @@ struct Sample {
   // borderline test and the work-verdict mechanism, docs/sweeps.md):
   Vec3 wd = Vec3::Zero();      // Ωd, the desired body rate the attitude law used
   double heading_margin = 1.0; // |b3d × b1c| the law saw (1 where the law has no heading singularity)
+  // [vehicle.rotors] (docs/model.md §15): applied and commanded rotor
+  // thrusts (trajectory.csv's rotor1..4, rotor_cmd1..4) and the law's
+  // request [f; M] (summary.json's undelivered wrench).
+  bool rotors = false;
+  Vec4 rotor_thrust = Vec4::Zero();
+  Vec4 rotor_command = Vec4::Zero();
+  Vec4 request = Vec4::Zero();
+};
+
+// summary.json's rotor totals (docs/outputs.md), accumulated over the
+// output rows as they are written.  Time saturated: each interval between
+// consecutive rows counts for a rotor when at the earlier row its mode holds
+// it at a bound or its thrust is within 1e-9 (T_max − T_min) of one — exact
+// with located events, whose every mode switch writes a row at its instant
+// (the row after the switch); a left Riemann sum with naive events.  The undelivered wrench ∫|B·T − [f; M]|
+// dt, and its force and torque parts, by the trapezoid rule on the rows
+// (the rule of the sweep's ∫|Ω| dt, docs/sweeps.md).
+struct RotorTotals {
+  std::array<double, 4> saturated_seconds{0.0, 0.0, 0.0, 0.0};
+  double undelivered_wrench = 0.0;  // ∫|B·T − [f; M]| dt (N and N·m together, as a 4-vector)
+  double undelivered_force = 0.0;   // ∫|Σ T_i − f| dt (N·s)
+  double undelivered_torque = 0.0;  // ∫|M_applied − M| dt (N·m·s)
+  // The previous row.
+  bool started = false;
+  double t = 0.0;
+  std::array<int, 4> bound{0, 0, 0, 0};
+  double wrench = 0.0, force = 0.0, torque = 0.0;
+  void add(double t_row, const std::array<int, 4>& at_bound, const Vec4& undelivered);
 };
 
 // Receives the output rows of a run as the driver produces them, in time
@@ -135,6 +165,8 @@ struct RunResult {
   std::string terminal_event;  // cause terminal_event: the event's name (e.g. heading_singular)
   std::vector<Sample> samples; // kept even when failed (marked incomplete)
   std::vector<EventRecord> events;
+  // [vehicle.rotors] and rows with derived columns: the rotor totals.
+  std::optional<RotorTotals> rotors;
   Counters counters;
   double wall_seconds = 0.0;
   bool completed() const { return status == RunStatus::completed; }

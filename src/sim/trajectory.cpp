@@ -80,6 +80,18 @@ std::vector<double> output_grid(double t0, double t_final, double output_step) {
   return grid;
 }
 
+namespace {
+
+void copy_rotors(const Evaluation& e, Sample& s) {
+  if (!e.rotors) return;
+  s.rotors = true;
+  s.rotor_thrust = e.rotor_thrust;
+  s.rotor_command = e.rotor_command;
+  s.request = ClosedLoop::rotor_request(e);
+}
+
+}  // namespace
+
 Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode& mode,
                    EventHandling events) {
   Sample s;
@@ -105,10 +117,29 @@ Sample make_sample(const ClosedLoop& loop, double t, const State& x, const Mode&
     s.thrust = e.thrust;
     s.torque = e.torque;
     s.thrust_cut = e.thrust_cut;
+    copy_rotors(e, s);
   } else {
     return make_sample(t, x, mode, loop.evaluate(t, x, mode));
   }
   return s;
+}
+
+void RotorTotals::add(double t_row, const std::array<int, 4>& at_bound, const Vec4& undelivered) {
+  const double w = undelivered.norm(), f = std::abs(undelivered[0]), m = undelivered.tail<3>().norm();
+  if (started) {
+    const double dt = t_row - t;
+    for (std::size_t i = 0; i < 4; ++i)
+      if (bound[i] != 0) saturated_seconds[i] += dt;
+    undelivered_wrench += 0.5 * dt * (wrench + w);
+    undelivered_force += 0.5 * dt * (force + f);
+    undelivered_torque += 0.5 * dt * (torque + m);
+  }
+  started = true;
+  t = t_row;
+  bound = at_bound;
+  wrench = w;
+  force = f;
+  torque = m;
 }
 
 Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation& e) {
@@ -126,6 +157,7 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
   s.thrust = e.thrust;
   s.torque = e.torque;
   s.thrust_cut = e.thrust_cut;
+  copy_rotors(e, s);
   return s;
 }
 

@@ -96,7 +96,7 @@ void trajectory_values(const Sample& s, const ContinuousSigns::Row& r, double* o
   *o++ = r.h;
 }
 
-const char* TrajectoryFormatter::header() {
+const char* TrajectoryFormatter::header(bool rotor_columns) {
   static const std::string text = [] {
     std::string h;
     for (const TrajectoryColumn& c : trajectory_columns()) {
@@ -106,7 +106,14 @@ const char* TrajectoryFormatter::header() {
     h.back() = '\n';
     return h;
   }();
-  return text.c_str();
+  static const std::string with_rotors = [] {
+    std::string h = text;
+    h.pop_back();
+    for (const char* prefix : {",rotor", ",rotor_cmd"})
+      for (int i = 1; i <= 4; ++i) h += prefix + std::to_string(i);
+    return h + '\n';
+  }();
+  return rotor_columns ? with_rotors.c_str() : text.c_str();
 }
 
 void TrajectoryFormatter::append(std::string& out, const Sample& s) {
@@ -119,30 +126,36 @@ void TrajectoryFormatter::append(std::string& out, const Sample& s) {
     else
       put_number(out, values[i]);
   }
+  if (rotors_) {
+    for (int i = 0; i < 4; ++i) put_number(out, s.rotor_thrust[i]);
+    for (int i = 0; i < 4; ++i) put_number(out, s.rotor_command[i]);
+  }
   out.back() = '\n';
 }
 
 std::string trajectory_csv(const std::vector<Sample>& samples) {
   std::string out;
   out.reserve(samples.size() * 660 + 256);
-  out += TrajectoryFormatter::header();
-  TrajectoryFormatter format;
+  const bool rotors = !samples.empty() && samples.front().rotors;
+  out += TrajectoryFormatter::header(rotors);
+  TrajectoryFormatter format(rotors);
   for (const Sample& s : samples) format.append(out, s);
   return out;
 }
 
 namespace {
 
-// A row is at most 49 numbers of ≤ 24 characters: flush before the buffer
-// could need to grow.
+// A row is at most 49 + 8 numbers of ≤ 24 characters: flush before the
+// buffer could need to grow.
 constexpr std::size_t kBufferBytes = 1 << 20;
-constexpr std::size_t kRowRoom = 49 * 26;
+constexpr std::size_t kRowRoom = (49 + 8) * 26;
 
 }  // namespace
 
-TrajectoryFile::TrajectoryFile(std::filesystem::path path) : file_(std::move(path)) {
+TrajectoryFile::TrajectoryFile(std::filesystem::path path, bool rotor_columns)
+    : file_(std::move(path)), format_(rotor_columns) {
   buffer_.reserve(kBufferBytes + kRowRoom);
-  buffer_ += TrajectoryFormatter::header();
+  buffer_ += TrajectoryFormatter::header(rotor_columns);
 }
 
 TrajectoryFile::~TrajectoryFile() = default;

@@ -40,13 +40,18 @@ long sign_switches(const std::vector<Sample>& samples);
 // f, M, mode, ..., h): the header, then one row per Sample, the quaternion
 // signs kept continuous from row to row (ContinuousSigns).  No allocation
 // once `out` has room for a row (the streaming writer's hot path).
+// With rotor columns (a [vehicle.rotors] run, docs/model.md §15) eight more
+// follow the others: rotor1..rotor4 (applied T_i) and rotor_cmd1..rotor_cmd4
+// (T_d = B⁻¹[f; M]), N.
 class TrajectoryFormatter {
  public:
-  static const char* header();  // with its newline
+  explicit TrajectoryFormatter(bool rotor_columns = false) : rotors_(rotor_columns) {}
+  static const char* header(bool rotor_columns = false);  // with its newline
   void append(std::string& out, const Sample& s);
 
  private:
   ContinuousSigns signs_;
+  bool rotors_ = false;
 };
 
 // The whole trajectory.csv of `samples` in memory (compare, lyapunov, tests).
@@ -60,7 +65,8 @@ std::string trajectory_csv(const std::vector<Sample>& samples);
 // further writes and is thrown by commit(), naming the file.
 class TrajectoryFile final : public SampleSink {
  public:
-  explicit TrajectoryFile(std::filesystem::path path);  // throws std::runtime_error naming the file
+  // throws std::runtime_error naming the file
+  explicit TrajectoryFile(std::filesystem::path path, bool rotor_columns = false);
   ~TrajectoryFile() override;
   TrajectoryFile(const TrajectoryFile&) = delete;
   TrajectoryFile& operator=(const TrajectoryFile&) = delete;
