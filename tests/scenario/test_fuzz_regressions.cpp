@@ -91,6 +91,10 @@ TEST(FuzzRegressions, SeedsTakeTheRealPath) {
   for (const fs::path& f : files_in(fs::path(QUADBENCH_SOURCE_DIR) / "scenarios")) {
     if (f.extension() != ".toml") continue;
     const std::string bytes = read_bytes(f);
+    // A vehicle_file is resolved against the scenario's path, which the
+    // bytes parsed as "<fuzz>" do not have (the rotor keys are seeded by
+    // corpus_set/rotors.txt instead).
+    if (bytes.find("\nvehicle_file = ") != std::string::npos) continue;
     try {
       const quadbench::Scenario sc =
           quadbench::fuzz::scenario_bytes(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
