@@ -196,7 +196,7 @@ void apply_override(toml::table& doc, const std::string& spec, const std::string
   touched.insert(dotted);
 }
 
-// vehicle_file = "vehicles/hummingbird.toml" (scenarios/SCHEMA.md): a file
+// vehicle_file = "vehicles/<name>.toml" (scenarios/SCHEMA.md): a file
 // of one [vehicle] table, resolved relative to the scenario's own file, whose
 // keys fill the scenario's [vehicle] where it has none (its own keys win,
 // table by table: [vehicle.rotors] key by key).  Its nodes keep their

@@ -88,16 +88,23 @@ class RowWriter {
   void add_rotor_totals(const Sample& s) {
     const Mixer* mixer = loop_.mixer();
     if (mixer == nullptr || !s.rotors) return;
-    // The piece's rotors at a bound, and any other rotor at one (tied with
-    // a bound rotor by symmetry, or clipped with naive events), to within
-    // the margins' location (1e-9 of the range).
+    // Located: the piece's rotors at a bound, and where one rotor's bound
+    // sets λ or δ, any rotor tied with it by symmetry (its thrust within
+    // 1e-9 of the range of that bound).  Naive: the rotors clipped.
     std::array<int, 4> bound{0, 0, 0, 0};
-    if (settings_.events != EventHandling::naive) bound = mixer->at_bound(s.mode.rotors);
     const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
-    for (int i = 0; i < 4; ++i) {
-      int& b = bound[static_cast<std::size_t>(i)];
-      if (s.rotor_thrust[i] <= mixer->thrust_min() + near) b = -1;
-      if (s.rotor_thrust[i] >= mixer->thrust_max() - near) b = 1;
+    const MixerPiece& piece = s.mode.rotors;
+    auto at = [&](int i, int side) {
+      const double limit = side < 0 ? mixer->thrust_min() : mixer->thrust_max();
+      return std::abs(s.rotor_thrust[i] - limit) <= near;
+    };
+    if (settings_.events == EventHandling::naive) {
+      for (int i = 0; i < 4; ++i) bound[static_cast<std::size_t>(i)] = at(i, -1) ? -1 : (at(i, 1) ? 1 : 0);
+    } else {
+      bound = mixer->at_bound(piece);
+      if (piece.bound_rotor >= 0)
+        for (int i = 0; i < 4; ++i)
+          if (at(i, piece.bound_side)) bound[static_cast<std::size_t>(i)] = piece.bound_side;
     }
     if (!result_.rotors) result_.rotors.emplace();
     result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_thrust) - s.request);

@@ -110,10 +110,11 @@ struct Sample {
 
 // summary.json's rotor totals (docs/outputs.md), accumulated over the
 // output rows as they are written.  Time saturated: each interval between
-// consecutive rows counts for a rotor when at the earlier row its mode holds
-// it at a bound or its thrust is within 1e-9 (T_max − T_min) of one — exact
-// with located events, whose every mode switch writes a row at its instant
-// (the row after the switch); a left Riemann sum with naive events.  The undelivered wrench ∫|B·T − [f; M]|
+// consecutive rows counts for a rotor when the earlier row's mode holds it
+// at a bound (with a rotor tied by symmetry to the one whose bound sets λ or
+// δ) — exact with located events, whose every mode switch writes a row at
+// its instant (the row after the switch); a left Riemann sum of the clipped
+// rotors with naive events.  The undelivered wrench ∫|B·T − [f; M]|
 // dt, and its force and torque parts, by the trapezoid rule on the rows
 // (the rule of the sweep's ∫|Ω| dt, docs/sweeps.md).
 struct RotorTotals {
