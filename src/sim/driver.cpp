@@ -20,7 +20,7 @@ constexpr int kMaxLocalisationIterations = 200;
 // The most state events a scenario can declare (thrust_singular, two heading
 // events, two thrust limits, six torque limits): fixed arrays, no allocation
 // per step.
-constexpr int kMaxStateEvents = 16;
+constexpr int kMaxStateEvents = 24;
 using EventValues = std::array<double, kMaxStateEvents>;
 using EventSigns = std::array<int, kMaxStateEvents>;
 // At most this many rows are reserved ahead when a run keeps its rows in
@@ -51,9 +51,11 @@ class RowWriter {
     if (settings_.sink) {
       Sample s;
       fill(s, t, x, mode, e, t_e);
+      add_rotor_totals(s);
       settings_.sink->write(s);
     } else {
       fill(result_.samples.emplace_back(), t, x, mode, e, t_e);
+      add_rotor_totals(result_.samples.back());
     }
   }
 
@@ -79,6 +81,33 @@ class RowWriter {
       ++result_.counters.output_evals;
       s = make_sample(t, x, mode, loop_.evaluate(t, x, mode));
     }
+  }
+
+  // [vehicle.rotors]: the summary's totals (RotorTotals), from rows that
+  // carry the rotor columns.
+  void add_rotor_totals(const Sample& s) {
+    const Mixer* mixer = loop_.mixer();
+    if (mixer == nullptr || !s.rotors) return;
+    // Located: the piece's rotors at a bound, and where one rotor's bound
+    // sets λ or δ, any rotor tied with it by symmetry (its thrust within
+    // 1e-9 of the range of that bound).  Naive: the rotors clipped.
+    std::array<int, 4> bound{0, 0, 0, 0};
+    const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
+    const MixerPiece& piece = s.mode.rotors;
+    auto at = [&](int i, int side) {
+      const double limit = side < 0 ? mixer->thrust_min() : mixer->thrust_max();
+      return std::abs(s.rotor_thrust[i] - limit) <= near;
+    };
+    if (settings_.events == EventHandling::naive) {
+      for (int i = 0; i < 4; ++i) bound[static_cast<std::size_t>(i)] = at(i, -1) ? -1 : (at(i, 1) ? 1 : 0);
+    } else {
+      bound = mixer->at_bound(piece);
+      if (piece.bound_rotor >= 0)
+        for (int i = 0; i < 4; ++i)
+          if (at(i, piece.bound_side)) bound[static_cast<std::size_t>(i)] = piece.bound_side;
+    }
+    if (!result_.rotors) result_.rotors.emplace();
+    result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_thrust) - s.request);
   }
 
   const ClosedLoop& loop_;
@@ -209,7 +238,9 @@ class Driver {
     if (n_events_ == 0) return;
     event_values(t, s, e, g_start_);
     for (int i = 0; i < n_events_; ++i) {
-      if (fired_[i] != 0 && !event(i).resets_own_function()) {
+      if (event(i).is_mode_margin()) {
+        side_[i] = 1;
+      } else if (fired_[i] != 0 && !event(i).resets_own_function()) {
         side_[i] = fired_[i];
       } else if (sign_of(g_start_[i]) != 0) {
         side_[i] = sign_of(g_start_[i]);

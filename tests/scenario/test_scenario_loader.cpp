@@ -191,6 +191,8 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
     EXPECT_EQ(s.name, entry.path().stem().string()) << "scenario.name should match the file name";
     EXPECT_FALSE(s.description.empty());
     EXPECT_EQ(s.source_path, entry.path().string());
+    found.insert(s.name);
+    if (s.vehicle.rotors) continue;  // a rotor-level vehicle of its own (scenarios/vehicles/)
     EXPECT_DOUBLE_EQ(s.vehicle.mass, 0.5);
     EXPECT_DOUBLE_EQ(s.vehicle.gravity, 9.81);
     // The paper's vehicle, but in the files that fly the AscTec Hummingbird
@@ -198,7 +200,6 @@ TEST(ScenarioLoader, AllCanonicalFilesLoad) {
     const Eigen::Vector3d inertia = s.name.starts_with("hummingbird_") ? Eigen::Vector3d(3.65e-3, 3.68e-3, 7.03e-3)
                                                                         : Eigen::Vector3d(0.558e-2, 0.557e-2, 1.05e-2);
     EXPECT_TRUE(s.vehicle.inertia.isApprox(inertia.asDiagonal().toDenseMatrix()));
-    found.insert(s.name);
   }
   for (const auto& name : expected) EXPECT_TRUE(found.count(name)) << "missing scenarios/" << name << ".toml";
 }
@@ -1036,4 +1037,7 @@ TEST(ScenarioLoader, ControlRate) {
                                  "max_steps = 1000\nevents = \"naive\"");
   expect_error(error_of(naive), "simulation.events", "cannot run with controller.rate",
                line_of(naive, "events = \"naive\""));
+  // Not with [vehicle.rotors] yet (docs/model.md §16): refused at the rate.
+  expect_error(load_error(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml", {"controller.rate=200"}),
+               "controller.rate", "cannot be combined with [vehicle.rotors]");
 }
