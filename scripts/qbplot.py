@@ -825,7 +825,7 @@ def err_text(C, row, column):
 
 
 class Ctx:
-    """Gains and vehicle of a run, from its scenario TOML (SPEC values when unreadable)."""
+    """Gains and vehicle of a run, from its scenario TOML (the paper's values, docs/model.md §6, when unreadable)."""
 
     def __init__(self, traj):
         doc = scenario_toml(traj.summary, REPO) or {}

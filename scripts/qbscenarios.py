@@ -469,7 +469,7 @@ def agrees(e, v):
 
 # Each scenario's [expect] table (scenarios/SCHEMA.md "Experiment"), as
 # `quadbench list --json` exports it into RESULTS/list.json: the scenario file
-# is the one place saying which checks a scenario has and what SPEC expects;
+# is the one place saying which checks a scenario has and what docs/model.md expects;
 # METRICS above computes them.
 EXPECT = {}
 
@@ -536,7 +536,7 @@ def scenarios_section(R, runs, compares):
     R.add()
     R.add("Each table compares what docs/model.md §6 (and §3.1, §4) expects with what the default run of the scenario "
           "(runs/<scenario>/) shows. \"agrees\" is computed: ✓ within the stated value, ✗ outside it, — when "
-          "SPEC states no number.")
+          "docs/model.md states no number.")
     R.add()
     for scenario in sorted(set(list(runs) + list(EXPECT)), key=qb.scenario_key):
         if scenario not in runs:
@@ -565,10 +565,10 @@ def scenarios_section(R, runs, compares):
             rows.append((quantity, check["expected"], ("%s %s" % (fmt(v), unit)).strip() if v is not None else "n/a",
                          verdict))
         if rows:
-            R.add(table(["quantity", "SPEC expects", "ours", "agrees"], rows))
+            R.add(table(["quantity", "expected (docs/model.md)", "ours", "agrees"], rows))
             R.add()
         if not ctx.from_toml and any(c["metric"].startswith("vq_") for c in expect.get("checks", [])):
-            R.add("(Gains and inertia: the scenario TOML could not be read; SPEC's values were used.)")
+            R.add("(Gains and inertia: the scenario TOML could not be read; the paper's values (docs/model.md §6) were used.)")
             R.add()
         failed_ex = any(r[0].startswith("|ex") and r[3] == "✗" for r in rows)
         integration_error_note(R, scenario, traj, compares, failed_ex)

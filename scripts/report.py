@@ -9,7 +9,7 @@ DIR/sweeps/, DIR/hysteresis/, DIR/heading/, DIR/perf.json and
 DIR/figures/figures.json (whatever exists; the rest is reported as skipped)
 and writes DIR/REPORT.md atomically: the header written here, then one
 section per study of scripts/qbstudies.py.  Every number and every claim in
-the report is computed from those files; only SPEC's expectations are
+the report is computed from those files; only the expectations of docs/model.md are
 quoted.  Exits 1 when an image link it wrote does not resolve, 2 when
 matplotlib is missing (its version is reported) or DIR does not exist.
 """
@@ -89,7 +89,7 @@ def header(R, args, mpl):
           "field with fixed-step flat, projected and Lie-group methods and with SUNDIALS CVODE, and measures "
           "accuracy against a tight reference, cost, drift off the manifold, the effect of locating the "
           "switches as events, and the controllers' Lyapunov functions. Every number below is computed by "
-          "`scripts/report.py` from the CSV/JSON files under this directory; only SPEC's expectations are "
+          "`scripts/report.py` from the CSV/JSON files under this directory; only the expectations of docs/model.md are "
           "quoted.")
     R.add()
     R.add("Regenerate this report (and everything it is computed from) with:")

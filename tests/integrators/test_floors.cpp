@@ -3,7 +3,7 @@
 // round-off of the state's own update, never turn upward because of an
 // iteration tolerance or of rounding the kernel adds.
 //
-// lgvi: the velocity update (SPEC §11 (2)–(3)) is solved to round-off at
+// lgvi: the velocity update (docs/model.md §11, the Π and v lines) is solved to round-off at
 // every step, so the method stays order 2 at small steps on hybrid_flip.
 // cg3: the update of p, v, Ω is x + Δ with the increment Δ = h Σ b_j F_j
 // summed first, one rounding at the size of x a step, like the other
