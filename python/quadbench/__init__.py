@@ -33,6 +33,8 @@ Event = _namedtuple("Event", ["name", "time", "kind", "direction"])
 
 #: trajectory.csv's column names, in file order.
 columns = tuple(name for name, _ in _core.columns())
+#: The columns a run with [vehicle.rotors] adds (rotor1..4, rotor_cmd1..4).
+rotor_columns = tuple(_core.rotor_columns())
 _INTEGER_COLUMNS = frozenset(name for name, integer in _core.columns() if integer)
 _INDEX = {name: i for i, name in enumerate(columns)}
 # The flat state y = (p, v, r11..r33 row by row, Ω) of model/state.hpp.
@@ -170,6 +172,9 @@ class Run:
         for name, i in _INDEX.items():
             col = data[i]
             self.columns[name] = col.astype(_np.int64) if name in _INTEGER_COLUMNS else col
+        if raw.get("rotors"):  # [vehicle.rotors]: after the others, as in trajectory.csv
+            for k, name in enumerate(rotor_columns):
+                self.columns[name] = data[len(columns) + k]
         self._state = None
 
     @property
@@ -203,7 +208,7 @@ class Run:
     def to_pandas(self):
         """The trajectory as a pandas DataFrame (pandas is optional)."""
         import pandas as pd
-        return pd.DataFrame(self.columns, columns=list(columns))
+        return pd.DataFrame(self.columns, columns=list(self.columns))
 
     def __repr__(self):
         end = f"t = {self.t[-1]:g} s" if len(self) else "no rows"

@@ -416,18 +416,24 @@ class PythonController final : public Controller {
 
 // Receives a run's rows into one column-major buffer of doubles (column c
 // of row i at data[c * capacity + i]), handed to numpy without a copy.
+// `rotors`: a rotor-level run, whose rows carry rotor_columns() after the
+// trajectory columns (as trajectory.csv's do).
 class ColumnSink final : public SampleSink {
  public:
-  explicit ColumnSink(std::size_t capacity) { reserve(std::max<std::size_t>(capacity, 16)); }
+  ColumnSink(std::size_t capacity, bool rotors)
+      : width_(kTrajectoryColumnCount + (rotors ? kRotorColumnCount : 0)) {
+    reserve(std::max<std::size_t>(capacity, 16));
+  }
   ~ColumnSink() override { std::free(data_); }
   ColumnSink(const ColumnSink&) = delete;
   ColumnSink& operator=(const ColumnSink&) = delete;
 
   void write(const Sample& row) override {
     if (rows_ == capacity_) reserve(2 * capacity_);
-    double values[kTrajectoryColumnCount];
+    double values[kTrajectoryColumnCount + kRotorColumnCount];
     trajectory_values(row, signs_.next(row), values);
-    for (std::size_t c = 0; c < kTrajectoryColumnCount; ++c) data_[c * capacity_ + rows_] = values[c];
+    if (width_ > kTrajectoryColumnCount) rotor_values(row, values + kTrajectoryColumnCount);
+    for (std::size_t c = 0; c < width_; ++c) data_[c * capacity_ + rows_] = values[c];
     last_ = row;
     ++rows_;
   }
@@ -441,16 +447,16 @@ class ColumnSink final : public SampleSink {
     data_ = nullptr;
     py::capsule owner(data, [](void* p) { std::free(p); });
     const auto itemsize = static_cast<py::ssize_t>(sizeof(double));
-    return py::array_t<double>({static_cast<py::ssize_t>(kTrajectoryColumnCount), static_cast<py::ssize_t>(rows_)},
+    return py::array_t<double>({static_cast<py::ssize_t>(width_), static_cast<py::ssize_t>(rows_)},
                                {static_cast<py::ssize_t>(capacity_) * itemsize, itemsize}, data, owner);
   }
 
  private:
   void reserve(std::size_t capacity) {
-    auto* next = static_cast<double*>(std::malloc(capacity * kTrajectoryColumnCount * sizeof(double)));
+    auto* next = static_cast<double*>(std::malloc(capacity * width_ * sizeof(double)));
     if (next == nullptr) throw std::bad_alloc();
     if (data_ != nullptr) {
-      for (std::size_t c = 0; c < kTrajectoryColumnCount; ++c)
+      for (std::size_t c = 0; c < width_; ++c)
         std::memcpy(next + c * capacity, data_ + c * capacity_, rows_ * sizeof(double));
       std::free(data_);
     }
@@ -458,6 +464,7 @@ class ColumnSink final : public SampleSink {
     capacity_ = capacity;
   }
 
+  std::size_t width_;  // columns per row
   double* data_ = nullptr;
   std::size_t capacity_ = 0;
   std::size_t rows_ = 0;
@@ -540,7 +547,8 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   std::optional<ColumnSink> sink;
   SinkFactory make_sink = [&](const Scenario& scenario) -> SampleSink* {
     const RunSettings grid = RunSettings::from(scenario.simulation);
-    sink.emplace(static_cast<std::size_t>(OutputGrid(grid.t0, grid.t_final, grid.output_step).size()) + 16);
+    sink.emplace(static_cast<std::size_t>(OutputGrid(grid.t0, grid.t_final, grid.output_step).size()) + 16,
+                 scenario.vehicle.rotors.has_value());
     return &*sink;
   };
   const Simulated s = simulate(path, text, source_name, overrides, make_sink, {}, python_law);
@@ -553,6 +561,7 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   out["events"] = events;
   out["status"] = status_name(result.status);
   out["reason"] = result.reason;
+  out["rotors"] = s.scenario.vehicle.rotors.has_value();
   out["data"] = sink->release();
   out["name"] = s.scenario.name;
   out["integrator"] = result.integrator;
@@ -761,6 +770,11 @@ PYBIND11_MODULE(_core, m) {
   m.def("lyapunov", &lyapunov, py::arg("path"), py::arg("text"), py::arg("source_name"), py::arg("overrides"));
   m.def("sweep", &run_sweep, py::arg("file"), py::arg("samples"), py::arg("seed"), py::arg("threads"),
         py::arg("certify"), py::arg("progress"));
+  m.def("rotor_columns", [] {
+    py::list out;
+    for (std::string_view name : rotor_columns()) out.append(std::string(name));
+    return out;
+  });
   m.def("columns", [] {
     py::list out;
     for (const TrajectoryColumn& c : trajectory_columns()) out.append(py::make_tuple(std::string(c.name), c.integer));

@@ -1,5 +1,6 @@
 """qb.run against `quadbench run`: the same doubles in every trajectory.csv
 column, the same summary.json apart from the wall time, and the errors."""
+import importlib.util
 import json
 import os
 import threading
@@ -44,6 +45,27 @@ def test_columns_and_summary_equal_cli(cli, tmp_path, integrator, cli_args, kwar
     assert r.status == "completed" and r.reason == ""
     assert r.counters == summary["counters"]
     assert [(e.name, e.time) for e in r.events] == [(e["name"], e["time"]) for e in summary["events"]]
+
+
+@pytest.mark.parametrize("mixer", ["clip", "prioritized"])
+def test_rotor_columns_equal_cli(cli, tmp_path, mixer):
+    # A rotor-level run (scenarios/crazyflie_flip.toml saturates): the rotor
+    # columns follow the others, as in trajectory.csv, equal to the CLI's.
+    setting = f'vehicle.rotors.mixer="{mixer}"'
+    cli("run", "scenarios/crazyflie_flip.toml", "--set", setting, "--out", tmp_path)
+    r = qb.run("scenarios/crazyflie_flip.toml", set={"vehicle.rotors.mixer": mixer})
+    expected = read_csv_columns(tmp_path / "trajectory.csv")
+    assert list(expected) == list(r.columns) == list(qb.columns) + list(qb.rotor_columns)
+    for name, values in expected.items():
+        assert np.array_equal(r.columns[name], values, equal_nan=True), name
+    assert r.columns["rotor1"].max() > 0.0
+    if _has_pandas():
+        assert list(r.to_pandas().columns) == list(r.columns)
+    assert without_wall(r.summary) == without_wall(json.loads((tmp_path / "summary.json").read_text()))
+
+
+def _has_pandas():
+    return importlib.util.find_spec("pandas") is not None
 
 
 def test_arrays(cli):

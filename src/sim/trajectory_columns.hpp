@@ -21,6 +21,13 @@ inline constexpr std::size_t kTrajectoryColumnCount = 49;
 // In file order (docs/outputs.md, "trajectory.csv").
 const std::array<TrajectoryColumn, kTrajectoryColumnCount>& trajectory_columns();
 
+// The columns a rotor-level run adds after those (docs/outputs.md): applied
+// thrusts rotor1..rotor4, then commanded rotor_cmd1..rotor_cmd4 (N).
+inline constexpr std::size_t kRotorColumnCount = 8;
+const std::array<std::string_view, kRotorColumnCount>& rotor_columns();
+// Their values for a row of a rotor-level run (Sample::rotors), in that order.
+void rotor_values(const Sample& s, double* out);
+
 // The values of one row in column order (integer columns as exact doubles),
 // with `r` the row's continuous signs (ContinuousSigns::next of `s`).
 void trajectory_values(const Sample& s, const ContinuousSigns::Row& r, double* out);

@@ -96,7 +96,18 @@ void trajectory_values(const Sample& s, const ContinuousSigns::Row& r, double* o
   *o++ = r.h;
 }
 
-const char* TrajectoryFormatter::header(bool rotor_columns) {
+const std::array<std::string_view, kRotorColumnCount>& rotor_columns() {
+  static constexpr std::array<std::string_view, kRotorColumnCount> names{
+      "rotor1", "rotor2", "rotor3", "rotor4", "rotor_cmd1", "rotor_cmd2", "rotor_cmd3", "rotor_cmd4"};
+  return names;
+}
+
+void rotor_values(const Sample& s, double* out) {
+  for (int i = 0; i < 4; ++i) out[i] = s.rotor_thrust[i];
+  for (int i = 0; i < 4; ++i) out[4 + i] = s.rotor_command[i];
+}
+
+const char* TrajectoryFormatter::header(bool with_rotor_columns) {
   static const std::string text = [] {
     std::string h;
     for (const TrajectoryColumn& c : trajectory_columns()) {
@@ -109,11 +120,10 @@ const char* TrajectoryFormatter::header(bool rotor_columns) {
   static const std::string with_rotors = [] {
     std::string h = text;
     h.pop_back();
-    for (const char* prefix : {",rotor", ",rotor_cmd"})
-      for (int i = 1; i <= 4; ++i) h += prefix + std::to_string(i);
+    for (std::string_view name : rotor_columns()) (h += ',') += name;
     return h + '\n';
   }();
-  return rotor_columns ? with_rotors.c_str() : text.c_str();
+  return with_rotor_columns ? with_rotors.c_str() : text.c_str();
 }
 
 void TrajectoryFormatter::append(std::string& out, const Sample& s) {

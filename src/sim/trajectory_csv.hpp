@@ -46,7 +46,7 @@ long sign_switches(const std::vector<Sample>& samples);
 class TrajectoryFormatter {
  public:
   explicit TrajectoryFormatter(bool rotor_columns = false) : rotors_(rotor_columns) {}
-  static const char* header(bool rotor_columns = false);  // with its newline
+  static const char* header(bool with_rotor_columns = false);  // with its newline
   void append(std::string& out, const Sample& s);
 
  private:
