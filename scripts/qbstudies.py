@@ -15,8 +15,9 @@ import qbheading
 import qbinconsistencies
 import qbintegrators
 import qblyapunov
+import qbmixer
 import qbperf
 import qbscenarios
 import qbsweeps
 
-STUDIES = [qbscenarios, qbintegrators, qblyapunov, qbsweeps, qbhysteresis, qbperf, qbheading, qbinconsistencies]
+STUDIES = [qbscenarios, qbintegrators, qblyapunov, qbsweeps, qbhysteresis, qbperf, qbheading, qbmixer, qbinconsistencies]

@@ -103,7 +103,7 @@ target_include_directories(quadbench_version PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 set_target_properties(quadbench_version PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it
 add_library(quadbench::version ALIAS quadbench_version)
 
-# The main job's studies (heading singularity, hysteresis, work–verdict):
+# The main job's studies (heading singularity, hysteresis, work–verdict, the rotor-level ones):
 # above the library, below the command line that runs them (`quadbench
 # reproduce`); not installed.
 add_library(quadbench_studies STATIC
@@ -111,6 +111,7 @@ add_library(quadbench_studies STATIC
   studies/heading_study.cpp
   studies/hysteresis_study.cpp
   studies/work_verdict_study.cpp
+  studies/mixer_study.cpp
 )
 target_link_libraries(quadbench_studies PUBLIC quadbench_core PRIVATE quadbench_warnings)
 

@@ -8,7 +8,7 @@ include(GoogleTest)
 file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES} build_paths.cpp)
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(quadbench_tests PRIVATE quadbench_core GTest::gtest_main quadbench_warnings)
+target_link_libraries(quadbench_tests PRIVATE quadbench_studies quadbench_core GTest::gtest_main quadbench_warnings)
 # The checkout's paths reach one file only (build_paths.hpp says why); every
 # file sees the header, through the PCH when there is one (a PCH must be the
 # first file included, so it carries the header rather than follow it).

@@ -21,6 +21,7 @@
 #include "sim/run.hpp"
 #include "studies/heading_study.hpp"
 #include "studies/hysteresis_study.hpp"
+#include "studies/mixer_study.hpp"
 #include "studies/inputs.hpp"
 #include "studies/work_verdict_study.hpp"
 #include "sweep/runner.hpp"
@@ -43,11 +44,18 @@ struct ReproduceOptions {
   std::string out = "results";
   bool quick = false;
   int repeat = 3;
-  // "sweeps": only the sweeps, their scaling and the work-verdict study (step 4, 4a).
-  // "heading": only the heading-singularity study (step 4b), its figure and
-  // the report — to regenerate that section without the whole job.
+  // One part of the job only (kParts), then the figures and the report — to
+  // regenerate its sections without the whole job.  Empty: every part.
   std::string only;
 };
+
+// The parts of the main job, in the order they run.
+//   scenarios:  every scenario's default run, the comparisons, the Lyapunov analysis (steps 1–3);
+//   sweeps:     the shipped sweeps, their scaling and the work-verdict study (4, 4a);
+//   heading:    the heading-singularity study (4b);
+//   hysteresis: the hysteresis study (4c);
+//   vehicle:    the rotor-level studies — the mixer (4d).
+const std::vector<std::string> kParts = {"scenarios", "sweeps", "heading", "hysteresis", "vehicle"};
 
 // An interpreter that has matplotlib (Debian's python3-matplotlib).  On some
 // machines the first python3 on PATH is not Debian's, so try /usr/bin first.
@@ -141,23 +149,24 @@ class ProgressMeter {
 
 int execute_reproduce(const ReproduceOptions& o) {
   const fs::path out(o.out);
-  const bool heading_only = o.only == "heading";
-  const bool sweeps_only = o.only == "sweeps";
+  auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
   const studies::ScenarioSource study_inputs = study_scenarios();
   // What runs with each scenario is said by its file's [benchmark] table
   // (scenarios/SCHEMA.md "Experiment"); a bad one stops the job here (exit 2).
   const MainJobPlan plan =
-      heading_only || sweeps_only ? MainJobPlan{} : main_job_plan(experiments_or_exit(), o.quick, o.repeat);
+      part("scenarios") ? main_job_plan(experiments_or_exit(), o.quick, o.repeat) : MainJobPlan{};
   const std::vector<ComparePlan>& compares = plan.compares;
   const std::vector<LyapunovPlan>& lyapunovs = plan.lyapunovs;
   std::vector<fs::path> scenario_paths;
   for (const std::string& name : plan.runs) scenario_paths.push_back(scenarios_dir() / (name + ".toml"));
-  const std::vector<fs::path> sweeps = heading_only ? std::vector<fs::path>{} : sweep_files();
-  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size() + (heading_only ? 0 : 1)) +
-              (heading_only || sweeps_only ? 0 : studies::hysteresis_study_runs(study_inputs, o.quick)) +
-              (heading_only ? 0 : studies::work_verdict_study_step_count(study_inputs, o.quick));
+  const std::vector<fs::path> sweeps = part("sweeps") ? sweep_files() : std::vector<fs::path>{};
+  int total = static_cast<int>(scenario_paths.size() + lyapunovs.size() + sweeps.size());
   for (const auto& p : compares) total += comparison_run_count(p.spec);
-  if (!sweeps_only) total += studies::heading_study_run_count(study_inputs, o.quick);
+  if (part("sweeps")) total += 1 + studies::work_verdict_study_step_count(study_inputs, o.quick);
+  if (part("heading")) total += studies::heading_study_run_count(study_inputs, o.quick);
+  if (part("hysteresis")) total += studies::hysteresis_study_runs(study_inputs, o.quick);
+  if (part("vehicle"))
+    total += studies::mixer_study_run_count();
   ProgressMeter meter(total);
   int failures = 0;
   // One main job at a time into `out` (a second is refused, exit 2).
@@ -245,7 +254,7 @@ int execute_reproduce(const ReproduceOptions& o) {
     meter.step(line.str());
     ++finished;
   }
-  if (!heading_only) {
+  if (part("sweeps")) {
     // Same samples, same bytes, one thread versus all: the ratio is measured
     // in one process, minutes apart at most, so machine noise mostly cancels.
     const fs::path file = scenarios_dir() / "sweeps" / (std::string(kScalingStudy) + ".toml");
@@ -283,7 +292,7 @@ int execute_reproduce(const ReproduceOptions& o) {
 
   // 4a. The work-verdict study: every shipped sweep's samples with each
   // fast setting against the verifier (studies/work_verdict_study.cpp).
-  if (!heading_only) {
+  if (part("sweeps")) {
     const int defects = studies::run_work_verdict_study(study_inputs, out, o.quick, threads,
                                                         [&](const std::string& what) { meter.step(what); });
     if (interrupted()) return interrupted_exit("the work-verdict study was stopped and not written");
@@ -292,13 +301,21 @@ int execute_reproduce(const ReproduceOptions& o) {
 
   // 4b. GTC's heading singularity on helix_fast_start, both policies, every
   // integrator (issue 14; studies/heading_study.cpp).
-  if (!sweeps_only)
+  if (part("heading"))
     failures += studies::run_heading_study(study_inputs, out, o.quick, [&](const std::string& what) { meter.step(what); });
 
   // 4c. The hysteresis study (docs/model.md §10): rules, noise, jump times, the
   // geometric flip at 1e-12 (studies/hysteresis_study.cpp).
-  if (!heading_only && !sweeps_only)
+  if (part("hysteresis"))
     failures += studies::run_hysteresis_study(study_inputs, out, o.quick, [&](const std::string& what) { meter.step(what); });
+
+  // 4d. The rotor-level vehicle (docs/model.md §15): the Crazyflie flip
+  // under each mixer (studies/mixer_study.cpp).
+  if (part("vehicle")) {
+    const auto step = [&](const std::string& what) { meter.step(what); };
+    failures += studies::run_mixer_study(study_inputs, out, step);
+    if (interrupted()) return interrupted_exit("see the line above");
+  }
 
   // 5. Figures and the report, from the files just written (list.json: the
   // integrator registry, which the scripts read instead of spelling names).
@@ -348,9 +365,10 @@ void add_reproduce_command(CLI::App& app, int& status) {
   cmd->add_option("--repeat", o->repeat, "Timed repeats per setting in the full run (median)")
       ->check(CLI::Range(1, 100));
   cmd->add_option("--only", o->only,
-                  "Run one part only, then the report: \"heading\" (the heading-singularity study) or \"sweeps\" "
-                  "(the shipped sweeps, their scaling and the work-verdict study)")
-      ->check(CLI::IsMember({"heading", "sweeps"}));
+                  "Run one part only, then the figures and the report: scenarios (runs, comparisons, Lyapunov), "
+                  "sweeps (with their scaling and the work-verdict study), heading, hysteresis, or vehicle "
+                  "(the rotor-level mixer study)")
+      ->check(CLI::IsMember(kParts));
   // A study's bad input (studies/inputs.hpp) ends the job as the command
   // line's own does: exit 2 with its message.
   cmd->callback([o, &status] {

@@ -5,6 +5,13 @@
 #include "methods/registry.hpp"
 #include "scenario/experiment.hpp"
 #include "scenario/loader.hpp"
+#include "analysis/summary.hpp"
+#include "io/atomic_file.hpp"
+#include "io/format.hpp"
+#include "io/json.hpp"
+#include "sim/trajectory_csv.hpp"
+
+#include <cmath>
 
 namespace fs = std::filesystem;
 
@@ -47,6 +54,41 @@ RunResult simulate(const Scenario& scenario, const ClosedLoop& loop) {
   } catch (const std::invalid_argument& e) {
     throw StudyInputError(scenario.source_path + ": " + e.what());
   }
+}
+
+StudyRun simulate(const ScenarioSource& scenarios, const std::string& name,
+                  const std::vector<std::string>& overrides) {
+  StudyRun run{.scenario = scenarios.load(name, overrides), .result = {}};
+  const ClosedLoop loop(run.scenario);
+  run.result = simulate(run.scenario, loop);
+  return run;
+}
+
+void write_run(const fs::path& dir, const Scenario& scenario, const RunResult& r) {
+  atomic_write((dir / "trajectory.csv").string(), trajectory_csv(r.samples));
+  write_json((dir / "summary.json").string(), summary_json(scenario, r));
+}
+
+std::string setting_of(const Scenario& scenario) {
+  const bool fixed = find_integrator(scenario.simulation.integrator).fixed_step;
+  return fixed ? "dt=" + format_number(scenario.simulation.dt) : "rtol=" + format_number(scenario.simulation.rtol);
+}
+
+double max_position_difference(const RunResult& a, const RunResult& b) {
+  double worst = -INFINITY;
+  std::size_t j = 0;
+  for (const Sample& row : a.samples) {
+    while (j < b.samples.size() && b.samples[j].t < row.t) ++j;
+    if (j < b.samples.size() && b.samples[j].t == row.t)
+      worst = std::max(worst, (row.x.p - b.samples[j].x.p).norm());
+  }
+  return worst == -INFINITY ? INFINITY : worst;
+}
+
+std::string number_override(const std::string& key, double value) { return key + "=" + format_number(value); }
+
+std::string string_override(const std::string& key, const std::string& value) {
+  return key + "=\"" + value + "\"";
 }
 
 }  // namespace quadbench::studies

@@ -53,4 +53,32 @@ class ScenarioSource {
 // result.  An unknown integrator or settings it refuses: StudyInputError.
 RunResult simulate(const Scenario& scenario, const ClosedLoop& loop);
 
+// The scenario `name` with `overrides`, simulated: the scenario, its loop
+// and the run, for studies that read the field off the rows afterwards.
+// Throws StudyInputError.
+struct StudyRun {
+  Scenario scenario;
+  RunResult result;
+};
+StudyRun simulate(const ScenarioSource& scenarios, const std::string& name,
+                  const std::vector<std::string>& overrides);
+
+// Writes a run as `quadbench run` does: <dir>/trajectory.csv and summary.json.
+void write_run(const std::filesystem::path& dir, const Scenario& scenario, const RunResult& r);
+
+// "dt=0.001" for a fixed-step integrator, "rtol=1e-08" for an adaptive one:
+// the scenario's own setting, as the studies' tables name it.
+std::string setting_of(const Scenario& scenario);
+
+// max |p_a − p_b| over the rows both runs have at the same t (the output
+// grid; event rows line up only where both located the same instant).
+// +inf when they share no row.
+double max_position_difference(const RunResult& a, const RunResult& b);
+
+// The --set override of a scenario key with a number value ("key=value",
+// the value's shortest round-trip decimal).
+std::string number_override(const std::string& key, double value);
+// The --set override of a string value ("key=\"value\"").
+std::string string_override(const std::string& key, const std::string& value);
+
 }  // namespace quadbench::studies

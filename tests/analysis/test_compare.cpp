@@ -257,6 +257,9 @@ TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
   EXPECT_TRUE(fs::exists(out / "sweeps" / "region_of_attraction_gtc" / "sweep.csv"));
   EXPECT_TRUE(fs::exists(out / "sweeps" / "unwinding_qoatc" / "sweep.json"));
   EXPECT_TRUE(fs::exists(out / "sweeps" / "hybrid_flip_robustness" / "sweep.csv"));
+  // The rotor-level studies (docs/model.md §15–§16).
+  EXPECT_NE(report.find("## Mixer"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "mixer" / "mixer.json"));
   const std::string scaling = slurp(out / "sweeps" / "scaling.json");
   EXPECT_NE(scaling.find("\"identical_outcomes\": true"), std::string::npos) << scaling;
 }
