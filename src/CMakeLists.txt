@@ -21,6 +21,7 @@ add_library(quadbench_core
   sundials/cvode_integrator.cpp
   sundials/sundials_driver.cpp
   sundials/arkode_integrator.cpp
+  sundials/arkode_imex_integrator.cpp
   methods/registry.cpp
   integrators/fixed_step.cpp
   integrators/kernels_flat.cpp
@@ -80,6 +81,7 @@ target_link_libraries(quadbench_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE $<BUILD_INTERFACE:quadbench_warnings> tomlplusplus::tomlplusplus
           SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+          SUNDIALS::sunmatrixband SUNDIALS::sunlinsolband
           SUNDIALS::sunnonlinsolfixedpoint)
 quadbench_precompile_headers(quadbench_core)
 # With the PCH, GCC 12 reports -Wstringop-overflow inside libstdc++'s

@@ -1,4 +1,4 @@
-// SUNDIALS CVODE (6.4) behind the Integrator interface.  This directory is
+// SUNDIALS CVODE and ARKODE (6.4) behind the Integrator interface.  This directory is
 // the only place that includes SUNDIALS headers.
 #pragma once
 
@@ -33,6 +33,29 @@ class ArkodeErkIntegrator final : public Integrator {
   RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
 
  private:
+  std::string name_;  // the registry's
+};
+
+// SUNDIALS ARKODE ARKStep with Kennedy & Carpenter's additive pair
+// ARK4(3)6L[2]SA (ARKODE_ARK436L2SA_ERK_6_3_4 + _DIRK_6_3_4; order 4, an
+// embedded order 3, 6 stages, the implicit table an L-stable ESDIRK): an
+// IMEX method.  The flat field f splits as f = fe + fi with the implicit part
+// fi(t, y) = d ⊙ y linear and diagonal — the stiff, linear part of the closed
+// loop, whose diagonal d the closed loop states (docs/model.md §5) — and
+// fe = f − fi explicit.  fi's Jacobian diag(d) is given by hand (no difference
+// quotients) and ARKStep is told fi is linear, so each implicit stage is one
+// Newton iteration with one diagonal (zero-bandwidth band) solve.  Same
+// driver, events and interpolant (cubic Hermite) as arkode-erk.
+class ArkodeImexIntegrator final : public Integrator {
+ public:
+  explicit ArkodeImexIntegrator(std::string name) : name_(std::move(name)) {}
+  RunResult run(const ClosedLoop& loop, const RunSettings& settings) const override;
+  // The same method at the fixed step settings.dt (ARKStepSetFixedStep, no
+  // error control): for the observed-order check of docs/model.md §5.
+  RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const;
+
+ private:
+  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const;
   std::string name_;  // the registry's
 };
 

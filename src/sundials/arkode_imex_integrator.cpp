@@ -1,0 +1,204 @@
+// arkode-imex: SUNDIALS ARKODE ARKStep with the additive pair ARK4(3)6L[2]SA
+// (sundials/cvode_integrator.hpp; docs/model.md §5, docs/integrators.md).
+#include "sundials/cvode_integrator.hpp"
+#include "sundials/sundials_driver.hpp"
+#include "sim/driver.hpp"
+
+#include <arkode/arkode_arkstep.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_band.h>
+#include <sunmatrix/sunmatrix_band.h>
+
+#include <cstdlib>
+#include <stdexcept>
+#include <vector>
+
+namespace quadbench {
+namespace {
+
+// The diagonal d of the implicit part fi(t, y) = d ⊙ y of the closed loop's
+// flat field y' = f(t, y) (docs/model.md §5): the entries whose rate is
+// linear in their own value with a constant, stiff coefficient, which
+// arkode-imex integrates implicitly; every other entry of d is 0.  The one
+// place the method asks the closed loop which entries those are.
+// Contract: d has the length of the flat state and is constant between
+// restarts (ARKStep is told fi is linear and not time dependent).
+// The closed loop of docs/model.md §2 has the 18 states (p, v, R, Ω) and
+// none of them is such an entry: d = 0 here, so fi ≡ 0 and ARK4(3)6L runs
+// as its explicit table ARKODE_ARK436L2SA_ERK_6_3_4 (each implicit stage a
+// trivial solve with I).  The motor lag of docs/model.md §15 (planned),
+// ω̇_i = (ω_cmd,i − ω_i)/τ on four states after Ω, is what d exists for:
+// −1/τ on those four entries.
+void implicit_diagonal(const ClosedLoop& /*loop*/, N_Vector d) { N_VConst(0.0, d); }
+
+// ARKStepGetReturnFlagName returns a malloc'ed string the caller must free.
+std::string flag_name(int flag) {
+  char* name = ARKStepGetReturnFlagName(flag);
+  std::string out = name ? name : "ARK_UNKNOWN_FLAG";
+  std::free(name);
+  return out;
+}
+
+struct BandMatrixGuard {
+  SUNMatrix m = nullptr;
+  ~BandMatrixGuard() {
+    if (m) SUNMatDestroy(m);
+  }
+};
+struct BandSolverGuard {
+  SUNLinearSolver s = nullptr;
+  ~BandSolverGuard() {
+    if (s) SUNLinSolFree(s);
+  }
+};
+
+// What the three callbacks share: the field's callback data and the
+// implicit entries (index i with d_i ≠ 0, and d_i).
+struct ImexData {
+  sundials::CallbackData* field = nullptr;
+  std::vector<sunindextype> index;
+  std::vector<double> rate;
+};
+
+// fe = f − d ⊙ y: one closed-loop field evaluation (counted by the field,
+// purpose integration), its implicit entries taken out.
+int explicit_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* data = static_cast<ImexData*>(user_data);
+  const int flag = sundials::field_callback(t, y, ydot, data->field);
+  if (flag != 0) return flag;
+  const double* yv = N_VGetArrayPointer(y);
+  double* dv = N_VGetArrayPointer(ydot);
+  for (std::size_t k = 0; k < data->index.size(); ++k) dv[data->index[k]] -= data->rate[k] * yv[data->index[k]];
+  return 0;
+}
+
+// fi = d ⊙ y: no field evaluation (exact zeros outside the implicit entries).
+int implicit_callback(realtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* data = static_cast<ImexData*>(user_data);
+  N_VConst(0.0, ydot);
+  const double* yv = N_VGetArrayPointer(y);
+  double* dv = N_VGetArrayPointer(ydot);
+  for (std::size_t k = 0; k < data->index.size(); ++k) dv[data->index[k]] = data->rate[k] * yv[data->index[k]];
+  return 0;
+}
+
+// ∂fi/∂y = diag(d), by hand: ARKLS then forms I − γ diag(d), diagonal, which
+// the zero-bandwidth band solver factors and solves entry by entry.
+int jacobian_callback(realtype /*t*/, N_Vector /*y*/, N_Vector /*fy*/, SUNMatrix J, void* user_data,
+                      N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+  auto* data = static_cast<ImexData*>(user_data);
+  SUNMatZero(J);
+  for (std::size_t k = 0; k < data->index.size(); ++k)
+    SM_ELEMENT_B(J, data->index[k], data->index[k]) = data->rate[k];
+  return 0;
+}
+
+class ArkodeImexStepper final : public sundials::SundialsStepper {
+ public:
+  explicit ArkodeImexStepper(double fixed_step) : SundialsStepper(false), fixed_step_(fixed_step) {}
+  ~ArkodeImexStepper() override {
+    if (mem_) ARKStepFree(&mem_);
+  }
+
+ protected:
+  void create(double t, N_Vector y) override {
+    const RunSettings& settings = *settings_;
+    const sunindextype n = N_VGetLength(y);
+    {
+      sundials::VectorGuard d;
+      d.v = N_VClone(y);
+      if (!d.v) throw std::runtime_error("N_VClone failed");
+      implicit_diagonal(data_.field->loop(), d.v);
+      const double* dv = N_VGetArrayPointer(d.v);
+      imex_.field = &data_;
+      for (sunindextype i = 0; i < n; ++i) {
+        if (dv[i] == 0.0) continue;
+        imex_.index.push_back(i);
+        imex_.rate.push_back(dv[i]);
+      }
+    }
+    mem_ = ARKStepCreate(explicit_callback, implicit_callback, t, y, context_.ctx);
+    if (!mem_) throw std::runtime_error("ARKStepCreate failed");
+    check(ARKStepSetErrHandlerFn(mem_, sundials::error_callback, &data_), "ARKStepSetErrHandlerFn");
+    check(ARKStepSetUserData(mem_, &imex_), "ARKStepSetUserData");
+    check(ARKStepSStolerances(mem_, settings.rtol, settings.atol), "ARKStepSStolerances");
+    check(ARKStepSetMaxNumSteps(mem_, -1), "ARKStepSetMaxNumSteps");
+    check(ARKStepSetTableNum(mem_, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ARK436L2SA_ERK_6_3_4),
+          "ARKStepSetTableNum");
+    A_.m = SUNBandMatrix(n, 0, 0, context_.ctx);
+    LS_.s = A_.m ? SUNLinSol_Band(y, A_.m, context_.ctx) : nullptr;
+    if (!A_.m || !LS_.s) throw std::runtime_error("band linear solver allocation failed");
+    check(ARKStepSetLinearSolver(mem_, LS_.s, A_.m), "ARKStepSetLinearSolver");
+    check(ARKStepSetJacFn(mem_, jacobian_callback), "ARKStepSetJacFn");
+    // fi is linear with a constant Jacobian: one Newton iteration per
+    // implicit stage, no convergence test.
+    check(ARKStepSetLinear(mem_, 0), "ARKStepSetLinear");
+    // The cubic Hermite interpolant, as arkode-erk's (outputs and event location).
+    check(ARKStepSetInterpolantDegree(mem_, 3), "ARKStepSetInterpolantDegree");
+    if (fixed_step_ > 0.0) check(ARKStepSetFixedStep(mem_, fixed_step_), "ARKStepSetFixedStep");
+  }
+  // ARKStepReInit resets the counters and the step-size history and keeps
+  // the options (tables, linear solver, fixed step).
+  int reinit(double t, N_Vector y) override {
+    return ARKStepReInit(mem_, explicit_callback, implicit_callback, t, y);
+  }
+  int set_stop_time(double t) override { return ARKStepSetStopTime(mem_, t); }
+  int one_step(double t_out, N_Vector y, double* t_ret) override {
+    realtype tr = 0.0;
+    const int flag = ARKStepEvolve(mem_, t_out, y, &tr, ARK_ONE_STEP);
+    *t_ret = tr;
+    return flag;
+  }
+  int dky(double t, N_Vector out) override { return ARKStepGetDky(mem_, t, 0, out); }
+  double current_time() override {
+    realtype t = 0.0;
+    if (mem_) ARKStepGetCurrentTime(mem_, &t);
+    return t;
+  }
+  // The solver's own counts (steps and field evaluations are the driver's
+  // and the field's).  One direct solve per Newton iteration, so
+  // newton_iterations is also the number of linear solves; jacobian_evals
+  // are calls of the hand-written diag(d), which evaluate no field, and
+  // rhs_evals_jacobian (difference quotients) stays 0.
+  void harvest(Counters& into) override {
+    long v = 0;
+    if (ARKStepGetNumErrTestFails(mem_, &v) == ARK_SUCCESS) into.error_test_failures += v;
+    if (ARKStepGetNumNonlinSolvIters(mem_, &v) == ARK_SUCCESS) into.newton_iterations += v;
+    if (ARKStepGetNumNonlinSolvConvFails(mem_, &v) == ARK_SUCCESS) into.nonlinear_conv_failures += v;
+    if (ARKStepGetNumJacEvals(mem_, &v) == ARK_SUCCESS) into.jacobian_evals += v;
+    if (ARKStepGetNumLinRhsEvals(mem_, &v) == ARK_SUCCESS) into.rhs_evals_jacobian += v;
+  }
+  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+
+ private:
+  double fixed_step_;  // > 0: ARKStepSetFixedStep
+  void* mem_ = nullptr;
+  ImexData imex_;
+  BandMatrixGuard A_;
+  BandSolverGuard LS_;
+};
+
+}  // namespace
+
+RunResult ArkodeImexIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
+  return run_with(loop, settings, 0.0);
+}
+
+RunResult ArkodeImexIntegrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
+  if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
+  return run_with(loop, settings, settings.dt);
+}
+
+RunResult ArkodeImexIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings,
+                                         double fixed_step) const {
+  if (!(settings.rtol > 0.0) || !(settings.atol > 0.0) || !(settings.t_final > settings.t0)) {
+    throw std::invalid_argument("ARKODE: rtol, atol must be > 0 and t_final > t0");
+  }
+  if (settings.project) {
+    throw std::invalid_argument(name_ + " has no projection option; CVODE BDF has (--project)");
+  }
+  ArkodeImexStepper stepper(fixed_step);
+  return integrate(loop, settings, stepper, name_);
+}
+
+}  // namespace quadbench
