@@ -313,7 +313,7 @@ def md_findings(doc):
 
 
 SAME_TABLEAU = ("rkmk45", "dp45", "arkode-erk", "odeint-dopri5-dense", "odeint-dopri5")
-SUNDIALS = ("cvode-adams", "cvode-bdf", "arkode-erk")
+SUNDIALS = ("cvode-adams", "cvode-bdf", "arkode-erk", "arkode-imex")
 
 
 def field_ns(doc, scenario):

@@ -9,8 +9,10 @@
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunmatrix/sunmatrix_band.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace quadbench {
@@ -95,7 +97,9 @@ int jacobian_callback(realtype /*t*/, N_Vector /*y*/, N_Vector /*fy*/, SUNMatrix
 
 class ArkodeImexStepper final : public sundials::SundialsStepper {
  public:
-  explicit ArkodeImexStepper(double fixed_step) : SundialsStepper(false), fixed_step_(fixed_step) {}
+  // `diagonal`: d given (ArkodeImexIntegrator::run_with_diagonal); null: the closed loop's.
+  ArkodeImexStepper(double fixed_step, const std::vector<double>* diagonal)
+      : SundialsStepper(false), fixed_step_(fixed_step), diagonal_(diagonal) {}
   ~ArkodeImexStepper() override {
     if (mem_) ARKStepFree(&mem_);
   }
@@ -108,8 +112,15 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
       sundials::VectorGuard d;
       d.v = N_VClone(y);
       if (!d.v) throw std::runtime_error("N_VClone failed");
-      implicit_diagonal(data_.field->loop(), d.v);
-      const double* dv = N_VGetArrayPointer(d.v);
+      double* dv = N_VGetArrayPointer(d.v);
+      if (diagonal_) {
+        if (static_cast<sunindextype>(diagonal_->size()) != n)
+          throw std::invalid_argument("arkode-imex: the diagonal has " + std::to_string(diagonal_->size()) +
+                                      " entries for " + std::to_string(n) + " states");
+        std::copy(diagonal_->begin(), diagonal_->end(), dv);
+      } else {
+        implicit_diagonal(data_.field->loop(), d.v);
+      }
       imex_.field = &data_;
       for (sunindextype i = 0; i < n; ++i) {
         if (dv[i] == 0.0) continue;
@@ -172,6 +183,7 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
 
  private:
   double fixed_step_;  // > 0: ARKStepSetFixedStep
+  const std::vector<double>* diagonal_;
   void* mem_ = nullptr;
   ImexData imex_;
   BandMatrixGuard A_;
@@ -181,23 +193,28 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
 }  // namespace
 
 RunResult ArkodeImexIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  return run_with(loop, settings, 0.0);
+  return run_with(loop, settings, 0.0, nullptr);
 }
 
 RunResult ArkodeImexIntegrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
   if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
-  return run_with(loop, settings, settings.dt);
+  return run_with(loop, settings, settings.dt, nullptr);
 }
 
-RunResult ArkodeImexIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings,
-                                         double fixed_step) const {
+RunResult ArkodeImexIntegrator::run_with_diagonal(const ClosedLoop& loop, const RunSettings& settings,
+                                                  const std::vector<double>& d, double fixed_step) const {
+  return run_with(loop, settings, fixed_step, &d);
+}
+
+RunResult ArkodeImexIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step,
+                                         const std::vector<double>* diagonal) const {
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0) || !(settings.t_final > settings.t0)) {
     throw std::invalid_argument("ARKODE: rtol, atol must be > 0 and t_final > t0");
   }
   if (settings.project) {
     throw std::invalid_argument(name_ + " has no projection option; CVODE BDF has (--project)");
   }
-  ArkodeImexStepper stepper(fixed_step);
+  ArkodeImexStepper stepper(fixed_step, diagonal);
   return integrate(loop, settings, stepper, name_);
 }
 

@@ -5,6 +5,7 @@
 #include "integrators/integrator.hpp"
 
 #include <string>
+#include <vector>
 
 namespace quadbench {
 
@@ -53,9 +54,17 @@ class ArkodeImexIntegrator final : public Integrator {
   // The same method at the fixed step settings.dt (ARKStepSetFixedStep, no
   // error control): for the observed-order check of docs/model.md §5.
   RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const;
+  // The method with the split's diagonal `d` given (one entry per flat
+  // state) instead of the closed loop's.  f = fe + fi holds for every d, so
+  // the solution is the same to the method's accuracy: for tests of the
+  // implicit path on a field with no stiff part of its own.  fixed_step > 0: at
+  // that fixed step.
+  RunResult run_with_diagonal(const ClosedLoop& loop, const RunSettings& settings, const std::vector<double>& d,
+                              double fixed_step = 0.0) const;
 
  private:
-  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const;
+  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step,
+                     const std::vector<double>* diagonal) const;
   std::string name_;  // the registry's
 };
 

@@ -202,7 +202,7 @@ TEST(DormandPrince, HonoursTimeEventsOnHybridFlip) {
 }
 
 TEST(Driver, EveryFieldEvaluationIsCounted) {
-  for (const char* m : {"rk4", "rkmk45", "cvode-bdf", "cvode-adams", "arkode-erk"}) {
+  for (const char* m : {"rk4", "rkmk45", "cvode-bdf", "cvode-adams", "arkode-erk", "arkode-imex"}) {
     const RunResult r = run(scenario("gtc_flip", {"simulation.dt=0.01"}), m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
     const Counters& c = r.counters;

@@ -76,6 +76,7 @@ TEST(Budgets, WallBudgetHoldsInsideSolverRuns) {
       {"helix_fast_start", "cvode-bdf", {wall, "controller.heading_margin=1e-13"}},
       {"helix_fast_start", "cvode-adams", {wall, "controller.heading_margin=1e-13"}},
       {"helix_fast_start", "arkode-erk", {wall, "controller.heading_margin=1e-13"}},
+      {"helix_fast_start", "arkode-imex", {wall, "controller.heading_margin=1e-13"}},
       {"helix", "rk4", {wall, "simulation.dt=1e-8"}},
   };
   for (const Case& c : cases) {

@@ -121,7 +121,7 @@ TEST(HeadingSingularity, FailEndsEveryIntegratorAtTheSameNamedEvent) {
     t_event[info.name] = e->t;
   }
   const double reference = t_event.at("cvode-bdf");
-  for (const char* name : {"cvode-adams", "arkode-erk", "rkmk45", "dp45", "rkmk853", "dp853"})
+  for (const char* name : {"cvode-adams", "arkode-erk", "arkode-imex", "rkmk45", "dp45", "rkmk853", "dp853"})
     EXPECT_NEAR(t_event.at(name), reference, 1e-9) << name;
   // Fixed step h = 1e-3: the event time inherits the method's global error.
   const std::map<std::string, double> fixed_tolerance{

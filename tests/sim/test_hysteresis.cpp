@@ -85,6 +85,7 @@ TEST(Hysteresis, JumpAgreesAcrossIntegrators) {
   const std::vector<Case> cases = {
       {"cvode-adams", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}, 1e-10},
       {"arkode-erk", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}, 1e-10},
+      {"arkode-imex", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}, 1e-10},
       {"rkmk45", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}, 1e-10},
       {"dp45", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}, 1e-10},
       // Fixed-step methods within their accuracy at h = 1e-3 s (order 4: the
