@@ -27,8 +27,7 @@ namespace {
 // restarts (ARKStep is told fi is linear and not time dependent).
 // The closed loop of docs/model.md §2 has the 18 states (p, v, R, Ω) and
 // none of them is such an entry: d = 0 here, so fi ≡ 0 and ARK4(3)6L runs
-// as its explicit table ARKODE_ARK436L2SA_ERK_6_3_4 (each implicit stage a
-// trivial solve with I).  The motor lag of docs/model.md §15 (planned),
+// as its explicit table ARKODE_ARK436L2SA_ERK_6_3_4 alone.  The motor lag of docs/model.md §15 (planned),
 // ω̇_i = (ω_cmd,i − ω_i)/τ on four states after Ω, is what d exists for:
 // −1/τ on those four entries.
 void implicit_diagonal(const ClosedLoop& /*loop*/, N_Vector d) { N_VConst(0.0, d); }
@@ -128,22 +127,30 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
         imex_.rate.push_back(dv[i]);
       }
     }
-    mem_ = ARKStepCreate(explicit_callback, implicit_callback, t, y, context_.ctx);
+    // d = 0 (no implicit entry): fi ≡ 0, and ARKStep runs the pair's
+    // explicit table alone (fi = NULL), so no Newton iteration or linear
+    // solve is spent on a zero implicit part: the same method, to round-off,
+    // at the cost of its explicit stages only.
+    implicit_ = !imex_.index.empty();
+    mem_ = ARKStepCreate(explicit_callback, implicit_ ? implicit_callback : nullptr, t, y, context_.ctx);
     if (!mem_) throw std::runtime_error("ARKStepCreate failed");
     check(ARKStepSetErrHandlerFn(mem_, sundials::error_callback, &data_), "ARKStepSetErrHandlerFn");
     check(ARKStepSetUserData(mem_, &imex_), "ARKStepSetUserData");
     check(ARKStepSStolerances(mem_, settings.rtol, settings.atol), "ARKStepSStolerances");
     check(ARKStepSetMaxNumSteps(mem_, -1), "ARKStepSetMaxNumSteps");
-    check(ARKStepSetTableNum(mem_, ARKODE_ARK436L2SA_DIRK_6_3_4, ARKODE_ARK436L2SA_ERK_6_3_4),
+    check(ARKStepSetTableNum(mem_, implicit_ ? ARKODE_ARK436L2SA_DIRK_6_3_4 : ARKODE_DIRK_NONE,
+                             ARKODE_ARK436L2SA_ERK_6_3_4),
           "ARKStepSetTableNum");
-    A_.m = SUNBandMatrix(n, 0, 0, context_.ctx);
-    LS_.s = A_.m ? SUNLinSol_Band(y, A_.m, context_.ctx) : nullptr;
-    if (!A_.m || !LS_.s) throw std::runtime_error("band linear solver allocation failed");
-    check(ARKStepSetLinearSolver(mem_, LS_.s, A_.m), "ARKStepSetLinearSolver");
-    check(ARKStepSetJacFn(mem_, jacobian_callback), "ARKStepSetJacFn");
-    // fi is linear with a constant Jacobian: one Newton iteration per
-    // implicit stage, no convergence test.
-    check(ARKStepSetLinear(mem_, 0), "ARKStepSetLinear");
+    if (implicit_) {
+      A_.m = SUNBandMatrix(n, 0, 0, context_.ctx);
+      LS_.s = A_.m ? SUNLinSol_Band(y, A_.m, context_.ctx) : nullptr;
+      if (!A_.m || !LS_.s) throw std::runtime_error("band linear solver allocation failed");
+      check(ARKStepSetLinearSolver(mem_, LS_.s, A_.m), "ARKStepSetLinearSolver");
+      check(ARKStepSetJacFn(mem_, jacobian_callback), "ARKStepSetJacFn");
+      // fi is linear with a constant Jacobian: one Newton iteration per
+      // implicit stage, no convergence test.
+      check(ARKStepSetLinear(mem_, 0), "ARKStepSetLinear");
+    }
     // The cubic Hermite interpolant, as arkode-erk's (outputs and event location).
     check(ARKStepSetInterpolantDegree(mem_, 3), "ARKStepSetInterpolantDegree");
     if (fixed_step_ > 0.0) check(ARKStepSetFixedStep(mem_, fixed_step_), "ARKStepSetFixedStep");
@@ -151,7 +158,7 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
   // ARKStepReInit resets the counters and the step-size history and keeps
   // the options (tables, linear solver, fixed step).
   int reinit(double t, N_Vector y) override {
-    return ARKStepReInit(mem_, explicit_callback, implicit_callback, t, y);
+    return ARKStepReInit(mem_, explicit_callback, implicit_ ? implicit_callback : nullptr, t, y);
   }
   int set_stop_time(double t) override { return ARKStepSetStopTime(mem_, t); }
   int one_step(double t_out, N_Vector y, double* t_ret) override {
@@ -182,6 +189,7 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
   std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
 
  private:
+  bool implicit_ = false;  // some d_i ≠ 0: the IMEX pair; otherwise its explicit table alone
   double fixed_step_;  // > 0: ARKStepSetFixedStep
   const std::vector<double>* diagonal_;
   void* mem_ = nullptr;

@@ -45,8 +45,9 @@ class ArkodeErkIntegrator final : public Integrator {
 // loop, whose diagonal d the closed loop states (docs/model.md §5) — and
 // fe = f − fi explicit.  fi's Jacobian diag(d) is given by hand (no difference
 // quotients) and ARKStep is told fi is linear, so each implicit stage is one
-// Newton iteration with one diagonal (zero-bandwidth band) solve.  Same
-// driver, events and interpolant (cubic Hermite) as arkode-erk.
+// Newton iteration with one diagonal (zero-bandwidth band) solve; with
+// d = 0 the explicit table runs alone.  Same driver, events and
+// interpolant (cubic Hermite) as arkode-erk.
 class ArkodeImexIntegrator final : public Integrator {
  public:
   explicit ArkodeImexIntegrator(std::string name) : name_(std::move(name)) {}

@@ -88,9 +88,9 @@ TEST(ArkodeImex, OrderFourAtAFixedStepOnHelix) {
 
 // The cost of a step, counted by the field: 6 fe evaluations per step
 // (stages 2–6 and the end one, which is the next step's first stage) plus
-// the start's; fi = d ⊙ y and the Jacobian diag(d) evaluate no field; 5
-// implicit stages, one Newton iteration each (fi is linear); no
-// difference-quotient evaluations.
+// the start's; no difference-quotient evaluations.  With d = 0 (the 18
+// states) the explicit table runs alone: no Newton iteration, no Jacobian
+// (the implicit path's counts are checked with a diagonal given, below).
 TEST(ArkodeImex, WorkIsCountedPerStage) {
   const RunResult r = run_fixed(0.01);
   ASSERT_TRUE(r.completed()) << r.reason;
@@ -99,9 +99,9 @@ TEST(ArkodeImex, WorkIsCountedPerStage) {
   EXPECT_EQ(c.rejected_steps, 0);
   EXPECT_EQ(c.rhs_evals, 6 * c.steps + 1);
   EXPECT_EQ(c.field_evals_total, c.rhs_evals);
-  EXPECT_EQ(c.newton_iterations, 5 * c.steps);
+  EXPECT_EQ(c.newton_iterations, 0);
   EXPECT_EQ(c.nonlinear_conv_failures, 0);
-  EXPECT_GT(c.jacobian_evals, 0);
+  EXPECT_EQ(c.jacobian_evals, 0);
   EXPECT_EQ(c.rhs_evals_jacobian, 0);
   EXPECT_EQ(c.dense_output_evals, 0);
 }
@@ -169,7 +169,9 @@ TEST(ArkodeImex, ThrustClipTimesAgreeWithCvode) {
 // holds for every d, so the method must converge to the same solution at
 // order 4 (a wrong hand Jacobian, taken as exact by the one Newton
 // iteration of a linear fi, would spoil the stages and the order), with
-// the same cost per step; and the given d is used (the trajectory differs
+// the same field evaluations per step plus 5 Newton iterations (one per
+// implicit stage: fi is linear), fi and the Jacobian evaluating no field,
+// no conv. failures; and the given d is used (the trajectory differs
 // from d = 0's).  Measured: errors 3.9e-7, 2.9e-8, 1.9e-9, 1.25e-10 m
 // (ratios 13.5, 14.8, 15.4: order 3.86, still approaching 4 from below;
 // 2.0 with the Jacobian's sign flipped); 2.6e-10 m adaptive at 1e-10.
@@ -195,6 +197,7 @@ TEST(ArkodeImex, ImplicitPathWithAGivenDiagonalConvergesAtOrderFour) {
     EXPECT_EQ(c.newton_iterations, 5 * c.steps) << h;
     EXPECT_EQ(c.rhs_evals_jacobian, 0) << h;
     EXPECT_GT(c.jacobian_evals, 0) << h;
+    EXPECT_EQ(c.nonlinear_conv_failures, 0) << h;
     if (h == 0.01) {
       const RunResult plain = run_fixed(h);
       ASSERT_TRUE(plain.completed()) << plain.reason;
