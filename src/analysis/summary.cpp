@@ -82,7 +82,9 @@ nlohmann::ordered_json summary_json(const Scenario& scenario, const RunResult& r
                    {"undelivered_wrench", r.undelivered_wrench},
                    {"undelivered_force", r.undelivered_force},
                    {"undelivered_torque", r.undelivered_torque},
-                   {"quadrature", "trapezoid rule on the output rows"}};
+                   // controller.rate: constant over each held period, and summed per period.
+                   {"quadrature", scenario.controller.rate ? "exact per held period (controller.rate)"
+                                                           : "trapezoid rule on the output rows"}};
   }
   j["counters"] = result.counters;
   j["wall_seconds"] = result.wall_seconds;

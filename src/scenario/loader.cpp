@@ -499,10 +499,6 @@ class Validator : public toml_reader::Reader {
       fail(rate, "controller.rate",
            "gives more than 1e6 samples over t_final = " + fmt_num(t_final) + " s (got " +
                fmt_num(*sc.controller.rate) + " Hz)");
-    if (sc.vehicle.rotors)
-      fail(rate, "controller.rate",
-           "cannot be combined with [vehicle.rotors] yet: the held output would be the rotor commands, which the "
-           "sampled path does not hold (docs/model.md §16); remove one of them");
     if (sc.simulation.events == EventHandling::naive) {
       const Tbl st = table(doc, "simulation", true).value();
       fail(opt(st, "events"), "simulation.events",

@@ -172,10 +172,11 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
 
   const Saturation& sat = scenario_.vehicle.saturation;
   using K = StateEventInfo::Kind;
+  if (scenario_.vehicle.rotors) mixer_.emplace(*scenario_.vehicle.rotors);
   if (sampled()) {
     // docs/model.md §16: every state event below exists to switch one of the
-    // law's decisions, which a sampled law takes at its samples
-    // (after_time_event) — none is located between them.  The heading
+    // law's decisions or the mixer's piece, which a sampled law takes at its
+    // samples (after_time_event) — none is located between them.  The heading
     // singularity's `fail` ends the run at the sample that finds it.
     if (uses_geometric_thrust_axis() && scenario_.controller.heading_singularity == HeadingSingularity::fail)
       sampled_terminal_.push_back(
@@ -219,11 +220,11 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
   }
   // [vehicle.rotors] (docs/model.md §15): the margins of the mixer's piece,
   // every one a located rotor_saturation event; they read the law's torque,
-  // hence the whole field.
-  if (scenario_.vehicle.rotors) {
-    mixer_.emplace(*scenario_.vehicle.rotors);
+  // hence the whole field.  (A sampled law's mixer decides at its samples:
+  // none of them is declared above.)
+  if (mixer_) {
     for (int slot = 0; slot < mixer_->margin_count(); ++slot)
-      state_events_.push_back({K::rotor_saturation, slot, "rotor_saturation"});
+      state_events_.push_back({K::rotor_saturation, slot, kRotorSaturationName});
     events_need_field_ = true;
   }
   // A law without a thrust command has its thrust only from the whole

@@ -28,12 +28,21 @@ namespace quadbench {
 
 // controller.rate (docs/model.md §16): what the law computed at its last
 // sample t_k, held until t_{k+1} (zero-order hold).  The field applies
-// `thrust` and `torque` and nothing else of the law; the rest is what the
+// `thrust` and `torque` (without rotors) or `rotor_thrust` (with
+// [vehicle.rotors]) and nothing else of the law; the rest is what the
 // output columns show between samples (the law's view at t_k).
 struct HeldControl {
   bool active = false;  // false: continuous control (no controller.rate)
   double thrust = 0.0;  // f applied: the law's, cut off or saturated at t_k
   std::array<double, 3> torque{0.0, 0.0, 0.0};  // M applied (saturated at t_k)
+  // [vehicle.rotors] (docs/model.md §16): the rotor commands held, the
+  // thrusts T the whole mixer (Mixer::mix) chose at t_k for the law's
+  // request, and T_d = B⁻¹[f; M] of that request (the rotor_cmd columns).
+  // With τ = 0 the rotors apply T as held (the plant gets B·T); the only
+  // place the field reads the held rotor commands is evaluate_held.
+  bool rotors = false;
+  std::array<double, 4> rotor_thrust{0.0, 0.0, 0.0, 0.0};
+  std::array<double, 4> rotor_command{0.0, 0.0, 0.0, 0.0};
   bool thrust_cut = false;
   double raw_thrust = 0.0;  // the raw commands at t_k (ControlOutput::thrust, torque)
   std::array<double, 3> raw_torque{0.0, 0.0, 0.0};
@@ -65,7 +74,9 @@ struct Mode {
   QuaternionSign sign;           // QOATC's memory h and lift (docs/model.md §10)
   HeldControl held;              // controller.rate: the output held since the last sample
   // [vehicle.rotors]: the mixer's piece (docs/model.md §15), switched by the
-  // located rotor_saturation events; unused without rotors.
+  // located rotor_saturation events; unused without rotors.  With
+  // controller.rate, the piece the mixer took at the last sample (the
+  // decision held with its thrusts, docs/model.md §16).
   MixerPiece rotors;
   bool operator==(const Mode&) const = default;
 };
@@ -96,6 +107,9 @@ struct Evaluation {
 inline constexpr const char* kHysteresisJumpName = "hysteresis_jump";
 // The time event of a controller sample (docs/model.md §16).
 inline constexpr const char* kControlSampleName = "control_sample";
+// The state event of a mixer piece's margin (docs/model.md §15); with
+// controller.rate, the record of a sample that changed the piece (§16).
+inline constexpr const char* kRotorSaturationName = "rotor_saturation";
 
 struct StateEventInfo {
   enum class Kind {
@@ -169,6 +183,11 @@ class ClosedLoop final : public ReferenceSource {
   static Vec4 rotor_request(const Evaluation& e) {
     return Vec4(e.thrust_cut ? 0.0 : e.control.thrust, e.control.torque.x(), e.control.torque.y(),
                 e.control.torque.z());
+  }
+  // The same of the request a sample holds (controller.rate): what
+  // rotor_request reads off the field between samples (evaluate_held).
+  static Vec4 rotor_request(const HeldControl& h) {
+    return Vec4(h.thrust_cut ? 0.0 : h.raw_thrust, h.raw_torque[0], h.raw_torque[1], h.raw_torque[2]);
   }
 
   // With `with_outputs` false (a stage evaluation: FieldContext::operator())
@@ -289,7 +308,9 @@ class ClosedLoop final : public ReferenceSource {
   Vec3 drag_acceleration(double t, const State& x) const;
   Mode classify(double t, const State& x, Mode mode, long* field_evals) const;
   Mode classify_limits(double t, const State& x, Mode mode, long* field_evals) const;
-  // Applies the mixer to e's request in `mode` and completes e (rotors).
+  // Applies the mixer to e's request and completes e (rotors): the mode's
+  // piece in continuous control (docs/model.md §15); under controller.rate,
+  // where this runs only at a sample, the whole mixer (§16).
   void apply_rotors(double t, const State& x, const Mode& mode, bool cut, Evaluation& e) const;
   // After a time event (the target or the sensed attitude may jump): the
   // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump

@@ -138,6 +138,16 @@ Evaluation ClosedLoop::evaluate_held(double t, const State& x, const Mode& mode)
   e.control.desired.q = Eigen::Quaterniond(h.qd[0], h.qd[1], h.qd[2], h.qd[3]);
   e.control.desired.omega = Vec3(h.wd[0], h.wd[1], h.wd[2]);
   e.control.conditions = h.conditions;
+  if (h.rotors) {
+    // [vehicle.rotors]: the rotor commands held since t_k; at τ = 0 each
+    // rotor applies its command, and the plant gets B·T (docs/model.md §16).
+    e.rotors = true;
+    e.rotor_command = Vec4(h.rotor_command[0], h.rotor_command[1], h.rotor_command[2], h.rotor_command[3]);
+    e.rotor_thrust = Vec4(h.rotor_thrust[0], h.rotor_thrust[1], h.rotor_thrust[2], h.rotor_thrust[3]);
+    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
+    complete(t, x, wrench[0], wrench.tail<3>(), h.thrust_cut, e);
+    return e;
+  }
   complete(t, x, h.thrust, Vec3(h.torque[0], h.torque[1], h.torque[2]), h.thrust_cut, e);
   return e;
 }
@@ -165,17 +175,33 @@ void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long*
   h.qe = {qe.w(), qe.x(), qe.y(), qe.z()};
   h.sign = e.control.qe_sign;
   h.conditions = e.control.conditions;
+  if (e.rotors) {
+    // The mixer's decision at the sample (apply_rotors: Mixer::mix), held
+    // with its thrusts; its piece is recorded in the mode (a change is
+    // listed as rotor_saturation, sim/trajectory.cpp) and gives the time at
+    // a bound (summary.json's rotors).
+    h.rotors = true;
+    for (int i = 0; i < 4; ++i) {
+      h.rotor_thrust[static_cast<std::size_t>(i)] = e.rotor_thrust[i];
+      h.rotor_command[static_cast<std::size_t>(i)] = e.rotor_command[i];
+    }
+    mode.rotors = mixer_->piece_of(rotor_request(e));
+  }
 }
 
 void ClosedLoop::apply_rotors(double t, const State& x, const Mode& mode, bool cut, Evaluation& e) const {
   // docs/model.md §15: the law's request r = [f; M] (f = 0 in the cut-off),
   // T_d = B⁻¹r, the thrusts of the mode's mixer piece (affine in r, so the
   // field stays smooth within the mode), and the plant gets the wrench B·T.
+  // Under controller.rate this runs at a sample only (take_control_sample),
+  // where the whole mixer decides every branch and clamp for the period it
+  // holds (docs/model.md §16): no piece, and no margin to locate.
   e.thrust_cut = cut;
   const Vec4 request = rotor_request(e);
   e.rotors = true;
   e.rotor_command = mixer_->allocation_inverse() * request;
-  e.rotor_thrust = mixer_->thrust_in(mode.rotors, request);
+  e.rotor_thrust = sampled() ? mixer_->mix(request[0], request.tail<3>()).thrust
+                             : mixer_->thrust_in(mode.rotors, request);
   const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
   complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
 }

@@ -114,7 +114,9 @@ void ClosedLoop::leave_heading_hold(double t, const ThrustCommand& c, Mode& mode
 
 Mode ClosedLoop::classify(double t, const State& x, Mode mode, long* field_evals) const {
   mode = classify_limits(t, x, mode, field_evals);
-  if (mixer_) {
+  // A sampled law's sample takes the mixer's decision itself
+  // (take_control_sample, docs/model.md §16).
+  if (mixer_ && !sampled()) {
     // The law's request does not depend on the mixer's piece (the law sees
     // no rotor): one evaluation in the mode as classified so far.
     if (field_evals) ++*field_evals;

@@ -59,6 +59,19 @@ class RowWriter {
     }
   }
 
+  // controller.rate with [vehicle.rotors] (docs/model.md §16): at a control
+  // sample, called in the mode before it (closing the held period that ends
+  // there) and in the mode after it (opening the next).  Within a period the
+  // thrusts and the request are constant, so with both points the totals are
+  // exact per held period, whether or not a row falls on the sample.
+  void held_period_boundary(double t, const Mode& mode) {
+    if (!derived_ || loop_.mixer() == nullptr || !mode.held.rotors) return;
+    const HeldControl& h = mode.held;
+    add_rotor_totals(t, mode.rotors,
+                     Vec4(h.rotor_thrust[0], h.rotor_thrust[1], h.rotor_thrust[2], h.rotor_thrust[3]),
+                     ClosedLoop::rotor_request(h));
+  }
+
  private:
   void fill(Sample& s, double t, const State& x, const Mode& mode, const Evaluation* e, double t_e) {
     if (!derived_) {
@@ -86,17 +99,21 @@ class RowWriter {
   // [vehicle.rotors]: the summary's totals (RotorTotals), from rows that
   // carry the rotor columns.
   void add_rotor_totals(const Sample& s) {
+    if (loop_.mixer() == nullptr || !s.rotors) return;
+    add_rotor_totals(s.t, s.mode.rotors, s.rotor_thrust, s.request);
+  }
+  // One point of the totals at t: the mode's piece, the thrusts applied and
+  // the law's request there.
+  void add_rotor_totals(double t, const MixerPiece& piece, const Vec4& rotor_thrust, const Vec4& request) {
     const Mixer* mixer = loop_.mixer();
-    if (mixer == nullptr || !s.rotors) return;
     // Located: the piece's rotors at a bound, and where one rotor's bound
     // sets λ or δ, any rotor tied with it by symmetry (its thrust within
     // 1e-9 of the range of that bound).  Naive: the rotors clipped.
     std::array<int, 4> bound{0, 0, 0, 0};
     const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
-    const MixerPiece& piece = s.mode.rotors;
     auto at = [&](int i, int side) {
       const double limit = side < 0 ? mixer->thrust_min() : mixer->thrust_max();
-      return std::abs(s.rotor_thrust[i] - limit) <= near;
+      return std::abs(rotor_thrust[i] - limit) <= near;
     };
     if (settings_.events == EventHandling::naive) {
       for (int i = 0; i < 4; ++i) bound[static_cast<std::size_t>(i)] = at(i, -1) ? -1 : (at(i, 1) ? 1 : 0);
@@ -107,7 +124,7 @@ class RowWriter {
           if (at(i, piece.bound_side)) bound[static_cast<std::size_t>(i)] = piece.bound_side;
     }
     if (!result_.rotors) result_.rotors.emplace();
-    result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_thrust) - s.request);
+    result_.rotors->add(t, bound, mixer->wrench(rotor_thrust) - request);
   }
 
   const ClosedLoop& loop_;
@@ -284,8 +301,11 @@ class Driver {
   // where an output time falls on it (docs/outputs.md).
   void take_breakpoint() {
     const bool quiet = loop_.is_quiet_sample(static_cast<int>(next_breakpoint_));
+    const bool sample = loop_.is_control_sample(static_cast<int>(next_breakpoint_));
+    if (sample) rows_.held_period_boundary(t_, mode_);
     mode_ = take_time_event(loop_, static_cast<int>(next_breakpoint_), t_, x_, mode_, result_.events,
                             &result_.counters.event_field_evals, &result_.control_samples);
+    if (sample) rows_.held_period_boundary(t_, mode_);
     ++next_breakpoint_;
     restart(t_, x_);
     if (!quiet || (rows_remain() && close_in_time(grid_[next_output_], t_))) row_at(t_, x_, restart_row());

@@ -171,7 +171,7 @@ Sample make_sample(double t, const State& x, const Mode& mode, const Evaluation&
 
 namespace {
 
-// The law's decisions a control sample changed (docs/model.md §16), recorded
+// The law's and the mixer's decisions a control sample changed (docs/model.md §16), recorded
 // as the state events that switch them in continuous control, with the
 // direction those would have crossed in, at the sample's time.
 void record_sampled_decisions(const Mode& before, const Mode& after, double t, std::vector<EventRecord>& events) {
@@ -193,6 +193,9 @@ void record_sampled_decisions(const Mode& before, const Mode& after, double t, s
   if (!before.heading_hold && after.heading_hold) record("heading_singular", -1);
   if (before.heading_hold && !after.heading_hold) record("heading_release", 1);
   if (before.heading_return && !after.heading_return && !after.heading_hold) record("heading_returned", 1);
+  // [vehicle.rotors]: the mixer's piece the sample took (a branch or a
+  // rotor's clamp changed), as the margin that would have fallen through zero.
+  if (before.rotors != after.rotors) record(kRotorSaturationName, -1);
 }
 
 }  // namespace

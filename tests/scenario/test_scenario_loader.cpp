@@ -1037,7 +1037,9 @@ TEST(ScenarioLoader, ControlRate) {
                                  "max_steps = 1000\nevents = \"naive\"");
   expect_error(error_of(naive), "simulation.events", "cannot run with controller.rate",
                line_of(naive, "events = \"naive\""));
-  // Not with [vehicle.rotors] yet (docs/model.md §16): refused at the rate.
-  expect_error(load_error(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml", {"controller.rate=200"}),
-               "controller.rate", "cannot be combined with [vehicle.rotors]");
+  // With [vehicle.rotors] the held output is the rotor commands (docs/model.md §16): accepted.
+  const qb::Scenario rotors =
+      qb::load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml", {"controller.rate=200"});
+  ASSERT_TRUE(rotors.vehicle.rotors.has_value());
+  EXPECT_EQ(*rotors.controller.rate, 200.0);
 }
