@@ -214,7 +214,8 @@ std::vector<Key> make_table() {
   {.name = "controller.rate", .type = Type::number, .range = kPositive, .unit = "Hz",
    .doc = "sampled-data control: the law runs at `t_k = k / rate` only (time events `control_sample`, the first at "
           "the start) and its output is held until `t_{k+1}` (zero-order hold); its decisions (saturation, thrust-axis "
-          "fallback, heading hold, the sign rule's jump) are taken at the samples, not located between them. At most "
+          "fallback, heading hold, the sign rule's jump; with `[vehicle.rotors]` the mixer's branches and clamps, the "
+          "four rotor thrusts being the output held) are taken at the samples, not located between them. At most "
           "`1e6` samples over `t_final`; needs `simulation.events = \"located\"`",
    .default_text = "absent: continuous control", .store = in<&S::controller, &C::rate>()},
 
