@@ -177,15 +177,26 @@ void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long*
   h.conditions = e.control.conditions;
   if (e.rotors) {
     // The mixer's decision at the sample (apply_rotors: Mixer::mix), held
-    // with its thrusts; its piece is recorded in the mode (a change is
-    // listed as rotor_saturation, sim/trajectory.cpp) and gives the time at
-    // a bound (summary.json's rotors).
+    // with its thrusts.  The mode records its piece (a change is listed as
+    // rotor_saturation, sim/trajectory.cpp; the piece gives summary.json's
+    // time at a bound): the previous sample's piece while every margin of
+    // it still holds at the new request, as in continuous control (the
+    // thrusts it gives are mix()'s there to within the margins' slack;
+    // rotors tied by symmetry would otherwise swap the binding rotor on
+    // round-off from sample to sample), else the mixer's own.
+    const Vec4 request = rotor_request(e);
+    bool keep = h.rotors;
+    if (keep) {
+      std::array<double, kMixerMargins> g{};
+      mixer_->margins(mode.rotors, request, g.data());
+      for (int i = 0; i < mixer_->margin_count(); ++i) keep = keep && g[static_cast<std::size_t>(i)] >= 0.0;
+    }
+    if (!keep) mode.rotors = mixer_->piece_of(request);
     h.rotors = true;
     for (int i = 0; i < 4; ++i) {
       h.rotor_thrust[static_cast<std::size_t>(i)] = e.rotor_thrust[i];
       h.rotor_command[static_cast<std::size_t>(i)] = e.rotor_command[i];
     }
-    mode.rotors = mixer_->piece_of(rotor_request(e));
   }
 }
 

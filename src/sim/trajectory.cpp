@@ -1,6 +1,7 @@
 #include "sim/run.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -174,7 +175,8 @@ namespace {
 // The law's and the mixer's decisions a control sample changed (docs/model.md §16), recorded
 // as the state events that switch them in continuous control, with the
 // direction those would have crossed in, at the sample's time.
-void record_sampled_decisions(const Mode& before, const Mode& after, double t, std::vector<EventRecord>& events) {
+void record_sampled_decisions(const ClosedLoop& loop, const Mode& before, const Mode& after, double t,
+                              std::vector<EventRecord>& events) {
   auto record = [&](std::string name, int direction) {
     events.push_back({std::move(name), t, EventRecord::Kind::state, direction});
   };
@@ -193,9 +195,17 @@ void record_sampled_decisions(const Mode& before, const Mode& after, double t, s
   if (!before.heading_hold && after.heading_hold) record("heading_singular", -1);
   if (before.heading_hold && !after.heading_hold) record("heading_release", 1);
   if (before.heading_return && !after.heading_return && !after.heading_hold) record("heading_returned", 1);
-  // [vehicle.rotors]: the mixer's piece the sample took (a branch or a
-  // rotor's clamp changed), as the margin that would have fallen through zero.
-  if (before.rotors != after.rotors) record(kRotorSaturationName, -1);
+  // [vehicle.rotors]: a sample that changed the mixer's piece (a branch or a
+  // rotor's clamp), as the margins of the previous piece that the new
+  // request lies past, each a rotor_saturation event that would have fallen
+  // through zero (the piece changes only where one does: take_control_sample).
+  if (before.rotors != after.rotors) {
+    const Mixer& mixer = *loop.mixer();
+    std::array<double, kMixerMargins> g{};
+    mixer.margins(before.rotors, ClosedLoop::rotor_request(after.held), g.data());
+    for (int i = 0; i < mixer.margin_count(); ++i)
+      if (g[static_cast<std::size_t>(i)] < 0.0) record(kRotorSaturationName, -1);
+  }
 }
 
 }  // namespace
@@ -206,7 +216,7 @@ Mode take_time_event(const ClosedLoop& loop, int index, double t, const State& x
   if (control_samples && loop.is_control_sample(index)) ++*control_samples;
   if (!loop.is_quiet_sample(index)) events.push_back({loop.time_event_name(index), t, EventRecord::Kind::time, 0});
   Mode next = loop.after_time_event(t, x, mode, field_evals);
-  if (loop.is_control_sample(index)) record_sampled_decisions(mode, next, t, events);
+  if (loop.is_control_sample(index)) record_sampled_decisions(loop, mode, next, t, events);
   // A time event can carry the state into the jump set (the target or, with
   // [sensor], the measured attitude jumps there): the jump is taken at once
   // and recorded as the state event it is (docs/model.md §10).

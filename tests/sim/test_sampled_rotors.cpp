@@ -97,7 +97,9 @@ TEST(SampledRotors, RotorColumnsAreConstantBetweenSamples) {
 // sample (output_step = 1/rate), the held thrusts are Mixer::mix of the
 // request the law makes there — checked against the law run afresh at that
 // state by the continuous closed loop, whose request the sampled one must
-// reproduce — rotor_cmd is B⁻¹ of it, and the mode holds the mixer's piece.
+// reproduce — rotor_cmd is B⁻¹ of it, and the mode holds a piece of the
+// mixer that holds there; the samples where that piece changes are the
+// rotor_saturation records.
 // The prioritized flip takes branches beyond clipping (yaw given up, the
 // collective shifted), so the check covers them.
 TEST(SampledRotors, TheHeldThrustsAreTheWholeMixersAtTheSample) {
@@ -111,6 +113,8 @@ TEST(SampledRotors, TheHeldThrustsAreTheWholeMixersAtTheSample) {
     const ClosedLoop continuous(continuous_scenario);
     const Mixer& m = *continuous.mixer();
     long checked = 0, saturated = 0, beyond_clipping = 0;
+    const Sample* previous = nullptr;
+    std::vector<long> piece_changes;  // sample indices k
     for (const Sample& s : r.result.samples) {
       bool at_sample = false;
       period_of(s.t, rate, at_sample);
@@ -123,7 +127,17 @@ TEST(SampledRotors, TheHeldThrustsAreTheWholeMixersAtTheSample) {
       const MixerOutput out = m.mix(s.request[0], s.request.tail<3>());
       EXPECT_EQ(s.rotor_thrust, out.thrust) << "t = " << s.t;
       EXPECT_EQ(s.rotor_command, m.allocation_inverse() * s.request) << "t = " << s.t;
-      EXPECT_EQ(s.mode.rotors, m.piece_of(s.request)) << "t = " << s.t;
+      // The mode's piece describes the mixer at the request: all its margins
+      // hold, and its formula gives mix()'s thrusts to within their slack.
+      std::array<double, kMixerMargins> g{};
+      m.margins(s.mode.rotors, s.request, g.data());
+      for (int i = 0; i < m.margin_count(); ++i) EXPECT_GE(g[static_cast<std::size_t>(i)], 0.0) << "t = " << s.t;
+      EXPECT_LE((m.thrust_in(s.mode.rotors, s.request) - out.thrust).cwiseAbs().maxCoeff(),
+                1e-10 * (m.thrust_max() - m.thrust_min()))
+          << "t = " << s.t;
+      // A sample that changes the piece is listed as rotor_saturation there.
+      if (previous != nullptr && !(previous->mode.rotors == s.mode.rotors)) piece_changes.push_back(std::lround(s.t * rate));
+      previous = &s;
       const Vec4 wrench = m.wrench(out.thrust);
       EXPECT_EQ(s.thrust, wrench[0]);
       EXPECT_EQ(s.torque, Vec3(wrench.tail<3>()));
@@ -132,6 +146,13 @@ TEST(SampledRotors, TheHeldThrustsAreTheWholeMixersAtTheSample) {
       beyond_clipping += out.branch == MixerBranch::yaw_reduced || out.branch == MixerBranch::collective_shifted;
     }
     EXPECT_EQ(checked, 3000);  // 6 s at 500 Hz
+    std::vector<long> records;
+    for (const EventRecord& e : r.result.events) {
+      const long k = std::lround(e.t * rate);
+      if (e.name == kRotorSaturationName && (records.empty() || records.back() != k)) records.push_back(k);
+    }
+    EXPECT_EQ(records, piece_changes);
+    EXPECT_GE(piece_changes.size(), 2u);
     EXPECT_GT(saturated, 10);
     if (mixer == "prioritized") {
       EXPECT_GT(beyond_clipping, 0);
@@ -160,7 +181,7 @@ TEST(SampledRotors, RotorTotalsCountPerHeldPeriod) {
       const MixerOutput out = m.mix(s.request[0], s.request.tail<3>());
       // The bound docs/outputs.md counts: the piece's clamps, and the rotor
       // whose bound sets λ or δ with any rotor tied to it.
-      const MixerPiece piece = m.piece_of(s.request);
+      const MixerPiece& piece = s.mode.rotors;
       const std::array<int, 4> bound = m.at_bound(piece);
       const double limit = piece.bound_side < 0 ? m.thrust_min() : m.thrust_max();
       for (std::size_t i = 0; i < 4; ++i) {
