@@ -310,6 +310,14 @@ MixerPiece Mixer::piece_across(const MixerPiece& p, const Vec4& request, int slo
   return first;
 }
 
+int Mixer::margins_crossed(const MixerPiece& p, const Vec4& request) const {
+  double g[kMixerMargins];
+  margins(p, request, g);
+  int crossed = 0;
+  for (int i = 0; i < margin_count(); ++i) crossed += g[i] < 0.0;
+  return crossed;
+}
+
 std::array<int, 4> Mixer::at_bound(const MixerPiece& p) const {
   std::array<int, 4> b = p.clamp;
   if ((p.branch == MixerBranch::yaw_reduced || p.branch == MixerBranch::collective_shifted) && p.bound_rotor >= 0)

@@ -112,6 +112,9 @@ class Mixer {
   // falls through zero.  Unused slots of a piece read 1.
   void margins(const MixerPiece& p, const Vec4& request, double* g) const;
   int margin_count() const { return spec_.mixer == MixerKind::clip ? kClipMargins : kMixerMargins; }
+  // How many of p's margins are below zero at r: 0 where p still holds
+  // (sampled control's piece, docs/model.md §16).  Allocates nothing.
+  int margins_crossed(const MixerPiece& p, const Vec4& request) const;
   // The piece past margin `slot` of p at r (r on, or just across, the
   // margin's zero).  clip: that rotor's clamp state changes, the others'
   // stay.  prioritized: r is moved along the margin's gradient until the

@@ -185,13 +185,7 @@ void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long*
     // rotors tied by symmetry would otherwise swap the binding rotor on
     // round-off from sample to sample), else the mixer's own.
     const Vec4 request = rotor_request(e);
-    bool keep = h.rotors;
-    if (keep) {
-      std::array<double, kMixerMargins> g{};
-      mixer_->margins(mode.rotors, request, g.data());
-      for (int i = 0; i < mixer_->margin_count(); ++i) keep = keep && g[static_cast<std::size_t>(i)] >= 0.0;
-    }
-    if (!keep) mode.rotors = mixer_->piece_of(request);
+    if (!h.rotors || mixer_->margins_crossed(mode.rotors, request) > 0) mode.rotors = mixer_->piece_of(request);
     h.rotors = true;
     for (int i = 0; i < 4; ++i) {
       h.rotor_thrust[static_cast<std::size_t>(i)] = e.rotor_thrust[i];
@@ -206,7 +200,8 @@ void ClosedLoop::apply_rotors(double t, const State& x, const Mode& mode, bool c
   // field stays smooth within the mode), and the plant gets the wrench B·T.
   // Under controller.rate this runs at a sample only (take_control_sample),
   // where the whole mixer decides every branch and clamp for the period it
-  // holds (docs/model.md §16): no piece, and no margin to locate.
+  // holds (docs/model.md §16): its thrusts are mix()'s, not a piece's, and
+  // no margin is located.
   e.thrust_cut = cut;
   const Vec4 request = rotor_request(e);
   e.rotors = true;

@@ -1,7 +1,6 @@
 #include "sim/run.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -200,11 +199,8 @@ void record_sampled_decisions(const ClosedLoop& loop, const Mode& before, const 
   // request lies past, each a rotor_saturation event that would have fallen
   // through zero (the piece changes only where one does: take_control_sample).
   if (before.rotors != after.rotors) {
-    const Mixer& mixer = *loop.mixer();
-    std::array<double, kMixerMargins> g{};
-    mixer.margins(before.rotors, ClosedLoop::rotor_request(after.held), g.data());
-    for (int i = 0; i < mixer.margin_count(); ++i)
-      if (g[static_cast<std::size_t>(i)] < 0.0) record(kRotorSaturationName, -1);
+    const int crossed = loop.mixer()->margins_crossed(before.rotors, ClosedLoop::rotor_request(after.held));
+    for (int i = 0; i < crossed; ++i) record(kRotorSaturationName, -1);
   }
 }
 
