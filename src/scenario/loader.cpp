@@ -956,15 +956,30 @@ class Validator : public toml_reader::Reader {
 
 };
 
+// True for a --set of the top-level `vehicle_file` (spaces around the key
+// allowed, as apply_override allows them).
+bool sets_vehicle_file(const std::string& spec) {
+  std::string_view key = std::string_view(spec).substr(0, spec.find('='));
+  while (!key.empty() && (key.front() == ' ' || key.front() == '\t')) key.remove_prefix(1);
+  while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.remove_suffix(1);
+  return key == "vehicle_file";
+}
+
 }  // namespace
 
 Scenario parse_scenario(std::string_view text, const std::string& source_name,
                         const std::vector<std::string>& overrides, Experiment* experiment) {
   const std::size_t start = prescan_toml(text, source_name);
   toml::table doc = parse_toml(text.substr(start), source_name, source_name);
-  include_vehicle_file(doc, source_name);
   std::set<std::string> touched;
-  for (const auto& o : overrides) apply_override(doc, o, source_name, touched);
+  // `--set vehicle_file=…` chooses the file to include (a path relative to
+  // the scenario's folder, as in the file): it is applied before the
+  // include, every other override after it, over the included keys.
+  for (const auto& o : overrides)
+    if (sets_vehicle_file(o)) apply_override(doc, o, source_name, touched);
+  include_vehicle_file(doc, source_name);
+  for (const auto& o : overrides)
+    if (!sets_vehicle_file(o)) apply_override(doc, o, source_name, touched);
   Scenario sc = Validator(source_name, touched).run(doc);
   sc.source_path = source_name;
   Experiment e = parse_experiment(doc, source_name, touched);
@@ -990,7 +1005,14 @@ ScenarioTemplate::~ScenarioTemplate() = default;
 Scenario ScenarioTemplate::with(const std::vector<std::string>& overrides) const {
   toml::table doc = doc_->doc;
   std::set<std::string> touched;
-  for (const auto& o : overrides) apply_override(doc, o, source_name_, touched);
+  for (const auto& o : overrides) {
+    // The template included its vehicle file when it was built.
+    if (sets_vehicle_file(o))
+      throw ConfigError(source_name_, 0, 0, "vehicle_file",
+                        "cannot be overridden here: the vehicle file was included when the scenario was read "
+                        "(set it in the scenario file, or with --set when the scenario is loaded)");
+    apply_override(doc, o, source_name_, touched);
+  }
   Scenario sc = Validator(source_name_, touched).run(doc);
   sc.source_path = source_name_;
   (void)parse_experiment(doc, source_name_, touched);
