@@ -27,7 +27,9 @@ add_library(quadbench_core
   integrators/kernels_group.cpp
   integrators/kernels_lgvi.cpp
   integrators/dormand_prince.cpp
+  integrators/dormand_prince_motors.cpp
   integrators/dop853.cpp
+  integrators/dop853_motors.cpp
   analysis/metrics.cpp
   analysis/compare.cpp
   analysis/main_job.cpp

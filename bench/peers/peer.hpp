@@ -97,6 +97,12 @@ class FlatField {
 class PeerStepper : public Stepper {
  public:
   void bind(const FieldContext& field, const RunSettings& settings) override {
+    // The adapters are written for the 18 numbers (Flat); the 22 of motor
+    // lag (docs/model.md §15) are refused rather than cut to 18.
+    if (field.loop().has_motors())
+      throw std::invalid_argument(
+          "the peers integrate the 18-number state; a scenario with motor lag (vehicle.rotors.time_constant > 0) "
+          "has 22: run it with a quadbench integrator");
     field_.emplace(field);
     settings_ = &settings;
   }

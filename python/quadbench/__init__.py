@@ -35,6 +35,9 @@ Event = _namedtuple("Event", ["name", "time", "kind", "direction"])
 columns = tuple(name for name, _ in _core.columns())
 #: The columns a run with [vehicle.rotors] adds (rotor1..4, rotor_cmd1..4).
 rotor_columns = tuple(_core.rotor_columns())
+#: The columns a run with motor lag (vehicle.rotors.time_constant > 0) adds
+#: after those: the rotor speeds omega1..4 (rad/s).
+motor_columns = tuple(_core.motor_columns())
 _INTEGER_COLUMNS = frozenset(name for name, integer in _core.columns() if integer)
 _INDEX = {name: i for i, name in enumerate(columns)}
 # The flat state y = (p, v, r11..r33 row by row, Ω) of model/state.hpp.
@@ -175,6 +178,9 @@ class Run:
         if raw.get("rotors"):  # [vehicle.rotors]: after the others, as in trajectory.csv
             for k, name in enumerate(rotor_columns):
                 self.columns[name] = data[len(columns) + k]
+            if raw.get("motors"):  # motor lag: the rotor speeds after those
+                for k, name in enumerate(motor_columns):
+                    self.columns[name] = data[len(columns) + len(rotor_columns) + k]
         self._state = None
 
     @property

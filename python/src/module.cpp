@@ -417,11 +417,12 @@ class PythonController final : public Controller {
 // Receives a run's rows into one column-major buffer of doubles (column c
 // of row i at data[c * capacity + i]), handed to numpy without a copy.
 // `rotors`: a rotor-level run, whose rows carry rotor_columns() after the
-// trajectory columns (as trajectory.csv's do).
+// trajectory columns (as trajectory.csv's do); `motors`: with motor lag,
+// then motor_columns() too.
 class ColumnSink final : public SampleSink {
  public:
-  ColumnSink(std::size_t capacity, bool rotors)
-      : width_(kTrajectoryColumnCount + (rotors ? kRotorColumnCount : 0)) {
+  ColumnSink(std::size_t capacity, bool rotors, bool motors)
+      : width_(kTrajectoryColumnCount + (rotors ? kRotorColumnCount + (motors ? kMotorColumnCount : 0) : 0)) {
     reserve(std::max<std::size_t>(capacity, 16));
   }
   ~ColumnSink() override { std::free(data_); }
@@ -430,9 +431,11 @@ class ColumnSink final : public SampleSink {
 
   void write(const Sample& row) override {
     if (rows_ == capacity_) reserve(2 * capacity_);
-    double values[kTrajectoryColumnCount + kRotorColumnCount];
+    double values[kTrajectoryColumnCount + kRotorColumnCount + kMotorColumnCount];
     trajectory_values(row, signs_.next(row), values);
     if (width_ > kTrajectoryColumnCount) rotor_values(row, values + kTrajectoryColumnCount);
+    if (width_ > kTrajectoryColumnCount + kRotorColumnCount)
+      motor_values(row, values + kTrajectoryColumnCount + kRotorColumnCount);
     for (std::size_t c = 0; c < width_; ++c) data_[c * capacity_ + rows_] = values[c];
     last_ = row;
     ++rows_;
@@ -537,6 +540,9 @@ Simulated simulate(const std::string& path, const std::optional<std::string>& te
 
 // One run, with the rows in memory (a ColumnSink over one buffer, sized by
 // the scenario's output grid, which is known once the scenario is loaded).
+// True when the scenario's rotors lag (docs/model.md §15): rows carry omega1..4.
+bool has_motor_lag(const Scenario& s) { return s.vehicle.rotors && s.vehicle.rotors->time_constant > 0.0; }
+
 // `law`, `state`, `reference`: a Python law and the objects it is handed
 // (None: the scenario's controller).
 py::dict run(const std::string& path, const std::optional<std::string>& text, const std::string& source_name,
@@ -548,7 +554,7 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   SinkFactory make_sink = [&](const Scenario& scenario) -> SampleSink* {
     const RunSettings grid = RunSettings::from(scenario.simulation);
     sink.emplace(static_cast<std::size_t>(OutputGrid(grid.t0, grid.t_final, grid.output_step).size()) + 16,
-                 scenario.vehicle.rotors.has_value());
+                 scenario.vehicle.rotors.has_value(), has_motor_lag(scenario));
     return &*sink;
   };
   const Simulated s = simulate(path, text, source_name, overrides, make_sink, {}, python_law);
@@ -562,6 +568,7 @@ py::dict run(const std::string& path, const std::optional<std::string>& text, co
   out["status"] = status_name(result.status);
   out["reason"] = result.reason;
   out["rotors"] = s.scenario.vehicle.rotors.has_value();
+  out["motors"] = has_motor_lag(s.scenario);
   out["data"] = sink->release();
   out["name"] = s.scenario.name;
   out["integrator"] = result.integrator;
@@ -773,6 +780,11 @@ PYBIND11_MODULE(_core, m) {
   m.def("rotor_columns", [] {
     py::list out;
     for (std::string_view name : rotor_columns()) out.append(std::string(name));
+    return out;
+  });
+  m.def("motor_columns", [] {
+    py::list out;
+    for (std::string_view name : motor_columns()) out.append(std::string(name));
     return out;
   });
   m.def("columns", [] {

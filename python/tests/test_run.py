@@ -64,6 +64,19 @@ def test_rotor_columns_equal_cli(cli, tmp_path, mixer):
     assert without_wall(r.summary) == without_wall(json.loads((tmp_path / "summary.json").read_text()))
 
 
+def test_motor_columns_equal_cli(cli, tmp_path):
+    # Motor lag (vehicle.rotors.time_constant > 0): omega1..4 follow the
+    # rotor columns, and rotor1..4 are k_f omega^2 (Crazyflie: k_f = 2.3e-8).
+    cli("run", "scenarios/crazyflie_flip.toml", "--set", "vehicle.rotors.time_constant=0.072", "--out", tmp_path)
+    r = qb.run("scenarios/crazyflie_flip.toml", set={"vehicle.rotors.time_constant": 0.072})
+    expected = read_csv_columns(tmp_path / "trajectory.csv")
+    assert list(expected) == list(r.columns) == list(qb.columns) + list(qb.rotor_columns) + list(qb.motor_columns)
+    for name, values in expected.items():
+        assert np.array_equal(r.columns[name], values, equal_nan=True), name
+    assert np.allclose(r.columns["rotor1"], 2.3e-8 * r.columns["omega1"] ** 2, rtol=1e-14, atol=0.0)
+    assert r.state.shape == (len(r), 18)  # p, v, R, Omega: the rotor speeds are columns
+
+
 def _has_pandas():
     return importlib.util.find_spec("pandas") is not None
 

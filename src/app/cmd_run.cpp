@@ -40,7 +40,7 @@ int execute_run(const RunOptions& o) {
   const std::unique_ptr<OutputDir> dir = prepare_output_or_exit(out_dir);
   std::optional<TrajectoryFile> trajectory;
   try {
-    trajectory.emplace(*dir / "trajectory.csv", loop.mixer() != nullptr);
+    trajectory.emplace(*dir / "trajectory.csv", loop.mixer() != nullptr, loop.has_motors());
   } catch (const std::exception& e) {
     throw Exit{kExitBadInput, e.what()};
   }

@@ -120,7 +120,13 @@ MixerOutput Mixer::prioritized(double f, const Vec3& M) const {
 }
 
 Vec4 Mixer::speed_command(const Vec4& thrust) const {
-  return (thrust.array() / spec_.thrust_coefficient).sqrt();
+  return (thrust.array().max(0.0) / spec_.thrust_coefficient).sqrt();
+}
+
+double hover_rotor_speed(const Vehicle& vehicle) {
+  const RotorSpec& r = *vehicle.rotors;
+  const double hover = std::sqrt(vehicle.mass * vehicle.gravity / (4.0 * r.thrust_coefficient));
+  return std::clamp(hover, r.speed_min, r.speed_max);
 }
 
 MixerPiece Mixer::piece_of(const Vec4& request) const {

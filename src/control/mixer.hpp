@@ -16,6 +16,7 @@
 #pragma once
 
 #include "model/scenario.hpp"
+#include "model/state.hpp"
 
 #include <Eigen/Core>
 
@@ -23,7 +24,6 @@
 
 namespace quadbench {
 
-using Vec4 = Eigen::Vector4d;
 using Mat4 = Eigen::Matrix4d;
 
 // Which of the prioritized mixer's steps produced the thrusts (clip:
@@ -80,6 +80,11 @@ inline constexpr int kClipMargins = 8;
 // mixer by at most 1e-12 (T_max − T_min) in a rotor's thrust.
 inline constexpr double kMixerMarginSlack = 1e-12;
 
+// The rotor speed of hover, T_i = m g / 4 on every rotor: √(m g / (4 k_f)),
+// clamped to [ω_min, ω_max] (a vehicle that cannot hover starts at its
+// limit).  The motor states' default start (docs/model.md §15).
+double hover_rotor_speed(const Vehicle& vehicle);
+
 class Mixer {
  public:
   explicit Mixer(const RotorSpec& spec);
@@ -99,7 +104,9 @@ class Mixer {
   // The thrusts for the request (f, M) by the spec's mixer.  Allocates
   // nothing (a field evaluation calls it).
   MixerOutput mix(double f, const Vec3& M) const;
-  // ω_cmd,i = √(T_i / k_f).
+  // ω_cmd,i = √(T_i / k_f), with T_i below 0 read as 0: a piece's formula
+  // may leave a rotor at T_min = 0 by up to kMixerMarginSlack·(T_max − T_min)
+  // on the wrong side, where the square root would be NaN.
   Vec4 speed_command(const Vec4& thrust) const;
 
   // The piece mix() takes at the request r = [f; Mx; My; Mz].

@@ -48,10 +48,10 @@ struct StepControl {
 //                                               // made it
 //   void interpolate(double t, State& x);       // the Stepper's
 // and uses K_[0..kSlots) for its stage rates (K_[0] is set here).
-template <bool Group, int kSlots, class Derived>
+template <bool Group, bool Motors, int kSlots, class Derived>
 class AdaptiveRkStepper : public OneStepMethod {
  public:
-  using C = Chart<Group>;
+  using C = Chart<Group, Motors>;
   using Increment = typename C::Increment;
 
   explicit AdaptiveRkStepper(double fixed_step) : fixed_(fixed_step) {}
@@ -77,7 +77,7 @@ class AdaptiveRkStepper : public OneStepMethod {
     K_[0] = C::rate(x0_, e0_->tangent, Increment::Zero());
     if (fixed_ > 0.0) h_ = origin_ + static_cast<double>(k_ + 1) * fixed_ - t0_;
     if (h_ == 0.0)
-      h_ = initial_step<Group>(*field_, t0_, x0_, e0_->tangent, K_[0], t_limit - t0_, atol_, rtol_,
+      h_ = initial_step<Group, Motors>(*field_, t0_, x0_, e0_->tangent, K_[0], t_limit - t0_, atol_, rtol_,
                                Derived::kOrder);
     constexpr StepControl ctl = Derived::kControl;
     bool rejected = false;
@@ -163,15 +163,17 @@ class AdaptiveRkStepper : public OneStepMethod {
   double h_ = 0.0, err_old_ = 1e-4;
 };
 
-// A pair's run: its stepper in the group or the flat form through the driver.
-template <template <bool> class PairStepper>
+// A pair's run: its stepper in the group or the flat form through the
+// driver, with or without the motor states (docs/model.md §15; the caller
+// chooses by ClosedLoop::has_motors).
+template <template <bool, bool> class PairStepper, bool Motors>
 RunResult run_pair(const ClosedLoop& loop, const RunSettings& settings, bool group, double fixed_step,
                    const std::string& name) {
   if (group) {
-    PairStepper<true> stepper(fixed_step);
+    PairStepper<true, Motors> stepper(fixed_step);
     return integrate(loop, settings, stepper, name);
   }
-  PairStepper<false> stepper(fixed_step);
+  PairStepper<false, Motors> stepper(fixed_step);
   return integrate(loop, settings, stepper, name);
 }
 

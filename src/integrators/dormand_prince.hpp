@@ -12,6 +12,9 @@ struct DormandPrincePair {
   // fixed_step > 0: that fixed step, no error control.
   static RunResult run(const ClosedLoop& loop, const RunSettings& settings, bool group, double fixed_step,
                        const std::string& name);
+  // The same with motor lag (the loop's has_motors()): run() calls it.
+  static RunResult run_with_motors(const ClosedLoop& loop, const RunSettings& settings, bool group,
+                                   double fixed_step, const std::string& name);
 };
 
 using DormandPrinceIntegrator = AdaptiveRkIntegrator<DormandPrincePair>;

@@ -10,15 +10,17 @@ namespace quadbench {
 template <const auto& Tab>
 void ExplicitRungeKutta<Tab>::step(const FieldContext& f, double t, double h, const State& x, const Tangent& f0,
                                    State& x1) const {
-  std::array<Rate, S> k;  // not zero-filled: every entry is written before it is read
-  k[0].set(x, f0);
-  if constexpr (S > 1) {
-    State Yi;
-    [&]<std::size_t... I>(std::index_sequence<I...>) {
-      ((combine<I + 1>(x, h, k, Yi), k[I + 1].set(Yi, f(t + Tab.c[I + 1] * h, Yi))), ...);
-    }(std::make_index_sequence<S - 1>{});
-  }
-  combine<S>(x, h, k, x1);
+  with_motors(f, [&](auto motors) {
+    std::array<Rate, S> k;  // not zero-filled: every entry is written before it is read
+    k[0].set(x, f0, motors);
+    if constexpr (S > 1) {
+      State Yi;
+      [&]<std::size_t... I>(std::index_sequence<I...>) {
+        ((combine<I + 1>(x, h, k, Yi, motors), k[I + 1].set(Yi, f(t + Tab.c[I + 1] * h, Yi), motors)), ...);
+      }(std::make_index_sequence<S - 1>{});
+    }
+    combine<S>(x, h, k, x1, motors);
+  });
 }
 
 template class ExplicitRungeKutta<kEulerTableau>;
@@ -30,7 +32,7 @@ void ProjectedKernel::step(const FieldContext& f, double t, double h, const Stat
   x1.R = lie::project_to_so3(x1.R);
 }
 
-void EulerPaper::step(const FieldContext&, double, double h, const State& x, const Tangent& f0, State& next) const {
+void EulerPaper::step(const FieldContext& f, double, double h, const State& x, const Tangent& f0, State& next) const {
   const Tangent& F = f0;
   next.w = x.w + h * F.w_dot;
   const Mat3 D = lie::cayley_increment((0.5 * h) * next.w);
@@ -38,6 +40,7 @@ void EulerPaper::step(const FieldContext&, double, double h, const State& x, con
   next.R += x.R;
   next.v = x.v + h * F.v_dot;
   next.p = x.p + h * next.v;
+  if (f.loop().has_motors()) next.rotor_speed = x.rotor_speed + h * F.rotor_speed_dot;  // once a step
 }
 
 }  // namespace quadbench

@@ -11,6 +11,14 @@ namespace quadbench {
 StepKernel::Outcome LieGroupVariational::advance(const FieldContext& f, double t, double t1, const State& x,
                                                  const Evaluation& e0, State& x1, Evaluation& e1,
                                                  std::string& reason) const {
+  return f.loop().has_motors() ? advance_with<true>(f, t, t1, x, e0, x1, e1, reason)
+                               : advance_with<false>(f, t, t1, x, e0, x1, e1, reason);
+}
+
+template <bool Motors>
+StepKernel::Outcome LieGroupVariational::advance_with(const FieldContext& f, double t, double t1, const State& x,
+                                                      const Evaluation& e0, State& x1, Evaluation& e1,
+                                                      std::string& reason) const {
   const double h = t1 - t;
   const Mat3& J = f.loop().scenario().vehicle.inertia;
   // Newton's start from J⁻¹ of the closed loop (computed once per run) and
@@ -83,19 +91,43 @@ StepKernel::Outcome LieGroupVariational::advance(const FieldContext& f, double t
   const Mat3 half_h_J_inv = (0.5 * h) * J_inv;
   x1.w = w_base + half_h_J_inv * M0;
   x1.v = v_base + (0.5 * h) * e0.tangent.v_dot;
+  // Motor lag (docs/model.md §11, §15): the rotor speeds by the trapezoidal
+  // rule, ω_{k+1} = ω_k + (h/2)(ω̇_k + (ω_cmd,k+1 − ω_{k+1})/τ), solved
+  // exactly in its linear part, ω_{k+1} = (ω_base + a ω_cmd,k+1)/(1 + a) with
+  // a = h/(2τ), so that a stiff τ ≪ h costs the sweeps nothing; ω_cmd,k+1
+  // (the mixer's, from the law, which reads no ω) is iterated with Ω and v.
+  // The predictor takes ω_cmd,k = ω_k + τ ω̇_k.
+  [[maybe_unused]] Vec4 r_base;
+  [[maybe_unused]] double a = 0.0;
+  if constexpr (Motors) {
+    const double tau = f.loop().motor_time_constant();
+    a = 0.5 * h / tau;
+    r_base = x.rotor_speed + (0.5 * h) * e0.tangent.rotor_speed_dot;
+    x1.rotor_speed = (r_base + a * (x.rotor_speed + tau * e0.tangent.rotor_speed_dot)) / (1.0 + a);
+  }
   double change = 0.0;
   int sweep = 1;
   for (; sweep <= kVelocityMaxIterations; ++sweep) {
     if (!(x1.v.allFinite() && x1.w.allFinite())) break;  // diverged
+    if constexpr (Motors)
+      if (!x1.rotor_speed.allFinite()) break;
     f.evaluate_into(t1, x1, e1);  // built in place, not copied (FieldContext::evaluate_into)
     const Vec3 w_next = w_base + half_h_J_inv * e1.torque;
     const Vec3 v_next = v_base + (0.5 * h) * e1.tangent.v_dot;
     const double dw = (w_next - x1.w).lpNorm<Eigen::Infinity>() / (1.0 + w_next.lpNorm<Eigen::Infinity>());
     const double dv = (v_next - x1.v).lpNorm<Eigen::Infinity>() / (1.0 + v_next.lpNorm<Eigen::Infinity>());
     change = std::max(dw, dv);
+    [[maybe_unused]] Vec4 r_next;
+    if constexpr (Motors) {
+      r_next = (r_base + a * f.loop().rotor_speed_command(e1)) / (1.0 + a);
+      const double dr =
+          (r_next - x1.rotor_speed).lpNorm<Eigen::Infinity>() / (1.0 + r_next.lpNorm<Eigen::Infinity>());
+      change = std::max(change, dr);
+    }
     if (change <= kVelocityTolerance) return Outcome::done_with_end_field;  // e1 is at x1
     x1.w = w_next;
     x1.v = v_next;
+    if constexpr (Motors) x1.rotor_speed = r_next;
   }
   std::ostringstream s;
   s << "lgvi: the velocity update under feedback (docs/model.md §11 (2)-(3)) did not converge in "
@@ -119,6 +151,7 @@ void LieGroupVariational::step(const FieldContext& f, double t, double h, const 
     x1.v.setConstant(nan);
     x1.R.setConstant(nan);
     x1.w.setConstant(nan);
+    x1.rotor_speed.setConstant(nan);
   }
 }
 

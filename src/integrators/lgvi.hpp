@@ -111,6 +111,11 @@ class LieGroupVariational final : public StepKernel {
   }
 
  private:
+  // advance() with or without motor lag (docs/model.md §15), chosen once a
+  // step: without it the rotor speeds are not touched at all.
+  template <bool Motors>
+  Outcome advance_with(const FieldContext& f, double t, double t1, const State& x, const Evaluation& e0, State& x1,
+                       Evaluation& e1, std::string& reason) const;
   // Φ(f) above; leaves J·c in Jc.
   static Vec3 cayley_residual(const Mat3& J, const Vec3& c, const Vec3& g, Vec3& Jc) {
     Jc = J * c;

@@ -4,6 +4,12 @@
 // methods move R by right multiplication with exponentials of body-frame
 // increments (R stays on SO(3) to round-off) and act additively on
 // p, v, Ω — so on R^n each reduces to its underlying Runge–Kutta method.
+// The rotor speeds (State::rotor_speed, docs/model.md §15) are Euclidean
+// like p, v, Ω in every method, carried by the same sums when the loop has
+// motor lag.  Each kernel's step is compiled twice, with and without them
+// (with_motors, chosen once a step): without, they are zero in every state
+// and no kernel touches them, so the 18-number path does the arithmetic it
+// did before motors existed.
 #pragma once
 
 #include "integrators/fixed_step.hpp"
@@ -16,6 +22,17 @@
 #include <utility>
 
 namespace quadbench {
+
+// body(std::true_type{}) when the loop has motor lag (ClosedLoop::has_motors),
+// body(std::false_type{}) otherwise: the kernels' helpers take the type as
+// their `motors` argument and test it with `if constexpr`.
+template <class Body>
+inline void with_motors(const FieldContext& f, Body&& body) {
+  if (f.loop().has_motors())
+    body(std::true_type{});
+  else
+    body(std::false_type{});
+}
 
 // An explicit Butcher tableau: a strictly lower triangular.
 template <int S>
@@ -96,11 +113,14 @@ class ExplicitRungeKutta final : public StepKernel {
   struct Rate {
     Vec3 p, v, w;
     Mat3 R;
-    void set(const State& y, const Tangent& F) {
+    Vec4 r;  // with motors only
+    template <class Motors>
+    void set(const State& y, const Tangent& F, Motors) {
       p = F.p_dot;
       v = F.v_dot;
       R = rotation_rate(y.R, F.omega);
       w = F.w_dot;
+      if constexpr (Motors::value) r = F.rotor_speed_dot;
     }
   };
   // Row `Row` of the weights (a's rows for the stages, Row == S: b) and the
@@ -120,9 +140,10 @@ class ExplicitRungeKutta final : public StepKernel {
   static constexpr auto nonzero_terms() {
     return nonzero_indices<Row == S ? S : Row, RowWeights<Row>>();
   }
-  // out = x + Σ_j (h·w_j)·k_j over the row's nonzero weights, in j order.
-  template <int Row>
-  static void combine(const State& x, double h, const std::array<Rate, S>& k, State& out) {
+  // out = x + Σ_j (h·w_j)·k_j over the row's nonzero weights, in j order
+  // (the rotor speeds with motors only).
+  template <int Row, class Motors>
+  static void combine(const State& x, double h, const std::array<Rate, S>& k, State& out, Motors) {
     static constexpr auto terms = nonzero_terms<Row>();
     if constexpr (terms.empty()) {
       out = x;
@@ -132,6 +153,7 @@ class ExplicitRungeKutta final : public StepKernel {
         out.v = (x.v + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].v));
         out.R = (x.R + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].R));
         out.w = (x.w + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].w));
+        if constexpr (Motors::value) out.rotor_speed = (x.rotor_speed + ... + ((h * weight<Row>(terms[Q])) * k[terms[Q]].r));
       }(std::make_index_sequence<terms.size()>{});
     }
   }
@@ -156,11 +178,14 @@ class ProjectedKernel final : public StepKernel {
 
 // ------------------------------------------------------- group methods --
 
-// Body-frame increments on SO(3) × R^9: u acts as R·exp(hat(u)), the rest add.
-// No default member initialisers: every sum writes its first term whole.
+// Body-frame increments on SO(3) × R^9 (× R^4 with motors): u acts as
+// R·exp(hat(u)), the rest (p, v, Ω and the rotor speeds r) add.
+// No default member initialisers: every sum writes its first term whole
+// (r with motors only).
 struct GroupIncrement {
   Vec3 p, v, u, w;
-  static GroupIncrement zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()}; }
+  Vec4 r;
+  static GroupIncrement zero() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec4::Zero()}; }
 };
 
 // d = Σ_{j<N} (h·w(j))·rate(j) over the nonzero weights w(j) (constexpr), in
@@ -168,8 +193,8 @@ struct GroupIncrement {
 // first term is assigned rather than added to zero, which saves the
 // zero-fill and its 12 additions; the values are the same but for the sign
 // of an exact zero.
-template <int N, class Weight, class RateOf>
-inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& d) {
+template <int N, class Weight, class RateOf, class Motors>
+inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& d, Motors) {
   bool first = true;
   static_for<N>([&](auto j) {
     if constexpr (w(j) != 0.0) {
@@ -180,24 +205,28 @@ inline void weighted_increment(double h, Weight w, RateOf rate, GroupIncrement& 
         d.v = s * r.v_dot;
         d.u = s * r.omega;
         d.w = s * r.w_dot;
+        if constexpr (Motors::value) d.r = s * r.rotor_speed_dot;
         first = false;
       } else {
         d.p += s * r.p_dot;
         d.v += s * r.v_dot;
         d.u += s * r.omega;
         d.w += s * r.w_dot;
+        if constexpr (Motors::value) d.r += s * r.rotor_speed_dot;
       }
     }
   });
   if (first) d = GroupIncrement::zero();
 }
 
-// y = x ⊕ d (y must not be x).
-inline void apply(const State& x, const GroupIncrement& d, State& y) {
+// y = x ⊕ d (y must not be x); the rotor speeds with motors only.
+template <class Motors>
+inline void apply(const State& x, const GroupIncrement& d, State& y, Motors) {
   y.p = x.p + d.p;
   y.v = x.v + d.v;
   y.R.noalias() = x.R * lie::exp(d.u);
   y.w = x.w + d.w;
+  if constexpr (Motors::value) y.rotor_speed = x.rotor_speed + d.r;
 }
 
 // Runge–Kutta–Munthe-Kaas (Munthe-Kaas 1998) on SO(3) × R^9:
@@ -248,24 +277,28 @@ class CrouchGrossman final : public StepKernel {
   // from step to step (the ballistic phase of hybrid_flip: v̇ = −g e3) they
   // round the same way every step and add up over the T/h steps instead of
   // averaging out: the error curve turned upward as h → 0.
-  template <std::size_t N, class Weight>
-  static void compose(const State& x, double h, Weight w, const std::array<Tangent, S>& F, State& y) {
+  template <std::size_t N, class Weight, class Motors>
+  static void compose(const State& x, double h, Weight w, const std::array<Tangent, S>& F, State& y, Motors) {
     Vec3 dp, dv, dw;
+    [[maybe_unused]] Vec4 dr;  // with motors only
     static_for<N>([&](auto j) {
       const double s = h * w(j);
       if constexpr (j == 0) {
         dp = s * F[j].p_dot;
         dv = s * F[j].v_dot;
         dw = s * F[j].w_dot;
+        if constexpr (Motors::value) dr = s * F[j].rotor_speed_dot;
       } else {
         dp += s * F[j].p_dot;
         dv += s * F[j].v_dot;
         dw += s * F[j].w_dot;
+        if constexpr (Motors::value) dr += s * F[j].rotor_speed_dot;
       }
     });
     y.p = x.p + dp;
     y.v = x.v + dv;
     y.w = x.w + dw;
+    if constexpr (Motors::value) y.rotor_speed = x.rotor_speed + dr;
     if constexpr (N == 1) {
       y.R.noalias() = x.R * lie::exp((h * w(0)) * F[0].omega);
     } else {
@@ -320,15 +353,16 @@ class CommutatorFree4 final : public StepKernel {
   }
   // y·exp(h Σ_{j<N} w_j F_j) on SO(3), additive on the rest; zero weights
   // are skipped at compile time.
-  template <int Row, int N>
-  static void increment(const std::array<Tangent, 4>& F, double h, GroupIncrement& d) {
-    weighted_increment<N>(h, [](auto j) { return weight<Row>(j); }, [&](auto j) -> const Tangent& { return F[j]; }, d);
+  template <int Row, int N, class Motors>
+  static void increment(const std::array<Tangent, 4>& F, double h, GroupIncrement& d, Motors motors) {
+    weighted_increment<N>(
+        h, [](auto j) { return weight<Row>(j); }, [&](auto j) -> const Tangent& { return F[j]; }, d, motors);
   }
-  template <int Row, int N>
-  static void advance(const State& x, const std::array<Tangent, 4>& F, double h, State& y) {
+  template <int Row, int N, class Motors>
+  static void advance(const State& x, const std::array<Tangent, 4>& F, double h, State& y, Motors motors) {
     GroupIncrement d;
-    increment<Row, N>(F, h, d);
-    apply(x, d, y);
+    increment<Row, N>(F, h, d, motors);
+    apply(x, d, y, motors);
   }
 };
 
@@ -336,6 +370,8 @@ class CommutatorFree4 final : public StepKernel {
 // current state, then Ω ← Ω + hΩ̇, then q ← normalise(q + h·½ q⊗(0, Ω_new))
 // (docs/paper.md §2 sign), then v ← v + h v̇, then p ← p + h v_new.  Order 1 (a
 // symplectic-Euler-like splitting); 1 evaluation per step, R kept on SO(3).
+// The rotor speeds (motor lag, which the paper has not got) take an
+// explicit Euler step, ω ← ω + h ω̇, like v.
 //
 // The quaternion update is computed on R without the round trip
 // R → q → R: q + (h/2)·q⊗(0, Ω) = q⊗(1, hΩ/2), and |q⊗p| = |p| for a unit
@@ -346,7 +382,7 @@ class CommutatorFree4 final : public StepKernel {
 // (bench/FIELD_SPEEDUP.md, 'methods.hpp').
 class EulerPaper final : public StepKernel {
  public:
-  [[gnu::flatten]] void step(const FieldContext&, double, double h, const State& x, const Tangent& f0,
+  [[gnu::flatten]] void step(const FieldContext& f, double, double h, const State& x, const Tangent& f0,
                               State& next) const override;
   int stages() const override { return 1; }
   int exponentials() const override { return 0; }

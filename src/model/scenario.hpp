@@ -50,7 +50,7 @@ struct RotorSpec {
   double torque_coefficient = 0.0;       // k_m (N·m/(rad/s)²)
   double speed_min = 0.0;                // ω_min (rad/s)
   double speed_max = 0.0;                // ω_max (rad/s)
-  double time_constant = 0.0;            // τ (s): 0 = rotor speed follows its command
+  double time_constant = 0.0;            // τ (s): 0 = rotor speed follows its command; > 0: motor states
   MixerKind mixer = MixerKind::clip;
 };
 
@@ -209,6 +209,9 @@ struct InitialState {
   // give the same R but opposite initial h.
   std::optional<std::array<double, 4>> attitude_quaternion;
   Vec3 angular_velocity = Vec3::Zero();
+  // initial.rotor_speeds (rad/s): ω1..ω4 at t = 0 with motor lag
+  // (vehicle.rotors.time_constant > 0, docs/model.md §15); absent: hover.
+  std::optional<std::array<double, 4>> rotor_speeds;
 };
 
 // ---------------------------------------------------------------- sensor --

@@ -830,11 +830,37 @@ class Validator : public toml_reader::Reader {
         }
       } else if (k.type == sk::Type::attitude) {
         sc.initial.attitude = attitude(it, sc.initial.attitude_quaternion);
+      } else if (k.name == "initial.rotor_speeds") {
+        read_rotor_speeds(it, k, sc);
       } else {
         return false;
       }
       return true;
     });
+  }
+
+  // initial.rotor_speeds (docs/model.md §15), after [vehicle]: the motor
+  // states' start, which exist only with motor lag, within the rotors'
+  // speed limits.
+  void read_rotor_speeds(const Tbl& it, const sk::Key& k, Scenario& sc) const {
+    const toml::node* n = opt(it, k.leaf());
+    if (!n) return;
+    const std::string key(k.name);
+    const RotorSpec* r = sc.vehicle.rotors ? &*sc.vehicle.rotors : nullptr;
+    if (!r || !(r->time_constant > 0.0))
+      fail(n, key,
+           std::string("needs motor lag, vehicle.rotors.time_constant > 0") +
+               (r ? " (got 0)" : " (there is no [vehicle.rotors])") +
+               ": only then are the rotor speeds states; otherwise they follow their commands. Remove it, or give "
+               "the time constant");
+    const std::array<double, 4> w = numbers<4>(*n, key);
+    const toml::array& a = *n->as_array();
+    for (std::size_t i = 0; i < 4; ++i)
+      if (!(w[i] >= r->speed_min && w[i] <= r->speed_max))
+        fail(&a[i], key + "[" + std::to_string(i) + "]",
+             "must be within [speed_min, speed_max] = [" + fmt_num(r->speed_min) + ", " + fmt_num(r->speed_max) +
+                 "] rad/s, got " + fmt_num(w[i]));
+    sc.initial.rotor_speeds = w;
   }
 
   Mat3 attitude(const Tbl& it, std::optional<std::array<double, 4>>& quaternion) const {

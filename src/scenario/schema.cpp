@@ -124,6 +124,11 @@ std::vector<Key> make_table() {
    .range = {.min = {.value = {}, .open = true, .ref = "speed_min"}}, .unit = "rad/s",
    .doc = "ω_max: `T_max = k_f ω_max²`; must exceed `speed_min`",
    .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::speed_max>()},
+  {.name = "vehicle.rotors.time_constant", .type = Type::number, .range = kNonNegative, .unit = "s",
+   .doc = "τ, the motors' first-order lag: `0` the rotor speeds follow their commands at once; `> 0` the state "
+          "gains the four rotor speeds, `ω̇_i = (ω_cmd,i − ω_i)/τ`, and the rotors deliver `k_f ω_i²` "
+          "(docs/model.md §15). A small τ makes the closed loop stiff (eigenvalue ≈ `−1/τ`)",
+   .default_text = "`0.0`", .store = in<&S::vehicle, &Vehicle::rotors, &RotorSpec::time_constant>()},
   {.name = "vehicle.rotors.mixer", .type = Type::choice, .choices = {"clip", "prioritized"},
    .doc = "`\"clip\"`: each rotor of `B⁻¹[f; M]` clamped; `\"prioritized\"`: roll and pitch first, then "
           "collective, then yaw (Faessler, Falanga & Scaramuzza 2017). Every change of the mixer's piece is the "
@@ -284,6 +289,10 @@ std::vector<Key> make_table() {
    .doc = "world frame", .store = in<&S::initial, &InitialState::velocity>()},
   {.name = "initial.angular_velocity", .type = Type::vec3, .need = Need::required, .unit = "rad/s",
    .doc = "body frame", .store = in<&S::initial, &InitialState::angular_velocity>()},
+  {.name = "initial.rotor_speeds", .type = Type::array, .unit = "rad/s",
+   .doc = "`[ω1, ω2, ω3, ω4]`, each in `[speed_min, speed_max]`: the motor states at `t = 0` (docs/model.md §15). "
+          "Only with `vehicle.rotors.time_constant > 0`: at τ = 0 the rotor speeds are not states (refused)",
+   .default_text = "hover, `T_i = m g / 4`: `ω_i = √(m g / (4 k_f))`", .shown_type = "array of 4 floats"},
   {.name = "initial.attitude", .type = Type::attitude, .need = Need::required,
    .doc = "a table with exactly ONE of the forms below (mixing two is refused)"},
   {.name = "initial.attitude.axis", .type = Type::vec3, .need = Need::conditional, .when = "with `angle_deg`",

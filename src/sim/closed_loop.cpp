@@ -222,6 +222,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
   // hence the whole field.
   if (scenario_.vehicle.rotors) {
     mixer_.emplace(*scenario_.vehicle.rotors);
+    motor_time_constant_ = scenario_.vehicle.rotors->time_constant;
     for (int slot = 0; slot < mixer_->margin_count(); ++slot)
       state_events_.push_back({K::rotor_saturation, slot, "rotor_saturation"});
     events_need_field_ = true;
@@ -264,6 +265,16 @@ State ClosedLoop::initial_state() const {
   x.v = scenario_.initial.velocity;
   x.R = scenario_.initial.attitude;
   x.w = scenario_.initial.angular_velocity;
+  // docs/model.md §15: the rotor speeds start where initial.rotor_speeds
+  // puts them, by default at hover, T_i = m g / 4, within [ω_min, ω_max].
+  if (has_motors()) {
+    if (scenario_.initial.rotor_speeds) {
+      const auto& w0 = *scenario_.initial.rotor_speeds;
+      x.rotor_speed = Vec4(w0[0], w0[1], w0[2], w0[3]);
+    } else {
+      x.rotor_speed.setConstant(hover_rotor_speed(scenario_.vehicle));
+    }
+  }
   return x;
 }
 

@@ -82,12 +82,18 @@ struct Evaluation {
   bool has_outputs = true;
   ControlOutput control;       // raw commands and errors
   // [vehicle.rotors] (docs/model.md §15): T_d = B⁻¹[f; M] of the law's
-  // request and the thrusts T the mixer applies (thrust, torque = B·T).
-  // A later motor model keeps rotor speeds as states; these stay the
-  // commanded and the applied thrusts.
+  // request, the thrusts T of the mode's mixer piece (what the motors are
+  // commanded, ω_cmd = √(T/k_f)) and the thrusts applied (thrust, torque =
+  // B·applied): the mixer's T at τ = 0, k_f ω² of the rotor-speed states
+  // with motor lag (τ > 0).  The three are set where `rotors` is, and are
+  // not initialised otherwise (read nowhere then): an evaluation without
+  // rotors, the hot path of every other scenario, does not zero-fill them.
+  // `{}` is Eigen's default constructor, which leaves the entries unset.
   bool rotors = false;
-  Vec4 rotor_command = Vec4::Zero();
-  Vec4 rotor_thrust = Vec4::Zero();
+  bool motors = false;  // rotors with motor lag: the state's rotor speeds are the applied ones' source
+  Vec4 rotor_command{};
+  Vec4 rotor_mixed{};
+  Vec4 rotor_thrust{};
 };
 
 // A state event: a signed, O(1), smooth root function g(t, x) (tests/RELIABILITY.md
@@ -164,6 +170,19 @@ class ClosedLoop final : public ReferenceSource {
   State initial_state() const;
   // [vehicle.rotors]: the mixer (null without rotors).
   const Mixer* mixer() const { return mixer_ ? &*mixer_ : nullptr; }
+  // Motor lag (vehicle.rotors.time_constant τ > 0, docs/model.md §15): the
+  // state carries the four rotor speeds, State::rotor_speed, with
+  // ω̇_i = (ω_cmd,i − ω_i)/τ.  Flat methods then integrate the 22 numbers of
+  // pack<22> (ω in entries 18..21), the adaptive methods' error norms include
+  // them; without motors (no rotors, or τ = 0) there are 18 and the rotor
+  // speeds stay zero.
+  bool has_motors() const { return motor_time_constant_ > 0.0; }
+  // τ (s); 0 without motor states.
+  double motor_time_constant() const { return motor_time_constant_; }
+  // The flat packing's size: kMotorStateSize with motors, kStateSize otherwise.
+  int state_size() const { return has_motors() ? kMotorStateSize : kStateSize; }
+  // ω_cmd,i = √(T_i / k_f) of an evaluation's mixer thrusts (rotors only).
+  Vec4 rotor_speed_command(const Evaluation& e) const { return mixer_->speed_command(e.rotor_mixed); }
   // The law's request [f; M] in an evaluation (f = 0 in the cut-off),
   // which the mixer turns into rotor thrusts.
   static Vec4 rotor_request(const Evaluation& e) {
@@ -291,6 +310,9 @@ class ClosedLoop final : public ReferenceSource {
   Mode classify_limits(double t, const State& x, Mode mode, long* field_evals) const;
   // Applies the mixer to e's request in `mode` and completes e (rotors).
   void apply_rotors(double t, const State& x, const Mode& mode, bool cut, Evaluation& e) const;
+  // From e.rotor_mixed: the applied thrusts (the mixer's at τ = 0, k_f ω²
+  // with motor lag), the tangent and, with motors, ω̇.
+  void apply_rotor_thrusts(double t, const State& x, bool cut, Evaluation& e) const;
   // After a time event (the target or the sensed attitude may jump): the
   // lift re-anchored when ⟨qe, lift⟩ ≤ ½ and, past the jump set, the jump
   // taken there (docs/model.md §10's h⁺ = sgn(qe.w)).
@@ -323,6 +345,7 @@ class ClosedLoop final : public ReferenceSource {
   std::vector<StateEventInfo> state_events_;
   bool events_need_field_ = false;
   std::optional<Mixer> mixer_;  // [vehicle.rotors]
+  double motor_time_constant_ = 0.0;  // τ > 0: motor states (has_motors)
   std::vector<std::string> breakpoint_names_;
   // controller.rate: 1 at the breakpoints that are control samples.
   std::vector<char> control_sample_;

@@ -175,9 +175,27 @@ void ClosedLoop::apply_rotors(double t, const State& x, const Mode& mode, bool c
   const Vec4 request = rotor_request(e);
   e.rotors = true;
   e.rotor_command = mixer_->allocation_inverse() * request;
-  e.rotor_thrust = mixer_->thrust_in(mode.rotors, request);
+  e.rotor_mixed = mixer_->thrust_in(mode.rotors, request);
+  apply_rotor_thrusts(t, x, cut, e);
+}
+
+void ClosedLoop::apply_rotor_thrusts(double t, const State& x, bool cut, Evaluation& e) const {
+  if (!has_motors()) {
+    // τ = 0: the rotors deliver the mixer's thrusts at once.
+    e.rotor_thrust = e.rotor_mixed;
+    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
+    complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+    return;
+  }
+  // Motor lag: the rotors deliver k_f ω² of the rotor-speed states, and the
+  // speeds relax to the mixer's command, ω̇ = (ω_cmd − ω)/τ with
+  // ω_cmd = √(T/k_f) ∈ [ω_min, ω_max] (linear in ω: the stiff part, with
+  // eigenvalue −1/τ).  The law never reads ω (docs/model.md §15).
+  e.motors = true;
+  e.rotor_thrust = scenario_.vehicle.rotors->thrust_coefficient * x.rotor_speed.array().square();
   const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
   complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+  e.tangent.rotor_speed_dot = (rotor_speed_command(e) - x.rotor_speed) / motor_time_constant_;
 }
 
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
@@ -237,9 +255,8 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
     const Vec4 request = rotor_request(e);
     e.rotors = true;
     e.rotor_command = mixer_->allocation_inverse() * request;
-    e.rotor_thrust = mixer_->mix(request[0], request.tail<3>()).thrust;
-    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
-    complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+    e.rotor_mixed = mixer_->mix(request[0], request.tail<3>()).thrust;
+    apply_rotor_thrusts(t, x, cut, e);
     return e;
   }
   Vec3 torque = ctl.torque;

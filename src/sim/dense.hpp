@@ -1,7 +1,8 @@
 // Dense output between two step points (docs/model.md §12): cubic Hermite from the
 // states and the field at both ends, so that outputs and event location cost
 // no field evaluation.
-//   R^n parts (and every entry of a flat state): cubic Hermite from
+//   R^n parts (and every entry of a flat state; the rotor speeds of motor
+//   lag, docs/model.md §15, zero without it): cubic Hermite from
 //     (y_n, h f_n, y_{n+1}, h f_{n+1}).
 //   R on SO(3): R(θ) = R_n exp(ξ(θ)^), ξ the cubic Hermite in so(3) with
 //     ξ(0) = 0, ξ'(0) = hΩ_n, ξ(1) = L = log(R_nᵀR_{n+1}),
@@ -61,6 +62,7 @@ class HermiteInterpolant {
     out.p = b(x0.p, Vec3(h * f0_->p_dot), x1.p, Vec3(h * f1_->p_dot));
     out.v = b(x0.v, Vec3(h * f0_->v_dot), x1.v, Vec3(h * f1_->v_dot));
     out.w = b(x0.w, Vec3(h * f0_->w_dot), x1.w, Vec3(h * f1_->w_dot));
+    out.rotor_speed = b(x0.rotor_speed, Vec4(h * f0_->rotor_speed_dot), x1.rotor_speed, Vec4(h * f1_->rotor_speed_dot));
     if (geometry_ == Geometry::group) {
       const Vec3 xi = b.h10 * slope0_ + b.h01 * log_ + b.h11 * slope1_;
       out.R = x0.R * lie::exp(xi);

@@ -89,14 +89,14 @@ class RowWriter {
     const Mixer* mixer = loop_.mixer();
     if (mixer == nullptr || !s.rotors) return;
     // Located: the piece's rotors at a bound, and where one rotor's bound
-    // sets λ or δ, any rotor tied with it by symmetry (its thrust within
-    // 1e-9 of the range of that bound).  Naive: the rotors clipped.
+    // sets λ or δ, any rotor tied with it by symmetry (its mixer thrust
+    // within 1e-9 of the range of that bound).  Naive: the rotors clipped.
     std::array<int, 4> bound{0, 0, 0, 0};
     const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
     const MixerPiece& piece = s.mode.rotors;
     auto at = [&](int i, int side) {
       const double limit = side < 0 ? mixer->thrust_min() : mixer->thrust_max();
-      return std::abs(s.rotor_thrust[i] - limit) <= near;
+      return std::abs(s.rotor_mixed[i] - limit) <= near;
     };
     if (settings_.events == EventHandling::naive) {
       for (int i = 0; i < 4; ++i) bound[static_cast<std::size_t>(i)] = at(i, -1) ? -1 : (at(i, 1) ? 1 : 0);
@@ -107,7 +107,9 @@ class RowWriter {
           if (at(i, piece.bound_side)) bound[static_cast<std::size_t>(i)] = piece.bound_side;
     }
     if (!result_.rotors) result_.rotors.emplace();
-    result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_thrust) - s.request);
+    // The mixer's thrusts, not the lagging rotors' (docs/model.md §15): the
+    // wrench the mixer could not deliver.
+    result_.rotors->add(s.t, bound, mixer->wrench(s.rotor_mixed) - s.request);
   }
 
   const ClosedLoop& loop_;

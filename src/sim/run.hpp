@@ -100,10 +100,14 @@ struct Sample {
   Vec3 wd = Vec3::Zero();      // Ωd, the desired body rate the attitude law used
   double heading_margin = 1.0; // |b3d × b1c| the law saw (1 where the law has no heading singularity)
   // [vehicle.rotors] (docs/model.md §15): applied and commanded rotor
-  // thrusts (trajectory.csv's rotor1..4, rotor_cmd1..4) and the law's
-  // request [f; M] (summary.json's undelivered wrench).
+  // thrusts (trajectory.csv's rotor1..4, rotor_cmd1..4), the mixer's
+  // thrusts (Evaluation::rotor_mixed: the applied ones at τ = 0) and the
+  // law's request [f; M] (summary.json's time saturated and undelivered
+  // wrench).  With motor lag the rotor speeds are x.rotor_speed.
   bool rotors = false;
+  bool motors = false;  // with motor lag: trajectory.csv's omega1..4 (x.rotor_speed)
   Vec4 rotor_thrust = Vec4::Zero();
+  Vec4 rotor_mixed = Vec4::Zero();
   Vec4 rotor_command = Vec4::Zero();
   Vec4 request = Vec4::Zero();
 };

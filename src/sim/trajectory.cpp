@@ -85,7 +85,9 @@ namespace {
 void copy_rotors(const Evaluation& e, Sample& s) {
   if (!e.rotors) return;
   s.rotors = true;
+  s.motors = e.motors;
   s.rotor_thrust = e.rotor_thrust;
+  s.rotor_mixed = e.rotor_mixed;
   s.rotor_command = e.rotor_command;
   s.request = ClosedLoop::rotor_request(e);
 }

@@ -27,6 +27,12 @@ inline constexpr std::size_t kRotorColumnCount = 8;
 const std::array<std::string_view, kRotorColumnCount>& rotor_columns();
 // Their values for a row of a rotor-level run (Sample::rotors), in that order.
 void rotor_values(const Sample& s, double* out);
+// The columns a run with motor lag (vehicle.rotors.time_constant > 0) adds
+// after the rotor columns: the rotor speeds omega1..omega4 (rad/s), the
+// states x.rotor_speed (docs/model.md §15).
+inline constexpr std::size_t kMotorColumnCount = 4;
+const std::array<std::string_view, kMotorColumnCount>& motor_columns();
+void motor_values(const Sample& s, double* out);
 
 // The values of one row in column order (integer columns as exact doubles),
 // with `r` the row's continuous signs (ContinuousSigns::next of `s`).

@@ -107,7 +107,16 @@ void rotor_values(const Sample& s, double* out) {
   for (int i = 0; i < 4; ++i) out[4 + i] = s.rotor_command[i];
 }
 
-const char* TrajectoryFormatter::header(bool with_rotor_columns) {
+const std::array<std::string_view, kMotorColumnCount>& motor_columns() {
+  static constexpr std::array<std::string_view, kMotorColumnCount> names{"omega1", "omega2", "omega3", "omega4"};
+  return names;
+}
+
+void motor_values(const Sample& s, double* out) {
+  for (int i = 0; i < 4; ++i) out[i] = s.x.rotor_speed[i];
+}
+
+const char* TrajectoryFormatter::header(bool with_rotor_columns, bool with_motor_columns) {
   static const std::string text = [] {
     std::string h;
     for (const TrajectoryColumn& c : trajectory_columns()) {
@@ -123,6 +132,13 @@ const char* TrajectoryFormatter::header(bool with_rotor_columns) {
     for (std::string_view name : rotor_columns()) (h += ',') += name;
     return h + '\n';
   }();
+  static const std::string with_motors = [] {
+    std::string h = with_rotors;
+    h.pop_back();
+    for (std::string_view name : motor_columns()) (h += ',') += name;
+    return h + '\n';
+  }();
+  if (with_rotor_columns && with_motor_columns) return with_motors.c_str();
   return with_rotor_columns ? with_rotors.c_str() : text.c_str();
 }
 
@@ -139,6 +155,8 @@ void TrajectoryFormatter::append(std::string& out, const Sample& s) {
   if (rotors_) {
     for (int i = 0; i < 4; ++i) put_number(out, s.rotor_thrust[i]);
     for (int i = 0; i < 4; ++i) put_number(out, s.rotor_command[i]);
+    if (motors_)
+      for (int i = 0; i < 4; ++i) put_number(out, s.x.rotor_speed[i]);
   }
   out.back() = '\n';
 }
@@ -147,25 +165,26 @@ std::string trajectory_csv(const std::vector<Sample>& samples) {
   std::string out;
   out.reserve(samples.size() * 660 + 256);
   const bool rotors = !samples.empty() && samples.front().rotors;
-  out += TrajectoryFormatter::header(rotors);
-  TrajectoryFormatter format(rotors);
+  const bool motors = rotors && samples.front().motors;
+  out += TrajectoryFormatter::header(rotors, motors);
+  TrajectoryFormatter format(rotors, motors);
   for (const Sample& s : samples) format.append(out, s);
   return out;
 }
 
 namespace {
 
-// A row is at most 49 + 8 numbers of ≤ 24 characters: flush before the
+// A row is at most 49 + 8 + 4 numbers of ≤ 24 characters: flush before the
 // buffer could need to grow.
 constexpr std::size_t kBufferBytes = 1 << 20;
-constexpr std::size_t kRowRoom = (49 + 8) * 26;
+constexpr std::size_t kRowRoom = (kTrajectoryColumnCount + kRotorColumnCount + kMotorColumnCount) * 26;
 
 }  // namespace
 
-TrajectoryFile::TrajectoryFile(std::filesystem::path path, bool rotor_columns)
-    : file_(std::move(path)), format_(rotor_columns) {
+TrajectoryFile::TrajectoryFile(std::filesystem::path path, bool rotor_columns, bool motor_columns)
+    : file_(std::move(path)), format_(rotor_columns, motor_columns) {
   buffer_.reserve(kBufferBytes + kRowRoom);
-  buffer_ += TrajectoryFormatter::header(rotor_columns);
+  buffer_ += TrajectoryFormatter::header(rotor_columns, motor_columns);
 }
 
 TrajectoryFile::~TrajectoryFile() = default;

@@ -42,16 +42,20 @@ long sign_switches(const std::vector<Sample>& samples);
 // once `out` has room for a row (the streaming writer's hot path).
 // With rotor columns (a [vehicle.rotors] run, docs/model.md §15) eight more
 // follow the others: rotor1..rotor4 (applied T_i) and rotor_cmd1..rotor_cmd4
-// (T_d = B⁻¹[f; M]), N.
+// (T_d = B⁻¹[f; M]), N; with motor columns as well (motor lag, τ > 0) the
+// rotor speeds omega1..omega4 (rad/s) after those.
 class TrajectoryFormatter {
  public:
-  explicit TrajectoryFormatter(bool rotor_columns = false) : rotors_(rotor_columns) {}
-  static const char* header(bool with_rotor_columns = false);  // with its newline
+  explicit TrajectoryFormatter(bool rotor_columns = false, bool motor_columns = false)
+      : rotors_(rotor_columns), motors_(rotor_columns && motor_columns) {}
+  // With its newline; motor columns only with rotor columns.
+  static const char* header(bool with_rotor_columns = false, bool with_motor_columns = false);
   void append(std::string& out, const Sample& s);
 
  private:
   ContinuousSigns signs_;
   bool rotors_ = false;
+  bool motors_ = false;
 };
 
 // The whole trajectory.csv of `samples` in memory (compare, lyapunov, tests).
@@ -66,7 +70,7 @@ std::string trajectory_csv(const std::vector<Sample>& samples);
 class TrajectoryFile final : public SampleSink {
  public:
   // throws std::runtime_error naming the file
-  explicit TrajectoryFile(std::filesystem::path path, bool rotor_columns = false);
+  explicit TrajectoryFile(std::filesystem::path path, bool rotor_columns = false, bool motor_columns = false);
   ~TrajectoryFile() override;
   TrajectoryFile(const TrajectoryFile&) = delete;
   TrajectoryFile& operator=(const TrajectoryFile&) = delete;

@@ -53,10 +53,10 @@ int projection_callback(realtype /*t*/, N_Vector ycur, N_Vector corr, realtype /
   try {
     const State x = state_of(ycur);
     const Mat3 Rp = lie::project_to_so3(x.R);
-    auto c = Eigen::Map<FlatState>(N_VGetArrayPointer(corr));
-    c.setZero();
+    N_VConst(0.0, corr);  // only R's entries move (18 or 22 numbers)
+    double* c = N_VGetArrayPointer(corr);
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) c(6 + 3 * i + j) = Rp(i, j) - x.R(i, j);
+      for (int j = 0; j < 3; ++j) c[6 + 3 * i + j] = Rp(i, j) - x.R(i, j);
     return 0;
   } catch (...) {
     data->error = std::current_exception();
@@ -107,7 +107,8 @@ class CvodeStepper final : public sundials::SundialsStepper {
     // BDF: Newton with a dense direct solver (difference-quotient Jacobian).
     // Adams: fixed-point iteration, the usual choice for non-stiff problems.
     if (bdf_) {
-      A_.m = SUNDenseMatrix(kStateSize, kStateSize, context_.ctx);
+      const sunindextype n = NV_LENGTH_S(y);  // 18, or 22 with motor states
+      A_.m = SUNDenseMatrix(n, n, context_.ctx);
       LS_.s = SUNLinSol_Dense(y, A_.m, context_.ctx);
       if (!A_.m || !LS_.s) throw std::runtime_error("dense linear solver allocation failed");
       check(CVodeSetLinearSolver(mem_, LS_.s, A_.m), "CVodeSetLinearSolver");

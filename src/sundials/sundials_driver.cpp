@@ -19,21 +19,45 @@ ContextGuard::ContextGuard() {
 ContextGuard::~ContextGuard() { SUNContext_Free(&ctx); }
 
 State state_of(N_Vector y) {
-  return unpack(Eigen::Map<const FlatState>(N_VGetArrayPointer(y)));
+  const double* data = N_VGetArrayPointer(y);
+  if (NV_LENGTH_S(y) == kMotorStateSize) return unpack(Eigen::Map<const MotorFlatState>(data));
+  return unpack(Eigen::Map<const FlatState>(data));
 }
+
+void set_state(const State& x, N_Vector y) {
+  double* data = N_VGetArrayPointer(y);
+  if (NV_LENGTH_S(y) == kMotorStateSize)
+    Eigen::Map<MotorFlatState>{data} = pack<kMotorStateSize>(x);
+  else
+    Eigen::Map<FlatState>{data} = pack(x);
+}
+
+namespace {
+
+// ẏ of the N-number packing into ydot; false (ydot untouched) when it is
+// not finite.
+template <int N>
+bool write_derivative(double t, N_Vector y, N_Vector ydot, const CallbackData& data) {
+  const State x = unpack(Eigen::Map<const FlatVector<N>>(N_VGetArrayPointer(y)));
+  const FlatVector<N> dy = flat_derivative<N>(x, (*data.field)(t, x));
+  if (!dy.allFinite()) return false;
+  Eigen::Map<FlatVector<N>>(N_VGetArrayPointer(ydot)) = dy;
+  return true;
+}
+
+}  // namespace
 
 int field_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<CallbackData*>(user_data);
   try {
-    const State x = state_of(y);
-    const FlatState dy = flat_derivative(x, (*data->field)(t, x));
+    const bool finite = NV_LENGTH_S(y) == kMotorStateSize ? write_derivative<kMotorStateSize>(t, y, ydot, *data)
+                                                          : write_derivative<kStateSize>(t, y, ydot, *data);
     // CVODE 6.4.1 does not treat NaN as a failure (tests/RELIABILITY.md, "Traps"): say so.
-    if (!dy.allFinite()) {
+    if (!finite) {
       if (!data->nonfinite) data->nonfinite_time = t;
       data->nonfinite = true;
       return 1;  // recoverable: the solver may retry with a smaller step
     }
-    Eigen::Map<FlatState>(N_VGetArrayPointer(ydot)) = dy;
     return 0;
   } catch (...) {
     data->error = std::current_exception();
@@ -51,11 +75,7 @@ void error_callback(int error_code, const char* module, const char* function, ch
   }
 }
 
-SundialsStepper::SundialsStepper(bool project_outputs) : project_(project_outputs) {
-  y_.v = N_VNew_Serial(kStateSize, context_.ctx);
-  scratch_.v = N_VNew_Serial(kStateSize, context_.ctx);
-  if (!y_.v || !scratch_.v) throw std::runtime_error("N_VNew_Serial failed");
-}
+SundialsStepper::SundialsStepper(bool project_outputs) : project_(project_outputs) {}
 
 void SundialsStepper::check(int flag, const char* what) {
   if (flag < 0) throw std::runtime_error(std::string(what) + " failed: " + flag_name(flag));
@@ -64,10 +84,17 @@ void SundialsStepper::check(int flag, const char* what) {
 void SundialsStepper::bind(const FieldContext& field, const RunSettings& settings) {
   data_.field = &field;
   settings_ = &settings;
+  // The flat packing: 18 numbers, 22 with motor states (ClosedLoop::state_size).
+  const int n = field.loop().state_size();
+  if (y_.v) N_VDestroy(y_.v);
+  if (scratch_.v) N_VDestroy(scratch_.v);
+  y_.v = N_VNew_Serial(n, context_.ctx);
+  scratch_.v = N_VNew_Serial(n, context_.ctx);
+  if (!y_.v || !scratch_.v) throw std::runtime_error("N_VNew_Serial failed");
 }
 
 void SundialsStepper::restart(double t, const State& x, const Evaluation&) {
-  Eigen::Map<FlatState>(N_VGetArrayPointer(y_.v)) = pack(x);
+  set_state(x, y_.v);
   if (!created_) {
     create(t, y_.v);
     created_ = true;

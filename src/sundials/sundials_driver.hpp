@@ -46,7 +46,10 @@ struct CallbackData {
   std::string last_message;
 };
 
+// The State of a flat vector (18 numbers, or 22 with the rotor speeds in
+// entries 18..21: docs/model.md §15), and the packing into one of either size.
 State state_of(N_Vector y);
+void set_state(const State& x, N_Vector y);
 
 // The callbacks (CVRhsFn/ARKRhsFn, the error handlers).
 int field_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data);
@@ -59,6 +62,7 @@ class SundialsStepper : public Stepper {
   SundialsStepper(bool project_outputs);
   ~SundialsStepper() override = default;
 
+  // Allocates the vectors, of the loop's state_size().
   void bind(const FieldContext& field, const RunSettings& settings) override;
   void restart(double t, const State& x, const Evaluation& at_x) override;
   bool step(double t_limit, std::string& reason) override;

@@ -62,6 +62,13 @@ inline std::string scenario_contract_violation(const Scenario& sc) {
       spin += s;
     }
     if (spin != 0) return "rotor spins do not sum to 0";
+    if (!(fin(r->time_constant) && r->time_constant >= 0)) return "vehicle.rotors.time_constant not finite and >= 0";
+  }
+  if (const auto& w0 = sc.initial.rotor_speeds) {
+    if (!v.rotors || !(v.rotors->time_constant > 0)) return "initial.rotor_speeds accepted without motor lag";
+    for (double w : *w0)
+      if (!(fin(w) && w >= v.rotors->speed_min && w <= v.rotors->speed_max))
+        return "initial.rotor_speeds not within [speed_min, speed_max]";
   }
 
   if (v.drag && !(fin3(*v.drag) && v.drag->minCoeff() >= 0)) return "vehicle.drag not finite and >= 0";

@@ -129,8 +129,44 @@ TEST(RotorKeys, RefusesMissingMistypedOutOfRangeAndUnknownChoices) {
   expect_refused(mixer, "vehicle.rotors.mixer", "must be one of", line_of(mixer, "mixer"));
   const std::string layout = with(kBase, "speed_max = 1500.0", "speed_max = 1500.0\nconfiguration = \"h\"");
   expect_refused(layout, "vehicle.rotors.configuration", "must be one of", line_of(layout, "configuration"));
-  const std::string unknown = with(kBase, "speed_max = 1500.0", "speed_max = 1500.0\ntime_constant = 0.005");
-  expect_refused(unknown, "vehicle.rotors.time_constant", "unknown key", line_of(unknown, "time_constant"));
+  const std::string unknown = with(kBase, "speed_max = 1500.0", "speed_max = 1500.0\ntime_lag = 0.005");
+  expect_refused(unknown, "vehicle.rotors.time_lag", "unknown key", line_of(unknown, "time_lag"));
+}
+
+// Motor lag (docs/model.md §15): vehicle.rotors.time_constant and
+// initial.rotor_speeds load, and each bad value is refused at its line.
+TEST(RotorKeys, MotorLagKeysLoadAndAreRefusedWhenWrong) {
+  const std::string lag = with(kBase, "speed_max = 1500.0", "speed_max = 1500.0\ntime_constant = 0.005");
+  EXPECT_EQ(parse_scenario(lag, "r.toml").vehicle.rotors->time_constant, 0.005);
+  EXPECT_FALSE(parse_scenario(lag, "r.toml").initial.rotor_speeds);  // hover: ClosedLoop::initial_state
+  const std::string speeds =
+      with(lag, "angular_velocity = [0.0, 0.0, 0.0]", "angular_velocity = [0.0, 0.0, 0.0]\nrotor_speeds = [0, 400.5, 1500, 10]");
+  EXPECT_EQ(parse_scenario(speeds, "r.toml").initial.rotor_speeds, (std::array<double, 4>{0.0, 400.5, 1500.0, 10.0}));
+
+  const std::string negative = with(lag, "time_constant = 0.005", "time_constant = -0.005");
+  expect_refused(negative, "vehicle.rotors.time_constant", "must be >= 0", line_of(negative, "time_constant"));
+  const std::string typed = with(lag, "time_constant = 0.005", "time_constant = \"fast\"");
+  expect_refused(typed, "vehicle.rotors.time_constant", "expected a number", line_of(typed, "time_constant"));
+  // The speeds: not states at tau = 0 (the default, and written out), nor without rotors.
+  const std::string at_zero = with(speeds, "time_constant = 0.005", "time_constant = 0.0");
+  expect_refused(at_zero, "initial.rotor_speeds", "time_constant > 0", line_of(at_zero, "rotor_speeds"));
+  const std::string by_default = with(speeds, "time_constant = 0.005\n", "");
+  expect_refused(by_default, "initial.rotor_speeds", "time_constant > 0", line_of(by_default, "rotor_speeds"));
+  std::string plain = with(kBase, "angular_velocity = [0.0, 0.0, 0.0]",
+                           "angular_velocity = [0.0, 0.0, 0.0]\nrotor_speeds = [400, 400, 400, 400]");
+  plain.erase(plain.find("[vehicle.rotors]"), plain.find("[controller]") - plain.find("[vehicle.rotors]"));
+  expect_refused(plain, "initial.rotor_speeds", "no [vehicle.rotors]", line_of(plain, "rotor_speeds"));
+  const std::string three = with(speeds, "[0, 400.5, 1500, 10]", "[0, 400.5, 1500]");
+  expect_refused(three, "initial.rotor_speeds", "4 numbers", line_of(three, "rotor_speeds"));
+  const std::string word = with(speeds, "[0, 400.5, 1500, 10]", "[0, \"fast\", 1500, 10]");
+  expect_refused(word, "initial.rotor_speeds[1]", "expected a number", line_of(word, "rotor_speeds"));
+  const std::string above = with(speeds, "[0, 400.5, 1500, 10]", "[0, 400.5, 1500.5, 10]");
+  expect_refused(above, "initial.rotor_speeds[2]", "[speed_min, speed_max] = [0, 1500]", line_of(above, "rotor_speeds"));
+  const std::string below = with(with(speeds, "speed_max = 1500.0", "speed_min = 20.0\nspeed_max = 1500.0"),
+                                 "[0, 400.5, 1500, 10]", "[20, 400.5, 1500, 10]");
+  expect_refused(below, "initial.rotor_speeds[3]", "[speed_min, speed_max] = [20, 1500]", line_of(below, "rotor_speeds"));
+  const std::string scalar = with(speeds, "[0, 400.5, 1500, 10]", "400");
+  expect_refused(scalar, "initial.rotor_speeds", "4 numbers", line_of(scalar, "rotor_speeds"));
 }
 
 TEST(RotorKeys, RefusesABadSpin) {

@@ -320,37 +320,48 @@ class NullSink final : public SampleSink {
 // to call alone: a whole run of helix over 10 s allocates exactly what one
 // over 5 s allocates (setup and result only), so a step, its rejections,
 // the dense output and the output rows allocate nothing.  Helix fires no
-// event, so no restart is measured.
+// event, so no restart is measured.  The same with motor lag (22 states,
+// docs/model.md §15): helix's rotors made so large that they never clamp.
 TEST(Alloc, AdaptiveRunsAllocateNothingPerStep) {
-  const Scenario s = load_scenario(kScenarioDir + "/helix.toml");
-  const ClosedLoop loop(s);
-  int adaptive = 0;
-  for (const IntegratorInfo& info : integrator_registry()) {
-    // quadbench's own adaptive codes (SUNDIALS' families are its library's).
-    if (info.fixed_step || (info.family != "group" && info.family != "flat")) continue;
-    ++adaptive;
-    const std::unique_ptr<Integrator> integrator = info.make();
-    auto allocations_over = [&](double t_final, long& steps) {
-      NullSink sink;
-      RunSettings settings = RunSettings::from(s.simulation);
-      settings.t_final = t_final;
-      settings.rtol = settings.atol = 1e-9;
-      settings.sink = &sink;
-      RunResult r;
-      const Allocations a = count_allocations([&] { r = integrator->run(loop, settings); });
-      EXPECT_TRUE(r.completed()) << info.name << ": " << r.reason;
-      EXPECT_TRUE(r.events.empty()) << info.name;
-      steps = r.counters.steps;
-      return a.total();
-    };
-    long steps_short = 0, steps_long = 0;
-    const long short_run = allocations_over(5.0, steps_short);
-    const long long_run = allocations_over(10.0, steps_long);
-    EXPECT_GT(steps_long, steps_short + 100) << info.name;
-    EXPECT_EQ(long_run, short_run) << info.name << ": " << steps_long - steps_short << " more steps allocated "
-                                   << long_run - short_run << " more times";
+  for (const bool motors : {false, true}) {
+    SCOPED_TRACE(motors ? "with motor lag" : "without rotors");
+    const Scenario s = load_scenario(kScenarioDir + "/helix.toml",
+                                     motors ? std::vector<std::string>{"vehicle.rotors.arm_length=1.0",
+                                                                       "vehicle.rotors.thrust_coefficient=5.57e-6",
+                                                                       "vehicle.rotors.torque_coefficient=1.36e-6",
+                                                                       "vehicle.rotors.speed_max=1e5",
+                                                                       "vehicle.rotors.time_constant=0.05"}
+                                            : std::vector<std::string>{});
+    const ClosedLoop loop(s);
+    ASSERT_EQ(loop.has_motors(), motors);
+    int adaptive = 0;
+    for (const IntegratorInfo& info : integrator_registry()) {
+      // quadbench's own adaptive codes (SUNDIALS' families are its library's).
+      if (info.fixed_step || (info.family != "group" && info.family != "flat")) continue;
+      ++adaptive;
+      const std::unique_ptr<Integrator> integrator = info.make();
+      auto allocations_over = [&](double t_final, long& steps) {
+        NullSink sink;
+        RunSettings settings = RunSettings::from(s.simulation);
+        settings.t_final = t_final;
+        settings.rtol = settings.atol = 1e-9;
+        settings.sink = &sink;
+        RunResult r;
+        const Allocations a = count_allocations([&] { r = integrator->run(loop, settings); });
+        EXPECT_TRUE(r.completed()) << info.name << ": " << r.reason;
+        EXPECT_TRUE(r.events.empty()) << info.name;
+        steps = r.counters.steps;
+        return a.total();
+      };
+      long steps_short = 0, steps_long = 0;
+      const long short_run = allocations_over(5.0, steps_short);
+      const long long_run = allocations_over(10.0, steps_long);
+      EXPECT_GT(steps_long, steps_short + 100) << info.name;
+      EXPECT_EQ(long_run, short_run) << info.name << ": " << steps_long - steps_short << " more steps allocated "
+                                     << long_run - short_run << " more times";
+    }
+    EXPECT_GE(adaptive, 4);  // rkmk45, dp45, rkmk853, dp853
   }
-  EXPECT_GE(adaptive, 4);  // rkmk45, dp45, rkmk853, dp853
 }
 
 INSTANTIATE_TEST_SUITE_P(Alloc, EveryScenario, ::testing::ValuesIn(scenario_files()),
