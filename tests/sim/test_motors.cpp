@@ -278,6 +278,37 @@ TEST(Motors, TheLawNeverReadsTheRotorSpeeds) {
   EXPECT_EQ(loop.initial_state().rotor_speed, Vec4::Constant(std::sqrt(0.03 * 9.81 / (4.0 * 2.3e-8))));
 }
 
+// scenarios/hummingbird_flip.toml (docs/model.md §15): the Hummingbird with
+// τ = 5 ms turns over once, its rotors clamp (T_min = 0 upside down), and it
+// recovers and holds (0, 0, 1).  Measured (cvode-bdf 1e-9): 0.825 m of
+// height lost, within 2.25e-3 m over the last second and 3.1e-4 m at 7 s.
+TEST(Motors, HummingbirdFlipRecoversAndHolds) {
+  const ScenarioRun r = run_scenario("hummingbird_flip");
+  ASSERT_TRUE(r.result.completed()) << r.result.reason;
+  ASSERT_TRUE(r.result.samples.back().motors);
+  EXPECT_EQ(r.scenario.vehicle.rotors->time_constant, 0.005);
+  EXPECT_GT(testing::state_event_times(r.result).size(), 4u);  // rotor_saturation
+  double z_min = HUGE_VAL, r33_min = 1.0, hold = 0.0;
+  const Vec3 target(0.0, 0.0, 1.0);
+  for (const Sample& row : r.result.samples) {
+    z_min = std::min(z_min, row.x.p.z());
+    r33_min = std::min(r33_min, row.x.R(2, 2));
+    if (row.t >= 6.0) hold = std::max(hold, (row.x.p - target).norm());
+  }
+  EXPECT_LT(r33_min, -0.99);  // upside down during the flip
+  EXPECT_GT(1.0 - z_min, 0.7);
+  EXPECT_LT(1.0 - z_min, 0.95);
+  EXPECT_LT(hold, 5e-3);
+  EXPECT_LT((r.result.samples.back().x.p - target).norm(), 1e-3);
+  ASSERT_TRUE(r.result.rotors);
+  EXPECT_GT(r.result.rotors->saturated_seconds[0], 0.1);
+  // The same flight from rkmk45.
+  const ScenarioRun other =
+      run_scenario("hummingbird_flip", {"simulation.integrator=\"rkmk45\"", "simulation.rtol=1e-10", "simulation.atol=1e-10"});
+  ASSERT_TRUE(other.result.completed()) << other.result.reason;
+  EXPECT_LT((other.result.samples.back().x.p - r.result.samples.back().x.p).norm(), 1e-5);
+}
+
 TEST(Motors, TrajectoryHasOmegaColumnsOnlyWithMotorLag) {
   const ScenarioRun unlagged = run_scenario("crazyflie_flip", {"simulation.t_final=0.05"});
   const ScenarioRun lagged =
