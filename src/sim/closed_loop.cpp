@@ -172,7 +172,10 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<const Controlle
 
   const Saturation& sat = scenario_.vehicle.saturation;
   using K = StateEventInfo::Kind;
-  if (scenario_.vehicle.rotors) mixer_.emplace(*scenario_.vehicle.rotors);
+  if (scenario_.vehicle.rotors) {
+    mixer_.emplace(*scenario_.vehicle.rotors);
+    motor_time_constant_ = scenario_.vehicle.rotors->time_constant;
+  }
   if (sampled()) {
     // docs/model.md §16: every state event below exists to switch one of the
     // law's decisions or the mixer's piece, which a sampled law takes at its
@@ -265,6 +268,16 @@ State ClosedLoop::initial_state() const {
   x.v = scenario_.initial.velocity;
   x.R = scenario_.initial.attitude;
   x.w = scenario_.initial.angular_velocity;
+  // docs/model.md §15: the rotor speeds start where initial.rotor_speeds
+  // puts them, by default at hover, T_i = m g / 4, within [ω_min, ω_max].
+  if (has_motors()) {
+    if (scenario_.initial.rotor_speeds) {
+      const auto& w0 = *scenario_.initial.rotor_speeds;
+      x.rotor_speed = Vec4(w0[0], w0[1], w0[2], w0[3]);
+    } else {
+      x.rotor_speed.setConstant(hover_rotor_speed(scenario_.vehicle));
+    }
+  }
   return x;
 }
 

@@ -139,13 +139,14 @@ Evaluation ClosedLoop::evaluate_held(double t, const State& x, const Mode& mode)
   e.control.desired.omega = Vec3(h.wd[0], h.wd[1], h.wd[2]);
   e.control.conditions = h.conditions;
   if (h.rotors) {
-    // [vehicle.rotors]: the rotor commands held since t_k; at τ = 0 each
-    // rotor applies its command, and the plant gets B·T (docs/model.md §16).
+    // [vehicle.rotors]: the mixer's thrusts held since t_k are the rotors'
+    // commands; at τ = 0 each rotor applies its command, with motors the
+    // speeds relax to it (apply_rotor_thrusts), and the plant gets B·T
+    // (docs/model.md §15, §16).
     e.rotors = true;
     e.rotor_command = Vec4(h.rotor_command[0], h.rotor_command[1], h.rotor_command[2], h.rotor_command[3]);
-    e.rotor_thrust = Vec4(h.rotor_thrust[0], h.rotor_thrust[1], h.rotor_thrust[2], h.rotor_thrust[3]);
-    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
-    complete(t, x, wrench[0], wrench.tail<3>(), h.thrust_cut, e);
+    e.rotor_mixed = Vec4(h.rotor_thrust[0], h.rotor_thrust[1], h.rotor_thrust[2], h.rotor_thrust[3]);
+    apply_rotor_thrusts(t, x, h.thrust_cut, e);
     return e;
   }
   complete(t, x, h.thrust, Vec3(h.torque[0], h.torque[1], h.torque[2]), h.thrust_cut, e);
@@ -188,7 +189,7 @@ void ClosedLoop::take_control_sample(double t, const State& x, Mode& mode, long*
     if (!h.rotors || mixer_->margins_crossed(mode.rotors, request) > 0) mode.rotors = mixer_->piece_of(request);
     h.rotors = true;
     for (int i = 0; i < 4; ++i) {
-      h.rotor_thrust[static_cast<std::size_t>(i)] = e.rotor_thrust[i];
+      h.rotor_thrust[static_cast<std::size_t>(i)] = e.rotor_mixed[i];
       h.rotor_command[static_cast<std::size_t>(i)] = e.rotor_command[i];
     }
   }
@@ -206,10 +207,28 @@ void ClosedLoop::apply_rotors(double t, const State& x, const Mode& mode, bool c
   const Vec4 request = rotor_request(e);
   e.rotors = true;
   e.rotor_command = mixer_->allocation_inverse() * request;
-  e.rotor_thrust = sampled() ? mixer_->mix(request[0], request.tail<3>()).thrust
-                             : mixer_->thrust_in(mode.rotors, request);
+  e.rotor_mixed = sampled() ? mixer_->mix(request[0], request.tail<3>()).thrust
+                            : mixer_->thrust_in(mode.rotors, request);
+  apply_rotor_thrusts(t, x, cut, e);
+}
+
+void ClosedLoop::apply_rotor_thrusts(double t, const State& x, bool cut, Evaluation& e) const {
+  if (!has_motors()) {
+    // τ = 0: the rotors deliver the mixer's thrusts at once.
+    e.rotor_thrust = e.rotor_mixed;
+    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
+    complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+    return;
+  }
+  // Motor lag: the rotors deliver k_f ω² of the rotor-speed states, and the
+  // speeds relax to the mixer's command, ω̇ = (ω_cmd − ω)/τ with
+  // ω_cmd = √(T/k_f) ∈ [ω_min, ω_max] (linear in ω: the stiff part, with
+  // eigenvalue −1/τ).  The law never reads ω (docs/model.md §15).
+  e.motors = true;
+  e.rotor_thrust = scenario_.vehicle.rotors->thrust_coefficient * x.rotor_speed.array().square();
   const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
   complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+  e.tangent.rotor_speed_dot = (rotor_speed_command(e) - x.rotor_speed) / motor_time_constant_;
 }
 
 void ClosedLoop::complete_outputs(double t, const State& x_true, const Mode& mode, Evaluation& e) const {
@@ -269,9 +288,8 @@ Evaluation ClosedLoop::evaluate_naive(double t, const State& x) const {
     const Vec4 request = rotor_request(e);
     e.rotors = true;
     e.rotor_command = mixer_->allocation_inverse() * request;
-    e.rotor_thrust = mixer_->mix(request[0], request.tail<3>()).thrust;
-    const Vec4 wrench = mixer_->wrench(e.rotor_thrust);
-    complete(t, x, wrench[0], wrench.tail<3>(), cut, e);
+    e.rotor_mixed = mixer_->mix(request[0], request.tail<3>()).thrust;
+    apply_rotor_thrusts(t, x, cut, e);
     return e;
   }
   Vec3 torque = ctl.torque;

@@ -100,20 +100,21 @@ class RowWriter {
   // carry the rotor columns.
   void add_rotor_totals(const Sample& s) {
     if (loop_.mixer() == nullptr || !s.rotors) return;
-    add_rotor_totals(s.t, s.mode.rotors, s.rotor_thrust, s.request);
+    add_rotor_totals(s.t, s.mode.rotors, s.rotor_mixed, s.request);
   }
-  // One point of the totals at t: the mode's piece, the thrusts applied and
-  // the law's request there.
-  void add_rotor_totals(double t, const MixerPiece& piece, const Vec4& rotor_thrust, const Vec4& request) {
+  // One point of the totals at t: the mode's piece, the mixer's thrusts (not
+  // the lagging rotors', docs/model.md §15: the wrench the mixer could not
+  // deliver) and the law's request there.
+  void add_rotor_totals(double t, const MixerPiece& piece, const Vec4& mixed, const Vec4& request) {
     const Mixer* mixer = loop_.mixer();
     // Located: the piece's rotors at a bound, and where one rotor's bound
-    // sets λ or δ, any rotor tied with it by symmetry (its thrust within
-    // 1e-9 of the range of that bound).  Naive: the rotors clipped.
+    // sets λ or δ, any rotor tied with it by symmetry (its mixer thrust
+    // within 1e-9 of the range of that bound).  Naive: the rotors clipped.
     std::array<int, 4> bound{0, 0, 0, 0};
     const double near = 1e-9 * (mixer->thrust_max() - mixer->thrust_min());
     auto at = [&](int i, int side) {
       const double limit = side < 0 ? mixer->thrust_min() : mixer->thrust_max();
-      return std::abs(rotor_thrust[i] - limit) <= near;
+      return std::abs(mixed[i] - limit) <= near;
     };
     if (settings_.events == EventHandling::naive) {
       for (int i = 0; i < 4; ++i) bound[static_cast<std::size_t>(i)] = at(i, -1) ? -1 : (at(i, 1) ? 1 : 0);
@@ -124,7 +125,7 @@ class RowWriter {
           if (at(i, piece.bound_side)) bound[static_cast<std::size_t>(i)] = piece.bound_side;
     }
     if (!result_.rotors) result_.rotors.emplace();
-    result_.rotors->add(t, bound, mixer->wrench(rotor_thrust) - request);
+    result_.rotors->add(t, bound, mixer->wrench(mixed) - request);
   }
 
   const ClosedLoop& loop_;
