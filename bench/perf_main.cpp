@@ -76,8 +76,8 @@ constexpr int kHeadToHeadRounds = 21;
 // disagrees by that much with cf4, rkmk4, rk4 at dt ≤ 2.5e-4, GSL rk8pd and
 // odeint Bulirsch–Stoer at 1e-14, which agree with each other and with
 // Adams at 1e-14 to ≤ 5e-10 m), which would leave the 1e-8 m target
-// unresolvable; and cf4 at SPEC's 2.5e-4 is uncertain by ~2e-9 m there, so
-// the cross-check halves the step.  Both the tightened and SPEC's
+// unresolvable; and cf4 at ReferenceSpec's 2.5e-4 is uncertain by ~2e-9 m there, so
+// the cross-check halves the step.  Both the tightened and ReferenceSpec's
 // reference are recorded.
 ReferenceSpec perf_reference() {
   ReferenceSpec r;

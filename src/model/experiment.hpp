@@ -80,7 +80,7 @@ struct Benchmark {
 // the metric's parameters; the verdict is the predicate below (none: "—").
 struct Expectation {
   std::string quantity;  // the row's label
-  std::string expected;  // what SPEC says, as the report shows it
+  std::string expected;  // what docs/model.md says, as the report shows it
   std::string metric;
   std::string unit;
   std::optional<double> t;                     // a time (s)
@@ -93,7 +93,7 @@ struct Expectation {
 };
 
 struct Expectations {
-  std::string text;  // SPEC's description of the scenario, shown above the table
+  std::string text;  // docs/model.md's description of the scenario, shown above the table
   std::vector<Expectation> checks;
 };
 

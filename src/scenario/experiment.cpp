@@ -1,5 +1,5 @@
 // [benchmark], [expect] and [report] (scenarios/SCHEMA.md "Experiment"): what
-// the main job runs with a scenario, what SPEC expects of its default run
+// the main job runs with a scenario, what docs/model.md expects of its default run
 // and how the report shows it.
 #include "scenario/experiment.hpp"
 

@@ -36,7 +36,7 @@ class ContinuousSigns {
 };
 long sign_switches(const std::vector<Sample>& samples);
 
-// trajectory.csv, one place for its columns (SPEC/issue: t, p, v, q, R, Ω,
+// trajectory.csv, one place for its columns (docs/outputs.md: t, p, v, q, R, Ω,
 // f, M, mode, ..., h): the header, then one row per Sample, the quaternion
 // signs kept continuous from row to row (ContinuousSigns).  No allocation
 // once `out` has room for a row (the streaming writer's hot path).

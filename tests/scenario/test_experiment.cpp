@@ -109,7 +109,7 @@ TEST(Experiment, EveryShippedScenarioParses) {
       }
     }
   }
-  // Every scenario of the main job but the heading study's has SPEC's
+  // Every scenario of the main job but the heading study's has docs/model.md's
   // expectations (12 of the paper's, and hummingbird_helix_wind's drag offset).
   EXPECT_EQ(with_expect, 13);
 }
