@@ -16,8 +16,11 @@ import qbinconsistencies
 import qbintegrators
 import qblyapunov
 import qbmixer
+import qbrate
 import qbperf
 import qbscenarios
+import qbstiffness
 import qbsweeps
 
-STUDIES = [qbscenarios, qbintegrators, qblyapunov, qbsweeps, qbhysteresis, qbperf, qbheading, qbmixer, qbinconsistencies]
+STUDIES = [qbscenarios, qbintegrators, qblyapunov, qbsweeps, qbhysteresis, qbperf, qbheading, qbmixer, qbstiffness, qbrate,
+           qbinconsistencies]

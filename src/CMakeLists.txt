@@ -116,6 +116,8 @@ add_library(quadbench_studies STATIC
   studies/hysteresis_study.cpp
   studies/work_verdict_study.cpp
   studies/mixer_study.cpp
+  studies/stiffness_study.cpp
+  studies/rate_study.cpp
 )
 target_link_libraries(quadbench_studies PUBLIC quadbench_core PRIVATE quadbench_warnings)
 

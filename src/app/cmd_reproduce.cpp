@@ -22,6 +22,8 @@
 #include "studies/heading_study.hpp"
 #include "studies/hysteresis_study.hpp"
 #include "studies/mixer_study.hpp"
+#include "studies/rate_study.hpp"
+#include "studies/stiffness_study.hpp"
 #include "studies/inputs.hpp"
 #include "studies/work_verdict_study.hpp"
 #include "sweep/runner.hpp"
@@ -54,7 +56,7 @@ struct ReproduceOptions {
 //   sweeps:     the shipped sweeps, their scaling and the work-verdict study (4, 4a);
 //   heading:    the heading-singularity study (4b);
 //   hysteresis: the hysteresis study (4c);
-//   vehicle:    the rotor-level studies — the mixer (4d).
+//   vehicle:    the rotor-level studies — mixer, stiffness, controller rate (4d–4f).
 const std::vector<std::string> kParts = {"scenarios", "sweeps", "heading", "hysteresis", "vehicle"};
 
 // An interpreter that has matplotlib (Debian's python3-matplotlib).  On some
@@ -166,7 +168,8 @@ int execute_reproduce(const ReproduceOptions& o) {
   if (part("heading")) total += studies::heading_study_run_count(study_inputs, o.quick);
   if (part("hysteresis")) total += studies::hysteresis_study_runs(study_inputs, o.quick);
   if (part("vehicle"))
-    total += studies::mixer_study_run_count();
+    total += studies::mixer_study_run_count() + studies::stiffness_study_run_count(o.quick) +
+             studies::rate_study_run_count(o.quick, o.repeat);
   ProgressMeter meter(total);
   int failures = 0;
   // One main job at a time into `out` (a second is refused, exit 2).
@@ -309,11 +312,17 @@ int execute_reproduce(const ReproduceOptions& o) {
   if (part("hysteresis"))
     failures += studies::run_hysteresis_study(study_inputs, out, o.quick, [&](const std::string& what) { meter.step(what); });
 
-  // 4d. The rotor-level vehicle (docs/model.md §15): the Crazyflie flip
-  // under each mixer (studies/mixer_study.cpp).
+  // 4d–4f. The rotor-level vehicle (docs/model.md §15–§16): the Crazyflie
+  // flip under each mixer, the motor lag's stiffness against the
+  // integrators, and the controller's rate (studies/mixer_study.cpp,
+  // stiffness_study.cpp, rate_study.cpp).
   if (part("vehicle")) {
     const auto step = [&](const std::string& what) { meter.step(what); };
     failures += studies::run_mixer_study(study_inputs, out, step);
+    if (interrupted()) return interrupted_exit("see the line above");
+    failures += studies::run_stiffness_study(study_inputs, out, o.quick, o.repeat, step);
+    if (interrupted()) return interrupted_exit("see the line above");
+    failures += studies::run_rate_study(study_inputs, out, o.quick, o.repeat, step);
     if (interrupted()) return interrupted_exit("see the line above");
   }
 
@@ -367,7 +376,7 @@ void add_reproduce_command(CLI::App& app, int& status) {
   cmd->add_option("--only", o->only,
                   "Run one part only, then the figures and the report: scenarios (runs, comparisons, Lyapunov), "
                   "sweeps (with their scaling and the work-verdict study), heading, hysteresis, or vehicle "
-                  "(the rotor-level mixer study)")
+                  "(the mixer, stiffness and controller-rate studies)")
       ->check(CLI::IsMember(kParts));
   // A study's bad input (studies/inputs.hpp) ends the job as the command
   // line's own does: exit 2 with its message.

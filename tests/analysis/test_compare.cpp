@@ -260,6 +260,10 @@ TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
   // The rotor-level studies (docs/model.md §15–§16).
   EXPECT_NE(report.find("## Mixer"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / "mixer" / "mixer.json"));
+  EXPECT_NE(report.find("## Stiffness"), std::string::npos);
+  EXPECT_NE(report.find("## Controller rate"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "stiffness" / "stiffness.json"));
+  EXPECT_TRUE(fs::exists(out / "rate" / "rate.json"));
   const std::string scaling = slurp(out / "sweeps" / "scaling.json");
   EXPECT_NE(scaling.find("\"identical_outcomes\": true"), std::string::npos) << scaling;
 }
