@@ -110,8 +110,9 @@ TEST(Experiment, EveryShippedScenarioParses) {
     }
   }
   // Every scenario of the main job but the heading study's has docs/model.md's
-  // expectations (12 of the paper's, and hummingbird_helix_wind's drag offset).
-  EXPECT_EQ(with_expect, 13);
+  // expectations (12 of the paper's, hummingbird_helix_wind's drag offset and
+  // hummingbird_flip's recovery, docs/model.md §15, §17).
+  EXPECT_EQ(with_expect, 14);
 }
 
 TEST(Experiment, AbsentTablesAreTheDefaults) {
@@ -291,12 +292,14 @@ TEST(Experiment, FullPlanIsTheOldHardCodedList) {
   lyap.push_back(overlay("helix", "euler", "0.01"));
   lyap.push_back(overlay("helix", "rk4", "0.01"));
   lyap.push_back(overlay("helix", "cf4", "0.01"));
-  // Every scenario file but helix_fast_start (the heading study runs it);
-  // hummingbird_helix_wind (docs/model.md §17) came after the old list.
+  // Every scenario file but helix_fast_start (the heading study runs it)
+  // and crazyflie_flip (the mixer study runs it); hummingbird_helix_wind
+  // and hummingbird_flip (docs/model.md §15, §17) came after the old list.
   expect_plan(plan,
               {"attitude_circular", "attitude_flip", "attitude_hysteresis", "attitude_regulation", "attitude_step",
                "gtc_flip", "helix", "helix_recovery", "hybrid_flip", "hybrid_flip_geometric",
-               "hybrid_flip_geometric_hysteresis", "hybrid_flip_geometric_tuned", "hummingbird_helix_wind"},
+               "hybrid_flip_geometric_hysteresis", "hybrid_flip_geometric_tuned", "hummingbird_helix_wind",
+               "hummingbird_flip"},
               {{"helix", {helix}},
                {"helix_recovery", {helix}},
                {"gtc_flip", {{0.004, 0.002, 0.001, 0.0005}}},
@@ -363,7 +366,7 @@ TEST(Experiment, ReportTablesOfTheShippedFiles) {
     if (s.experiment.report->z_comparison == "hybrid_flip") hybrid.push_back(s.scenario);
   }
   EXPECT_EQ(hybrid, (std::vector<std::string>{"hybrid_flip", "hybrid_flip_geometric", "hybrid_flip_geometric_tuned"}));
-  EXPECT_EQ(orders.size(), 11u);  // the paper's 10 and hummingbird_helix_wind (docs/model.md §17)
+  EXPECT_EQ(orders.size(), 12u);  // the paper's 10, hummingbird_helix_wind and hummingbird_flip (docs/model.md §15, §17)
   std::sort(orders.begin(), orders.end());
   EXPECT_EQ(std::adjacent_find(orders.begin(), orders.end()), orders.end());
 }
