@@ -25,12 +25,17 @@ namespace {
 // place the method asks the closed loop which entries those are.
 // Contract: d has the length of the flat state and is constant between
 // restarts (ARKStep is told fi is linear and not time dependent).
-// The closed loop of docs/model.md §2 has the 18 states (p, v, R, Ω) and
-// none of them is such an entry: d = 0 here, so fi ≡ 0 and ARK4(3)6L runs
-// as its explicit table ARKODE_ARK436L2SA_ERK_6_3_4 alone.  The motor lag of docs/model.md §15 (planned),
-// ω̇_i = (ω_cmd,i − ω_i)/τ on four states after Ω, is what d exists for:
-// −1/τ on those four entries.
-void implicit_diagonal(const ClosedLoop& /*loop*/, N_Vector d) { N_VConst(0.0, d); }
+// The motor lag of docs/model.md §15 is the one such part: with motor states
+// (τ > 0, the packing's entries 18..21 after Ω) ω̇_i = (ω_cmd,i − ω_i)/τ,
+// where ω_cmd depends on (p, v, R, Ω) only, so d = −1/τ there.  The 18
+// states (p, v, R, Ω) of docs/model.md §2 have none: without motor states
+// d = 0, fi ≡ 0 and ARK4(3)6L runs as its explicit table alone.
+void implicit_diagonal(const ClosedLoop& loop, N_Vector d) {
+  N_VConst(0.0, d);
+  if (!loop.has_motors()) return;
+  double* dv = N_VGetArrayPointer(d);
+  for (int i = kStateSize; i < kMotorStateSize; ++i) dv[i] = -1.0 / loop.motor_time_constant();
+}
 
 // ARKStepGetReturnFlagName returns a malloc'ed string the caller must free.
 std::string flag_name(int flag) {
