@@ -119,7 +119,7 @@ const std::vector<IntegratorInfo>& integrator_registry() {
                "SUNDIALS ARKODE ERKStep, Dormand-Prince 5(4): adaptive explicit Runge-Kutta",
                [](const std::string& n) -> std::unique_ptr<Integrator> { return std::make_unique<ArkodeErkIntegrator>(n); });
     b.adaptive("arkode-imex", "arkode", 4, 4, 3, 6, 0,
-               "SUNDIALS ARKODE ARKStep, ARK4(3)6L IMEX: the linear diagonal stiff part implicit, the rest explicit",
+               "SUNDIALS ARKODE ARKStep, ARK4(3)6L IMEX: the motor lag implicit, the rest explicit",
                [](const std::string& n) -> std::unique_ptr<Integrator> { return std::make_unique<ArkodeImexIntegrator>(n); });
     // clang-format on
     return r;

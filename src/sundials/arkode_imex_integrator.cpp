@@ -9,7 +9,6 @@
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunmatrix/sunmatrix_band.h>
 
-#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -18,18 +17,17 @@
 namespace quadbench {
 namespace {
 
-// The diagonal d of the implicit part fi(t, y) = d ⊙ y of the closed loop's
-// flat field y' = f(t, y) (docs/model.md §5): the entries whose rate is
-// linear in their own value with a constant, stiff coefficient, which
-// arkode-imex integrates implicitly; every other entry of d is 0.  The one
-// place the method asks the closed loop which entries those are.
-// Contract: d has the length of the flat state and is constant between
-// restarts (ARKStep is told fi is linear and not time dependent).
+// The implicit entries of the closed loop's flat field y' = f(t, y)
+// (docs/model.md §5): the entries i whose rate is a relaxation,
+// f_i(t, y) = d_i·y_i + g_i(t, y without the implicit entries), with a
+// constant, stiff d_i < 0; d_i = 0 marks every other entry.  The one place
+// the method asks the closed loop which entries those are.  Contract: d has
+// the length of the flat state and is constant between restarts.
 // The motor lag of docs/model.md §15 is the one such part: with motor states
 // (τ > 0, the packing's entries 18..21 after Ω) ω̇_i = (ω_cmd,i − ω_i)/τ,
-// where ω_cmd depends on (p, v, R, Ω) only, so d = −1/τ there.  The 18
+// where ω_cmd depends on (t, p, v, R, Ω) only, so d = −1/τ there.  The 18
 // states (p, v, R, Ω) of docs/model.md §2 have none: without motor states
-// d = 0, fi ≡ 0 and ARK4(3)6L runs as its explicit table alone.
+// d = 0 and ARK4(3)6L runs as its explicit table alone.
 void implicit_diagonal(const ClosedLoop& loop, N_Vector d) {
   N_VConst(0.0, d);
   if (!loop.has_motors()) return;
@@ -58,38 +56,53 @@ struct BandSolverGuard {
   }
 };
 
-// What the three callbacks share: the field's callback data and the
-// implicit entries (index i with d_i ≠ 0, and d_i).
+// What the three callbacks share: the field's callback data, the implicit
+// entries (index i with d_i ≠ 0, and d_i) and a vector for fi's field.
 struct ImexData {
   sundials::CallbackData* field = nullptr;
   std::vector<sunindextype> index;
   std::vector<double> rate;
+  N_Vector whole = nullptr;
 };
 
-// fe = f − d ⊙ y: one closed-loop field evaluation (counted by the field,
-// purpose integration), its implicit entries taken out.
+// The split (docs/model.md §5): the implicit entries' whole rates f_i are
+// fi, every other entry's rate is fe.  The relaxation's forcing g_i (the
+// motors' ω_cmd/τ) must be implicit with its decay: left explicit
+// (fi = d ⊙ y alone), the pair's explicit weights, which are not its last
+// explicit stage's, leave an error of order (h/τ)·h in ω in every step,
+// and the steps shrink as τ does.
+//
+// fe: one closed-loop field evaluation (counted by the field), the
+// implicit entries zeroed.
 int explicit_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<ImexData*>(user_data);
   const int flag = sundials::field_callback(t, y, ydot, data->field);
   if (flag != 0) return flag;
-  const double* yv = N_VGetArrayPointer(y);
   double* dv = N_VGetArrayPointer(ydot);
-  for (std::size_t k = 0; k < data->index.size(); ++k) dv[data->index[k]] -= data->rate[k] * yv[data->index[k]];
+  for (const sunindextype i : data->index) dv[i] = 0.0;
   return 0;
 }
 
-// fi = d ⊙ y: no field evaluation (exact zeros outside the implicit entries).
-int implicit_callback(realtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
+// fi: one closed-loop field evaluation (counted by the field), the
+// implicit entries' rates kept, every other entry 0.
+int implicit_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<ImexData*>(user_data);
+  const int flag = sundials::field_callback(t, y, data->whole, data->field);
+  if (flag != 0) return flag;
   N_VConst(0.0, ydot);
-  const double* yv = N_VGetArrayPointer(y);
+  const double* wv = N_VGetArrayPointer(data->whole);
   double* dv = N_VGetArrayPointer(ydot);
-  for (std::size_t k = 0; k < data->index.size(); ++k) dv[data->index[k]] = data->rate[k] * yv[data->index[k]];
+  for (const sunindextype i : data->index) dv[i] = wv[i];
   return 0;
 }
 
-// ∂fi/∂y = diag(d), by hand: ARKLS then forms I − γ diag(d), diagonal, which
-// the zero-bandwidth band solver factors and solves entry by entry.
+// The Newton matrix's Jacobian diag(d), by hand: ∂fi_i/∂y_i = d_i exactly
+// (g_i does not depend on the implicit entries).  fi's dependence on the
+// other entries is left out, which costs nothing: fi is 0 on them, so each
+// stage's explicit entries are its explicit data, which the predictor
+// (ARKStepSetPredictorMethod 5) already holds, and the stage equation for
+// the implicit entries is then linear in them with the matrix I − γ diag(d).
+// Diagonal: the zero-bandwidth band solver solves it entry by entry.
 int jacobian_callback(realtype /*t*/, N_Vector /*y*/, N_Vector /*fy*/, SUNMatrix J, void* user_data,
                       N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
   auto* data = static_cast<ImexData*>(user_data);
@@ -101,9 +114,7 @@ int jacobian_callback(realtype /*t*/, N_Vector /*y*/, N_Vector /*fy*/, SUNMatrix
 
 class ArkodeImexStepper final : public sundials::SundialsStepper {
  public:
-  // `diagonal`: d given (ArkodeImexIntegrator::run_with_diagonal); null: the closed loop's.
-  ArkodeImexStepper(double fixed_step, const std::vector<double>* diagonal)
-      : SundialsStepper(false), fixed_step_(fixed_step), diagonal_(diagonal) {}
+  explicit ArkodeImexStepper(double fixed_step) : SundialsStepper(false), fixed_step_(fixed_step) {}
   ~ArkodeImexStepper() override {
     if (mem_) ARKStepFree(&mem_);
   }
@@ -116,15 +127,8 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
       sundials::VectorGuard d;
       d.v = N_VClone(y);
       if (!d.v) throw std::runtime_error("N_VClone failed");
-      double* dv = N_VGetArrayPointer(d.v);
-      if (diagonal_) {
-        if (static_cast<sunindextype>(diagonal_->size()) != n)
-          throw std::invalid_argument("arkode-imex: the diagonal has " + std::to_string(diagonal_->size()) +
-                                      " entries for " + std::to_string(n) + " states");
-        std::copy(diagonal_->begin(), diagonal_->end(), dv);
-      } else {
-        implicit_diagonal(data_.field->loop(), d.v);
-      }
+      implicit_diagonal(data_.field->loop(), d.v);
+      const double* dv = N_VGetArrayPointer(d.v);
       imex_.field = &data_;
       for (sunindextype i = 0; i < n; ++i) {
         if (dv[i] == 0.0) continue;
@@ -132,10 +136,9 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
         imex_.rate.push_back(dv[i]);
       }
     }
-    // d = 0 (no implicit entry): fi ≡ 0, and ARKStep runs the pair's
-    // explicit table alone (fi = NULL), so no Newton iteration or linear
-    // solve is spent on a zero implicit part: the same method, to round-off,
-    // at the cost of its explicit stages only.
+    // d = 0 (no implicit entry): ARKStep runs the pair's explicit table
+    // alone (fi = NULL): no Newton iteration or linear solve, and one field
+    // evaluation per stage.
     implicit_ = !imex_.index.empty();
     mem_ = ARKStepCreate(explicit_callback, implicit_ ? implicit_callback : nullptr, t, y, context_.ctx);
     if (!mem_) throw std::runtime_error("ARKStepCreate failed");
@@ -152,9 +155,17 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
       if (!A_.m || !LS_.s) throw std::runtime_error("band linear solver allocation failed");
       check(ARKStepSetLinearSolver(mem_, LS_.s, A_.m), "ARKStepSetLinearSolver");
       check(ARKStepSetJacFn(mem_, jacobian_callback), "ARKStepSetJacFn");
-      // fi is linear with a constant Jacobian: one Newton iteration per
-      // implicit stage, no convergence test.
+      // The stage equation is linear in the unknowns from the predictor
+      // on (jacobian_callback), with a constant matrix: one Newton
+      // iteration per implicit stage, no convergence test.
       check(ARKStepSetLinear(mem_, 0), "ARKStepSetLinear");
+      check(ARKStepSetPredictorMethod(mem_, 5), "ARKStepSetPredictorMethod");
+      // fi at a solved stage from the solve itself (z = data + γ fi(z)),
+      // not from another field evaluation.
+      check(ARKStepSetDeduceImplicitRhs(mem_, SUNTRUE), "ARKStepSetDeduceImplicitRhs");
+      whole_.v = N_VClone(y);
+      if (!whole_.v) throw std::runtime_error("N_VClone failed");
+      imex_.whole = whole_.v;
     }
     // The cubic Hermite interpolant, as arkode-erk's (outputs and event location).
     check(ARKStepSetInterpolantDegree(mem_, 3), "ARKStepSetInterpolantDegree");
@@ -196,9 +207,9 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
  private:
   bool implicit_ = false;  // some d_i ≠ 0: the IMEX pair; otherwise its explicit table alone
   double fixed_step_;  // > 0: ARKStepSetFixedStep
-  const std::vector<double>* diagonal_;
   void* mem_ = nullptr;
   ImexData imex_;
+  sundials::VectorGuard whole_;
   BandMatrixGuard A_;
   BandSolverGuard LS_;
 };
@@ -206,28 +217,23 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
 }  // namespace
 
 RunResult ArkodeImexIntegrator::run(const ClosedLoop& loop, const RunSettings& settings) const {
-  return run_with(loop, settings, 0.0, nullptr);
+  return run_with(loop, settings, 0.0);
 }
 
 RunResult ArkodeImexIntegrator::run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const {
   if (!(settings.dt > 0.0)) throw std::invalid_argument(name_ + " at a fixed step: dt must be > 0");
-  return run_with(loop, settings, settings.dt, nullptr);
+  return run_with(loop, settings, settings.dt);
 }
 
-RunResult ArkodeImexIntegrator::run_with_diagonal(const ClosedLoop& loop, const RunSettings& settings,
-                                                  const std::vector<double>& d, double fixed_step) const {
-  return run_with(loop, settings, fixed_step, &d);
-}
-
-RunResult ArkodeImexIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step,
-                                         const std::vector<double>* diagonal) const {
+RunResult ArkodeImexIntegrator::run_with(const ClosedLoop& loop, const RunSettings& settings,
+                                         double fixed_step) const {
   if (!(settings.rtol > 0.0) || !(settings.atol > 0.0) || !(settings.t_final > settings.t0)) {
     throw std::invalid_argument("ARKODE: rtol, atol must be > 0 and t_final > t0");
   }
   if (settings.project) {
     throw std::invalid_argument(name_ + " has no projection option; CVODE BDF has (--project)");
   }
-  ArkodeImexStepper stepper(fixed_step, diagonal);
+  ArkodeImexStepper stepper(fixed_step);
   return integrate(loop, settings, stepper, name_);
 }
 

@@ -5,7 +5,6 @@
 #include "integrators/integrator.hpp"
 
 #include <string>
-#include <vector>
 
 namespace quadbench {
 
@@ -40,14 +39,15 @@ class ArkodeErkIntegrator final : public Integrator {
 // SUNDIALS ARKODE ARKStep with Kennedy & Carpenter's additive pair
 // ARK4(3)6L[2]SA (ARKODE_ARK436L2SA_ERK_6_3_4 + _DIRK_6_3_4; order 4, an
 // embedded order 3, 6 stages, the implicit table an L-stable ESDIRK): an
-// IMEX method.  The flat field f splits as f = fe + fi with the implicit part
-// fi(t, y) = d ⊙ y linear and diagonal — the stiff, linear part of the closed
-// loop, whose diagonal d the closed loop states (docs/model.md §5) — and
-// fe = f − fi explicit.  fi's Jacobian diag(d) is given by hand (no difference
-// quotients) and ARKStep is told fi is linear, so each implicit stage is one
-// Newton iteration with one diagonal (zero-bandwidth band) solve; with
-// d = 0 the explicit table runs alone.  Same driver, events and
-// interpolant (cubic Hermite) as arkode-erk.
+// IMEX method (docs/model.md §5).  The closed loop names its stiff
+// relaxation entries, f_i = d_i·y_i + g_i(the others) with a constant
+// d_i < 0 (the motor lag, d = −1/τ on the rotor speeds); their whole rates
+// are integrated implicitly, everything else explicitly.  The Newton
+// matrix's Jacobian diag(d) is given by hand (no difference quotients), and
+// each implicit stage is one Newton iteration with one diagonal
+// (zero-bandwidth band) solve.  Without such entries (the 18-state field)
+// the explicit table runs alone.  Same driver, events and interpolant
+// (cubic Hermite) as arkode-erk.
 class ArkodeImexIntegrator final : public Integrator {
  public:
   explicit ArkodeImexIntegrator(std::string name) : name_(std::move(name)) {}
@@ -55,17 +55,9 @@ class ArkodeImexIntegrator final : public Integrator {
   // The same method at the fixed step settings.dt (ARKStepSetFixedStep, no
   // error control): for the observed-order check of docs/model.md §5.
   RunResult run_fixed_step(const ClosedLoop& loop, const RunSettings& settings) const;
-  // The method with the split's diagonal `d` given (one entry per flat
-  // state) instead of the closed loop's.  f = fe + fi holds for every d, so
-  // the solution is the same to the method's accuracy: for tests of the
-  // implicit path on a field with no stiff part of its own.  fixed_step > 0: at
-  // that fixed step.
-  RunResult run_with_diagonal(const ClosedLoop& loop, const RunSettings& settings, const std::vector<double>& d,
-                              double fixed_step = 0.0) const;
 
  private:
-  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step,
-                     const std::vector<double>* diagonal) const;
+  RunResult run_with(const ClosedLoop& loop, const RunSettings& settings, double fixed_step) const;
   std::string name_;  // the registry's
 };
 

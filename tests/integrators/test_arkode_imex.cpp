@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -90,7 +91,7 @@ TEST(ArkodeImex, OrderFourAtAFixedStepOnHelix) {
 // (stages 2–6 and the end one, which is the next step's first stage) plus
 // the start's; no difference-quotient evaluations.  With d = 0 (the 18
 // states) the explicit table runs alone: no Newton iteration, no Jacobian
-// (the implicit path's counts are checked with a diagonal given, below).
+// (the implicit path's counts are checked with motor states, below).
 TEST(ArkodeImex, WorkIsCountedPerStage) {
   const RunResult r = run_fixed(0.01);
   ASSERT_TRUE(r.completed()) << r.reason;
@@ -165,64 +166,103 @@ TEST(ArkodeImex, ThrustClipTimesAgreeWithCvode) {
   EXPECT_EQ(checked, 2);
 }
 
-// The implicit path, on the 18-state field with a diagonal given: f = fe + fi
-// holds for every d, so the method must converge to the same solution at
-// order 4 (a wrong hand Jacobian, taken as exact by the one Newton
-// iteration of a linear fi, would spoil the stages and the order), with
-// the same field evaluations per step plus 5 Newton iterations (one per
-// implicit stage: fi is linear), fi and the Jacobian evaluating no field,
-// no conv. failures; and the given d is used (the trajectory differs
-// from d = 0's).  Measured: errors 3.9e-7, 2.9e-8, 1.9e-9, 1.25e-10 m
-// (ratios 13.5, 14.8, 15.4: order 3.86, still approaching 4 from below;
-// 2.0 with the Jacobian's sign flipped); 2.6e-10 m adaptive at 1e-10.
-std::vector<double> test_diagonal() {
-  std::vector<double> d(kStateSize, 0.0);
-  for (int i = 3; i < 6; ++i) d[i] = -5.0;    // v
-  for (int i = 15; i < 18; ++i) d[i] = -20.0;  // Ω
-  return d;
+namespace {
+
+// hummingbird_flip (docs/model.md §15: rotor-level, motor lag) at τ, with
+// `integrator` at rtol = atol = tol.
+RunResult flip_with_lag(const std::string& tau, const std::string& integrator, const std::string& tol) {
+  return quadbench::testing::run_scenario("hummingbird_flip", {"vehicle.rotors.time_constant=" + tau,
+                                                              "simulation.integrator=\"" + integrator + "\"",
+                                                              "simulation.rtol=" + tol, "simulation.atol=" + tol})
+      .result;
 }
 
-TEST(ArkodeImex, ImplicitPathWithAGivenDiagonalConvergesAtOrderFour) {
-  const Scenario s = scenario("helix");
-  const ClosedLoop loop(s);
-  const std::vector<double> hs = {0.01, 0.005, 0.0025, 0.00125};  // the asymptotic range of this split
-  std::vector<double> errors;
-  for (double h : hs) {
-    RunSettings settings = RunSettings::from(s.simulation);
-    const RunResult r = ArkodeImexIntegrator(kName).run_with_diagonal(loop, settings, test_diagonal(), h);
-    ASSERT_TRUE(r.completed()) << r.reason;
-    errors.push_back(position_error(r));
-    const Counters& c = r.counters;
-    EXPECT_EQ(c.rhs_evals, 6 * c.steps + 1) << h;
-    EXPECT_EQ(c.newton_iterations, 5 * c.steps) << h;
-    EXPECT_EQ(c.rhs_evals_jacobian, 0) << h;
-    EXPECT_GT(c.jacobian_evals, 0) << h;
-    EXPECT_EQ(c.nonlinear_conv_failures, 0) << h;
-    if (h == 0.01) {
-      const RunResult plain = run_fixed(h);
-      ASSERT_TRUE(plain.completed()) << plain.reason;
-      ASSERT_EQ(plain.samples.size(), r.samples.size());
-      double diff = 0.0;
-      for (std::size_t i = 0; i < r.samples.size(); ++i)
-        diff = std::max(diff, (r.samples[i].x.p - plain.samples[i].x.p).norm());
-      EXPECT_GT(diff, 1e-9) << "the given diagonal was not used";
-      RecordProperty("difference_from_d0_at_h0.01", sci(diff));
-    }
+}  // namespace
+
+// The stiff motor lag implicit: as τ shrinks tenfold, arkode-erk's steps
+// (stability-bound, h ≈ 3.3τ) grow about tenfold and arkode-imex's do not.
+// Measured at 1e-6, τ = 5, 0.5, 0.05 ms: arkode-erk 592, 3517, 30949 steps;
+// arkode-imex 590, 1195, 2082 (with the motors' forcing ω_cmd/τ left
+// explicit, fi = d ⊙ y alone, it took 1178, 5622, 26818).
+TEST(ArkodeImex, MotorLagIsImplicitItsStepsDoNotShrinkWithTau) {
+  std::vector<long> erk, imex;
+  for (const char* tau : {"5e-3", "5e-4", "5e-5"}) {
+    const RunResult e = flip_with_lag(tau, "arkode-erk", "1e-6");
+    const RunResult i = flip_with_lag(tau, kName, "1e-6");
+    ASSERT_TRUE(e.completed()) << e.reason;
+    ASSERT_TRUE(i.completed()) << i.reason;
+    ASSERT_TRUE(i.samples.back().motors);
+    erk.push_back(e.counters.steps);
+    imex.push_back(i.counters.steps);
+    // The implicit stages: one Newton iteration each, the Jacobian by hand.
+    EXPECT_GT(i.counters.newton_iterations, 0) << tau;
+    EXPECT_GT(i.counters.jacobian_evals, 0) << tau;
+    EXPECT_EQ(i.counters.rhs_evals_jacobian, 0) << tau;
+    EXPECT_EQ(i.counters.nonlinear_conv_failures, 0) << tau;
+    RecordProperty(std::string("steps_tau_") + tau, std::to_string(e.counters.steps) + " erk, " +
+                                                        std::to_string(i.counters.steps) + " imex");
   }
-  const double p = std::log2(errors.front() / errors.back()) / 3.0;
-  EXPECT_NEAR(p, 4.0, 0.3) << errors[0] << " " << errors[1] << " " << errors[2] << " " << errors[3];
-  RecordProperty("fixed_step_order", sci(p));
-  for (std::size_t i = 0; i < hs.size(); ++i) RecordProperty("error_h" + sci(hs[i]), sci(errors[i]));
-  // Adaptive: the same accuracy as with d = 0 at the same tolerance.
-  RunSettings settings = RunSettings::from(s.simulation);
-  settings.rtol = settings.atol = 1e-10;
-  const RunResult r = ArkodeImexIntegrator(kName).run_with_diagonal(loop, settings, test_diagonal());
-  ASSERT_TRUE(r.completed()) << r.reason;
-  EXPECT_LT(position_error(r), 5e-9);
-  RecordProperty("adaptive_error_1e-10", sci(position_error(r)));
-  // A diagonal of the wrong length is refused.
-  EXPECT_THROW(ArkodeImexIntegrator(kName).run_with_diagonal(loop, settings, std::vector<double>(3, -1.0)),
-               std::invalid_argument);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_GT(static_cast<double>(erk[k]) / erk[k - 1], 5.0) << "arkode-erk " << erk[k - 1] << " -> " << erk[k];
+    EXPECT_LT(static_cast<double>(imex[k]) / imex[k - 1], 2.5) << kName << " " << imex[k - 1] << " -> " << imex[k];
+  }
+  EXPECT_LT(imex[1], erk[1] / 2);
+  EXPECT_LT(imex[2], erk[2] / 10);
+}
+
+// At τ = 0.5 ms the IMEX solution converges to CVODE BDF's at 1e-11.
+// Measured: 4.0e-5 m at 1e-6, 1.0e-7 m at 1e-8.
+TEST(ArkodeImex, MotorLagAgreesWithTheReference) {
+  const RunResult ref = flip_with_lag("5e-4", "cvode-bdf", "1e-11");
+  ASSERT_TRUE(ref.completed()) << ref.reason;
+  std::vector<double> errors;
+  for (const char* tol : {"1e-6", "1e-8"}) {
+    const RunResult r = flip_with_lag("5e-4", kName, tol);
+    ASSERT_TRUE(r.completed()) << r.reason;
+    const ErrorMetrics m = compare_to_reference(r.samples, ref.samples);
+    ASSERT_TRUE(m.finite);
+    errors.push_back(m.pos_max);
+    std::map<double, const Sample*> at;  // the reference's rows by time (event rows differ)
+    for (const Sample& row : ref.samples) at[row.t] = &row;
+    double speed = 0.0;
+    for (const Sample& row : r.samples) {
+      const auto it = at.find(row.t);
+      if (it != at.end()) speed = std::max(speed, (row.x.rotor_speed - it->second->x.rotor_speed).cwiseAbs().maxCoeff());
+    }
+    RecordProperty(std::string("error_") + tol, sci(m.pos_max) + " m, rotor speed " + sci(speed) + " rad/s");
+  }
+  EXPECT_LT(errors[0], 2e-4);
+  EXPECT_LT(errors[1], 1e-6);
+  EXPECT_LT(errors[1], errors[0] / 10);
+}
+
+// L-stable where RK4 is not: hummingbird_flip's first second at τ = 0.5 ms
+// from rotor speeds of 400 rad/s (hover is about 469), at the fixed step
+// h = 5 ms = 10τ, far past RK4's stability limit of 2.78τ.  Measured:
+// arkode-imex 2.4e-4 m from CVODE BDF at 1e-11 (the rotors' first
+// transient, over τ, is not resolved by a step of 10τ, only damped), final
+// rotor speeds within 5.8e-3 rad/s; rk4 fails, nonfinite, within 0.03 s.
+TEST(ArkodeImex, FixedStepsOfTenTauStayStableAndAccurate) {
+  const std::vector<std::string> set = {"vehicle.rotors.time_constant=5e-4", "initial.rotor_speeds=[400.0, 400.0, 400.0, 400.0]",
+                                        "simulation.t_final=1.0", "simulation.dt=5e-3"};
+  std::vector<std::string> tight = set;
+  tight.insert(tight.end(), {"simulation.rtol=1e-11", "simulation.atol=1e-11"});
+  const Scenario ref_scenario = scenario("hummingbird_flip", tight);
+  const RunResult ref = run(ref_scenario, "cvode-bdf");
+  ASSERT_TRUE(ref.completed()) << ref.reason;
+  const Scenario s = scenario("hummingbird_flip", set);
+  const ClosedLoop loop(s);
+  const RunResult imex = ArkodeImexIntegrator(kName).run_fixed_step(loop, RunSettings::from(s.simulation));
+  ASSERT_TRUE(imex.completed()) << imex.reason;
+  const ErrorMetrics m = compare_to_reference(imex.samples, ref.samples);
+  const double speed = (imex.samples.back().x.rotor_speed - ref.samples.back().x.rotor_speed).cwiseAbs().maxCoeff();
+  RecordProperty("fixed_step_10tau", sci(m.pos_max) + " m, final rotor speed " + sci(speed) + " rad/s");
+  EXPECT_LT(m.pos_max, 1e-3);
+  EXPECT_LT(speed, 0.1);
+  const RunResult rk4 = run(s, "rk4");
+  const double rk4_speed = rk4.samples.empty() ? 0.0 : (rk4.samples.back().x.rotor_speed - ref.samples.back().x.rotor_speed).cwiseAbs().maxCoeff();
+  RecordProperty("rk4_10tau", std::string(rk4.completed() ? "completed" : "failed: " + rk4.reason) + ", " + sci(rk4_speed));
+  EXPECT_TRUE(!rk4.completed() || !(rk4_speed < 1e3)) << "rk4 at 10 tau should be unstable";
 }
 
 TEST(ArkodeImex, ProjectionAndBadSettingsRefused) {

@@ -100,9 +100,10 @@ TEST(Motors, AStepInCommandIsTheExponential) {
     double dt, tol, bound;
   };
   // Measured: rk4 3.9e-12, rkmk45 1.9e-10, cvode-bdf 1.3e-8, lgvi 1.1e-6
-  // (its trapezoidal rule: (h/τ)²/12 = 3e-6 at its peak).
+  // (its trapezoidal rule: (h/τ)²/12 = 3e-6 at its peak), arkode-imex 2.6e-9.
   for (const Case& c : {Case{"rk4", 3e-5, 0.0, 1e-10}, Case{"rkmk45", 0.0, 1e-10, 1e-9},
-                        Case{"cvode-bdf", 0.0, 1e-10, 1e-7}, Case{"lgvi", 3e-5, 0.0, 1e-5}}) {
+                        Case{"cvode-bdf", 0.0, 1e-10, 1e-7}, Case{"lgvi", 3e-5, 0.0, 1e-5},
+                        Case{"arkode-imex", 0.0, 1e-10, 1e-8}}) {
     SCOPED_TRACE(c.integrator);
     const RunResult r = run(s, c.integrator, c.dt > 0 ? c.dt : 1e-3, c.tol > 0 ? c.tol : 1e-8);
     ASSERT_TRUE(r.completed()) << r.reason;
@@ -173,7 +174,8 @@ TEST(Motors, EveryIntegratorFliesWithMotorLag) {
     const Sample& end = r.result.samples.back();
     const double error = (end.x.p - end_ref.x.p).norm();
     const double speed_error = (end.x.rotor_speed - end_ref.x.rotor_speed).cwiseAbs().maxCoeff();
-    if (info.name == "rk4" || info.name == "rkmk45" || info.name == "cvode-bdf" || info.name == "lgvi") {
+    if (info.name == "rk4" || info.name == "rkmk45" || info.name == "cvode-bdf" || info.name == "lgvi" ||
+        info.name == "arkode-imex") {
       EXPECT_LT(error, 1e-5) << "final position error " << error;
       EXPECT_LT(speed_error, 1e-2) << "final rotor-speed error (rad/s) " << speed_error;
     } else {
