@@ -132,7 +132,9 @@ def section(R, results):
           "max |p − p_ref| = %s m, interpolated log–log between the two settings of its ladder around it; "
           "implicit or IMEX: %s." % (
               ", ".join(ms(t["tau_s"]) for t in S["per_tau"]),
-              "CVODE Adams at 1e-12, cross-checked by cf4 at dt = 2.5e-4", fmt(S["target_m"]),
+              "%s at rtol = atol = %s, cross-checked by %s at the same tolerance" % (
+                  S["reference"]["integrator"], fmt(S["reference"]["tolerance"]), S["reference"]["cross_check"]),
+              fmt(S["target_m"]),
               ", ".join("`%s`" % n for n in S["implicit"])))
     R.add()
     R.add("**" + crossover_text(S) + "**")

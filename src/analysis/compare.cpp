@@ -69,7 +69,10 @@ ReferenceInfo compute_reference(const ClosedLoop& loop, const RunSettings& base,
   RunSettings c = base;
   c.events = EventHandling::located;
   c.dt = spec.cross_check_dt;
-  say("cross-check " + spec.cross_check_integrator + " dt=" + format_number(spec.cross_check_dt));
+  // A fixed-step cross-check runs at cross_check_dt, an adaptive one at the
+  // base settings' tolerances (a study sets them to the reference's).
+  const bool fixed_check = find_integrator(spec.cross_check_integrator).fixed_step;
+  say("cross-check " + spec.cross_check_integrator + " " + setting_label(fixed_check, fixed_check ? c.dt : c.rtol));
   out.cross_check = run_once(loop, spec.cross_check_integrator, c);
   if (out.cross_check.status != RunStatus::interrupted) ++out.runs_finished;
   if (interrupt_requested()) {
@@ -280,6 +283,8 @@ nlohmann::ordered_json compare_json(const CompareResult& result, const CompareSp
   j["cross_check"] = {{"integrator", spec.reference.cross_check_integrator},
                       {"dt", spec.reference.cross_check_dt},
                       {"status", status_name(ref.cross_check.status)}};
+  if (!find_integrator(spec.reference.cross_check_integrator).fixed_step)
+    j["cross_check"]["rtol"] = ref.cross_check.settings.rtol;
   j["reference_available"] = ref.available;
   if (ref.available) {
     j["uncertainty"] = {{"err_pos_max", ref.uncertainty_pos},

@@ -19,10 +19,12 @@ namespace quadbench::studies {
 namespace {
 
 constexpr const char* kTimeConstantKey = "vehicle.rotors.time_constant";
+constexpr const char* kStiffnessCrossCheck = "rkmk45";
 // RK4's limit: the bisection's bracket starts at [lo, hi] = [τ, 4τ] and
 // halves this many times (a relative width of 3·2⁻¹⁰ ≈ 3e-3).
 constexpr int kBisections = 10;
 constexpr double kDivergedPosition = 1.0;  // m: a run ending this far from its reference is unstable
+constexpr double kBisectionStepBudget = 20.0;
 
 std::vector<double> time_constants(bool quick) {
   return quick ? std::vector<double>{0.005, 0.0005} : kStiffnessTimeConstants;
@@ -36,7 +38,21 @@ CompareSpec spec_for(bool quick, int repeat) {
   spec.dts = steps(quick);
   spec.tols = tolerances(quick);
   spec.repeat = quick ? 1 : repeat;
+  // The reference's cross-check: an adaptive method of another family at
+  // the reference's tolerance (the scenario's, set to it in
+  // scenario_at), not compare's cf4 at a fixed step — a fixed step near
+  // RK4's limit 2.785·τ, and the kink of √(T/k_f) where a rotor's thrust
+  // nears zero, leave cf4 at dt = 2.5e-4 uncertain by more than the target.
+  spec.reference.cross_check_integrator = kStiffnessCrossCheck;
   return spec;
+}
+
+// The study's scenario at τ, its own tolerance the reference's (the
+// cross-check runs at the scenario's settings, analysis/compare.hpp).
+Scenario scenario_at(const ScenarioSource& scenarios, double tau, const CompareSpec& spec) {
+  return scenarios.load(kStiffnessStudyScenario, {number_override(kTimeConstantKey, tau),
+                                                  number_override("simulation.rtol", spec.reference.tol),
+                                                  number_override("simulation.atol", spec.reference.tol)});
 }
 
 std::string tau_directory(double tau) { return "tau_" + format_number(tau * 1e3) + "ms"; }
@@ -106,11 +122,17 @@ StabilityLimit rk4_limit(const ScenarioSource& scenarios, double tau, double t_f
   StabilityLimit s{.stable = tau, .unstable = 4.0 * tau, .runs = 0};
   auto stable_at = [&](double dt) {
     // Rows only at the start and the end (and at events), so that no
-    // output time shortens a step below dt.
+    // output time shortens a step below dt.  A step budget of
+    // kBisectionStepBudget times the steps t_final/dt takes: an unstable
+    // step can leave the state finite but bounce between rotor clamps,
+    // restarting at every event, and such a run counts as unstable — a
+    // deterministic bound where a wall-time one would not be.
+    const double budget = std::ceil(kBisectionStepBudget * t_final / dt);
     const StudyRun run =
         simulate(scenarios, kStiffnessStudyScenario,
                  {number_override(kTimeConstantKey, tau), string_override("simulation.integrator", "rk4"),
-                  number_override("simulation.dt", dt), number_override("simulation.output_step", t_final)});
+                  number_override("simulation.dt", dt), number_override("simulation.output_step", t_final),
+                  number_override("simulation.max_steps", budget)});
     ++s.runs;
     if (!run.result.completed() || run.result.samples.empty() || reference.empty()) return false;
     return (run.result.samples.back().x.p - reference.back().x.p).norm() < kDivergedPosition;
@@ -153,13 +175,17 @@ int run_stiffness_study(const ScenarioSource& scenarios, const fs::path& out, bo
   study["repeat"] = spec.repeat;
   study["implicit"] = kStiffnessImplicit;
   study["rk4_stability_interval"] = kRK4StabilityInterval;
+  study["reference"] = {{"integrator", spec.reference.integrator},
+                        {"tolerance", spec.reference.tol},
+                        {"cross_check", spec.reference.cross_check_integrator},
+                        {"cross_check_tolerance", spec.reference.tol}};
   int defects = 0;
   std::optional<double> crossover;
   bool implicit_wins_below = true;  // at every τ so far, from the smallest up
   std::vector<nlohmann::ordered_json> per_tau;
   const std::vector<double> taus = time_constants(quick);
   for (double tau : taus) {
-    const Scenario scenario = scenarios.load(kStiffnessStudyScenario, {number_override(kTimeConstantKey, tau)});
+    const Scenario scenario = scenario_at(scenarios, tau, spec);
     const std::string label = "stiffness tau=" + format_number(tau * 1e3) + " ms: ";
     const CompareResult result = run_comparison(scenario, spec, [&](const std::string& what) { progress(label + what); });
     atomic_write((out / "stiffness" / tau_directory(tau) / "compare.csv").string(), compare_csv(result));
