@@ -3,6 +3,7 @@
 // hold), its decisions are taken at the samples.
 #include "fixtures.hpp"
 #include "test_support.hpp"
+#include "sample_periods.hpp"
 
 #include "analysis/summary.hpp"
 #include "methods/registry.hpp"
@@ -23,13 +24,7 @@ namespace {
 using testing::run_scenario;
 using testing::ScenarioRun;
 
-// The sample period a row at t lies in: k with t_k <= t < t_{k+1}, and
-// whether t is (within round-off) a sample instant itself.
-long period_of(double t, double rate, bool& at_sample) {
-  const double k = std::floor(t * rate + 1e-9);
-  at_sample = std::abs(t - k / rate) <= 1e-12 * std::max(1.0, t);
-  return static_cast<long>(k);
-}
+using testing::period_of;
 
 bool same_columns(const Sample& a, const Sample& b) {
   return a.thrust == b.thrust && a.torque == b.torque && a.xd == b.xd && a.vd == b.vd &&

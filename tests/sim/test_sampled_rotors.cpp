@@ -3,6 +3,7 @@
 // through the whole mixer, and the four rotor thrusts it chose are held
 // until the next sample (zero-order hold of the rotor commands).
 #include "test_support.hpp"
+#include "sample_periods.hpp"
 
 #include "analysis/summary.hpp"
 #include "methods/registry.hpp"
@@ -23,13 +24,7 @@ namespace {
 using testing::run_scenario;
 using testing::ScenarioRun;
 
-// The sample period a row at t lies in (k with t_k <= t < t_{k+1}), and
-// whether t is, to round-off, the sample instant t_k itself.
-long period_of(double t, double rate, bool& at_sample) {
-  const double k = std::floor(t * rate + 1e-9);
-  at_sample = std::abs(t - k / rate) <= 1e-12 * std::max(1.0, t);
-  return static_cast<long>(k);
-}
+using testing::period_of;
 
 std::vector<std::string> flip_at(double rate, const std::string& mixer, std::vector<std::string> more = {}) {
   more.push_back("controller.rate=" + std::to_string(rate));
