@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Unity builds (quadbench_unity_build below): a target's files compiled a
+# few at a time as one translation unit, so the headers they share (Eigen's
+# expression templates, lie/so3.hpp, GoogleTest, CLI11) are parsed and
+# instantiated once per batch instead of once per file (bench/README.md,
+# "Build times").  OFF: one translation unit per file.
+option(QUADBENCH_UNITY "Compile each target's files in unity batches" ON)
+
 # ccache, when the machine has it, shortens rebuilds across build trees (a
 # developer convenience; CI does not install it and builds without it).
 find_program(QUADBENCH_CCACHE ccache)
@@ -100,6 +107,18 @@ function(quadbench_precompile_headers target)
       target_compile_options(${target} PRIVATE "SHELL:-Xclang -fno-pch-timestamp")
     endif()
   endif()
+endfunction()
+
+# quadbench_unity_build(target batch_size): the target's files joined
+# batch_size at a time.  A file with SKIP_UNITY_BUILD_INCLUSION, or with
+# per-file COMPILE_DEFINITIONS or COMPILE_OPTIONS, compiles on its own.  A file in a batch shares
+# its anonymous namespace with the others: its file-local names must be
+# unique within the target.
+function(quadbench_unity_build target batch_size)
+  if(NOT QUADBENCH_UNITY)
+    return()
+  endif()
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH UNITY_BUILD_BATCH_SIZE ${batch_size})
 endfunction()
 
 # The version stamp (io/version.hpp) is written at build time

@@ -4,11 +4,15 @@ include(GoogleTest)
 # The tests mirror src/: tests/<folder>/test_*.cpp tests src/<folder>/ (plus
 # tests/bench/ for bench/'s peers); every one joins one GoogleTest
 # executable, and ctest sees each TEST.  Shared helpers (test_support.hpp,
-# fixtures.hpp) stay at the top.
+# fixtures.hpp) stay at the top.  The files compile in unity batches
+# (QUADBENCH_UNITY): each file keeps its helpers and tests in a namespace
+# named after it (test_sweep, quadbench::test_motors, ...), so a batch can
+# hold two files that both define kBase or run().
 file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES} build_paths.cpp)
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_studies quadbench_core GTest::gtest_main quadbench_warnings)
+quadbench_unity_build(quadbench_tests 8)
 # The checkout's paths reach one file only (build_paths.hpp says why); every
 # file sees the header, through the PCH when there is one (a PCH must be the
 # first file included, so it carries the header rather than follow it).

@@ -30,6 +30,11 @@ class ScenarioSource;
 
 namespace quadbench::cli {
 
+// The checkout this executable was built from (its scenarios/ and scripts/),
+// compiled into app/checkout_root.cpp alone, so every other file of the
+// command line compiles to the same bytes in any worktree.
+extern const char* const kCheckoutRoot;
+
 // Exit status: 0 success, 2 bad input (nothing written), 3 a failed run
 // (partial results kept and marked incomplete), 128 + signal when SIGINT
 // (130) or SIGTERM (143) stopped it (what was computed is written, marked

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 namespace quadbench::cli {
 
 // The source tree's scenarios/, where a bare name is looked up after ./scenarios.
-const fs::path kSourceScenarios = fs::path(QUADBENCH_SOURCE_DIR) / "scenarios";
+const fs::path kSourceScenarios = fs::path(kCheckoutRoot) / "scenarios";
 
 std::string resolve_scenario(const std::string& arg) { return quadbench::resolve_scenario(arg, kSourceScenarios); }
 

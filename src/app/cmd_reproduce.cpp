@@ -338,7 +338,7 @@ int execute_reproduce(const ReproduceOptions& o) {
                    "$QUADBENCH_PYTHON, /usr/bin/python3, python3): install Debian's "
                    "python3-matplotlib (scripts/setup.sh does) to make the figures and the report"};
   }
-  const fs::path scripts = fs::path(QUADBENCH_SOURCE_DIR) / "scripts";
+  const fs::path scripts = fs::path(kCheckoutRoot) / "scripts";
   const std::string quick = o.quick ? " --quick" : "";
   const std::string regenerate = o.quick ? "bash scripts/reproduce.sh --quick" : "bash scripts/reproduce.sh";
   const std::string figures = *python + " " + shell_quote((scripts / "figures.py").string()) +

@@ -93,7 +93,6 @@ namespace {
 
 namespace sk = schema;
 
-constexpr std::size_t kMaxFileBytes = kMaxConfigFileBytes;
 constexpr std::size_t kMaxOverrideBytes = 64 * 1024;
 constexpr double kPi = 3.141592653589793;
 
@@ -1068,7 +1067,7 @@ std::string read_config_file(const std::string& path) {
   while (true) {
     const std::size_t n = std::fread(buf, 1, sizeof buf, f.get());
     text.append(buf, n);
-    if (text.size() > kMaxFileBytes)
+    if (text.size() > kMaxConfigFileBytes)
       throw ConfigError(path, 0, 0, "",
                         "file is larger than 1 MiB (limit 1048576 bytes): refused before parsing");
     if (n < sizeof buf) {

@@ -36,7 +36,6 @@ std::string show_text(std::string_view s, std::size_t max_len) {
 
 namespace {
 
-constexpr std::size_t kMaxFileBytes = kMaxConfigFileBytes;
 constexpr int kMaxDotsPerLine = 256;     // '.' outside strings/comments, per line
 constexpr int kMaxStructuralDepth = 512; // tables + arrays, each dotted-key part counts
 
@@ -74,7 +73,7 @@ class Prescanner {
 
   // Returns the offset where TOML text starts (3 when a BOM is skipped).
   std::size_t run() {
-    if (s_.size() > kMaxFileBytes)
+    if (s_.size() > kMaxConfigFileBytes)
       fail(0, 0, "file is larger than 1 MiB (" + std::to_string(s_.size()) +
                      " bytes; limit 1048576): refused before parsing");
     if (s_.empty()) fail(0, 0, "file is empty (a scenario needs at least [scenario], [vehicle], ...)");

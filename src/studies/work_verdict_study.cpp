@@ -55,7 +55,7 @@ std::vector<std::string> setting_set(const FastSetting& s) {
   return set;
 }
 
-std::string setting_label(const FastSetting& s) {
+std::string fast_setting_label(const FastSetting& s) {
   return std::string(s.integrator) + (s.dt > 0.0 ? " dt " + format_number(s.dt) : " tol " + format_number(s.tol));
 }
 
@@ -162,7 +162,7 @@ json mechanism_json(const sweep::SweepSpec& spec, const FastSetting& s, const st
     samples.push_back(e);
   }
   json j;
-  j["setting"] = setting_label(s);
+  j["setting"] = fast_setting_label(s);
   j["changed"] = samples.size();
   j["peak_omega_all"] = stats_json(w_all);
   j["peak_omega_d_all"] = stats_json(wd_all);
@@ -341,7 +341,7 @@ int run_work_verdict_study(const ScenarioSource& scenarios, const fs::path& out,
       const sweep::Interval w = sweep::wilson95(wrong, n);
       const double mean_evals = evals / static_cast<double>(std::max<std::uint64_t>(n, 1));
       json row;
-      row["setting"] = setting_label(s);
+      row["setting"] = fast_setting_label(s);
       row["integrator"] = s.integrator;
       if (s.dt > 0.0) row["dt"] = s.dt;
       else row["tol"] = s.tol;
@@ -372,12 +372,12 @@ int run_work_verdict_study(const ScenarioSource& scenarios, const fs::path& out,
       if (std::string(s.integrator) == "rk4" && s.dt == 0.01)
         mechanism = mechanism_json(spec, s, fast.outcomes, reference.outcomes);
       std::ostringstream line;
-      line << "work-verdict " << spec.name << ": " << setting_label(s) << ": " << wrong << " of " << n
+      line << "work-verdict " << spec.name << ": " << fast_setting_label(s) << ": " << wrong << " of " << n
            << " misclassified, " << mean_evals << " field evaluations a sample";
       progress(line.str());
     }
     sj["settings"] = rows;
-    sj["cheapest_trustworthy"] = cheapest ? json(setting_label(fast_settings()[*cheapest])) : json(nullptr);
+    sj["cheapest_trustworthy"] = cheapest ? json(fast_setting_label(fast_settings()[*cheapest])) : json(nullptr);
     if (cheapest) sj["cheapest_trustworthy_set"] = setting_set(fast_settings()[*cheapest]);
     sj["mechanism_rk4_dt_0.01"] = mechanism;
     sweeps.push_back(sj);

@@ -36,7 +36,7 @@ void implicit_diagonal(const ClosedLoop& loop, N_Vector d) {
 }
 
 // ARKStepGetReturnFlagName returns a malloc'ed string the caller must free.
-std::string flag_name(int flag) {
+std::string ark_flag_name(int flag) {
   char* name = ARKStepGetReturnFlagName(flag);
   std::string out = name ? name : "ARK_UNKNOWN_FLAG";
   std::free(name);
@@ -202,7 +202,7 @@ class ArkodeImexStepper final : public sundials::SundialsStepper {
     if (ARKStepGetNumJacEvals(mem_, &v) == ARK_SUCCESS) into.jacobian_evals += v;
     if (ARKStepGetNumLinRhsEvals(mem_, &v) == ARK_SUCCESS) into.rhs_evals_jacobian += v;
   }
-  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+  std::string flag_name(int flag) override { return ark_flag_name(flag); }
 
  private:
   bool implicit_ = false;  // some d_i ≠ 0: the IMEX pair; otherwise its explicit table alone

@@ -13,7 +13,7 @@ namespace quadbench {
 namespace {
 
 // ERKStepGetReturnFlagName returns a malloc'ed string the caller must free.
-std::string flag_name(int flag) {
+std::string erk_flag_name(int flag) {
   char* name = ERKStepGetReturnFlagName(flag);
   std::string out = name ? name : "ARK_UNKNOWN_FLAG";
   std::free(name);
@@ -61,7 +61,7 @@ class ArkodeErkStepper final : public sundials::SundialsStepper {
     long v = 0;
     if (ERKStepGetNumErrTestFails(mem_, &v) == ARK_SUCCESS) into.error_test_failures += v;
   }
-  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+  std::string flag_name(int flag) override { return erk_flag_name(flag); }
 
  private:
   void* mem_ = nullptr;

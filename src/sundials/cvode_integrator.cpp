@@ -65,7 +65,7 @@ int projection_callback(realtype /*t*/, N_Vector ycur, N_Vector corr, realtype /
 }
 
 // CVodeGetReturnFlagName returns a malloc'ed string the caller must free.
-std::string flag_name(int flag) {
+std::string cvode_flag_name(int flag) {
   char* name = CVodeGetReturnFlagName(flag);
   std::string out = name ? name : "CV_UNKNOWN_FLAG";
   std::free(name);
@@ -138,7 +138,7 @@ class CvodeStepper final : public sundials::SundialsStepper {
     return t;
   }
   void harvest(Counters& into) override { quadbench::harvest(mem_, bdf_, into); }
-  std::string flag_name(int flag) override { return quadbench::flag_name(flag); }
+  std::string flag_name(int flag) override { return cvode_flag_name(flag); }
 
  private:
   bool bdf_;

@@ -25,6 +25,8 @@
 #include <string>
 #include <sys/wait.h>
 
+namespace test_compare {
+
 using namespace quadbench;
 namespace fs = std::filesystem;
 
@@ -267,3 +269,5 @@ TEST(Reproduce, QuickRunWritesAReportWhoseFigureLinksResolve) {
   const std::string scaling = slurp(out / "sweeps" / "scaling.json");
   EXPECT_NE(scaling.find("\"identical_outcomes\": true"), std::string::npos) << scaling;
 }
+
+}  // namespace test_compare

@@ -24,6 +24,8 @@
 #include <string>
 #include <sys/wait.h>
 
+namespace test_lyapunov {
+
 using namespace quadbench;
 namespace fs = std::filesystem;
 
@@ -327,3 +329,5 @@ TEST(Lyapunov, CliWritesTrajectoryValuesAndReport) {
   EXPECT_GT(jf["rows"].get<long>(), 1);
   EXPECT_EQ(first_line(slurp(failed / "lyapunov.csv")), "t,V1,Vdot1,V2,Vdot2,V_gtc,Vdot_gtc,W_gtc,Vdot_W_gtc");
 }
+
+}  // namespace test_lyapunov

@@ -18,6 +18,8 @@
 #include <string>
 #include <sys/wait.h>
 
+namespace test_cli {
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -168,3 +170,5 @@ TEST(Cli, RerunGivesByteIdenticalCsv) {
   ASSERT_EQ(run("run " + kScenarios + "attitude_step.toml --out " + b.string()).status, 0);
   EXPECT_EQ(slurp(a / "trajectory.csv"), slurp(b / "trajectory.csv"));
 }
+
+}  // namespace test_cli

@@ -28,7 +28,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+// POSIX: the environment, passed on to the spawned quadbench.
 extern char** environ;
+
+namespace test_reliability {
 
 using namespace quadbench;
 namespace fs = std::filesystem;
@@ -495,3 +498,5 @@ TEST(Reliability, Case26_AbsurdOutputGridRefusedBeforeIntegrating) {
 }
 
 }  // namespace
+
+}  // namespace test_reliability

@@ -30,7 +30,10 @@
 #include <unistd.h>
 #include <vector>
 
+// POSIX: the environment, passed on to the spawned quadbench.
 extern char** environ;
+
+namespace test_run_outputs {
 
 using namespace quadbench;
 namespace fs = std::filesystem;
@@ -277,3 +280,5 @@ TEST(Interruption, CompareStopsAndSaysWhatFinished) {
   const std::string csv = slurp(out / "compare.csv");
   EXPECT_LT(data_rows(csv), 8u);
 }
+
+}  // namespace test_run_outputs

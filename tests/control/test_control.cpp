@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstdint>
 
+namespace test_control {
+
 using namespace quadbench;
 using quadbench::testing::kPi;
 
@@ -290,3 +292,5 @@ TEST(Reference, HalfAngleQuaternionIsContinuousThroughAFullRoll) {
   EXPECT_NEAR(end.q.w(), -1.0, 1e-15);  // same rotation as identity, opposite lift
   EXPECT_LT((end.R - Mat3::Identity()).norm(), 1e-15);
 }
+
+}  // namespace test_control

@@ -13,7 +13,7 @@
 #include <memory>
 #include <string>
 
-namespace quadbench {
+namespace quadbench::test_custom_controller {
 namespace {
 
 Scenario shipped(const std::string& name, const std::vector<std::string>& overrides = {}) {
@@ -94,4 +94,4 @@ TEST(CustomController, ThrustLimitIsALocatedEventPaidAsFieldEvaluations) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_custom_controller

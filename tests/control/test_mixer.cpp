@@ -10,7 +10,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace quadbench {
+namespace quadbench::test_mixer {
 namespace {
 
 // The Hummingbird of docs/model.md §15 (rotorpy's parameters).
@@ -248,4 +248,4 @@ TEST(MixerPiece, RotorsAtABoundFollowThePiece) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_mixer

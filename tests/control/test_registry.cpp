@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_registry {
 namespace {
 
 namespace sk = schema;
@@ -232,4 +232,4 @@ TEST(ControllerRegistry, KeysALawDoesNotDeclareAreRefusedWithTheirLine) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_registry

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+namespace test_arkode_imex {
+
 using namespace quadbench;
 
 namespace {
@@ -275,3 +277,5 @@ TEST(ArkodeImex, ProjectionAndBadSettingsRefused) {
   settings.dt = 0.0;
   EXPECT_THROW(ArkodeImexIntegrator(kName).run_fixed_step(plain_loop, settings), std::invalid_argument);
 }
+
+}  // namespace test_arkode_imex

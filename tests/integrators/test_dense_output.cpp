@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+namespace test_dense_output {
+
 using namespace quadbench;
 
 namespace {
@@ -211,3 +213,5 @@ TEST(Driver, EveryFieldEvaluationIsCounted) {
     EXPECT_GT(c.event_iterations, 0) << m;  // the thrust clips were located
   }
 }
+
+}  // namespace test_dense_output

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+namespace test_dop853 {
+
 using namespace quadbench;
 
 namespace {
@@ -236,3 +238,5 @@ TEST(Dop853, FewerEvaluationsThanRkmk45AtTightTolerance) {
   EXPECT_LT(r853.counters.field_evals_total, r45.counters.field_evals_total)
       << r853.counters.field_evals_total << " vs " << r45.counters.field_evals_total;
 }
+
+}  // namespace test_dop853

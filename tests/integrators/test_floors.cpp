@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+namespace test_floors {
+
 using namespace quadbench;
 using quadbench::testing::same_bits;
 
@@ -116,3 +118,5 @@ TEST(Floors, CrouchGrossmanRoundsTheRnUpdateOnce) {
         << "t = " << smp.t;
   }
 }
+
+}  // namespace test_floors

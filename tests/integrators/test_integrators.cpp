@@ -22,14 +22,14 @@
 #include <string>
 #include <vector>
 
+namespace test_integrators {
+
 using namespace quadbench;
-
-namespace {
-
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
 
 // The fixed-step methods of the registry with the facts the typed suite
 // checks them against (a new registry line joins every check below).
+// Outside the anonymous namespace: the parameterised suite's classes, which
+// GoogleTest defines at this namespace, derive from TestWithParam<MethodSpec>.
 struct MethodSpec {
   std::string name;
   std::string family;
@@ -38,6 +38,12 @@ struct MethodSpec {
   int stages;     // kVariableCount: an iteration decides
   int exponentials;
 };
+
+void PrintTo(const MethodSpec& m, std::ostream* os) { *os << m.name; }
+
+namespace {
+
+const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
 
 std::vector<MethodSpec> fixed_step_methods() {
   std::vector<MethodSpec> out;
@@ -83,8 +89,6 @@ double fitted_order(const std::vector<double>& hs, const std::vector<double>& er
   }
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
-
-void PrintTo(const MethodSpec& m, std::ostream* os) { *os << m.name; }
 
 const RunResult& helix_reference() {
   static const RunResult ref = [] {
@@ -489,3 +493,5 @@ TEST_P(FixedStepMethod, InterpolatedRowsAreAsAccurateAsStepPoints) {
 }
 
 }  // namespace
+
+}  // namespace test_integrators

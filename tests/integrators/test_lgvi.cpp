@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+namespace test_lgvi {
+
 using namespace quadbench;
 using quadbench::testing::same_bits;
 
@@ -340,3 +342,5 @@ TEST(Lgvi, EverySweepIsAStageEvaluationAndTheEndCompletesToTheWholeOne) {
   ASSERT_TRUE(fr.completed()) << fr.reason;
   for (const Sample& smp : fr.samples) EXPECT_EQ(take_step(*kernel, free_loop, smp, free.simulation.dt).evaluations, 1);
 }
+
+}  // namespace test_lgvi

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-namespace quadbench {
+namespace quadbench::test_registry_markdown {
 namespace {
 
 TEST(IntegratorRegistry, DocsTableIsTheRegistrysMarkdown) {
@@ -34,4 +34,4 @@ TEST(IntegratorRegistry, DocsTableIsTheRegistrysMarkdown) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_registry_markdown

@@ -26,6 +26,8 @@
 
 #include <unistd.h>
 
+namespace test_comments {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -171,3 +173,5 @@ TEST(Comments, CheckerFindsMeasurementsAndStalePaths) {
 }
 
 }  // namespace
+
+}  // namespace test_comments

@@ -11,6 +11,8 @@
 #include <limits>
 #include <string>
 
+namespace test_format {
+
 using quadbench::format_number;
 
 TEST(Format, ShortestRoundTripForms) {
@@ -48,3 +50,5 @@ TEST(Format, LoaderMessagesShowTheValue) {
     EXPECT_NE(std::string(e.what()).find("1e+308"), std::string::npos) << e.what();
   }
 }
+
+}  // namespace test_format

@@ -10,7 +10,7 @@
 #include <optional>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_json {
 namespace {
 
 struct JsonProbe {
@@ -68,4 +68,4 @@ TEST(Json, VersionsCarryTheGivenSundials) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_json

@@ -23,6 +23,8 @@
 
 #include <unistd.h>
 
+namespace test_layering {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -170,3 +172,5 @@ TEST(Layering, StudiesAreBelowTheCommandLine) {
 }
 
 }  // namespace
+
+}  // namespace test_layering

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+namespace test_self_documented {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -65,3 +67,5 @@ TEST(SelfDocumented, NoTextCitesTheSpecificationOutsideTheRepository) {
 }
 
 }  // namespace
+
+}  // namespace test_self_documented

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+namespace test_lie {
+
 using namespace quadbench;
 using lie::Mat3;
 using lie::Vec3;
@@ -274,3 +276,5 @@ TEST(Lie, EulerZYXRoundTripsAndMatchesPaperEq3) {
   const lie::EulerZYX e = lie::euler_zyx_from_matrix(R);
   EXPECT_LT((lie::matrix_from_euler_zyx(e.roll, e.pitch, e.yaw) - R).norm(), 1e-7);
 }
+
+}  // namespace test_lie

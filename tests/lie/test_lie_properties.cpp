@@ -30,6 +30,8 @@
 #include <iostream>
 #include <limits>
 
+namespace test_lie_properties {
+
 using namespace quadbench;
 using lie::Mat3;
 using lie::Quat;
@@ -245,3 +247,5 @@ TEST(LieProperties, DexpAndDexpinvMatchFiniteDifferences) {
   }
   std::cout << "[ measured ] finite differences: dexp " << worst_dexp << ", dexpinv " << worst_dexpinv << "\n";
 }
+
+}  // namespace test_lie_properties

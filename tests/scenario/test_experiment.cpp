@@ -20,6 +20,8 @@
 #include <unistd.h>
 #include <vector>
 
+namespace test_experiment {
+
 using namespace quadbench;
 namespace fs = std::filesystem;
 
@@ -466,3 +468,5 @@ TEST(Experiment, FiguresPyDrawsEveryKindTheFilesName) {
   EXPECT_NE(bad.text.find("'torque' is not a figure figures.py draws"), std::string::npos) << bad.text;
   fs::remove_all(dir);
 }
+
+}  // namespace test_experiment

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+namespace test_fuzz_regressions {
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -117,3 +119,5 @@ TEST(FuzzRegressions, SeedsTakeTheRealPath) {
   EXPECT_FALSE(seeds.empty());
   replay(seeds, [&](const std::uint8_t* d, std::size_t size) { return quadbench::fuzz::set_overrides(base, d, size); });
 }
+
+}  // namespace test_fuzz_regressions

@@ -14,7 +14,7 @@
 #include <string>
 #include <string_view>
 
-namespace quadbench {
+namespace quadbench::test_rotor_keys {
 namespace {
 
 namespace fs = std::filesystem;
@@ -286,4 +286,4 @@ TEST_F(VehicleFile, ErrorsNameTheFileTheValueIsIn) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_rotor_keys

@@ -19,6 +19,8 @@
 #include <string_view>
 #include <vector>
 
+namespace test_scenario_loader {
+
 namespace qb = quadbench;
 namespace fs = std::filesystem;
 
@@ -1043,3 +1045,5 @@ TEST(ScenarioLoader, ControlRate) {
   ASSERT_TRUE(rotors.vehicle.rotors.has_value());
   EXPECT_EQ(*rotors.controller.rate, 200.0);
 }
+
+}  // namespace test_scenario_loader

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+namespace test_schema {
+
 namespace qb = quadbench;
 namespace sk = quadbench::schema;
 namespace fs = std::filesystem;
@@ -139,3 +141,5 @@ TEST(Schema, EveryShippedScenarioLoads) {
   }
   EXPECT_GE(n, 10);
 }
+
+}  // namespace test_schema

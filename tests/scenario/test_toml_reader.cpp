@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench::toml_reader {
+namespace quadbench::toml_reader::test_toml_reader {
 namespace {
 
 const std::string kFile = "x.toml";
@@ -108,4 +108,4 @@ TEST(TomlReader, SyntaxErrorsCarryTheirPosition) {
 }
 
 }  // namespace
-}  // namespace quadbench::toml_reader
+}  // namespace quadbench::toml_reader::test_toml_reader

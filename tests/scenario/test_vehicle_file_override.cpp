@@ -10,7 +10,7 @@
 
 #include <filesystem>
 
-namespace quadbench {
+namespace quadbench::test_vehicle_file_override {
 namespace {
 
 namespace fs = std::filesystem;
@@ -55,4 +55,4 @@ TEST(VehicleFileOverride, ASweepTemplateRefusesIt) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_vehicle_file_override

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+namespace test_budgets {
+
 using namespace quadbench;
 
 namespace {
@@ -148,3 +150,5 @@ TEST(Budgets, ChatteringEventsEndTheRunAsZeno) {
   EXPECT_LT(r.counters.steps, 2 * (kZenoEvents + 2));
   ASSERT_FALSE(r.samples.empty());
 }
+
+}  // namespace test_budgets

@@ -16,7 +16,7 @@
 
 #include <cmath>
 
-namespace quadbench {
+namespace quadbench::test_drag_wind {
 namespace {
 
 using testing::kPi;
@@ -188,4 +188,4 @@ TEST(DragWind, ExactFeedforwardSettlesAtTheFieldsEquilibrium) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_drag_wind

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+namespace test_heading_singularity {
+
 using namespace quadbench;
 
 namespace {
@@ -253,3 +255,5 @@ TEST(HeadingSingularity, FailAtTheStartFailsAtTheStart) {
   EXPECT_NE(r.reason.find("heading_singular at t = 0 s (already past"), std::string::npos) << r.reason;
   ASSERT_EQ(r.samples.size(), 1u);
 }
+
+}  // namespace test_heading_singularity

@@ -20,6 +20,8 @@
 #include <vector>
 #include <unistd.h>
 
+namespace test_hysteresis {
+
 using namespace quadbench;
 
 namespace {
@@ -273,3 +275,5 @@ TEST(Sensor, NoiseIsHeldOverEachSamplePeriodAndSamplesAreTimeEvents) {
   EXPECT_GT(angle, 0.0);
   EXPECT_LT(angle, 5.0 * 2.0 * std::sqrt(3.0));
 }
+
+}  // namespace test_hysteresis

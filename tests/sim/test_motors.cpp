@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_motors {
 namespace {
 
 using testing::run_scenario;
@@ -328,4 +328,4 @@ TEST(Motors, TrajectoryHasOmegaColumnsOnlyWithMotorLag) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_motors

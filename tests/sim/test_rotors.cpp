@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_rotors {
 namespace {
 
 using testing::run_scenario;
@@ -235,4 +235,4 @@ TEST(Rotors, NaiveEventsClipInsideTheField) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_rotors

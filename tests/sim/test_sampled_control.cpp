@@ -18,7 +18,7 @@
 #include <tuple>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_sampled_control {
 namespace {
 
 using testing::run_scenario;
@@ -257,4 +257,4 @@ TEST(SampledControl, HeadingFailEndsTheRunAtASample) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_sampled_control

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_sampled_rotors {
 namespace {
 
 using testing::run_scenario;
@@ -287,4 +287,4 @@ TEST(SampledRotors, ConvergesToContinuousRotorControlAtOrderOne) {
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_sampled_rotors

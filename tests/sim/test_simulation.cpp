@@ -20,6 +20,8 @@
 #include <utility>
 #include <vector>
 
+namespace test_simulation {
+
 using namespace quadbench;
 using quadbench::testing::same_bits;
 
@@ -431,3 +433,5 @@ TEST(Simulation, RowsAtStepEndsCarryTheWholeEvaluationsColumns) {
     }
   }
 }
+
+}  // namespace test_simulation

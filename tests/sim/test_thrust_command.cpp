@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace quadbench {
+namespace quadbench::test_thrust_command {
 namespace {
 
 Scenario shipped(const std::string& name, std::vector<std::string> overrides) {
@@ -46,11 +46,11 @@ TEST(ClosedLoop, ThrustCommandMatchesTheField) {
   for (const char* name : {"helix", "hybrid_flip", "hybrid_flip_geometric_tuned"}) {
     expect_event_functions_agree(shipped(name, limit));
     // The controller believes in another vehicle (docs/model.md §14 (c)).
-    std::vector<std::string> nominal = limit;
-    nominal.push_back("controller.nominal={mass=0.6,inertia=[0.6e-2,0.6e-2,1.1e-2]}");
+    const std::vector<std::string> nominal = {limit[0], limit[1], limit[2],
+                                              "controller.nominal={mass=0.6,inertia=[0.6e-2,0.6e-2,1.1e-2]}"};
     expect_event_functions_agree(shipped(name, nominal));
   }
 }
 
 }  // namespace
-}  // namespace quadbench
+}  // namespace quadbench::test_thrust_command

@@ -12,6 +12,8 @@
 #include <fstream>
 #include <unistd.h>
 
+namespace test_mixer_study {
+
 namespace fs = std::filesystem;
 using namespace quadbench;
 
@@ -44,3 +46,5 @@ TEST(MixerStudy, PrioritizedKeepsTheTorqueAndLosesLessHeightCertified) {
             clip["run"]["max_attitude_error_rad"].get<double>());
   fs::remove_all(out);
 }
+
+}  // namespace test_mixer_study

@@ -19,7 +19,7 @@
 #include <unistd.h>
 #include <vector>
 
-namespace quadbench::sweep {
+namespace quadbench::sweep::test_certify {
 namespace {
 
 namespace fs = std::filesystem;
@@ -212,4 +212,4 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return info.param.name; });
 
 }  // namespace
-}  // namespace quadbench::sweep
+}  // namespace quadbench::sweep::test_certify

@@ -26,7 +26,7 @@
 #include <unistd.h>
 #include <vector>
 
-namespace quadbench::sweep {
+namespace quadbench::sweep::test_sweep {
 namespace {
 
 namespace fs = std::filesystem;
@@ -539,4 +539,4 @@ TEST(SweepSerialisation, RoundTrip) {
 }
 
 }  // namespace
-}  // namespace quadbench::sweep
+}  // namespace quadbench::sweep::test_sweep
