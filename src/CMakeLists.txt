@@ -151,7 +151,7 @@ quadbench_unity_build(quadbench 5)
 # the rest compile to the same bytes in any worktree (a shared ccache serves
 # them) and join one unity batch.
 set_source_files_properties(app/checkout_root.cpp PROPERTIES
-  COMPILE_DEFINITIONS "QUADBENCH_SOURCE_DIR_VALUE=\"${PROJECT_SOURCE_DIR}\"")
+  COMPILE_DEFINITIONS "QUADBENCH_SOURCE_DIR_VALUE=\"${PROJECT_SOURCE_DIR}\"" SKIP_PRECOMPILE_HEADERS ON)
 
 # quadbench_mpi: the sweep over MPI ranks (docs/model.md §14), built only when an MPI
 # (Debian: libopenmpi-dev) is found.

@@ -27,13 +27,16 @@ target_compile_definitions(quadbench_tests PRIVATE
   # Tests that wait on a running process scale their patience in the
   # Debug + ASan/UBSan build (tests/app/test_run_outputs.cpp).
   $<$<BOOL:${QUADBENCH_SANITIZE}>:QUADBENCH_SANITIZED_BUILD=1>)
-add_dependencies(quadbench_tests quadbench)
+# The tests run quadbench, so their link waits for it (LINK_DEPENDS); their
+# files compile beside the library's instead of after it.
+set_property(TARGET quadbench_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:quadbench>)
 gtest_discover_tests(quadbench_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 # A 2-rank MPI sweep writes the same sweep.csv as the thread pool (docs/model.md §14).
 # Open MPI refuses to run as root without the two variables (CI runs as root).
 if(TARGET quadbench_mpi)
-  add_dependencies(quadbench_tests quadbench_mpi)  # the test must not run a stale binary
+  # the test must not run a stale binary
+  set_property(TARGET quadbench_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:quadbench_mpi>)
   add_test(NAME SweepMpi.TwoRanksMatchThreads
            COMMAND ${CMAKE_COMMAND} -DQUADBENCH=$<TARGET_FILE:quadbench> -DQUADBENCH_MPI=$<TARGET_FILE:quadbench_mpi>
                    -DMPIEXEC=${MPIEXEC_EXECUTABLE}
