@@ -130,7 +130,7 @@ add_library(quadbench_studies STATIC
   studies/rate_study.cpp
 )
 target_link_libraries(quadbench_studies PUBLIC quadbench_core PRIVATE quadbench_warnings)
-quadbench_unity_build(quadbench_studies 4)
+quadbench_unity_build(quadbench_studies 8)
 
 add_executable(quadbench
   app/main.cpp
@@ -145,8 +145,10 @@ add_executable(quadbench
   app/checkout_root.cpp
 )
 target_link_libraries(quadbench PRIVATE quadbench_studies quadbench_core quadbench::version CLI11::CLI11 quadbench_warnings)
-quadbench_precompile_headers(quadbench <CLI/CLI.hpp>)
-quadbench_unity_build(quadbench 5)
+# One unity batch, without a PCH: CLI11 (header-only in Debian's 2.1) is
+# parsed once either way, and building a PCH for one file costs more than
+# it saves (bench/README.md, "Build times").
+quadbench_unity_build(quadbench 16)
 # The checkout's path reaches one file only (app/cli.hpp, kCheckoutRoot), so
 # the rest compile to the same bytes in any worktree (a shared ccache serves
 # them) and join one unity batch.

@@ -12,7 +12,16 @@ file(GLOB QUADBENCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_executable(quadbench_tests ${QUADBENCH_TEST_SOURCES} build_paths.cpp)
 target_include_directories(quadbench_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(quadbench_tests PRIVATE quadbench_studies quadbench_core GTest::gtest_main quadbench_warnings)
-quadbench_unity_build(quadbench_tests 8)
+quadbench_unity_build(quadbench_tests 12)
+# GCC 12 at -O3 reports -Warray-bounds, -Wstringop-overflow, -overread and
+# -Wrestrict inside libstdc++'s std::string once it is inlined into a large
+# unity batch (vector<string>::push_back of a literal, "a" + std::string:
+# GCC bugs 105329 and 105651, fixed in GCC 13).  Off for the tests only, where
+# the dev preset's AddressSanitizer checks the same accesses at run time.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(quadbench_tests PRIVATE -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread
+                                                 -Wno-restrict)
+endif()
 # The checkout's paths reach one file only (build_paths.hpp says why); every
 # file sees the header, through the PCH when there is one (a PCH must be the
 # first file included, so it carries the header rather than follow it).
