@@ -25,9 +25,15 @@ namespace quadbench {
 RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper& stepper,
                     const std::string& name);
 
-// An event firing more often than this within kZenoWindow seconds (relative
-// to max(1, |t|)) ends the run as chattering (issue 14): never a grind.
+// More than kZenoEvents state events within kZenoWindow seconds (relative to
+// max(1, |t|)) of the first of them end the run as chattering: never a
+// grind.  A window of 1e-6 s, 64 events in it, is a switching rate above
+// 64 MHz: far beyond any of the loop's own time scales (the fastest, a
+// motor lag, is 1e-4 s), so only a run stuck on a switching surface meets
+// it.  It also stops the slow chatter a shorter window misses, where an
+// unstable run slides along a rotor clamp with events 1e-13 to 2e-8 s
+// apart (docs/hybrid.md, "Chattering").
 inline constexpr int kZenoEvents = 64;
-inline constexpr double kZenoWindow = 1e-9;
+inline constexpr double kZenoWindow = 1e-6;
 
 }  // namespace quadbench

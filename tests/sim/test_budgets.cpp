@@ -151,4 +151,21 @@ TEST(Budgets, ChatteringEventsEndTheRunAsZeno) {
   ASSERT_FALSE(r.samples.empty());
 }
 
+// The chatter a 1e-9 s window missed: RK4 at a step past its stability
+// limit on hummingbird_flip with a 50 ms motor lag (the stiffness study's
+// bisection meets this step) slides along a rotor clamp with events 1e-13
+// to 2e-8 s apart, about 37,000 of them per wall second.
+TEST(Budgets, SlowChatteringAlongARotorClampEndsAsZeno) {
+  const Scenario s = load_scenario(kScenarios + "hummingbird_flip.toml",
+                                   {"vehicle.rotors.time_constant=0.05", "simulation.integrator=\"rk4\"",
+                                    "simulation.dt=0.10625", "simulation.output_step=7"});
+  const ClosedLoop loop(s);
+  const RunResult r = find_integrator("rk4").make()->run(loop, RunSettings::from(s.simulation));
+  ASSERT_FALSE(r.completed());
+  EXPECT_NE(r.reason.find("event chattering (Zeno)"), std::string::npos) << r.reason;
+  EXPECT_LT(r.events.size(), 200u);
+  EXPECT_GT(r.failure_time, 3.0);
+  EXPECT_LT(r.failure_time, 3.5);
+}
+
 }  // namespace test_budgets
