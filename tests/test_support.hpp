@@ -35,6 +35,14 @@ inline State flow_step(const ClosedLoop& loop, double t, const State& x, const M
   return unpack(FlatState(y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)));
 }
 
+// The shipped scenarios' folder, ending in '/'.
+inline const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+
+// A shipped scenario, scenarios/<name>.toml, with `--set`-style overrides.
+inline Scenario shipped_scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  return load_scenario(kScenarios + name + ".toml", overrides);
+}
+
 // A shipped scenario (scenarios/<name>.toml, with `--set`-style overrides)
 // run with the integrator it names.
 struct ScenarioRun {
@@ -44,7 +52,7 @@ struct ScenarioRun {
 
 inline ScenarioRun run_scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
   ScenarioRun r;
-  r.scenario = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/" + name + ".toml", overrides);
+  r.scenario = shipped_scenario(name, overrides);
   const ClosedLoop loop(r.scenario);
   r.result = find_integrator(r.scenario.simulation.integrator).make()->run(loop, RunSettings::from(r.scenario.simulation));
   return r;

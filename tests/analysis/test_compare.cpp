@@ -32,7 +32,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 
 int shell(const std::string& cmd, std::string* output = nullptr) {
   const quadbench::testing::CommandOutput o = quadbench::testing::run_command(cmd);

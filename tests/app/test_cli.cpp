@@ -34,7 +34,7 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 
 }  // namespace
 

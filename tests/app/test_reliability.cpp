@@ -38,7 +38,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 constexpr double kPi = 3.141592653589793;
 
 // The two drivers every integration case runs on.

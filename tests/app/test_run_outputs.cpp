@@ -42,7 +42,7 @@ using quadbench::testing::slurp;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("quadbench_outputs_" + name);

@@ -25,12 +25,8 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::shipped_scenario;
 const char* const kName = "arkode-imex";
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
-}
 
 RunResult run(const Scenario& s, const std::string& integrator) {
   const ClosedLoop loop(s);
@@ -38,7 +34,7 @@ RunResult run(const Scenario& s, const std::string& integrator) {
 }
 
 RunResult run_fixed(double h) {
-  const Scenario s = scenario("helix");
+  const Scenario s = shipped_scenario("helix");
   const ClosedLoop loop(s);
   RunSettings settings = RunSettings::from(s.simulation);
   settings.dt = h;
@@ -47,7 +43,7 @@ RunResult run_fixed(double h) {
 
 // Helix reference: CVODE Adams at 1e-14, on the 0.01 s grid (as test_dop853.cpp).
 const RunResult& helix_reference() {
-  static const RunResult ref = run(scenario("helix", {"simulation.rtol=1e-14", "simulation.atol=1e-14"}), "cvode-adams");
+  static const RunResult ref = run(shipped_scenario("helix", {"simulation.rtol=1e-14", "simulation.atol=1e-14"}), "cvode-adams");
   return ref;
 }
 
@@ -128,7 +124,7 @@ TEST(ArkodeImex, ErrorFollowsTheToleranceAndAgreesWithTheReference) {
 }
 
 TEST(ArkodeImex, HonoursTimeEventsOnHybridFlip) {
-  const RunResult r = run(scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), kName);
+  const RunResult r = run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), kName);
   ASSERT_TRUE(r.completed()) << r.reason;
   ASSERT_EQ(r.events.size(), 3u);
   EXPECT_EQ(r.events[0].t, 1.0);
@@ -143,7 +139,7 @@ TEST(ArkodeImex, ThrustClipTimesAgreeWithCvode) {
   std::string why;
   const std::vector<double> ref_times = quadbench::testing::cvode_thrust_clip_times(&why);
   ASSERT_GE(ref_times.size(), 2u) << why;
-  const Scenario s = scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"});
+  const Scenario s = shipped_scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"});
   const RunResult r = run(s, kName);
   ASSERT_TRUE(r.completed()) << r.reason;
   const std::vector<double> times = quadbench::testing::state_event_times(r);
@@ -249,10 +245,10 @@ TEST(ArkodeImex, FixedStepsOfTenTauStayStableAndAccurate) {
                                         "simulation.t_final=1.0", "simulation.dt=5e-3"};
   std::vector<std::string> tight = set;
   tight.insert(tight.end(), {"simulation.rtol=1e-11", "simulation.atol=1e-11"});
-  const Scenario ref_scenario = scenario("hummingbird_flip", tight);
+  const Scenario ref_scenario = shipped_scenario("hummingbird_flip", tight);
   const RunResult ref = run(ref_scenario, "cvode-bdf");
   ASSERT_TRUE(ref.completed()) << ref.reason;
-  const Scenario s = scenario("hummingbird_flip", set);
+  const Scenario s = shipped_scenario("hummingbird_flip", set);
   const ClosedLoop loop(s);
   const RunResult imex = ArkodeImexIntegrator(kName).run_fixed_step(loop, RunSettings::from(s.simulation));
   ASSERT_TRUE(imex.completed()) << imex.reason;
@@ -268,10 +264,10 @@ TEST(ArkodeImex, FixedStepsOfTenTauStayStableAndAccurate) {
 }
 
 TEST(ArkodeImex, ProjectionAndBadSettingsRefused) {
-  Scenario s = scenario("helix", {"simulation.project=true"});
+  Scenario s = shipped_scenario("helix", {"simulation.project=true"});
   const ClosedLoop loop(s);
   EXPECT_THROW(find_integrator(kName).make()->run(loop, RunSettings::from(s.simulation)), std::invalid_argument);
-  const Scenario plain = scenario("helix");
+  const Scenario plain = shipped_scenario("helix");
   const ClosedLoop plain_loop(plain);
   RunSettings settings = RunSettings::from(plain.simulation);
   settings.dt = 0.0;

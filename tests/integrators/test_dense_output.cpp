@@ -21,11 +21,7 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
-}
+using quadbench::testing::shipped_scenario;
 
 RunResult run(const Scenario& s, const std::string& integrator) {
   const ClosedLoop loop(s);
@@ -41,7 +37,7 @@ double max_position_error(const RunResult& a, const RunResult& ref) {
 }
 
 const RunResult& helix_reference() {
-  static const RunResult ref = run(scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
+  static const RunResult ref = run(shipped_scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
   return ref;
 }
 
@@ -120,7 +116,7 @@ TEST(EventsOnTheInterpolant, ThrustClipTimesAgreeWithCvode) {
   const std::vector<double> ref_times = quadbench::testing::cvode_thrust_clip_times(&why);
   ASSERT_GE(ref_times.size(), 2u) << why;
   for (const char* m : {"rk4", "rkmk4", "cf4", "rkmk45"}) {
-    const RunResult r = run(scenario("gtc_flip", {"simulation.dt=0.001", "simulation.rtol=1e-10",
+    const RunResult r = run(shipped_scenario("gtc_flip", {"simulation.dt=0.001", "simulation.rtol=1e-10",
                                                   "simulation.atol=1e-10"}),
                             m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
@@ -135,7 +131,7 @@ TEST(DormandPrince, ObservedOrderFiveAtFixedStep) {
     std::vector<double> errors;
     const std::vector<double> hs = {0.1, 0.05, 0.025};
     for (double h : hs) {
-      const Scenario s = scenario("helix");
+      const Scenario s = shipped_scenario("helix");
       const ClosedLoop loop(s);
       RunSettings settings = RunSettings::from(s.simulation);
       settings.dt = h;
@@ -182,7 +178,7 @@ TEST(DormandPrince, ErrorFollowsTheToleranceAndStaysOnSO3) {
 // docs/model.md §13's target: rkmk45 at rtol = atol = 1e-9 on helix: max position
 // error ≤ 1e-6 m and |RᵀR − I| ≤ 1e-12.
 TEST(DormandPrince, Rkmk45MeetsTheHelixTarget) {
-  const RunResult r = run(scenario("helix", {"simulation.rtol=1e-9", "simulation.atol=1e-9"}), "rkmk45");
+  const RunResult r = run(shipped_scenario("helix", {"simulation.rtol=1e-9", "simulation.atol=1e-9"}), "rkmk45");
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_LE(max_position_error(r, helix_reference()), 1e-6);
   double drift = 0.0;
@@ -192,7 +188,7 @@ TEST(DormandPrince, Rkmk45MeetsTheHelixTarget) {
 
 TEST(DormandPrince, HonoursTimeEventsOnHybridFlip) {
   for (const char* m : {"rkmk45", "dp45"}) {
-    const RunResult r = run(scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), m);
+    const RunResult r = run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
     std::vector<double> times;
     for (const auto& e : r.events) times.push_back(e.t);
@@ -205,7 +201,7 @@ TEST(DormandPrince, HonoursTimeEventsOnHybridFlip) {
 
 TEST(Driver, EveryFieldEvaluationIsCounted) {
   for (const char* m : {"rk4", "rkmk45", "cvode-bdf", "cvode-adams", "arkode-erk", "arkode-imex"}) {
-    const RunResult r = run(scenario("gtc_flip", {"simulation.dt=0.01"}), m);
+    const RunResult r = run(shipped_scenario("gtc_flip", {"simulation.dt=0.01"}), m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
     const Counters& c = r.counters;
     EXPECT_EQ(c.field_evals_total, c.rhs_evals + c.event_field_evals + c.dense_output_evals) << m;

@@ -24,12 +24,8 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::shipped_scenario;
 const char* const kMethods[] = {"rkmk853", "dp853"};
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
-}
 
 RunResult run(const Scenario& s, const std::string& integrator) {
   const ClosedLoop loop(s);
@@ -37,7 +33,7 @@ RunResult run(const Scenario& s, const std::string& integrator) {
 }
 
 RunResult run_fixed(const std::string& name, double h, double output_step) {
-  const Scenario s = scenario("helix", {"simulation.output_step=" + std::to_string(output_step)});
+  const Scenario s = shipped_scenario("helix", {"simulation.output_step=" + std::to_string(output_step)});
   const ClosedLoop loop(s);
   RunSettings settings = RunSettings::from(s.simulation);
   settings.dt = h;
@@ -49,7 +45,7 @@ RunResult run_fixed(const std::string& name, double h, double output_step) {
 // Helix reference: CVODE Adams at 1e-14 (results/PERF.md: 4.5e-13 m from
 // cf4 at h = 1.25e-4), on the 0.01 s grid.
 const RunResult& helix_reference() {
-  static const RunResult ref = run(scenario("helix", {"simulation.rtol=1e-14", "simulation.atol=1e-14"}), "cvode-adams");
+  static const RunResult ref = run(shipped_scenario("helix", {"simulation.rtol=1e-14", "simulation.atol=1e-14"}), "cvode-adams");
   return ref;
 }
 
@@ -120,8 +116,8 @@ TEST(Dop853, MidStepErrorOfTheDenseOutputShrinksAtOrderSevenOrMore) {
       std::vector<std::string> ref_settings = span;
       ref_settings.push_back("simulation.rtol=1e-14");
       ref_settings.push_back("simulation.atol=1e-14");
-      const RunResult ref = run(scenario("helix", ref_settings), "cvode-adams");
-      const Scenario s = scenario("helix", span);
+      const RunResult ref = run(shipped_scenario("helix", ref_settings), "cvode-adams");
+      const Scenario s = shipped_scenario("helix", span);
       const ClosedLoop loop(s);
       RunSettings settings = RunSettings::from(s.simulation);
       settings.dt = h;
@@ -167,7 +163,7 @@ TEST(Dop853, ErrorFollowsTheToleranceAndRkmk853StaysOnSO3) {
 
 TEST(Dop853, HonoursTimeEventsOnHybridFlip) {
   for (const char* m : kMethods) {
-    const RunResult r = run(scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), m);
+    const RunResult r = run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
     ASSERT_EQ(r.events.size(), 3u) << m;
     EXPECT_EQ(r.events[0].t, 1.0) << m;
@@ -204,7 +200,7 @@ TEST(Dop853, ThrustClipTimesAgreeWithCvode) {
 // integration.
 TEST(Dop853, EveryFieldEvaluationIsCountedByPurpose) {
   for (const char* m : kMethods) {
-    const RunResult r = run(scenario("hybrid_flip", {"simulation.rtol=1e-9", "simulation.atol=1e-9"}), m);
+    const RunResult r = run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-9", "simulation.atol=1e-9"}), m);
     ASSERT_TRUE(r.completed()) << m << ": " << r.reason;
     const Counters& c = r.counters;
     std::set<double> restarts;
@@ -218,7 +214,7 @@ TEST(Dop853, EveryFieldEvaluationIsCountedByPurpose) {
     // The same run with rows only at t0 and t_final: same steps, same
     // stages, no interpolation.
     const RunResult ends =
-        run(scenario("hybrid_flip", {"simulation.rtol=1e-9", "simulation.atol=1e-9", "simulation.output_step=15"}), m);
+        run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-9", "simulation.atol=1e-9", "simulation.output_step=15"}), m);
     ASSERT_TRUE(ends.completed()) << m << ": " << ends.reason;
     EXPECT_EQ(ends.counters.steps, c.steps) << m;
     EXPECT_EQ(ends.counters.rhs_evals, c.rhs_evals) << m;
@@ -231,8 +227,8 @@ TEST(Dop853, EveryFieldEvaluationIsCountedByPurpose) {
 // rkmk45 needs for the same error (rkmk45 at a tolerance giving no smaller
 // error costs more).
 TEST(Dop853, FewerEvaluationsThanRkmk45AtTightTolerance) {
-  const RunResult r853 = run(scenario("helix", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), "rkmk853");
-  const RunResult r45 = run(scenario("helix", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), "rkmk45");
+  const RunResult r853 = run(shipped_scenario("helix", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), "rkmk853");
+  const RunResult r45 = run(shipped_scenario("helix", {"simulation.rtol=1e-10", "simulation.atol=1e-10"}), "rkmk45");
   ASSERT_TRUE(r853.completed() && r45.completed());
   EXPECT_LE(position_error(r853), 3.0 * position_error(r45));
   EXPECT_LT(r853.counters.field_evals_total, r45.counters.field_evals_total)

@@ -16,6 +16,7 @@
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/field.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -31,11 +32,7 @@ using quadbench::testing::same_bits;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
-}
+using quadbench::testing::shipped_scenario;
 
 RunResult run(const ClosedLoop& loop, const std::string& integrator, double dt_or_tol) {
   RunSettings settings = RunSettings::from(loop.scenario().simulation);
@@ -53,7 +50,7 @@ TEST(Floors, LgviStaysOrderTwoAtSmallStepsOnHybridFlip) {
   // velocity error by ~4.  With a fixed iteration tolerance (1e-12) the
   // predictor was accepted in most steps there and the error fell by ~2
   // (order 1); 4.42e-6 -> 1.10e-6 m/s once solved to round-off.
-  const Scenario s = scenario("hybrid_flip", {"simulation.t_final=9.0"});
+  const Scenario s = shipped_scenario("hybrid_flip", {"simulation.t_final=9.0"});
   const ClosedLoop loop(s);
   const RunResult ref = run(loop, "cvode-adams", 1e-14);
   ASSERT_TRUE(ref.completed()) << ref.reason;
@@ -76,7 +73,7 @@ TEST(Floors, CrouchGrossmanRoundsTheRnUpdateOnce) {
   // turn rounds at the size of x three times a step, and b = (13/51, −2/3,
   // 24/17) makes those roundings large against the increment.  Bit for bit,
   // from every row of a hybrid_flip run.
-  const Scenario s = scenario("hybrid_flip");
+  const Scenario s = shipped_scenario("hybrid_flip");
   const ClosedLoop loop(s);
   const RunResult r = find_integrator("rk4").make()->run(loop, RunSettings::from(s.simulation));
   ASSERT_TRUE(r.completed()) << r.reason;

@@ -10,6 +10,7 @@
 #include "lie/so3.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -43,7 +44,7 @@ void PrintTo(const MethodSpec& m, std::ostream* os) { *os << m.name; }
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::shipped_scenario;
 
 std::vector<MethodSpec> fixed_step_methods() {
   std::vector<MethodSpec> out;
@@ -59,10 +60,6 @@ const std::vector<MethodSpec> kMethods = fixed_step_methods();
 RunResult run(const Scenario& s, const std::string& integrator, const std::vector<std::string>& = {}) {
   const ClosedLoop loop(s);
   return find_integrator(integrator).make()->run(loop, RunSettings::from(s.simulation));
-}
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
 }
 
 // Max position error over the common output grid.
@@ -92,7 +89,7 @@ double fitted_order(const std::vector<double>& hs, const std::vector<double>& er
 
 const RunResult& helix_reference() {
   static const RunResult ref = [] {
-    Scenario s = scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"});
+    Scenario s = shipped_scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"});
     return run(s, "cvode-bdf");
   }();
   return ref;
@@ -101,7 +98,7 @@ const RunResult& helix_reference() {
 // The reference's own uncertainty: BDF against Adams, both at 1e-13.
 double helix_reference_uncertainty() {
   static const double u = [] {
-    Scenario s = scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"});
+    Scenario s = shipped_scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"});
     return max_position_error(run(s, "cvode-adams"), helix_reference());
   }();
   return u;
@@ -163,7 +160,7 @@ TEST_P(FixedStepMethod, ObservedOrderOnHelixMatchesNominal) {
   const std::vector<double> hs = {0.02, 0.01, 0.005, 0.0025};
   std::vector<double> errors;
   for (double h : hs) {
-    Scenario s = scenario("helix", {"simulation.dt=" + std::to_string(h)});
+    Scenario s = shipped_scenario("helix", {"simulation.dt=" + std::to_string(h)});
     const RunResult r = run(s, m.name);
     ASSERT_TRUE(r.completed()) << r.reason;
     errors.push_back(max_position_error(r, helix_reference()));
@@ -177,7 +174,7 @@ TEST_P(FixedStepMethod, ObservedOrderOnHelixMatchesNominal) {
 
 TEST_P(FixedStepMethod, WorkIsCountedPerStage) {
   const MethodSpec m = GetParam();
-  Scenario s = scenario("helix", {"simulation.dt=0.01"});
+  Scenario s = shipped_scenario("helix", {"simulation.dt=0.01"});
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_EQ(r.counters.steps, 1000);
@@ -198,11 +195,11 @@ TEST_P(FixedStepMethod, LocatesThrustSaturationEventsLikeCvode) {
   // locates them (the raw command is f_min at the located time to well below
   // what 1e-10 s of motion changes), and the accurate ones agree with CVODE.
   const MethodSpec m = GetParam();
-  Scenario s = scenario("gtc_flip", {"simulation.dt=1e-4"});
+  Scenario s = shipped_scenario("gtc_flip", {"simulation.dt=1e-4"});
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   static const RunResult ref =
-      run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
+      run(shipped_scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
   std::vector<double> times, ref_times;
   for (const auto& e : r.events)
     if (e.name == "thrust_min") times.push_back(e.t);
@@ -253,7 +250,7 @@ TEST(Integrators, TableauRowsSumToTheirNodes) {
 // methods.hpp); the paper's own arithmetic, q ← normalise(q + ½h q⊗(0, Ω)),
 // through R → q → R, gives the same step to round-off (from states on SO(3)).
 TEST(Integrators, EulerPaperStepIsAlgorithm4QuaternionUpdate) {
-  const Scenario s = scenario("hybrid_flip");
+  const Scenario s = shipped_scenario("hybrid_flip");
   const ClosedLoop loop(s);
   const RunResult r = run(s, "rk4");
   ASSERT_TRUE(r.completed()) << r.reason;
@@ -319,7 +316,7 @@ TEST(Integrators, GroupMethodsStayOnSO3AndBeatFlatRk4OnHelix) {
   std::map<std::string, double> err;
   double flat4 = -1.0;
   for (const MethodSpec& m : kMethods) {
-    Scenario s = scenario("helix", {"simulation.dt=0.005"});
+    Scenario s = shipped_scenario("helix", {"simulation.dt=0.005"});
     const RunResult r = run(s, m.name);
     ASSERT_TRUE(r.completed()) << m.name;
     err[m.name] = max_position_error(r, helix_reference());
@@ -343,14 +340,14 @@ TEST(Integrators, GroupMethodsStayOnSO3AndBeatFlatRk4OnHelix) {
 TEST(Integrators, LocatedEventsKeepOrderNaiveSwitchingLosesIt) {
   // hybrid_flip with steps that do not divide the switch times 1, 4, 8 s.
   const RunResult ref =
-      run(scenario("hybrid_flip", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
+      run(shipped_scenario("hybrid_flip", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
   const std::vector<double> hs = {0.006, 0.003, 0.0015};
   std::vector<double> located, naive;
   for (double h : hs) {
     const std::string dt = "simulation.dt=" + std::to_string(h);
-    located.push_back(max_position_error(run(scenario("hybrid_flip", {dt}), "rk4"), ref));
+    located.push_back(max_position_error(run(shipped_scenario("hybrid_flip", {dt}), "rk4"), ref));
     naive.push_back(max_position_error(
-        run(scenario("hybrid_flip", {dt, "simulation.events=\"naive\""}), "rk4"), ref));
+        run(shipped_scenario("hybrid_flip", {dt, "simulation.events=\"naive\""}), "rk4"), ref));
   }
   EXPECT_GE(fitted_order(hs, located), 3.5);
   EXPECT_NEAR(fitted_order(hs, naive), 1.0, 0.25);
@@ -359,7 +356,7 @@ TEST(Integrators, LocatedEventsKeepOrderNaiveSwitchingLosesIt) {
 
 TEST(Integrators, TimeEventsLandExactlyAndBallisticIdentityHoldsForEveryMethod) {
   for (const MethodSpec& m : kMethods) {
-    const RunResult r = run(scenario("hybrid_flip", {"simulation.dt=0.007"}), m.name);
+    const RunResult r = run(shipped_scenario("hybrid_flip", {"simulation.dt=0.007"}), m.name);
     ASSERT_TRUE(r.completed()) << m.name;
     const Sample *s4 = nullptr, *s8 = nullptr;
     for (const Sample& smp : r.samples) {
@@ -408,8 +405,8 @@ TEST(Integrators, UnknownNameListsValidOnes) {
 }
 
 TEST(Integrators, NaiveModeAppliesToCvodeToo) {
-  const RunResult located = run(scenario("hybrid_flip"), "cvode-bdf");
-  const RunResult naive = run(scenario("hybrid_flip", {"simulation.events=\"naive\""}), "cvode-bdf");
+  const RunResult located = run(shipped_scenario("hybrid_flip"), "cvode-bdf");
+  const RunResult naive = run(shipped_scenario("hybrid_flip", {"simulation.events=\"naive\""}), "cvode-bdf");
   ASSERT_TRUE(naive.completed()) << naive.reason;
   EXPECT_TRUE(naive.events.empty());
   EXPECT_EQ(located.events.size(), 3u);
@@ -419,10 +416,10 @@ TEST(Integrators, NaiveModeAppliesToCvodeToo) {
 TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
   // Adaptive explicit RK (Dormand–Prince 5(4)) on the same driver as CVODE.
   static const RunResult ref =
-      run(scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
+      run(shipped_scenario("gtc_flip", {"simulation.rtol=1e-12", "simulation.atol=1e-12"}), "cvode-bdf");
   std::vector<double> errors;
   for (const char* tol : {"1e-6", "1e-8", "1e-10"}) {
-    const RunResult r = run(scenario("gtc_flip", {std::string("simulation.rtol=") + tol,
+    const RunResult r = run(shipped_scenario("gtc_flip", {std::string("simulation.rtol=") + tol,
                                                   std::string("simulation.atol=") + tol}),
                             "arkode-erk");
     ASSERT_TRUE(r.completed()) << r.reason;
@@ -442,7 +439,7 @@ TEST(Integrators, ArkodeErkLocatesEventsAndConvergesWithTolerance) {
   EXPECT_LT(errors[2], errors[1]);
   EXPECT_LT(errors[2], 1e-6);
   // Projection is a CVODE BDF option only: refused, not ignored.
-  Scenario s = scenario("helix", {"simulation.project=true"});
+  Scenario s = shipped_scenario("helix", {"simulation.project=true"});
   const ClosedLoop loop(s);
   EXPECT_THROW(find_integrator("arkode-erk").make()->run(loop, RunSettings::from(s.simulation)),
                std::invalid_argument);
@@ -454,13 +451,13 @@ namespace {
 // rows every 0.01 s (three interpolated rows per step).
 TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
   const MethodSpec m = GetParam();
-  Scenario s = scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
+  Scenario s = shipped_scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   EXPECT_EQ(r.counters.steps, 250);
   if (m.stages == kVariableCount) {
     // An iteration decides the cost: the same as with rows at the step ends only.
-    const RunResult at_steps = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}), m.name);
+    const RunResult at_steps = run(shipped_scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}), m.name);
     EXPECT_EQ(r.counters.field_evals_total, at_steps.counters.field_evals_total) << m.name;
   } else {
     EXPECT_EQ(r.counters.field_evals_total, static_cast<long>(m.stages) * r.counters.steps + 1) << m.name;
@@ -478,7 +475,7 @@ TEST_P(FixedStepMethod, OutputsInsideStepsCostNoFieldEvaluation) {
 TEST_P(FixedStepMethod, InterpolatedRowsAreAsAccurateAsStepPoints) {
   const MethodSpec m = GetParam();
   if (m.order < 3) GTEST_SKIP() << "first-order methods: the interpolant is far more accurate than the steps";
-  Scenario s = scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
+  Scenario s = shipped_scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"});
   const RunResult r = run(s, m.name);
   ASSERT_TRUE(r.completed()) << r.reason;
   const RunResult& ref = helix_reference();

@@ -11,6 +11,7 @@
 #include "lie/so3.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -27,11 +28,7 @@ using quadbench::testing::same_bits;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
-
-Scenario scenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(kScenarios + name + ".toml", overrides);
-}
+using quadbench::testing::shipped_scenario;
 
 RunResult run(const Scenario& s, const std::string& integrator, RunSettings settings) {
   const ClosedLoop loop(s);
@@ -42,7 +39,7 @@ RunResult run(const Scenario& s, const std::string& integrator = "lgvi") {
 }
 
 const RunResult& helix_reference() {
-  static const RunResult ref = run(scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
+  static const RunResult ref = run(shipped_scenario("helix", {"simulation.rtol=1e-13", "simulation.atol=1e-13"}), "cvode-bdf");
   return ref;
 }
 
@@ -69,7 +66,7 @@ TEST(Lgvi, ObservedOrderTwoOnHelix) {
   const std::vector<double> hs = {0.02, 0.01, 0.005, 0.0025};
   std::vector<double> errors;
   for (double h : hs) {
-    const RunResult r = run(scenario("helix", {"simulation.dt=" + std::to_string(h)}));
+    const RunResult r = run(shipped_scenario("helix", {"simulation.dt=" + std::to_string(h)}));
     ASSERT_TRUE(r.completed()) << r.reason;
     const ErrorMetrics m = compare_to_reference(r.samples, helix_reference().samples);
     ASSERT_EQ(m.common_rows, static_cast<long>(helix_reference().samples.size()));
@@ -150,8 +147,8 @@ TEST(Lgvi, FreeRigidBodyKeepsSpatialMomentumAndEnergyOver1e5Steps) {
 TEST(Lgvi, FeedbackIsIteratedAndCounted) {
   // Under GTC the torque depends on Ω_{k+1}: more than one sweep per step,
   // each one evaluation, and none for outputs inside the steps.
-  const RunResult coarse_rows = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}));
-  const RunResult fine_rows = run(scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"}));
+  const RunResult coarse_rows = run(shipped_scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.04"}));
+  const RunResult fine_rows = run(shipped_scenario("helix", {"simulation.dt=0.04", "simulation.output_step=0.01"}));
   ASSERT_TRUE(coarse_rows.completed()) << coarse_rows.reason;
   ASSERT_TRUE(fine_rows.completed()) << fine_rows.reason;
   EXPECT_EQ(fine_rows.counters.steps, 250);
@@ -169,7 +166,7 @@ TEST(Lgvi, HonoursTimeEvents) {
   // Time events landed on: hybrid_flip's ballistic interval 4–8 s (steps of
   // 0.007 s do not divide it) is a quadratic, which an order-2 method
   // integrates exactly.
-  const RunResult flip = run(scenario("hybrid_flip", {"simulation.dt=0.007"}));
+  const RunResult flip = run(shipped_scenario("hybrid_flip", {"simulation.dt=0.007"}));
   ASSERT_TRUE(flip.completed()) << flip.reason;
   const Sample *s4 = nullptr, *s8 = nullptr;
   for (const Sample& smp : flip.samples) {
@@ -315,7 +312,7 @@ TEST(Lgvi, EverySweepIsAStageEvaluationAndTheEndCompletesToTheWholeOne) {
   // written (ClosedLoop::complete_outputs) it is the whole evaluation at the
   // end state bit for bit.  From every row of a hybrid_flip run (the flip,
   // the ballistic phase, the recovery): one evaluation a sweep, none whole.
-  const Scenario s = scenario("hybrid_flip");
+  const Scenario s = shipped_scenario("hybrid_flip");
   const ClosedLoop loop(s);
   const RunResult r = find_integrator("lgvi").make()->run(loop, RunSettings::from(s.simulation));
   ASSERT_TRUE(r.completed()) << r.reason;

@@ -4,6 +4,7 @@
 // scenario's [vehicle] without overriding the scenario's own.
 #include "scenario/loader.hpp"
 
+#include "../scenario_text.hpp"
 #include "../test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -18,60 +19,20 @@ namespace quadbench::test_rotor_keys {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::line_of;
+using testing::with;
 
-const std::string kBase = R"([scenario]
-name = "rotors"
-description = "a minimal GTC scenario with rotors"
-model = "full"
-
-[vehicle]
-mass = 0.5
-gravity = 9.81
-inertia = [3.65e-3, 3.68e-3, 7.03e-3]
-
-[vehicle.rotors]
-arm_length = 0.17
-thrust_coefficient = 5.57e-6
-torque_coefficient = 1.36e-7
-speed_max = 1500.0
-
-[controller]
-type = "gtc"
-kx = [4.0, 4.0, 4.0]
-kv = [2.0, 2.0, 2.0]
-kR = 0.6
-kOmega = 0.1
-feedforward = "exact"
-
-[reference.position]
-x = 0.0
-y = 0.0
-z = 1.0
-heading = 0.0
-
-[initial]
-position = [0.0, 0.0, 1.0]
-velocity = [0.0, 0.0, 0.0]
-angular_velocity = [0.0, 0.0, 0.0]
-attitude = { euler_deg = [0.0, 0.0, 0.0] }
-
-[simulation]
-t_final = 1.0
-output_step = 0.01
-)";
-
-std::string with(std::string text, std::string_view from, std::string_view to) {
-  const auto p = text.find(from);
-  EXPECT_NE(p, std::string::npos) << from;
-  if (p != std::string::npos) text.replace(p, from.size(), to);
-  return text;
-}
-
-int line_of(const std::string& text, std::string_view needle) {
-  const auto p = text.find(needle);
-  EXPECT_NE(p, std::string::npos) << needle;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(p), '\n'));
-}
+// The loader tests' base scenario with the Hummingbird's inertia and
+// rotors (tests/scenario_text.hpp).
+const std::string kBase = [] {
+  testing::HoverScenarioText t;
+  t.name = "rotors";
+  t.description = "a minimal GTC scenario with rotors";
+  t.inertia = "[3.65e-3, 3.68e-3, 7.03e-3]";
+  t.rotors = "arm_length = 0.17\nthrust_coefficient = 5.57e-6\ntorque_coefficient = 1.36e-7\nspeed_max = 1500.0\n";
+  t.simulation = "t_final = 1.0\noutput_step = 0.01\n";
+  return t.text();
+}();
 
 ConfigError error_of(const std::string& text, const std::string& name = "r.toml") {
   try {

@@ -4,6 +4,8 @@
 // is one) the line.
 #include "scenario/loader.hpp"
 
+#include "scenario_text.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -23,46 +25,15 @@ namespace test_scenario_loader {
 
 namespace qb = quadbench;
 namespace fs = std::filesystem;
+using qb::testing::line_of;
+using qb::testing::with;
 
 namespace {
 
 constexpr double kPi = 3.141592653589793;
 
-const char* kBase = R"([scenario]
-name = "base"
-description = "a minimal valid GTC scenario for the tests"
-model = "full"
-
-[vehicle]
-mass = 0.5
-gravity = 9.81
-inertia = [0.558e-2, 0.557e-2, 1.05e-2]
-
-[controller]
-type = "gtc"
-kx = [4.0, 4.0, 4.0]
-kv = [2.0, 2.0, 2.0]
-kR = 0.6
-kOmega = 0.1
-feedforward = "exact"
-
-[reference.position]
-x = 0.0
-y = 0.0
-z = 1.0
-heading = 0.0
-
-[initial]
-position = [0.0, 0.0, 1.0]
-velocity = [0.0, 0.0, 0.0]
-angular_velocity = [0.0, 0.0, 0.0]
-attitude = { euler_deg = [0.0, 0.0, 0.0] }
-
-[simulation]
-t_final = 5.0
-output_step = 0.01
-max_steps = 1000
-)";
+// The base scenario most tests edit (tests/scenario_text.hpp).
+const std::string kBase = qb::testing::HoverScenarioText{}.text();
 
 const char* kAttitudeBase = R"([scenario]
 name = "att"
@@ -94,21 +65,6 @@ attitude = { axis = [1.0, 0.0, 0.0], angle_deg = 0.0 }
 t_final = 5.0
 output_step = 0.01
 )";
-
-// `text` with the first occurrence of `from` replaced by `to` (which must exist).
-std::string with(std::string text, std::string_view from, std::string_view to) {
-  const auto p = text.find(from);
-  EXPECT_NE(p, std::string::npos) << "fixture does not contain: " << from;
-  if (p != std::string::npos) text.replace(p, from.size(), to);
-  return text;
-}
-
-// 1-based line of the first occurrence of `needle` in `text`.
-int line_of(const std::string& text, std::string_view needle) {
-  const auto p = text.find(needle);
-  EXPECT_NE(p, std::string::npos) << needle;
-  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(p), '\n'));
-}
 
 // The ConfigError thrown by parsing `text`; records a failure if none is thrown.
 qb::ConfigError error_of(const std::string& text, const std::vector<std::string>& overrides = {},

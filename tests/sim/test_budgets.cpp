@@ -9,6 +9,7 @@
 #include "sim/closed_loop.hpp"
 #include "sim/driver.hpp"
 #include "sim/stepper.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -21,7 +22,7 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 
 RunResult run(const std::string& scenario, const std::string& integrator, std::vector<std::string> overrides) {
   overrides.push_back("simulation.integrator=\"" + integrator + "\"");

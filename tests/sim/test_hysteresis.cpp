@@ -26,7 +26,7 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 using quadbench::testing::run_scenario;
 using quadbench::testing::ScenarioRun;
 

@@ -10,6 +10,7 @@
 #include "sim/closed_loop.hpp"
 #include "sim/trajectory_csv.hpp"
 
+#include "scenario_text.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -31,48 +32,16 @@ using testing::ScenarioRun;
 // M = 0 whatever p and v do, so with four equal rotor speeds (no torque: R and Ω
 // stay put) the command ω_cmd,i = √(m g / (4 k_f)) is constant while the
 // vehicle climbs or falls.  ω₀ = 400 rad/s against ω_cmd ≈ 469.2 rad/s.
-const std::string kStep = R"([scenario]
-name = "motor_step"
-description = "a step in rotor-speed command: kx = kv = 1e-30, equal rotor speeds off hover"
-model = "full"
-
-[vehicle]
-mass = 0.5
-gravity = 9.81
-inertia = [3.65e-3, 3.68e-3, 7.03e-3]
-
-[vehicle.rotors]
-arm_length = 0.17
-thrust_coefficient = 5.57e-6
-torque_coefficient = 1.36e-7
-speed_max = 1500.0
-time_constant = 0.005
-
-[controller]
-type = "gtc"
-kx = [1e-30, 1e-30, 1e-30]
-kv = [1e-30, 1e-30, 1e-30]
-kR = 0.6
-kOmega = 0.1
-feedforward = "exact"
-
-[reference.position]
-x = 0.0
-y = 0.0
-z = 1.0
-heading = 0.0
-
-[initial]
-position = [0.0, 0.0, 1.0]
-velocity = [0.0, 0.0, 0.0]
-angular_velocity = [0.0, 0.0, 0.0]
-attitude = { euler_deg = [0.0, 0.0, 0.0] }
-rotor_speeds = [400.0, 400.0, 400.0, 400.0]
-
-[simulation]
-t_final = 0.05
-output_step = 0.001
-)";
+const std::string kStep = testing::HoverScenarioText{
+    .name = "motor_step",
+    .description = "a step in rotor-speed command: kx = kv = 1e-30, equal rotor speeds off hover",
+    .inertia = "[3.65e-3, 3.68e-3, 7.03e-3]",
+    .rotors = "arm_length = 0.17\nthrust_coefficient = 5.57e-6\ntorque_coefficient = 1.36e-7\nspeed_max = 1500.0\n"
+              "time_constant = 0.005\n",
+    .kx = "[1e-30, 1e-30, 1e-30]",
+    .kv = "[1e-30, 1e-30, 1e-30]",
+    .initial_extra = "rotor_speeds = [400.0, 400.0, 400.0, 400.0]\n",
+    .simulation = "t_final = 0.05\noutput_step = 0.001\n"}.text();
 
 RunResult run(const Scenario& s, const std::string& integrator, double dt, double tol) {
   Scenario copy = s;

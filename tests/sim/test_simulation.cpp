@@ -27,7 +27,7 @@ using quadbench::testing::same_bits;
 
 namespace {
 
-const std::string kScenarios = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/";
+using quadbench::testing::kScenarios;
 using quadbench::testing::run_scenario;
 using quadbench::testing::ScenarioRun;
 
