@@ -197,7 +197,7 @@ TEST_F(VehicleFile, FillsTheScenariosVehicleAndTheScenarioWins) {
   EXPECT_EQ(s.vehicle.rotors->mixer, MixerKind::prioritized);  // the scenario's, key by key
   EXPECT_EQ(s.vehicle.rotors->arm_length, 0.043);
   // The shipped Crazyflie scenario includes its vehicle the same way.
-  const Scenario cf = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml");
+  const Scenario cf = load_scenario(quadbench::testing::kScenarios + "crazyflie_flip.toml");
   EXPECT_EQ(cf.vehicle.mass, 0.03);
   ASSERT_TRUE(cf.vehicle.rotors);
   EXPECT_EQ(cf.vehicle.rotors->speed_max, 2500.0);

@@ -24,7 +24,7 @@ using namespace quadbench;
 
 namespace {
 
-const std::string kFastStart = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix_fast_start.toml";
+const std::string kFastStart = quadbench::testing::kScenarios + "helix_fast_start.toml";
 const std::string kHold = "controller.heading_singularity=\"hold\"";
 
 RunResult run(const Scenario& s, const std::string& integrator) {
@@ -213,7 +213,7 @@ TEST(HeadingSingularity, HeldRdIsContinuousAndItsFeedForwardIsItsDerivative) {
 }
 
 TEST(HeadingSingularity, ScenarioKeysAreValidated) {
-  const Scenario defaults = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix.toml");
+  const Scenario defaults = load_scenario(quadbench::testing::kScenarios + "helix.toml");
   EXPECT_EQ(defaults.controller.heading_singularity, HeadingSingularity::fail);
   EXPECT_EQ(defaults.controller.heading_margin, kDefaultHeadingMargin);
   EXPECT_EQ(defaults.controller.heading_release_margin, kDefaultHeadingReleaseFactor * kDefaultHeadingMargin);
@@ -237,7 +237,7 @@ TEST(HeadingSingularity, ScenarioKeysAreValidated) {
   EXPECT_NE(error_of({"controller.heading_margin=0.5"}).find("heading_release_margin"), std::string::npos);
   EXPECT_NE(error_of({"controller.heading_release_margin=0.005"}).find("heading_margin (0.01) <"),
             std::string::npos);
-  const std::string paper = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/hybrid_flip.toml";
+  const std::string paper = quadbench::testing::kScenarios + "hybrid_flip.toml";
   try {
     load_scenario(paper, {kHold});
     ADD_FAILURE() << "hybrid_paper has no Lee construction: the key must be refused";

@@ -222,7 +222,7 @@ TEST(Motors, TheFlatStateHas22NumbersOnlyWithMotorLag) {
 // same request and mixer thrusts; the applied thrusts are k_f ω² and ω̇
 // relaxes to the command.
 TEST(Motors, TheLawNeverReadsTheRotorSpeeds) {
-  const Scenario s = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml",
+  const Scenario s = load_scenario(quadbench::testing::kScenarios + "crazyflie_flip.toml",
                                    {"vehicle.rotors.time_constant=0.072"});
   const ClosedLoop loop(s);
   State x = loop.initial_state();

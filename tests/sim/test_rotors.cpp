@@ -92,7 +92,7 @@ TEST(Rotors, HoverPutsAQuarterOfTheWeightOnEachRotor) {
   // hybrid_flip_geometric_tuned starts at rest at its reference (z = 0 until 1 s).
   for (const char* mixer : {"\"clip\"", "\"prioritized\""}) {
     const Scenario s =
-        load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/hybrid_flip_geometric_tuned.toml",
+        load_scenario(quadbench::testing::kScenarios + "hybrid_flip_geometric_tuned.toml",
                       unclamped_rotors({std::string("vehicle.rotors.mixer=") + mixer}));
     const ClosedLoop loop(s);
     const State x = loop.initial_state();
@@ -146,7 +146,7 @@ TEST(Rotors, SaturationEventsAgreeAcrossIntegrators) {
 // mixer (no piece left in place past its margins).
 TEST(Rotors, TheModesPieceIsTheMixersAtEveryRow) {
   for (const std::string mixer : {"clip", "prioritized"}) {
-    const Scenario s = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml",
+    const Scenario s = load_scenario(quadbench::testing::kScenarios + "crazyflie_flip.toml",
                                      {"vehicle.rotors.mixer=\"" + mixer + "\""});
     const ClosedLoop loop(s);
     const RunResult r = find_integrator("rkmk45").make()->run(loop, RunSettings::from(s.simulation));
@@ -180,7 +180,7 @@ TEST(Rotors, TheModesPieceIsTheMixersAtEveryRow) {
 TEST(Rotors, PrioritizedKeepsRollAndPitchWhereClipLosesThem) {
   std::vector<Vec4> delivered, requested;
   for (const std::string mixer : {"clip", "prioritized"}) {
-    const Scenario s = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml",
+    const Scenario s = load_scenario(quadbench::testing::kScenarios + "crazyflie_flip.toml",
                                      {"vehicle.rotors.mixer=\"" + mixer + "\""});
     const ClosedLoop loop(s);
     State x = loop.initial_state();

@@ -103,7 +103,7 @@ TEST(SampledRotors, TheHeldThrustsAreTheWholeMixersAtTheSample) {
     SCOPED_TRACE(mixer);
     const ScenarioRun r = run_scenario("crazyflie_flip", flip_at(rate, mixer, {"simulation.output_step=0.002"}));
     ASSERT_TRUE(r.result.completed()) << r.result.reason;
-    const Scenario continuous_scenario = load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/crazyflie_flip.toml",
+    const Scenario continuous_scenario = load_scenario(quadbench::testing::kScenarios + "crazyflie_flip.toml",
                                                        {"vehicle.rotors.mixer=\"" + mixer + "\""});
     const ClosedLoop continuous(continuous_scenario);
     const Mixer& m = *continuous.mixer();

@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 using quadbench::testing::run_quadbench;
 using quadbench::testing::slurp;
 
-const std::string kBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix_recovery.toml";
+const std::string kBase = quadbench::testing::kScenarios + "helix_recovery.toml";
 const std::string kCoarse = std::string(QUADBENCH_SOURCE_DIR) + "/tests/sweep/coarse_certify.toml";
 
 fs::path temp_dir(const std::string& name) { return quadbench::testing::scratch_dir("certify", name); }

@@ -33,8 +33,8 @@ namespace fs = std::filesystem;
 using quadbench::testing::run_quadbench;
 using quadbench::testing::slurp;
 
-const std::string kBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/helix_recovery.toml";
-const std::string kAttitudeBase = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/attitude_regulation.toml";
+const std::string kBase = quadbench::testing::kScenarios + "helix_recovery.toml";
+const std::string kAttitudeBase = quadbench::testing::kScenarios + "attitude_regulation.toml";
 
 fs::path temp_dir(const std::string& name) { return quadbench::testing::scratch_dir("sweep", name); }
 
@@ -494,7 +494,7 @@ TEST(SweepNominal, ControllerKeepsNominalMassWhilePlantVaries) {
   // hover settles Δm·g/kx,z = 0.1·9.81/4 = 0.24525 m low (docs/model.md §14 (c)).
   // Without [controller.nominal] the controller follows the plant: no offset.
   const fs::path d = temp_dir("nominal");
-  const std::string base = std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/hybrid_flip_geometric_tuned.toml";
+  const std::string base = quadbench::testing::kScenarios + "hybrid_flip_geometric_tuned.toml";
   auto text = [&](const std::string& set) {
     return "[sweep]\nname = \"n\"\ndescription = \"x\"\nscenario = \"" + base + "\"\nset = [" + set +
            "]\n[[vary]]\nkey = \"vehicle.mass\"\ndistribution = \"grid\"\nvalues = [1.2]\nrelative = true\n"
