@@ -57,6 +57,10 @@ TEST(SweepCertify, CoarseStepCertifiedGivesTheVerifiersVerdicts) {
   // (default recheck "borderline", margin 10, no audit here) must give the
   // verdicts of a sweep run with the verifier alone, and verdict_changed
   // must mark exactly the rows where the fast integrator disagreed.
+#ifdef QUADBENCH_SANITIZED_BUILD
+  GTEST_SKIP() << "three 300-sample sweeps, one at rkmk45 1e-10: over the 900 s test timeout under ASan/UBSan "
+                  "(timed out there on 2026-12-24); the Release suite runs it";
+#endif
   constexpr std::uint64_t n = 300;
   const std::string path = (temp_dir("coarse") / "roa.toml").string();
   const SweepSpec certified = parse_sweep(roa_sweep(kRk4Coarse, n, "[certify]\naudit = 0.0\n"), path);
