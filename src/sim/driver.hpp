@@ -30,9 +30,8 @@ RunResult integrate(const ClosedLoop& loop, const RunSettings& settings, Stepper
 // grind.  A window of 1e-6 s, 64 events in it, is a switching rate above
 // 64 MHz: far beyond any of the loop's own time scales (the fastest, a
 // motor lag, is 1e-4 s), so only a run stuck on a switching surface meets
-// it.  It also stops the slow chatter a shorter window misses, where an
-// unstable run slides along a rotor clamp with events 1e-13 to 2e-8 s
-// apart (docs/hybrid.md, "Chattering").
+// it, and long enough to stop the slower chatter of an unstable run sliding
+// along a rotor clamp (docs/hybrid.md, "Chattering").
 inline constexpr int kZenoEvents = 64;
 inline constexpr double kZenoWindow = 1e-6;
 

@@ -155,7 +155,7 @@ TEST(Budgets, ChatteringEventsEndTheRunAsZeno) {
 // The chatter a 1e-9 s window missed: RK4 at a step past its stability
 // limit on hummingbird_flip with a 50 ms motor lag (the stiffness study's
 // bisection meets this step) slides along a rotor clamp with events 1e-13
-// to 2e-8 s apart, about 37,000 of them per wall second.
+// to 2e-8 s apart (docs/hybrid.md, "Chattering").
 TEST(Budgets, SlowChatteringAlongARotorClampEndsAsZeno) {
   const Scenario s = load_scenario(kScenarios + "hummingbird_flip.toml",
                                    {"vehicle.rotors.time_constant=0.05", "simulation.integrator=\"rk4\"",
