@@ -16,8 +16,7 @@ TITLE = "Mixer: clip against prioritized (crazyflie_flip)"
 
 
 def load(results):
-    path = os.path.join(results, "mixer", "mixer.json")
-    return qb.read_json(path) if os.path.isfile(path) else None
+    return qb.read_study_json(results, "mixer", "mixer.json")
 
 
 def attitude_error_deg(T):

@@ -134,6 +134,13 @@ def read_json(path):
         return json_numbers(json.load(f))
 
 
+def read_study_json(results, *parts):
+    """results/<parts...> read as read_json does; None when the study has not
+    written it (a partial `reproduce --only` run)."""
+    path = os.path.join(results, *parts)
+    return read_json(path) if os.path.isfile(path) else None
+
+
 def read_rows(path):
     """A CSV file as a list of dicts of strings."""
     with open(path, newline="", encoding="utf-8") as f:

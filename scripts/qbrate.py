@@ -4,7 +4,6 @@ figure, the report section and its headline.  A study module
 (scripts/qbstudies.py).
 """
 
-import os
 
 import qbplot as qb
 from qbplot import table
@@ -14,8 +13,7 @@ TITLE = "Controller rate: sampled control against continuous (hummingbird_flip)"
 
 
 def load(results):
-    path = os.path.join(results, "rate", "rate.json")
-    return qb.read_json(path) if os.path.isfile(path) else None
+    return qb.read_study_json(results, "rate", "rate.json")
 
 
 def rate_label(hz):

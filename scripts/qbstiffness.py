@@ -5,7 +5,6 @@ A study module (scripts/qbstudies.py).
 """
 
 import math
-import os
 
 import qbplot as qb
 from qbplot import table
@@ -15,8 +14,7 @@ TITLE = "Stiffness: the motor lag against the integrators (hummingbird_flip)"
 
 
 def load(results):
-    path = os.path.join(results, "stiffness", "stiffness.json")
-    return qb.read_json(path) if os.path.isfile(path) else None
+    return qb.read_study_json(results, "stiffness", "stiffness.json")
 
 
 def ms(tau):
