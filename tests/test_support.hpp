@@ -58,6 +58,19 @@ inline ScenarioRun run_scenario(const std::string& name, const std::vector<std::
   return r;
 }
 
+// Rotors that never clamp on helix or the tuned hybrid before its cut-off:
+// the Hummingbird's k_f with arms of 1 m, ten times its k_m and a speed
+// range up to 1e5 rad/s.  (The Hummingbird itself clamps rotor 1 for the
+// first 0.029 s of helix: T_d,1 = −0.55 N at t = 0, measured.)  Only the
+// allocation's round-off then separates the run from the plain plant's.
+// `--set` lines, then `more`.
+inline std::vector<std::string> unclamped_rotors(std::vector<std::string> more = {}) {
+  std::vector<std::string> o = {"vehicle.rotors.arm_length=1.0", "vehicle.rotors.thrust_coefficient=5.57e-6",
+                                "vehicle.rotors.torque_coefficient=1.36e-6", "vehicle.rotors.speed_max=1e5"};
+  o.insert(o.end(), more.begin(), more.end());
+  return o;
+}
+
 // A shipped scenario run with `integrator` at rtol = atol = `tol` (written
 // as in the file: "1e-8").
 inline RunResult run_at_tolerance(const std::string& name, const std::string& integrator, const std::string& tol) {

@@ -158,10 +158,8 @@ TEST(Motors, EveryIntegratorFliesWithMotorLag) {
 // about τ·ω̇_cmd).  helix with rotors that never clamp (tests/sim/test_rotors.cpp),
 // CVODE BDF at 1e-10 (the lag is stiff at the smallest τ).
 TEST(Motors, TheRunTendsToTheUnlaggedOneLikeTau) {
-  const std::vector<std::string> base = {"vehicle.rotors.arm_length=1.0", "vehicle.rotors.thrust_coefficient=5.57e-6",
-                                         "vehicle.rotors.torque_coefficient=1.36e-6", "vehicle.rotors.speed_max=1e5",
-                                         "simulation.t_final=2.0", "simulation.integrator=\"cvode-bdf\"",
-                                         "simulation.rtol=1e-10", "simulation.atol=1e-10"};
+  const std::vector<std::string> base = testing::unclamped_rotors(
+      {"simulation.t_final=2.0", "simulation.integrator=\"cvode-bdf\"", "simulation.rtol=1e-10", "simulation.atol=1e-10"});
   const ScenarioRun unlagged = run_scenario("helix", base);
   ASSERT_TRUE(unlagged.result.completed()) << unlagged.result.reason;
   EXPECT_FALSE(unlagged.result.samples.back().motors);

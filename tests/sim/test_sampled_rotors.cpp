@@ -263,10 +263,8 @@ double fitted_order(const std::vector<double>& rates, const std::vector<double>&
 // the Hummingbird itself clamps rotor 1 at the start of helix), checked
 // unsaturated in every run.
 TEST(SampledRotors, ConvergesToContinuousRotorControlAtOrderOne) {
-  const std::vector<std::string> base = {"vehicle.rotors.arm_length=1.0", "vehicle.rotors.thrust_coefficient=5.57e-6",
-                                         "vehicle.rotors.torque_coefficient=1.36e-6", "vehicle.rotors.speed_max=1e5",
-                                         "simulation.t_final=4", "simulation.integrator=\"rkmk45\"",
-                                         "simulation.rtol=1e-11", "simulation.atol=1e-11"};
+  const std::vector<std::string> base = testing::unclamped_rotors(
+      {"simulation.t_final=4", "simulation.integrator=\"rkmk45\"", "simulation.rtol=1e-11", "simulation.atol=1e-11"});
   const ScenarioRun continuous = run_scenario("helix", base);
   ASSERT_TRUE(continuous.result.completed());
   ASSERT_TRUE(continuous.result.rotors);
