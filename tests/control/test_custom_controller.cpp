@@ -6,6 +6,7 @@
 #include "methods/registry.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +17,7 @@
 namespace quadbench::test_custom_controller {
 namespace {
 
-Scenario shipped(const std::string& name, const std::vector<std::string>& overrides = {}) {
-  return load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/" + name + ".toml", overrides);
-}
+using testing::shipped_scenario;
 
 // GTC itself, called through the interface: every input it needs must be
 // the one ClosedLoop hands the built-in law.
@@ -32,7 +31,7 @@ class GtcThroughTheInterface final : public Controller {
 };
 
 TEST(CustomController, GtcThroughTheInterfaceGivesTheBuiltInTrajectoryBitForBit) {
-  const Scenario s = shipped("helix", {"simulation.integrator=\"rk4\"", "simulation.dt=0.01"});
+  const Scenario s = shipped_scenario("helix", {"simulation.integrator=\"rk4\"", "simulation.dt=0.01"});
   const ClosedLoop builtin(s);
   auto law = std::make_shared<GtcThroughTheInterface>();
   const ClosedLoop custom(s, law);
@@ -77,7 +76,7 @@ class ThrustRamp final : public Controller {
 
 TEST(CustomController, ThrustLimitIsALocatedEventPaidAsFieldEvaluations) {
   // helix with a thrust limit of 1.5 m g: the ramp crosses it at t = 0.5 s.
-  const Scenario s = shipped("helix", {"simulation.integrator=\"rk4\"", "simulation.dt=0.01",
+  const Scenario s = shipped_scenario("helix", {"simulation.integrator=\"rk4\"", "simulation.dt=0.01",
                                        "simulation.t_final=1.0", "vehicle.saturation.thrust_max=7.3575"});
   const ClosedLoop loop(s, std::make_shared<ThrustRamp>());
   const RunResult r = find_integrator("rk4").make()->run(loop, RunSettings::from(s.simulation));

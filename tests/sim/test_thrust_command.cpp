@@ -7,6 +7,7 @@
 #include "methods/registry.hpp"
 #include "scenario/loader.hpp"
 #include "sim/closed_loop.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +17,7 @@
 namespace quadbench::test_thrust_command {
 namespace {
 
-Scenario shipped(const std::string& name, std::vector<std::string> overrides) {
-  return load_scenario(std::string(QUADBENCH_SOURCE_DIR) + "/scenarios/" + name + ".toml", overrides);
-}
+using testing::shipped_scenario;
 
 void expect_event_functions_agree(const Scenario& s) {
   const ClosedLoop loop(s);
@@ -44,11 +43,11 @@ TEST(ClosedLoop, ThrustCommandMatchesTheField) {
   const std::vector<std::string> limit = {"simulation.integrator=\"rk4\"", "simulation.dt=0.005",
                                           "vehicle.saturation.thrust_max=40.0"};
   for (const char* name : {"helix", "hybrid_flip", "hybrid_flip_geometric_tuned"}) {
-    expect_event_functions_agree(shipped(name, limit));
+    expect_event_functions_agree(shipped_scenario(name, limit));
     // The controller believes in another vehicle (docs/model.md §14 (c)).
     const std::vector<std::string> nominal = {limit[0], limit[1], limit[2],
                                               "controller.nominal={mass=0.6,inertia=[0.6e-2,0.6e-2,1.1e-2]}"};
-    expect_event_functions_agree(shipped(name, nominal));
+    expect_event_functions_agree(shipped_scenario(name, nominal));
   }
 }
 
